@@ -1,0 +1,145 @@
+//! Acrobot-v1, ported from Gymnasium 1.x `acrobot.py`: "book" dynamics, one RK4 step of
+//! dt = 0.2, angle wrapping and velocity clipping, 500 steps.
+
+use super::{py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+use std::f64::consts::PI;
+
+const DT: f64 = 0.2;
+const L1: f64 = 1.0;
+const M1: f64 = 1.0;
+const M2: f64 = 1.0;
+const LC1: f64 = 0.5;
+const LC2: f64 = 0.5;
+const I1: f64 = 1.0;
+const I2: f64 = 1.0;
+const G: f64 = 9.8;
+const MAX_VEL_1: f64 = 4.0 * PI;
+const MAX_VEL_2: f64 = 9.0 * PI;
+const AVAIL_TORQUE: [f64; 3] = [-1.0, 0.0, 1.0];
+
+/// Acrobot state: theta1, theta2, dtheta1, dtheta2.
+#[derive(Clone, Debug, Default)]
+pub struct Acrobot {
+    s: [f64; 4],
+}
+
+impl Acrobot {
+    /// An acrobot hanging still (call reset before use).
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+/// Time derivative of (theta1, theta2, dtheta1, dtheta2) under torque `a`, operation
+/// order as in Gymnasium's `_dsdt` so that results agree to the last bit (`**` on a
+/// numpy scalar is libm `pow`; on Python constants it folds exactly).
+#[inline]
+fn dsdt(s: [f64; 4], a: f64) -> [f64; 4] {
+    let [theta1, theta2, dtheta1, dtheta2] = s;
+    let (sin2, cos2) = theta2.sin_cos();
+    let d1 = M1 * (LC1 * LC1) + M2 * ((L1 * L1) + (LC2 * LC2) + 2.0 * L1 * LC2 * cos2) + I1 + I2;
+    let d2 = M2 * ((LC2 * LC2) + L1 * LC2 * cos2) + I2;
+    let phi2 = M2 * LC2 * G * (theta1 + theta2 - PI / 2.0).cos();
+    let phi1 = -M2 * L1 * LC2 * py_square(dtheta2) * sin2
+        - 2.0 * M2 * L1 * LC2 * dtheta2 * dtheta1 * sin2
+        + (M1 * LC1 + M2 * L1) * G * (theta1 - PI / 2.0).cos()
+        + phi2;
+    let ddtheta2 = (a + d2 / d1 * phi1 - M2 * L1 * LC2 * py_square(dtheta1) * sin2 - phi2)
+        / (M2 * (LC2 * LC2) + I2 - py_square(d2) / d1);
+    let ddtheta1 = -(d2 * ddtheta2 + phi1) / d1;
+    [dtheta1, dtheta2, ddtheta1, ddtheta2]
+}
+
+/// `y + h * k`, elementwise.
+#[inline]
+fn axpy(y: [f64; 4], h: f64, k: [f64; 4]) -> [f64; 4] {
+    std::array::from_fn(|i| y[i] + h * k[i])
+}
+
+/// Gymnasium's `wrap`: shift by whole periods into [m, M].
+fn wrap(mut x: f64, m: f64, big_m: f64) -> f64 {
+    let diff = big_m - m;
+    while x > big_m {
+        x -= diff;
+    }
+    while x < m {
+        x += diff;
+    }
+    x
+}
+
+impl Dynamics for Acrobot {
+    const STATE_LAYOUT: &'static str = "theta1, theta2, dtheta1, dtheta2";
+    const STATE_DIM: usize = 4;
+
+    fn spec(&self) -> EnvSpec {
+        EnvSpec {
+            id: "Acrobot-v1".into(),
+            observation_space: BoxSpace::symmetric(&[
+                1.0,
+                1.0,
+                1.0,
+                1.0,
+                MAX_VEL_1 as f32,
+                MAX_VEL_2 as f32,
+            ]),
+            action_space: Space::Discrete(3),
+            max_episode_steps: Some(500),
+            reward_threshold: Some(-100.0),
+        }
+    }
+
+    fn reset(&mut self, rng: &mut EnvRng) {
+        // Gymnasium draws in float64 and stores the state as float32.
+        for v in &mut self.s {
+            *v = uniform(rng, -0.1, 0.1) as f32 as f64;
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, action: Action<'_>) -> (f64, bool) {
+        let torque = match action {
+            Action::Discrete(a) => AVAIL_TORQUE[a as usize],
+            Action::Continuous(_) => unreachable!("validated by TimeLimited"),
+        };
+        // rk4 over t = [0, dt]
+        let y0 = self.s;
+        let dt2 = DT / 2.0;
+        let k1 = dsdt(y0, torque);
+        let k2 = dsdt(axpy(y0, dt2, k1), torque);
+        let k3 = dsdt(axpy(y0, dt2, k2), torque);
+        let k4 = dsdt(axpy(y0, DT, k3), torque);
+        let ns: [f64; 4] =
+            std::array::from_fn(|i| y0[i] + DT / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        self.s = [
+            wrap(ns[0], -PI, PI),
+            wrap(ns[1], -PI, PI),
+            ns[2].clamp(-MAX_VEL_1, MAX_VEL_1),
+            ns[3].clamp(-MAX_VEL_2, MAX_VEL_2),
+        ];
+        let terminated = -self.s[0].cos() - (self.s[1] + self.s[0]).cos() > 1.0;
+        (if terminated { 0.0 } else { -1.0 }, terminated)
+    }
+
+    #[inline]
+    fn observe(&self, obs: &mut [f32]) {
+        let (s0, c0) = self.s[0].sin_cos();
+        let (s1, c1) = self.s[1].sin_cos();
+        obs[..6].copy_from_slice(&[
+            c0 as f32,
+            s0 as f32,
+            c1 as f32,
+            s1 as f32,
+            self.s[2] as f32,
+            self.s[3] as f32,
+        ]);
+    }
+
+    fn state(&self) -> Vec<f64> {
+        self.s.to_vec()
+    }
+
+    fn set_state(&mut self, state: &[f64]) {
+        self.s.copy_from_slice(state);
+    }
+}

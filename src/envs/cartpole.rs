@@ -1,0 +1,97 @@
+//! CartPole-v1, ported from Gymnasium 1.x `cartpole.py` (Euler integrator, 500 steps).
+
+use super::{uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+
+const GRAVITY: f64 = 9.8;
+const MASS_CART: f64 = 1.0;
+const MASS_POLE: f64 = 0.1;
+const TOTAL_MASS: f64 = MASS_POLE + MASS_CART;
+/// Half the pole's length.
+const LENGTH: f64 = 0.5;
+const POLE_MASS_LENGTH: f64 = MASS_POLE * LENGTH;
+const FORCE_MAG: f64 = 10.0;
+const TAU: f64 = 0.02;
+/// 12 degrees, computed as Gymnasium does (12 * 2 * pi / 360).
+const THETA_THRESHOLD: f64 = 12.0 * 2.0 * std::f64::consts::PI / 360.0;
+const X_THRESHOLD: f64 = 2.4;
+
+/// CartPole state: x, x_dot, theta, theta_dot.
+#[derive(Clone, Debug, Default)]
+pub struct CartPole {
+    s: [f64; 4],
+}
+
+impl CartPole {
+    /// A cart-pole at rest in the upright position (call reset before use).
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+impl Dynamics for CartPole {
+    const STATE_LAYOUT: &'static str = "x, x_dot, theta, theta_dot";
+    const STATE_DIM: usize = 4;
+
+    fn spec(&self) -> EnvSpec {
+        let high = [
+            (X_THRESHOLD * 2.0) as f32,
+            f32::INFINITY,
+            (THETA_THRESHOLD * 2.0) as f32,
+            f32::INFINITY,
+        ];
+        EnvSpec {
+            id: "CartPole-v1".into(),
+            observation_space: BoxSpace::symmetric(&high),
+            action_space: Space::Discrete(2),
+            max_episode_steps: Some(500),
+            reward_threshold: Some(475.0),
+        }
+    }
+
+    fn reset(&mut self, rng: &mut EnvRng) {
+        for v in &mut self.s {
+            *v = uniform(rng, -0.05, 0.05);
+        }
+    }
+
+    #[inline]
+    fn step(&mut self, action: Action<'_>) -> (f64, bool) {
+        let [x, x_dot, theta, theta_dot] = self.s;
+        let force = if matches!(action, Action::Discrete(1)) {
+            FORCE_MAG
+        } else {
+            -FORCE_MAG
+        };
+        let (sintheta, costheta) = theta.sin_cos();
+        // Operation order as in Gymnasium, so that results agree to the last bit.
+        let temp = (force + POLE_MASS_LENGTH * (theta_dot * theta_dot) * sintheta) / TOTAL_MASS;
+        let thetaacc = (GRAVITY * sintheta - costheta * temp)
+            / (LENGTH * (4.0 / 3.0 - MASS_POLE * (costheta * costheta) / TOTAL_MASS));
+        let xacc = temp - POLE_MASS_LENGTH * thetaacc * costheta / TOTAL_MASS;
+        let x = x + TAU * x_dot;
+        let x_dot = x_dot + TAU * xacc;
+        let theta = theta + TAU * theta_dot;
+        let theta_dot = theta_dot + TAU * thetaacc;
+        self.s = [x, x_dot, theta, theta_dot];
+        let terminated = x < -X_THRESHOLD
+            || x > X_THRESHOLD
+            || theta < -THETA_THRESHOLD
+            || theta > THETA_THRESHOLD;
+        (1.0, terminated)
+    }
+
+    #[inline]
+    fn observe(&self, obs: &mut [f32]) {
+        for (o, s) in obs.iter_mut().zip(&self.s) {
+            *o = *s as f32;
+        }
+    }
+
+    fn state(&self) -> Vec<f64> {
+        self.s.to_vec()
+    }
+
+    fn set_state(&mut self, state: &[f64]) {
+        self.s.copy_from_slice(state);
+    }
+}

@@ -1,0 +1,195 @@
+//! Environments: the Gymnasium contract (`Env`), spaces, the registry, `VecEnv`, one file per env.
+//!
+//! Every env is a [`Dynamics`] (the MDP alone, no time limit) wrapped in [`TimeLimited`],
+//! which owns the RNG, the step counter and the input checks, so that truncation,
+//! "step before reset" and bad-action errors behave the same for every env.
+
+mod acrobot;
+mod cartpole;
+mod mountain_car;
+mod mountain_car_continuous;
+mod pendulum;
+mod registry;
+pub mod serve;
+mod space;
+mod time_limit;
+mod vec_env;
+
+pub use acrobot::Acrobot;
+pub use cartpole::CartPole;
+pub use mountain_car::MountainCar;
+pub use mountain_car_continuous::MountainCarContinuous;
+pub use pendulum::Pendulum;
+pub use registry::{make, registered, resolve_id, EnvEntry};
+pub use space::{BoxSpace, Space};
+pub use time_limit::{Dynamics, TimeLimited};
+pub use vec_env::{ActionBatch, VecEnv};
+
+use rand::SeedableRng;
+use serde::Serialize;
+
+/// The RNG every env owns; a named algorithm so that streams are stable across rand releases.
+pub type EnvRng = rand::rngs::Xoshiro256PlusPlus;
+
+/// Static description of an env, as Gymnasium's `EnvSpec` plus its spaces.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EnvSpec {
+    pub id: String,
+    pub observation_space: BoxSpace,
+    pub action_space: Space,
+    pub max_episode_steps: Option<u32>,
+    pub reward_threshold: Option<f64>,
+}
+
+impl EnvSpec {
+    /// Length of an observation vector.
+    pub fn obs_dim(&self) -> usize {
+        self.observation_space.dim()
+    }
+}
+
+/// One action, borrowed: a discrete index or a continuous vector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Action<'a> {
+    Discrete(i64),
+    Continuous(&'a [f32]),
+}
+
+/// What one step returns besides the observation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOutcome {
+    pub reward: f64,
+    /// The MDP reached a terminal state.
+    pub terminated: bool,
+    /// The time limit cut the episode.
+    pub truncated: bool,
+}
+
+/// One step with an owned observation (convenience; the hot path uses `step_into`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Step {
+    pub obs: Vec<f32>,
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+}
+
+/// Everything that can go wrong when driving an env.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum EnvError {
+    #[error("unknown env '{id}'; known envs: {known}")]
+    UnknownEnv { id: String, known: String },
+    #[error("{env}: step called before reset; call reset first")]
+    NotReset { env: String },
+    #[error(
+        "{env}: the episode is over (terminated or truncated); call reset before stepping again"
+    )]
+    EpisodeOver { env: String },
+    #[error("{env}: discrete action {action} is outside Discrete({n}); use 0..{n}")]
+    ActionOutOfRange { env: String, action: i64, n: usize },
+    #[error("{env}: action has {got} values, the action space needs {expected}")]
+    ActionDim {
+        env: String,
+        got: usize,
+        expected: usize,
+    },
+    #[error("{env}: action value {value} is not finite")]
+    ActionNotFinite { env: String, value: f32 },
+    #[error("{env}: expected a {expected} action, got a {got} one")]
+    ActionKind {
+        env: String,
+        expected: &'static str,
+        got: &'static str,
+    },
+    #[error("{env}: state has {got} values, expected {expected} ({layout})")]
+    StateDim {
+        env: String,
+        got: usize,
+        expected: usize,
+        layout: &'static str,
+    },
+    #[error("{env}: state value {value} at index {index} is not finite")]
+    StateNotFinite {
+        env: String,
+        index: usize,
+        value: f64,
+    },
+    #[error("batch of {got} actions for {expected} envs")]
+    BatchSize { got: usize, expected: usize },
+}
+
+/// The Gymnasium contract: `reset(seed)`, `step(action)`; terminated = the MDP ended, truncated = the time limit.
+pub trait Env: Send {
+    /// The env's id, spaces and limits.
+    fn spec(&self) -> &EnvSpec;
+    /// Start an episode, writing the first observation into `obs` (length `obs_dim`).
+    /// `Some(seed)` reseeds the env's RNG; `None` continues its stream.
+    fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]);
+    /// Advance one step, writing the next observation into `obs`. Allocation-free.
+    fn step_into(&mut self, action: Action<'_>, obs: &mut [f32]) -> Result<StepOutcome, EnvError>;
+    /// The internal state in Gymnasium's `env.unwrapped.state` layout (f64).
+    fn state(&self) -> Vec<f64>;
+    /// Names of the state entries, in order.
+    fn state_layout(&self) -> &'static str;
+    /// Set the internal state and start a new episode (the step counter restarts); writes the observation.
+    fn set_state_into(&mut self, state: &[f64], obs: &mut [f32]) -> Result<(), EnvError>;
+
+    /// `reset_into` returning an owned observation.
+    fn reset(&mut self, seed: Option<u64>) -> Vec<f32> {
+        let mut obs = vec![0.0; self.spec().obs_dim()];
+        self.reset_into(seed, &mut obs);
+        obs
+    }
+    /// `step_into` returning an owned observation.
+    fn step(&mut self, action: Action<'_>) -> Result<Step, EnvError> {
+        let mut obs = vec![0.0; self.spec().obs_dim()];
+        let o = self.step_into(action, &mut obs)?;
+        Ok(Step {
+            obs,
+            reward: o.reward,
+            terminated: o.terminated,
+            truncated: o.truncated,
+        })
+    }
+    /// `set_state_into` returning an owned observation.
+    fn set_state(&mut self, state: &[f64]) -> Result<Vec<f32>, EnvError> {
+        let mut obs = vec![0.0; self.spec().obs_dim()];
+        self.set_state_into(state, &mut obs)?;
+        Ok(obs)
+    }
+}
+
+/// The RNG of env number `index` of a run seeded with `seed`: independent streams per index.
+pub fn env_rng(seed: u64, index: u64) -> EnvRng {
+    EnvRng::seed_from_u64(mix_seed(seed, index))
+}
+
+/// Combine a seed and an index into one well-mixed 64-bit seed (SplitMix64 finalizer).
+pub fn mix_seed(seed: u64, index: u64) -> u64 {
+    let mut z = seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17);
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Uniform f64 in [low, high), as numpy's `uniform`: low + (high - low) * U[0, 1).
+pub(crate) fn uniform(rng: &mut EnvRng, low: f64, high: f64) -> f64 {
+    use rand::RngExt;
+    let u: f64 = rng.random();
+    low + (high - low) * u
+}
+
+/// `x ** 2` as Python and numpy scalars compute it: libm `pow(x, 2.0)`, which is not
+/// always the correctly rounded `x * x` (about 1 in 1000 inputs differ by one ulp).
+/// The exponent is hidden from the optimizer so that it is not rewritten into `x * x`.
+#[inline]
+pub(crate) fn py_square(x: f64) -> f64 {
+    x.powf(std::hint::black_box(2.0))
+}
+
+/// `x ** 2` for a numpy float32 scalar: libm `powf(x, 2.0f)`.
+#[inline]
+pub(crate) fn np_square_f32(x: f32) -> f32 {
+    x.powf(std::hint::black_box(2.0))
+}

@@ -1,0 +1,87 @@
+//! Pendulum-v1, ported from Gymnasium 1.x `pendulum.py` (semi-implicit Euler, 200 steps).
+//!
+//! The torque is a numpy float32 in Gymnasium, so the terms that touch it are float32
+//! arithmetic (numpy 2 promotion); they are computed in f32 here for bit-exact parity.
+
+use super::{
+    np_square_f32, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space,
+};
+use std::f64::consts::PI;
+
+const MAX_SPEED: f64 = 8.0;
+const MAX_TORQUE: f32 = 2.0;
+const DT: f64 = 0.05;
+const G: f64 = 10.0;
+const M: f64 = 1.0;
+const L: f64 = 1.0;
+
+/// Pendulum state: theta, theta_dot.
+#[derive(Clone, Debug, Default)]
+pub struct Pendulum {
+    s: [f64; 2],
+}
+
+impl Pendulum {
+    /// A pendulum hanging still (call reset before use).
+    pub fn new() -> Self {
+        Self::default()
+    }
+}
+
+/// Angle wrapped into [-pi, pi), as Python's float modulo does it.
+fn angle_normalize(x: f64) -> f64 {
+    (x + PI).rem_euclid(2.0 * PI) - PI
+}
+
+impl Dynamics for Pendulum {
+    const STATE_LAYOUT: &'static str = "theta, theta_dot";
+    const STATE_DIM: usize = 2;
+
+    fn spec(&self) -> EnvSpec {
+        EnvSpec {
+            id: "Pendulum-v1".into(),
+            observation_space: BoxSpace::symmetric(&[1.0, 1.0, MAX_SPEED as f32]),
+            action_space: Space::Box(BoxSpace::new(vec![-MAX_TORQUE], vec![MAX_TORQUE])),
+            max_episode_steps: Some(200),
+            reward_threshold: None,
+        }
+    }
+
+    fn reset(&mut self, rng: &mut EnvRng) {
+        self.s = [uniform(rng, -PI, PI), uniform(rng, -1.0, 1.0)];
+    }
+
+    #[inline]
+    fn step(&mut self, action: Action<'_>) -> (f64, bool) {
+        let u = match action {
+            Action::Continuous(v) => v[0].clamp(-MAX_TORQUE, MAX_TORQUE),
+            Action::Discrete(_) => unreachable!("validated by TimeLimited"),
+        };
+        let [th, thdot] = self.s;
+        let an = angle_normalize(th);
+        let torque_cost = (0.001f32 * np_square_f32(u)) as f64;
+        let costs = py_square(an) + 0.1 * py_square(thdot) + torque_cost;
+        let torque_acc = (3.0 / (M * L * L)) as f32 * u;
+        let newthdot = thdot + (3.0 * G / (2.0 * L) * th.sin() + torque_acc as f64) * DT;
+        let newthdot = newthdot.clamp(-MAX_SPEED, MAX_SPEED);
+        let newth = th + newthdot * DT;
+        self.s = [newth, newthdot];
+        (-costs, false)
+    }
+
+    #[inline]
+    fn observe(&self, obs: &mut [f32]) {
+        let (s, c) = self.s[0].sin_cos();
+        obs[0] = c as f32;
+        obs[1] = s as f32;
+        obs[2] = self.s[1] as f32;
+    }
+
+    fn state(&self) -> Vec<f64> {
+        self.s.to_vec()
+    }
+
+    fn set_state(&mut self, state: &[f64]) {
+        self.s.copy_from_slice(state);
+    }
+}

@@ -1,0 +1,141 @@
+//! `env serve`: a JSON-lines protocol on a reader/writer pair so that any external
+//! controller or checker can drive an env.
+//!
+//! Requests, one JSON object per line:
+//! - `{"reset": {"seed": 3}}`, `{"reset": {"state": [..]}}` or `{"reset": {}}` →
+//!   `{"obs": [..], "state": [..]}`
+//! - `{"step": 1}` (discrete) or `{"step": [0.3]}` (continuous) →
+//!   `{"obs": [..], "reward": r, "terminated": b, "truncated": b, "state": [..]}`
+//! - `{"spec": null}` → the env's spec.
+//!
+//! A bad line gets `{"error": "..."}` and serving goes on; end of input ends serving.
+//! Continuous actions must lie inside the action space here (the library's `Env::step`
+//! accepts out-of-range values the way Gymnasium does, e.g. for clipping inside the env).
+
+use super::{Action, Env, Space};
+use serde_json::{json, Map, Value};
+use std::io::{BufRead, Write};
+
+/// Serve `env` over JSON lines until `input` ends. Only I/O errors stop it.
+pub fn serve(
+    env: &mut dyn Env,
+    input: impl BufRead,
+    mut output: impl Write,
+) -> std::io::Result<()> {
+    for line in input.lines() {
+        let line = line?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let reply = match handle_line(env, &line) {
+            Ok(v) => v,
+            Err(msg) => json!({ "error": msg }),
+        };
+        serde_json::to_writer(&mut output, &reply)?;
+        output.write_all(b"\n")?;
+        output.flush()?;
+    }
+    Ok(())
+}
+
+/// Answer one request line, or say what is wrong with it.
+pub fn handle_line(env: &mut dyn Env, line: &str) -> Result<Value, String> {
+    let v: Value = serde_json::from_str(line).map_err(|e| format!("malformed JSON: {e}"))?;
+    let obj = v
+        .as_object()
+        .ok_or("a request must be a JSON object such as {\"step\": 1}")?;
+    if obj.len() != 1 {
+        return Err(format!(
+            "a request has exactly one key (reset, step or spec); got {}",
+            obj.len()
+        ));
+    }
+    let (cmd, arg) = obj.iter().next().expect("one key");
+    match cmd.as_str() {
+        "reset" => reset(env, arg),
+        "step" => step(env, arg),
+        "spec" => Ok(spec_json(env)),
+        other => Err(format!(
+            "unknown command '{other}'; use reset, step or spec"
+        )),
+    }
+}
+
+/// The spec as the protocol reports it, plus the internal state layout.
+pub fn spec_json(env: &dyn Env) -> Value {
+    let mut v = serde_json::to_value(env.spec()).expect("spec serializes");
+    v["state_layout"] = json!(env.state_layout().split(", ").collect::<Vec<_>>());
+    v
+}
+
+fn reset(env: &mut dyn Env, arg: &Value) -> Result<Value, String> {
+    let empty = Map::new();
+    let opts = match arg {
+        Value::Null => &empty,
+        Value::Object(m) => m,
+        _ => return Err("reset takes an object: {\"seed\": N} or {\"state\": [...]}".into()),
+    };
+    if let Some(k) = opts.keys().find(|k| *k != "seed" && *k != "state") {
+        return Err(format!("unknown reset option '{k}'; use seed or state"));
+    }
+    let obs = match (opts.get("seed"), opts.get("state")) {
+        (Some(_), Some(_)) => return Err("reset takes a seed or a state, not both".into()),
+        (Some(s), None) => {
+            let seed = s
+                .as_u64()
+                .ok_or_else(|| format!("seed must be a non-negative integer, got {s}"))?;
+            env.reset(Some(seed))
+        }
+        (None, Some(s)) => {
+            let state = number_array(s, "state")?;
+            env.set_state(&state).map_err(|e| e.to_string())?
+        }
+        (None, None) => env.reset(None),
+    };
+    Ok(json!({ "obs": obs, "state": env.state() }))
+}
+
+fn step(env: &mut dyn Env, arg: &Value) -> Result<Value, String> {
+    let continuous: Vec<f32>;
+    let action = match env.spec().action_space.clone() {
+        Space::Discrete(n) => {
+            let a = arg
+                .as_i64()
+                .ok_or_else(|| format!("this env takes an integer action in 0..{n}, got {arg}"))?;
+            Action::Discrete(a)
+        }
+        Space::Box(b) => {
+            continuous = number_array(arg, "action")?
+                .into_iter()
+                .map(|x| x as f32)
+                .collect();
+            if continuous.len() == b.dim() && !b.contains(&continuous) {
+                return Err(format!(
+                    "action {continuous:?} is outside the action space {}",
+                    super::space::describe_box(&b)
+                ));
+            }
+            Action::Continuous(&continuous)
+        }
+    };
+    let s = env.step(action).map_err(|e| e.to_string())?;
+    Ok(json!({
+        "obs": s.obs,
+        "reward": s.reward,
+        "terminated": s.terminated,
+        "truncated": s.truncated,
+        "state": env.state(),
+    }))
+}
+
+fn number_array(v: &Value, what: &str) -> Result<Vec<f64>, String> {
+    let arr = v
+        .as_array()
+        .ok_or_else(|| format!("{what} must be an array of numbers, got {v}"))?;
+    arr.iter()
+        .map(|x| {
+            x.as_f64()
+                .ok_or_else(|| format!("{what} must contain only numbers, got {x}"))
+        })
+        .collect()
+}

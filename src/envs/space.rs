@@ -1,0 +1,114 @@
+//! Observation and action spaces (Gymnasium's `Discrete` and `Box`, f32 bounds).
+
+use serde::ser::{SerializeMap, Serializer};
+use serde::Serialize;
+
+/// A box of f32 vectors, per-dimension [low, high]; bounds may be infinite.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BoxSpace {
+    pub low: Vec<f32>,
+    pub high: Vec<f32>,
+}
+
+impl BoxSpace {
+    /// A box from its bounds; both must have the same length.
+    pub fn new(low: Vec<f32>, high: Vec<f32>) -> Self {
+        assert_eq!(low.len(), high.len(), "BoxSpace bounds differ in length");
+        BoxSpace { low, high }
+    }
+    /// The symmetric box [-high, high].
+    pub fn symmetric(high: &[f32]) -> Self {
+        BoxSpace::new(high.iter().map(|h| -h).collect(), high.to_vec())
+    }
+    /// Number of dimensions.
+    pub fn dim(&self) -> usize {
+        self.low.len()
+    }
+    /// Whether `x` has the right length and lies inside the bounds (NaN never does).
+    pub fn contains(&self, x: &[f32]) -> bool {
+        x.len() == self.dim()
+            && x.iter()
+                .zip(&self.low)
+                .zip(&self.high)
+                .all(|((v, lo), hi)| *v >= *lo && *v <= *hi)
+    }
+}
+
+/// JSON has no infinity: an unbounded side is written as `null`.
+fn finite_or_null(v: &[f32]) -> Vec<Option<f32>> {
+    v.iter().map(|x| x.is_finite().then_some(*x)).collect()
+}
+
+impl Serialize for BoxSpace {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut m = s.serialize_map(Some(4))?;
+        m.serialize_entry("type", "box")?;
+        m.serialize_entry("shape", &[self.dim()])?;
+        m.serialize_entry("low", &finite_or_null(&self.low))?;
+        m.serialize_entry("high", &finite_or_null(&self.high))?;
+        m.end()
+    }
+}
+
+/// An action space.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Space {
+    /// Actions 0..n.
+    Discrete(usize),
+    /// Real vectors in a box.
+    Box(BoxSpace),
+}
+
+impl Space {
+    /// Number of policy outputs this space needs: n logits, or one mean per dimension.
+    pub fn num_outputs(&self) -> usize {
+        match self {
+            Space::Discrete(n) => *n,
+            Space::Box(b) => b.dim(),
+        }
+    }
+    /// Short human-readable form, e.g. `Discrete(2)` or `Box(-2..2, (1,))`.
+    pub fn describe(&self) -> String {
+        match self {
+            Space::Discrete(n) => format!("Discrete({n})"),
+            Space::Box(b) => describe_box(b),
+        }
+    }
+}
+
+/// Short human-readable form of a box.
+pub fn describe_box(b: &BoxSpace) -> String {
+    let fmt = |v: f32| {
+        if v.is_infinite() {
+            if v > 0.0 {
+                "inf".into()
+            } else {
+                "-inf".into()
+            }
+        } else {
+            format!("{v}")
+        }
+    };
+    let lows: Vec<String> = b.low.iter().map(|v| fmt(*v)).collect();
+    let highs: Vec<String> = b.high.iter().map(|v| fmt(*v)).collect();
+    format!(
+        "Box([{}], [{}], ({},))",
+        lows.join(", "),
+        highs.join(", "),
+        b.dim()
+    )
+}
+
+impl Serialize for Space {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            Space::Discrete(n) => {
+                let mut m = s.serialize_map(Some(2))?;
+                m.serialize_entry("type", "discrete")?;
+                m.serialize_entry("n", n)?;
+                m.end()
+            }
+            Space::Box(b) => b.serialize(s),
+        }
+    }
+}

@@ -1,0 +1,187 @@
+//! `TimeLimited`: turns a bare MDP (`Dynamics`) into an `Env` with Gymnasium's `TimeLimit`,
+//! order enforcement and input checks.
+
+use super::{env_rng, Action, Env, EnvError, EnvRng, EnvSpec, Space, StepOutcome};
+
+/// The MDP of one env: no time limit, no checks; actions reach it already validated.
+pub trait Dynamics: Send + 'static {
+    /// Names of the internal state entries, in Gymnasium's `env.unwrapped.state` order.
+    const STATE_LAYOUT: &'static str;
+    /// Number of internal state entries.
+    const STATE_DIM: usize;
+    /// The env's spec.
+    fn spec(&self) -> EnvSpec;
+    /// Draw an initial state from Gymnasium's reset distribution.
+    fn reset(&mut self, rng: &mut EnvRng);
+    /// One transition; returns (reward, terminated).
+    fn step(&mut self, action: Action<'_>) -> (f64, bool);
+    /// Write the observation of the current state.
+    fn observe(&self, obs: &mut [f32]);
+    /// The internal state (f64).
+    fn state(&self) -> Vec<f64>;
+    /// Replace the internal state; `state` has `STATE_DIM` finite entries.
+    fn set_state(&mut self, state: &[f64]);
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    NotReset,
+    Running,
+    Over,
+}
+
+/// An env made of its dynamics plus Gymnasium's time limit and the checks every env shares.
+pub struct TimeLimited<D: Dynamics> {
+    dynamics: D,
+    spec: EnvSpec,
+    rng: EnvRng,
+    elapsed: u32,
+    phase: Phase,
+}
+
+impl<D: Dynamics> TimeLimited<D> {
+    /// Wrap `dynamics`; its RNG starts as `env_rng(0, 0)` until a seeded reset.
+    pub fn new(dynamics: D) -> Self {
+        let spec = dynamics.spec();
+        TimeLimited {
+            dynamics,
+            spec,
+            rng: env_rng(0, 0),
+            elapsed: 0,
+            phase: Phase::NotReset,
+        }
+    }
+    /// The wrapped dynamics.
+    pub fn dynamics(&self) -> &D {
+        &self.dynamics
+    }
+    /// Steps taken in the current episode.
+    pub fn elapsed_steps(&self) -> u32 {
+        self.elapsed
+    }
+
+    fn check_action(&self, action: Action<'_>) -> Result<(), EnvError> {
+        let env = || self.spec.id.clone();
+        match (&self.spec.action_space, action) {
+            (Space::Discrete(n), Action::Discrete(a)) => {
+                if a < 0 || a as u64 >= *n as u64 {
+                    return Err(EnvError::ActionOutOfRange {
+                        env: env(),
+                        action: a,
+                        n: *n,
+                    });
+                }
+            }
+            (Space::Box(b), Action::Continuous(v)) => {
+                if v.len() != b.dim() {
+                    return Err(EnvError::ActionDim {
+                        env: env(),
+                        got: v.len(),
+                        expected: b.dim(),
+                    });
+                }
+                if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                    return Err(EnvError::ActionNotFinite {
+                        env: env(),
+                        value: *x,
+                    });
+                }
+            }
+            (Space::Discrete(_), Action::Continuous(_)) => {
+                return Err(EnvError::ActionKind {
+                    env: env(),
+                    expected: "discrete",
+                    got: "continuous",
+                })
+            }
+            (Space::Box(_), Action::Discrete(_)) => {
+                return Err(EnvError::ActionKind {
+                    env: env(),
+                    expected: "continuous",
+                    got: "discrete",
+                })
+            }
+        }
+        Ok(())
+    }
+}
+
+impl<D: Dynamics> Env for TimeLimited<D> {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) {
+        if let Some(s) = seed {
+            self.rng = env_rng(s, 0);
+        }
+        self.dynamics.reset(&mut self.rng);
+        self.elapsed = 0;
+        self.phase = Phase::Running;
+        self.dynamics.observe(obs);
+    }
+
+    #[inline]
+    fn step_into(&mut self, action: Action<'_>, obs: &mut [f32]) -> Result<StepOutcome, EnvError> {
+        match self.phase {
+            Phase::Running => {}
+            Phase::NotReset => {
+                return Err(EnvError::NotReset {
+                    env: self.spec.id.clone(),
+                })
+            }
+            Phase::Over => {
+                return Err(EnvError::EpisodeOver {
+                    env: self.spec.id.clone(),
+                })
+            }
+        }
+        self.check_action(action)?;
+        let (reward, terminated) = self.dynamics.step(action);
+        self.elapsed += 1;
+        let truncated = self
+            .spec
+            .max_episode_steps
+            .is_some_and(|m| self.elapsed >= m);
+        if terminated || truncated {
+            self.phase = Phase::Over;
+        }
+        self.dynamics.observe(obs);
+        Ok(StepOutcome {
+            reward,
+            terminated,
+            truncated,
+        })
+    }
+
+    fn state(&self) -> Vec<f64> {
+        self.dynamics.state()
+    }
+
+    fn state_layout(&self) -> &'static str {
+        D::STATE_LAYOUT
+    }
+
+    fn set_state_into(&mut self, state: &[f64], obs: &mut [f32]) -> Result<(), EnvError> {
+        if state.len() != D::STATE_DIM {
+            return Err(EnvError::StateDim {
+                env: self.spec.id.clone(),
+                got: state.len(),
+                expected: D::STATE_DIM,
+                layout: D::STATE_LAYOUT,
+            });
+        }
+        if let Some((index, value)) = state.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(EnvError::StateNotFinite {
+                env: self.spec.id.clone(),
+                index,
+                value: *value,
+            });
+        }
+        self.dynamics.set_state(state);
+        self.elapsed = 0;
+        self.phase = Phase::Running;
+        self.dynamics.observe(obs);
+        Ok(())
+    }
+}

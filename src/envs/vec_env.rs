@@ -1,0 +1,232 @@
+//! `VecEnv`: N envs of one id stepped in parallel (rayon) into contiguous buffers.
+//!
+//! Autoreset is same-step: an env whose episode ends inside `step` is reset in that same
+//! call. `obs()` then holds the new episode's first observation and `final_obs()` the
+//! finished episode's last one, so that a truncated episode can be bootstrapped.
+//! Env `i` is seeded from `(seed, i)` and owns its RNG, so results are bit-identical for
+//! any rayon thread count.
+//!
+//! Calling `step` from outside the rayon pool makes every call a cross-thread hand-off
+//! (tens of µs on a busy machine); run the stepping loop inside the pool (e.g. in
+//! `rayon::scope` or `ThreadPool::install`) so the calling thread is a worker itself.
+
+use super::{make, mix_seed, Action, Env, EnvError, EnvSpec, Space};
+use rayon::prelude::*;
+
+/// Fewest envs one rayon task steps (a CartPole step is ~40 ns, a rayon task ~1 µs).
+const MIN_ENVS_PER_TASK: usize = 32;
+
+/// One action per env: discrete indices (`[N]`) or continuous vectors (`[N × act_dim]`).
+#[derive(Clone, Copy, Debug)]
+pub enum ActionBatch<'a> {
+    Discrete(&'a [i64]),
+    Continuous(&'a [f32]),
+}
+
+/// N envs of one id with contiguous observation, reward and flag buffers.
+pub struct VecEnv {
+    envs: Vec<Box<dyn Env>>,
+    spec: EnvSpec,
+    obs: Vec<f32>,
+    final_obs: Vec<f32>,
+    rewards: Vec<f64>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    is_reset: bool,
+}
+
+impl VecEnv {
+    /// `n` envs of the registered id or alias `id`.
+    pub fn new(id: &str, n: usize) -> Result<Self, EnvError> {
+        let envs = (0..n).map(|_| make(id)).collect::<Result<Vec<_>, _>>()?;
+        Ok(Self::from_envs(envs))
+    }
+
+    /// A VecEnv over given envs; all must share one spec. Panics on an empty list or mixed specs.
+    pub fn from_envs(envs: Vec<Box<dyn Env>>) -> Self {
+        assert!(!envs.is_empty(), "VecEnv needs at least one env");
+        let spec = envs[0].spec().clone();
+        assert!(
+            envs.iter().all(|e| *e.spec() == spec),
+            "VecEnv envs must share one spec"
+        );
+        let n = envs.len();
+        let od = spec.obs_dim();
+        VecEnv {
+            envs,
+            spec,
+            obs: vec![0.0; n * od],
+            final_obs: vec![0.0; n * od],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            is_reset: false,
+        }
+    }
+
+    /// Number of envs.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+    /// Always false: a VecEnv has at least one env.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+    /// The shared spec.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    /// Current observations `[N × obs_dim]` (after autoreset).
+    pub fn obs(&self) -> &[f32] {
+        &self.obs
+    }
+    /// Last observation of each episode that ended in the latest step `[N × obs_dim]`;
+    /// valid where `terminated[i] || truncated[i]`.
+    pub fn final_obs(&self) -> &[f32] {
+        &self.final_obs
+    }
+    /// Rewards of the latest step.
+    pub fn rewards(&self) -> &[f64] {
+        &self.rewards
+    }
+    /// Terminated flags of the latest step.
+    pub fn terminated(&self) -> &[bool] {
+        &self.terminated
+    }
+    /// Truncated flags of the latest step.
+    pub fn truncated(&self) -> &[bool] {
+        &self.truncated
+    }
+    /// The envs themselves (read-only), e.g. to read their states.
+    pub fn envs(&self) -> &[Box<dyn Env>] {
+        &self.envs
+    }
+
+    /// Reset every env; env `i` is seeded from `(seed, i)`.
+    pub fn reset(&mut self, seed: u64) {
+        let od = self.spec.obs_dim();
+        let chunk = self.chunk_len();
+        self.envs
+            .par_chunks_mut(chunk)
+            .zip(self.obs.par_chunks_mut(chunk * od))
+            .enumerate()
+            .for_each(|(c, (envs, obs))| {
+                for (j, (env, o)) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).enumerate() {
+                    env.reset_into(Some(mix_seed(seed, (c * chunk + j) as u64)), o);
+                }
+            });
+        self.rewards.fill(0.0);
+        self.terminated.fill(false);
+        self.truncated.fill(false);
+        self.is_reset = true;
+    }
+
+    /// Envs per rayon task: the batch split evenly, two tasks per thread, but never tasks so
+    /// small that scheduling them costs more than stepping them.
+    fn chunk_len(&self) -> usize {
+        self.envs
+            .len()
+            .div_ceil(2 * rayon::current_num_threads())
+            .max(MIN_ENVS_PER_TASK)
+    }
+
+    fn check_actions(&self, actions: ActionBatch<'_>) -> Result<(), EnvError> {
+        let n = self.envs.len();
+        let id = || self.spec.id.clone();
+        match (&self.spec.action_space, actions) {
+            (Space::Discrete(k), ActionBatch::Discrete(a)) => {
+                if a.len() != n {
+                    return Err(EnvError::BatchSize {
+                        got: a.len(),
+                        expected: n,
+                    });
+                }
+                if let Some(bad) = a.iter().find(|x| **x < 0 || **x as u64 >= *k as u64) {
+                    return Err(EnvError::ActionOutOfRange {
+                        env: id(),
+                        action: *bad,
+                        n: *k,
+                    });
+                }
+            }
+            (Space::Box(b), ActionBatch::Continuous(a)) => {
+                if a.len() != n * b.dim() {
+                    return Err(EnvError::ActionDim {
+                        env: id(),
+                        got: a.len(),
+                        expected: n * b.dim(),
+                    });
+                }
+                if let Some(bad) = a.iter().find(|x| !x.is_finite()) {
+                    return Err(EnvError::ActionNotFinite {
+                        env: id(),
+                        value: *bad,
+                    });
+                }
+            }
+            (Space::Discrete(_), ActionBatch::Continuous(_)) => {
+                return Err(EnvError::ActionKind {
+                    env: id(),
+                    expected: "discrete",
+                    got: "continuous",
+                })
+            }
+            (Space::Box(_), ActionBatch::Discrete(_)) => {
+                return Err(EnvError::ActionKind {
+                    env: id(),
+                    expected: "continuous",
+                    got: "discrete",
+                })
+            }
+        }
+        Ok(())
+    }
+
+    /// Step every env with its action, autoresetting finished ones. The whole batch is
+    /// checked first, so an error leaves every env untouched.
+    pub fn step(&mut self, actions: ActionBatch<'_>) -> Result<(), EnvError> {
+        if !self.is_reset {
+            return Err(EnvError::NotReset {
+                env: self.spec.id.clone(),
+            });
+        }
+        self.check_actions(actions)?;
+        let od = self.spec.obs_dim();
+        let ad = match &self.spec.action_space {
+            Space::Discrete(_) => 1,
+            Space::Box(b) => b.dim(),
+        };
+        let chunk = self.chunk_len();
+        self.envs
+            .par_chunks_mut(chunk)
+            .zip(self.obs.par_chunks_mut(chunk * od))
+            .zip(self.final_obs.par_chunks_mut(chunk * od))
+            .zip(self.rewards.par_chunks_mut(chunk))
+            .zip(self.terminated.par_chunks_mut(chunk))
+            .zip(self.truncated.par_chunks_mut(chunk))
+            .enumerate()
+            .try_for_each(
+                |(c, (((((envs, obs), final_obs), rewards), terminated), truncated))| {
+                    for j in 0..envs.len() {
+                        let i = c * chunk + j;
+                        let action = match actions {
+                            ActionBatch::Discrete(a) => Action::Discrete(a[i]),
+                            ActionBatch::Continuous(a) => {
+                                Action::Continuous(&a[i * ad..(i + 1) * ad])
+                            }
+                        };
+                        let o = &mut obs[j * od..(j + 1) * od];
+                        let out = envs[j].step_into(action, o)?;
+                        rewards[j] = out.reward;
+                        terminated[j] = out.terminated;
+                        truncated[j] = out.truncated;
+                        if out.terminated || out.truncated {
+                            final_obs[j * od..(j + 1) * od].copy_from_slice(o);
+                            envs[j].reset_into(None, o);
+                        }
+                    }
+                    Ok(())
+                },
+            )
+    }
+}

@@ -1,0 +1,6 @@
+//! magnets: Gymnasium-exact envs, PPO, and MAGNets distillation into small, verifiable policies.
+
+pub mod atomic_file;
+pub mod bench;
+pub mod envs;
+pub mod nn;

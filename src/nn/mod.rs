@@ -1,0 +1,34 @@
+//! The plain-Rust network IR that eval, verification and export consume: `Dense` layers,
+//! `ReluNet` stacks, `Magnets`; f32 inference; JSON and NNet I/O. No training framework here.
+
+mod dense;
+mod magnets;
+pub mod nnet;
+mod relu_net;
+
+pub use dense::Dense;
+pub use magnets::Magnets;
+pub use relu_net::{ReluNet, Workspace};
+
+/// What can be wrong with a network or its file.
+#[derive(Debug, thiserror::Error)]
+pub enum NnError {
+    #[error("network shape: {0}")]
+    Shape(String),
+    #[error("{path}: line {line}: {msg}")]
+    Parse {
+        path: String,
+        line: usize,
+        msg: String,
+    },
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a valid network JSON file: {source}")]
+    Json {
+        path: String,
+        source: serde_json::Error,
+    },
+}
