@@ -12,9 +12,39 @@
 //! Continuous actions must lie inside the action space here (the library's `Env::step`
 //! accepts out-of-range values the way Gymnasium does, e.g. for clipping inside the env).
 
-use super::{Action, Env, Space};
-use serde_json::{json, Map, Value};
+use super::{Action, Env, EnvSpec, Space};
+use serde::Serialize;
+use serde_json::{Map, Value};
 use std::io::{BufRead, Write};
+
+/// One reply line. Observations stay f32 so they print in their shortest exact form.
+#[derive(Serialize)]
+#[serde(untagged)]
+pub enum Reply {
+    Reset {
+        obs: Vec<f32>,
+        state: Vec<f64>,
+    },
+    Step {
+        obs: Vec<f32>,
+        reward: f64,
+        terminated: bool,
+        truncated: bool,
+        state: Vec<f64>,
+    },
+    Spec(SpecReply),
+    Error {
+        error: String,
+    },
+}
+
+/// The spec as the protocol reports it, plus the internal state layout.
+#[derive(Serialize)]
+pub struct SpecReply {
+    #[serde(flatten)]
+    spec: EnvSpec,
+    state_layout: Vec<&'static str>,
+}
 
 /// Serve `env` over JSON lines until `input` ends. Only I/O errors stop it.
 pub fn serve(
@@ -27,10 +57,7 @@ pub fn serve(
         if line.trim().is_empty() {
             continue;
         }
-        let reply = match handle_line(env, &line) {
-            Ok(v) => v,
-            Err(msg) => json!({ "error": msg }),
-        };
+        let reply = handle_line(env, &line).unwrap_or_else(|error| Reply::Error { error });
         serde_json::to_writer(&mut output, &reply)?;
         output.write_all(b"\n")?;
         output.flush()?;
@@ -39,7 +66,7 @@ pub fn serve(
 }
 
 /// Answer one request line, or say what is wrong with it.
-pub fn handle_line(env: &mut dyn Env, line: &str) -> Result<Value, String> {
+pub fn handle_line(env: &mut dyn Env, line: &str) -> Result<Reply, String> {
     let v: Value = serde_json::from_str(line).map_err(|e| format!("malformed JSON: {e}"))?;
     let obj = v
         .as_object()
@@ -54,21 +81,22 @@ pub fn handle_line(env: &mut dyn Env, line: &str) -> Result<Value, String> {
     match cmd.as_str() {
         "reset" => reset(env, arg),
         "step" => step(env, arg),
-        "spec" => Ok(spec_json(env)),
+        "spec" => Ok(Reply::Spec(spec_reply(env))),
         other => Err(format!(
             "unknown command '{other}'; use reset, step or spec"
         )),
     }
 }
 
-/// The spec as the protocol reports it, plus the internal state layout.
-pub fn spec_json(env: &dyn Env) -> Value {
-    let mut v = serde_json::to_value(env.spec()).expect("spec serializes");
-    v["state_layout"] = json!(env.state_layout().split(", ").collect::<Vec<_>>());
-    v
+/// The spec reply of `env`.
+pub fn spec_reply(env: &dyn Env) -> SpecReply {
+    SpecReply {
+        spec: env.spec().clone(),
+        state_layout: env.state_layout().split(", ").collect(),
+    }
 }
 
-fn reset(env: &mut dyn Env, arg: &Value) -> Result<Value, String> {
+fn reset(env: &mut dyn Env, arg: &Value) -> Result<Reply, String> {
     let empty = Map::new();
     let opts = match arg {
         Value::Null => &empty,
@@ -92,10 +120,13 @@ fn reset(env: &mut dyn Env, arg: &Value) -> Result<Value, String> {
         }
         (None, None) => env.reset(None),
     };
-    Ok(json!({ "obs": obs, "state": env.state() }))
+    Ok(Reply::Reset {
+        obs,
+        state: env.state(),
+    })
 }
 
-fn step(env: &mut dyn Env, arg: &Value) -> Result<Value, String> {
+fn step(env: &mut dyn Env, arg: &Value) -> Result<Reply, String> {
     let continuous: Vec<f32>;
     let action = match env.spec().action_space.clone() {
         Space::Discrete(n) => {
@@ -105,27 +136,33 @@ fn step(env: &mut dyn Env, arg: &Value) -> Result<Value, String> {
             Action::Discrete(a)
         }
         Space::Box(b) => {
-            continuous = number_array(arg, "action")?
+            let box_desc = super::space::describe_box(&b);
+            continuous = number_array(arg, "action")
+                .map_err(|_| {
+                    format!(
+                        "this env takes an array of {} numbers in {box_desc}, got {arg}",
+                        b.dim()
+                    )
+                })?
                 .into_iter()
                 .map(|x| x as f32)
                 .collect();
             if continuous.len() == b.dim() && !b.contains(&continuous) {
                 return Err(format!(
-                    "action {continuous:?} is outside the action space {}",
-                    super::space::describe_box(&b)
+                    "action {continuous:?} is outside the action space {box_desc}"
                 ));
             }
             Action::Continuous(&continuous)
         }
     };
     let s = env.step(action).map_err(|e| e.to_string())?;
-    Ok(json!({
-        "obs": s.obs,
-        "reward": s.reward,
-        "terminated": s.terminated,
-        "truncated": s.truncated,
-        "state": env.state(),
-    }))
+    Ok(Reply::Step {
+        obs: s.obs,
+        reward: s.reward,
+        terminated: s.terminated,
+        truncated: s.truncated,
+        state: env.state(),
+    })
 }
 
 fn number_array(v: &Value, what: &str) -> Result<Vec<f64>, String> {
