@@ -1,0 +1,85 @@
+//! Hot paths allocate nothing: env steps (with autoreset) and network inference.
+
+use magnets::envs::{registered, Action, ActionBatch, Space, VecEnv};
+use magnets::nn::{Dense, ReluNet};
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn allocations_during(f: impl FnOnce()) -> usize {
+    let before = ALLOCS.load(Ordering::SeqCst);
+    f();
+    ALLOCS.load(Ordering::SeqCst) - before
+}
+
+// One test function: the counter is global, and tests in one binary run on parallel threads.
+#[test]
+fn hot_paths_do_not_allocate() {
+    for entry in registered() {
+        let mut env = entry.make();
+        let spec = env.spec().clone();
+        let mut obs = vec![0.0f32; spec.obs_dim()];
+        let act = vec![0.5f32; spec.action_space.num_outputs()];
+        env.reset_into(Some(0), &mut obs);
+        let n = allocations_during(|| {
+            for t in 0..3000i64 {
+                let a = match spec.action_space {
+                    Space::Discrete(k) => Action::Discrete(t % k as i64),
+                    Space::Box(_) => Action::Continuous(&act),
+                };
+                let o = env.step_into(a, &mut obs).unwrap();
+                if o.terminated || o.truncated {
+                    env.reset_into(None, &mut obs);
+                }
+            }
+        });
+        assert_eq!(n, 0, "{}: step_into allocated {n} times", entry.id);
+    }
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut venv = VecEnv::new("cartpole", 64).unwrap();
+        venv.reset(0);
+        let actions = vec![1i64; 64];
+        venv.step(ActionBatch::Discrete(&actions)).unwrap();
+        let n = allocations_during(|| {
+            for _ in 0..600 {
+                venv.step(ActionBatch::Discrete(&actions)).unwrap();
+            }
+        });
+        assert_eq!(n, 0, "VecEnv::step allocated {n} times");
+    });
+
+    let net = ReluNet::new(vec![
+        Dense::new(vec![vec![0.1; 4]; 64], vec![0.0; 64], true).unwrap(),
+        Dense::new(vec![vec![0.1; 64]; 64], vec![0.0; 64], true).unwrap(),
+        Dense::new(vec![vec![0.1; 64]; 2], vec![0.0; 2], false).unwrap(),
+    ])
+    .unwrap();
+    let mut ws = net.workspace();
+    let mut out = [0.0f32; 2];
+    let n = allocations_during(|| {
+        for i in 0..1000 {
+            net.forward(&[i as f32, 0.0, 1.0, 2.0], &mut ws, &mut out);
+        }
+    });
+    assert_eq!(n, 0, "ReluNet::forward allocated {n} times");
+}
