@@ -2,5 +2,8 @@
 
 pub mod atomic_file;
 pub mod bench;
+pub mod config;
 pub mod envs;
 pub mod nn;
+pub mod policy;
+pub mod ppo;

@@ -3,7 +3,9 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use magnets::envs::{self, serve::serve};
-use std::io::{BufWriter, Write};
+use magnets::policy::{ActionOut, PolicyFile};
+use std::io::{BufRead, BufWriter, Write};
+use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
 #[command(
@@ -29,6 +31,49 @@ enum Command {
     Bench {
         #[command(subcommand)]
         command: BenchCommand,
+    },
+    /// Train a PPO policy (the original, or with --layer-m the modified one).
+    Train {
+        /// Env id or alias, e.g. cartpole or CartPole-v1.
+        env: String,
+        /// Random seed (weights, sampling, env resets).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Total env steps (default: the env's config).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Insert a Layer-M of M ReLU units before the action head (the modified policy).
+        #[arg(long)]
+        layer_m: Option<usize>,
+        /// A TOML file whose keys override the env's defaults (assets/<env>.toml).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Output directory (default runs/train-<env>-s<seed>[-m<M>]).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Evaluate a policy file with deterministic actions.
+    Eval {
+        /// Env id or alias.
+        env: String,
+        /// Policy JSON file (from train, distill or pipeline).
+        #[arg(long)]
+        policy: PathBuf,
+        /// Number of episodes.
+        #[arg(long, default_value_t = 100)]
+        episodes: usize,
+        /// Episode e starts from reset(seed + e).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Print one JSON line instead of a sentence.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Answer observations read as JSON lines on stdin with {"outputs": [...], "action": ...}.
+    Predict {
+        /// Policy JSON file.
+        #[arg(long)]
+        policy: PathBuf,
     },
     /// Train, distil, evaluate, verify and export one env end to end.
     Pipeline {
@@ -100,6 +145,22 @@ fn run(cli: Cli) -> Result<()> {
                     json,
                 },
         } => bench_envs(env, num_envs, seconds, json),
+        Command::Train {
+            env,
+            seed,
+            steps,
+            layer_m,
+            config,
+            out,
+        } => train(&env, seed, steps, layer_m, config, out),
+        Command::Eval {
+            env,
+            policy,
+            episodes,
+            seed,
+            json,
+        } => eval(&env, &policy, episodes, seed, json),
+        Command::Predict { policy } => predict(&policy),
         Command::Pipeline { env, seed } => {
             let entry = envs::resolve_id(&env)?;
             eprintln!("pipeline {} (seed {seed}):", entry.id);
@@ -196,6 +257,108 @@ fn bench_envs(env: Option<String>, num_envs: usize, seconds: f64, json: bool) ->
                 r.env, r.num_envs, r.threads, r.steps_per_s
             )?;
         }
+    }
+    Ok(())
+}
+
+fn train(
+    env: &str,
+    seed: u64,
+    steps: Option<u64>,
+    layer_m: Option<usize>,
+    config: Option<PathBuf>,
+    out: Option<PathBuf>,
+) -> Result<()> {
+    let entry = envs::resolve_id(env)?;
+    let mut cfg = magnets::config::RunConfig::load(env, config.as_deref())?;
+    if let Some(s) = steps {
+        cfg.ppo.total_steps = s;
+    }
+    if let Some(m) = layer_m {
+        cfg.ppo.layer_m = m;
+    }
+    cfg.ppo.validate().map_err(anyhow::Error::msg)?;
+    let suffix = if cfg.ppo.layer_m > 0 {
+        format!("-m{}", cfg.ppo.layer_m)
+    } else {
+        String::new()
+    };
+    let dir =
+        out.unwrap_or_else(|| PathBuf::from(format!("runs/train-{}-s{seed}{suffix}", entry.alias)));
+    let run = magnets::ppo::train_to_dir(env, &cfg, seed, &dir, true)?;
+    let last = run.metrics.last();
+    eprintln!(
+        "trained {} ({}) for {} steps in {:.1} s: last mean return {:.2}",
+        entry.id,
+        if cfg.ppo.layer_m > 0 {
+            format!("modified, Layer-M {}", cfg.ppo.layer_m)
+        } else {
+            "original".into()
+        },
+        run.steps,
+        run.wall_s,
+        last.map_or(f64::NAN, |m| m.mean_return)
+    );
+    eprintln!("policy: {}", run.policy_path.display());
+    eprintln!("metrics: {}", dir.join("metrics.csv").display());
+    Ok(())
+}
+
+fn load_policy_for(env: &str, path: &Path) -> Result<(PolicyFile, &'static str)> {
+    let entry = envs::resolve_id(env)?;
+    let policy = PolicyFile::load(path)?;
+    policy.check_env(entry.make().spec(), &path.display().to_string())?;
+    Ok((policy, entry.id))
+}
+
+fn eval(env: &str, policy: &Path, episodes: usize, seed: u64, json: bool) -> Result<()> {
+    if episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    let (policy, id) = load_policy_for(env, policy)?;
+    let r = magnets::policy::evaluate(&policy, id, episodes, seed)?;
+    if json {
+        println!(
+            "{}",
+            serde_json::json!({"env": id, "episodes": r.episodes, "mean": r.mean, "std": r.std, "mean_length": r.mean_length})
+        );
+    } else {
+        println!(
+            "{id}: {:.2} ± {:.2} over {} episodes (mean length {:.1})",
+            r.mean, r.std, r.episodes, r.mean_length
+        );
+    }
+    Ok(())
+}
+
+fn predict(path: &Path) -> Result<()> {
+    let policy = PolicyFile::load(path)?;
+    let mut runner = policy.runner();
+    let dim = policy.in_dim();
+    let mut out = BufWriter::new(std::io::stdout().lock());
+    for (n, line) in std::io::stdin().lock().lines().enumerate() {
+        let line = line.context("reading stdin")?;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let reply = match serde_json::from_str::<Vec<f32>>(&line) {
+            Ok(obs) if obs.len() == dim && obs.iter().all(|v| v.is_finite()) => {
+                let outputs = runner.outputs(&obs).to_vec();
+                let action = match runner.act(&obs) {
+                    ActionOut::Discrete(a) => serde_json::json!(a),
+                    ActionOut::Continuous(a) => serde_json::json!(a),
+                };
+                serde_json::json!({"outputs": outputs, "action": action})
+            }
+            Ok(obs) => {
+                serde_json::json!({"error": format!("line {}: expected {dim} finite numbers, got {}", n + 1, obs.len())})
+            }
+            Err(e) => {
+                serde_json::json!({"error": format!("line {}: not a JSON array of numbers: {e}", n + 1)})
+            }
+        };
+        writeln!(out, "{reply}")?;
+        out.flush()?;
     }
     Ok(())
 }

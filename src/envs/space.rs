@@ -1,7 +1,8 @@
 //! Observation and action spaces (Gymnasium's `Discrete` and `Box`, f32 bounds).
 
+use serde::de::{Deserializer, Error as _};
 use serde::ser::{SerializeMap, Serializer};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A box of f32 vectors, per-dimension [low, high]; bounds may be infinite.
 #[derive(Clone, Debug, PartialEq)]
@@ -109,6 +110,56 @@ impl Serialize for Space {
                 m.end()
             }
             Space::Box(b) => b.serialize(s),
+        }
+    }
+}
+
+/// The serialized shape of a space: `{"type": "discrete", "n"}` or `{"type": "box", "low", "high"}`.
+#[derive(Deserialize)]
+struct SpaceJson {
+    #[serde(rename = "type")]
+    kind: String,
+    n: Option<usize>,
+    low: Option<Vec<Option<f32>>>,
+    high: Option<Vec<Option<f32>>>,
+}
+
+fn bounds(v: Option<Vec<Option<f32>>>, inf: f32, what: &str) -> Result<Vec<f32>, String> {
+    Ok(v.ok_or_else(|| format!("a box space needs '{what}'"))?
+        .into_iter()
+        .map(|x| x.unwrap_or(inf))
+        .collect())
+}
+
+impl TryFrom<SpaceJson> for Space {
+    type Error = String;
+    fn try_from(j: SpaceJson) -> Result<Self, String> {
+        match j.kind.as_str() {
+            "discrete" => Ok(Space::Discrete(j.n.ok_or("a discrete space needs 'n'")?)),
+            "box" => {
+                let low = bounds(j.low, f32::NEG_INFINITY, "low")?;
+                let high = bounds(j.high, f32::INFINITY, "high")?;
+                if low.len() != high.len() {
+                    return Err("box bounds differ in length".into());
+                }
+                Ok(Space::Box(BoxSpace { low, high }))
+            }
+            other => Err(format!("unknown space type '{other}' (discrete or box)")),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Space {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Space::try_from(SpaceJson::deserialize(d)?).map_err(D::Error::custom)
+    }
+}
+
+impl<'de> Deserialize<'de> for BoxSpace {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        match Space::deserialize(d)? {
+            Space::Box(b) => Ok(b),
+            Space::Discrete(_) => Err(D::Error::custom("expected a box space")),
         }
     }
 }

@@ -1,0 +1,97 @@
+//! Run configuration: per-env defaults from `assets/<alias>.toml` (compiled in), overridden
+//! key by key by a user's TOML file; the resolved config is written into the run directory.
+
+use crate::envs::{resolve_id, EnvError};
+use crate::ppo::PpoConfig;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Everything configurable about a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    pub ppo: PpoConfig,
+}
+
+/// A config that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: {msg}")]
+    Invalid { path: String, msg: String },
+}
+
+/// The compiled-in defaults of an env alias.
+fn default_text(alias: &str) -> Option<&'static str> {
+    Some(match alias {
+        "cartpole" => include_str!("../assets/cartpole.toml"),
+        "mountaincar" => include_str!("../assets/mountaincar.toml"),
+        "mountaincar-continuous" => include_str!("../assets/mountaincar-continuous.toml"),
+        "acrobot" => include_str!("../assets/acrobot.toml"),
+        "pendulum" => include_str!("../assets/pendulum.toml"),
+        _ => return None,
+    })
+}
+
+/// Overlay `over` onto `base`, table by table.
+fn merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+impl RunConfig {
+    /// The defaults of `env`, with `overrides` (a TOML file) applied on top.
+    pub fn load(env: &str, overrides: Option<&Path>) -> Result<Self, ConfigError> {
+        let entry = resolve_id(env)?;
+        let asset = format!("assets/{}.toml", entry.alias);
+        let text = default_text(entry.alias).ok_or_else(|| ConfigError::Invalid {
+            path: asset.clone(),
+            msg: format!("no default config for {}", entry.id),
+        })?;
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| ConfigError::Invalid {
+            path: asset.clone(),
+            msg: e.to_string(),
+        })?;
+        let mut source = asset;
+        if let Some(p) = overrides {
+            source = p.display().to_string();
+            let user = std::fs::read_to_string(p).map_err(|e| ConfigError::Io {
+                path: source.clone(),
+                source: e,
+            })?;
+            let user: toml::Table = toml::from_str(&user).map_err(|e| ConfigError::Invalid {
+                path: source.clone(),
+                msg: e.to_string(),
+            })?;
+            merge(&mut table, user);
+        }
+        let cfg: RunConfig =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| ConfigError::Invalid {
+                    path: source.clone(),
+                    msg: e.message().to_string(),
+                })?;
+        cfg.ppo
+            .validate()
+            .map_err(|msg| ConfigError::Invalid { path: source, msg })?;
+        Ok(cfg)
+    }
+
+    /// The config as TOML, as written into run directories.
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("config serializes")
+    }
+}

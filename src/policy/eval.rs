@@ -1,0 +1,71 @@
+//! Deterministic evaluation of a policy over many episodes.
+
+use super::{ActionOut, PolicyFile};
+use crate::envs::{make, Action, EnvError};
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Returns of an evaluation.
+#[derive(Clone, Debug, Serialize)]
+pub struct EvalResult {
+    pub episodes: usize,
+    pub mean: f64,
+    pub std: f64,
+    pub mean_length: f64,
+    #[serde(skip)]
+    pub returns: Vec<f64>,
+    #[serde(skip)]
+    pub lengths: Vec<u32>,
+}
+
+impl EvalResult {
+    /// Summary statistics of per-episode returns and lengths (population std, as numpy's default).
+    pub fn from_episodes(returns: Vec<f64>, lengths: Vec<u32>) -> Self {
+        let n = returns.len().max(1) as f64;
+        let mean = returns.iter().sum::<f64>() / n;
+        let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / n).sqrt();
+        let mean_length = lengths.iter().map(|l| *l as f64).sum::<f64>() / n;
+        EvalResult {
+            episodes: returns.len(),
+            mean,
+            std,
+            mean_length,
+            returns,
+            lengths,
+        }
+    }
+}
+
+/// Run `episodes` episodes with deterministic actions; episode `e` starts from `reset(seed + e)`.
+/// Episodes run in parallel; the result does not depend on the thread count.
+pub fn evaluate(
+    policy: &PolicyFile,
+    env_id: &str,
+    episodes: usize,
+    seed: u64,
+) -> Result<EvalResult, EnvError> {
+    let per_episode: Vec<(f64, u32)> = (0..episodes)
+        .into_par_iter()
+        .map(|e| {
+            let mut env = make(env_id)?;
+            let mut runner = policy.runner();
+            let mut obs = env.reset(Some(seed + e as u64));
+            let (mut ret, mut len) = (0.0, 0u32);
+            loop {
+                let step = match runner.act(&obs) {
+                    ActionOut::Discrete(a) => {
+                        env.step_into(Action::Discrete(a as i64), &mut obs)?
+                    }
+                    ActionOut::Continuous(a) => env.step_into(Action::Continuous(a), &mut obs)?,
+                };
+                ret += step.reward;
+                len += 1;
+                if step.terminated || step.truncated {
+                    return Ok((ret, len));
+                }
+            }
+        })
+        .collect::<Result<_, EnvError>>()?;
+    let (returns, lengths) = per_episode.into_iter().unzip();
+    Ok(EvalResult::from_episodes(returns, lengths))
+}

@@ -1,0 +1,124 @@
+//! PPO settings. Every default lives in `assets/<env>.toml`; `--config FILE` overrides.
+
+use serde::{Deserialize, Serialize};
+
+/// How the policy is updated from a rollout.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UpdateStyle {
+    /// Spinning Up (the paper's Table 4): full-batch, `train_pi_iters` policy steps with KL
+    /// early stop at 1.5 x target, then `train_v_iters` value steps.
+    Spinup,
+    /// SB3/CleanRL: `n_epochs` passes of shuffled minibatches over the rollout.
+    Minibatch,
+}
+
+/// Every PPO hyper-parameter.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PpoConfig {
+    pub style: UpdateStyle,
+    /// Total env steps to train for.
+    pub total_steps: u64,
+    /// Parallel envs of the rollout.
+    pub n_envs: usize,
+    /// Steps per env per rollout (`n_envs * n_steps` steps per update).
+    pub n_steps: usize,
+    /// Hidden layer sizes of the actor and the critic (ReLU).
+    pub hidden: Vec<usize>,
+    /// Layer-M size (0: none). Set it to train the "modified" policy.
+    #[serde(default)]
+    pub layer_m: usize,
+    pub gamma: f64,
+    pub gae_lambda: f64,
+    pub clip: f64,
+    /// Policy learning rate (initial, when `linear_schedule`).
+    pub pi_lr: f64,
+    /// Value learning rate.
+    pub v_lr: f64,
+    /// Decay learning rates and clip range linearly to 0 over training.
+    #[serde(default)]
+    pub linear_schedule: bool,
+    pub ent_coef: f64,
+    /// Global gradient-norm clip per network (0: off).
+    pub max_grad_norm: f64,
+    /// Stop a policy update early once the approximate KL passes 1.5 x this (0: off).
+    pub target_kl: f64,
+    /// Minibatch: passes over the rollout.
+    #[serde(default = "default_epochs")]
+    pub n_epochs: usize,
+    /// Minibatch: minibatch size.
+    #[serde(default = "default_batch")]
+    pub batch_size: usize,
+    /// Spinup: policy gradient steps per update.
+    #[serde(default = "default_iters")]
+    pub train_pi_iters: usize,
+    /// Spinup: value gradient steps per update.
+    #[serde(default = "default_iters")]
+    pub train_v_iters: usize,
+    /// Normalize observations with running mean/std (folded into the saved policy).
+    #[serde(default)]
+    pub normalize_obs: bool,
+    /// Initial log-std of a Gaussian policy.
+    #[serde(default)]
+    pub log_std_init: f64,
+}
+
+fn default_epochs() -> usize {
+    10
+}
+fn default_batch() -> usize {
+    64
+}
+fn default_iters() -> usize {
+    80
+}
+
+impl PpoConfig {
+    /// Env steps collected per update.
+    pub fn steps_per_update(&self) -> usize {
+        self.n_envs * self.n_steps
+    }
+
+    /// Check values that would make training meaningless; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |v: f64, k: &str| {
+            if v > 0.0 && v.is_finite() {
+                Ok(())
+            } else {
+                Err(format!("ppo.{k} must be > 0, got {v}"))
+            }
+        };
+        let unit = |v: f64, k: &str| {
+            if (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("ppo.{k} must be in [0, 1], got {v}"))
+            }
+        };
+        if self.n_envs == 0 || self.n_steps == 0 {
+            return Err("ppo.n_envs and ppo.n_steps must be at least 1".into());
+        }
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return Err(format!(
+                "ppo.hidden must list positive layer sizes, got {:?}",
+                self.hidden
+            ));
+        }
+        if self.style == UpdateStyle::Minibatch && (self.batch_size == 0 || self.n_epochs == 0) {
+            return Err("ppo.batch_size and ppo.n_epochs must be at least 1".into());
+        }
+        pos(self.pi_lr, "pi_lr")?;
+        pos(self.v_lr, "v_lr")?;
+        pos(self.clip, "clip")?;
+        unit(self.gamma, "gamma")?;
+        unit(self.gae_lambda, "gae_lambda")?;
+        if self.total_steps == 0 {
+            return Err("ppo.total_steps must be at least 1".into());
+        }
+        if self.ent_coef < 0.0 || self.max_grad_norm < 0.0 || self.target_kl < 0.0 {
+            return Err("ppo.ent_coef, ppo.max_grad_norm and ppo.target_kl must be >= 0".into());
+        }
+        Ok(())
+    }
+}

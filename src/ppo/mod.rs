@@ -1,0 +1,32 @@
+//! PPO in burn: the actor-critic (with optional Layer-M), rollouts on `VecEnv`, GAE, the
+//! clipped update in two styles (Spinning Up and minibatch). The only place besides
+//! distillation that knows burn; trained actors leave as `nn` IR policy files.
+
+pub mod config;
+pub mod gae;
+mod init;
+pub mod loss;
+pub mod model;
+pub mod normalizer;
+pub mod run;
+pub mod trainer;
+
+pub use config::{PpoConfig, UpdateStyle};
+pub use run::{train_to_dir, TrainedRun};
+pub use trainer::{Trainer, UpdateMetrics};
+
+/// What can go wrong in training.
+#[derive(Debug, thiserror::Error)]
+pub enum PpoError {
+    #[error("config: {0}")]
+    Config(String),
+    #[error(transparent)]
+    Env(#[from] crate::envs::EnvError),
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{0}")]
+    Policy(String),
+}

@@ -1,0 +1,168 @@
+//! The burn actor-critic: separate actor and critic MLPs (ReLU hidden layers), a categorical
+//! head for discrete spaces and a diagonal Gaussian with state-independent log-std for boxes.
+//! An optional Layer-M of M ReLU units sits right before the actor's head.
+
+use super::init::orthogonal;
+use crate::envs::EnvRng;
+use crate::nn::{Dense, ReluNet};
+use burn::module::{Module, Param};
+use burn::nn::Linear;
+use burn::tensor::activation::relu;
+use burn::tensor::{Device, Tensor, TensorData};
+
+/// A ReLU MLP: ReLU after every layer but the last.
+#[derive(Module, Debug)]
+pub struct Mlp {
+    pub layers: Vec<Linear>,
+}
+
+fn linear_from_rows(w: &[Vec<f32>], b: &[f32], device: &Device) -> Linear {
+    let (out_dim, in_dim) = (w.len(), w[0].len());
+    // burn stores weights input-major: [in, out]
+    let mut data = vec![0.0f32; in_dim * out_dim];
+    for (o, row) in w.iter().enumerate() {
+        for (i, v) in row.iter().enumerate() {
+            data[i * out_dim + o] = *v;
+        }
+    }
+    let weight = Tensor::<2>::from_data(TensorData::new(data, [in_dim, out_dim]), device);
+    let bias = Tensor::<1>::from_data(TensorData::new(b.to_vec(), [out_dim]), device);
+    Linear {
+        weight: Param::from_tensor(weight),
+        bias: Some(Param::from_tensor(bias)),
+    }
+}
+
+/// Values of a tensor as f32.
+pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
+    t.into_data()
+        .convert::<f32>()
+        .try_to_vec::<f32>()
+        .expect("f32 tensor data")
+}
+
+impl Mlp {
+    /// Sizes `[in, h1, ..., out]`; orthogonal init with gain sqrt(2) on hidden layers and
+    /// `head_gain` on the last, zero biases.
+    pub fn new(sizes: &[usize], head_gain: f64, rng: &mut EnvRng, device: &Device) -> Self {
+        let n = sizes.len() - 1;
+        let layers = (0..n)
+            .map(|k| {
+                let gain = if k + 1 == n {
+                    head_gain
+                } else {
+                    std::f64::consts::SQRT_2
+                };
+                let w = orthogonal(rng, sizes[k + 1], sizes[k], gain);
+                linear_from_rows(&w, &vec![0.0; sizes[k + 1]], device)
+            })
+            .collect();
+        Mlp { layers }
+    }
+
+    /// The same network from the IR (all hidden layers must be ReLU, the last linear).
+    pub fn from_ir(net: &ReluNet, device: &Device) -> Self {
+        Mlp {
+            layers: net
+                .layers()
+                .iter()
+                .map(|d| linear_from_rows(&d.rows(), d.biases(), device))
+                .collect(),
+        }
+    }
+
+    /// Forward pass on a batch `[B, in]`.
+    pub fn forward(&self, mut x: Tensor<2>) -> Tensor<2> {
+        let n = self.layers.len();
+        for (k, layer) in self.layers.iter().enumerate() {
+            x = layer.forward(x);
+            if k + 1 < n {
+                x = relu(x);
+            }
+        }
+        x
+    }
+
+    /// The network in the IR. With `norm = Some((mean, std))` the input normalization
+    /// `(x - mean) / std` is folded into the first layer, so the IR reads raw states.
+    pub fn to_ir(&self, norm: Option<(&[f64], &[f64])>) -> ReluNet {
+        let n = self.layers.len();
+        let layers = self
+            .layers
+            .iter()
+            .enumerate()
+            .map(|(k, l)| {
+                let [in_dim, out_dim] = l.weight.val().dims();
+                let wt = to_vec(l.weight.val());
+                let b = l
+                    .bias
+                    .as_ref()
+                    .map_or(vec![0.0; out_dim], |b| to_vec(b.val()));
+                let mut rows: Vec<Vec<f64>> = (0..out_dim)
+                    .map(|o| (0..in_dim).map(|i| wt[i * out_dim + o] as f64).collect())
+                    .collect();
+                let mut bias: Vec<f64> = b.iter().map(|v| *v as f64).collect();
+                if let (0, Some((mean, std))) = (k, norm) {
+                    for (row, bo) in rows.iter_mut().zip(bias.iter_mut()) {
+                        for i in 0..in_dim {
+                            row[i] /= std[i];
+                            *bo -= row[i] * mean[i];
+                        }
+                    }
+                }
+                let rows32 = rows
+                    .iter()
+                    .map(|r| r.iter().map(|v| *v as f32).collect())
+                    .collect();
+                Dense::new(rows32, bias.iter().map(|v| *v as f32).collect(), k + 1 < n)
+                    .expect("valid layer")
+            })
+            .collect();
+        ReluNet::new(layers).expect("valid network")
+    }
+}
+
+/// The policy network: an MLP to logits or means, and a log-std for Gaussian policies.
+#[derive(Module, Debug)]
+pub struct Actor {
+    pub mlp: Mlp,
+    pub log_std: Option<Param<Tensor<1>>>,
+}
+
+impl Actor {
+    /// `obs -> hidden... -> [layer_m] -> outputs`; the head starts small (gain 0.01).
+    pub fn new(
+        obs_dim: usize,
+        hidden: &[usize],
+        layer_m: usize,
+        outputs: usize,
+        gaussian: Option<f64>,
+        rng: &mut EnvRng,
+        device: &Device,
+    ) -> Self {
+        let mut sizes = vec![obs_dim];
+        sizes.extend_from_slice(hidden);
+        if layer_m > 0 {
+            sizes.push(layer_m);
+        }
+        sizes.push(outputs);
+        let log_std = gaussian.map(|init| {
+            Param::from_tensor(Tensor::<1>::from_data(
+                TensorData::new(vec![init as f32; outputs], [outputs]),
+                device,
+            ))
+        });
+        Actor {
+            mlp: Mlp::new(&sizes, 0.01, rng, device),
+            log_std,
+        }
+    }
+}
+
+/// The value network: an MLP to one output.
+pub fn critic(obs_dim: usize, hidden: &[usize], rng: &mut EnvRng, device: &Device) -> Mlp {
+    let mut sizes = vec![obs_dim];
+    sizes.extend_from_slice(hidden);
+    sizes.push(1);
+    Mlp::new(&sizes, 1.0, rng, device)
+}

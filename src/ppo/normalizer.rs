@@ -1,0 +1,61 @@
+//! Running mean and variance of observations (parallel Welford, as SB3's RunningMeanStd).
+
+use serde::{Deserialize, Serialize};
+
+/// Running per-dimension mean and variance.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunningMeanStd {
+    pub mean: Vec<f64>,
+    pub var: Vec<f64>,
+    pub count: f64,
+}
+
+/// Added to the variance before the square root.
+pub const NORM_EPS: f64 = 1e-8;
+
+impl RunningMeanStd {
+    /// Mean 0, variance 1, and a tiny prior count (SB3's epsilon = 1e-4).
+    pub fn new(dim: usize) -> Self {
+        RunningMeanStd {
+            mean: vec![0.0; dim],
+            var: vec![1.0; dim],
+            count: 1e-4,
+        }
+    }
+
+    /// Fold a batch of rows `[n × dim]` into the statistics.
+    pub fn update(&mut self, batch: &[f32]) {
+        let dim = self.mean.len();
+        let n = batch.len() / dim;
+        if n == 0 {
+            return;
+        }
+        for d in 0..dim {
+            let col = batch.iter().skip(d).step_by(dim).map(|v| *v as f64);
+            let bmean = col.clone().sum::<f64>() / n as f64;
+            let bvar = col.map(|v| (v - bmean).powi(2)).sum::<f64>() / n as f64;
+            let delta = bmean - self.mean[d];
+            let tot = self.count + n as f64;
+            let m2 = self.var[d] * self.count
+                + bvar * n as f64
+                + delta * delta * self.count * n as f64 / tot;
+            self.mean[d] += delta * n as f64 / tot;
+            self.var[d] = m2 / tot;
+        }
+        self.count += n as f64;
+    }
+
+    /// Standard deviation used for normalization, per dimension.
+    pub fn std(&self) -> Vec<f64> {
+        self.var.iter().map(|v| (v + NORM_EPS).sqrt()).collect()
+    }
+
+    /// Normalize `x` in place: `(x - mean) / std`.
+    pub fn normalize(&self, x: &mut [f32], std: &[f64]) {
+        let dim = self.mean.len();
+        for (k, v) in x.iter_mut().enumerate() {
+            let d = k % dim;
+            *v = ((*v as f64 - self.mean[d]) / std[d]) as f32;
+        }
+    }
+}

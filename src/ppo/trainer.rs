@@ -1,0 +1,592 @@
+//! The PPO trainer: rollouts on a `VecEnv` with the policy in the plain-Rust IR (fast,
+//! allocation-free inference), updates with burn.
+
+use super::config::{PpoConfig, UpdateStyle};
+use super::gae::gae;
+use super::loss::{categorical_logp, clipped_surrogate, gaussian_logp, value_loss};
+use super::model::{critic, to_vec, Actor, Mlp};
+use super::normalizer::RunningMeanStd;
+use super::PpoError;
+use crate::envs::{env_rng, ActionBatch, EnvRng, EnvSpec, Space, VecEnv};
+use crate::nn::ReluNet;
+use crate::policy::{PolicyFile, PolicyKind, PolicyNet};
+use burn::module::ParamId;
+use burn::optim::{AdamConfig, GradientsParams};
+use burn::tensor::{Device, Tensor, TensorData};
+use rand::seq::SliceRandom;
+use rand::RngExt;
+use rand_distr::{Distribution, StandardNormal};
+use serde::Serialize;
+use std::collections::VecDeque;
+use std::time::Instant;
+
+/// What one update did.
+#[derive(Clone, Debug, Serialize)]
+pub struct UpdateMetrics {
+    pub update: usize,
+    pub steps: u64,
+    pub wall_s: f64,
+    /// Mean return of the last 100 finished episodes (NaN before the first).
+    pub mean_return: f64,
+    pub mean_length: f64,
+    pub episodes: u64,
+    pub pi_loss: f64,
+    pub v_loss: f64,
+    pub approx_kl: f64,
+    pub entropy: f64,
+    pub clip_frac: f64,
+    pub pi_lr: f64,
+    /// Policy gradient steps taken (fewer than planned after a KL early stop).
+    pub pi_steps: usize,
+}
+
+/// The rollout of one update, time-major `[T × N]`.
+struct Rollout {
+    obs: Vec<f32>,
+    raw_obs: Vec<f32>,
+    actions: Vec<f32>,
+    logp: Vec<f32>,
+    values: Vec<f32>,
+    next_values: Vec<f32>,
+    rewards: Vec<f32>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    advantages: Vec<f32>,
+    returns: Vec<f32>,
+}
+
+/// PPO on one env.
+pub struct Trainer {
+    cfg: PpoConfig,
+    spec: EnvSpec,
+    venv: VecEnv,
+    device: Device,
+    actor: Actor,
+    critic: Mlp,
+    pi_opt: burn::optim::ModuleOptimizer,
+    v_opt: burn::optim::ModuleOptimizer,
+    rng: EnvRng,
+    norm: Option<RunningMeanStd>,
+    buf: Rollout,
+    env_actions_d: Vec<i64>,
+    env_actions_c: Vec<f32>,
+    ep_return: Vec<f64>,
+    ep_length: Vec<u32>,
+    recent: VecDeque<(f64, u32)>,
+    episodes: u64,
+    steps: u64,
+    updates: usize,
+    started: Instant,
+}
+
+impl Trainer {
+    /// A fresh trainer; everything random derives from `seed`.
+    pub fn new(env_id: &str, cfg: &PpoConfig, seed: u64) -> Result<Self, PpoError> {
+        cfg.validate().map_err(PpoError::Config)?;
+        let mut venv = VecEnv::new(env_id, cfg.n_envs)?;
+        let spec = venv.spec().clone();
+        let device = Device::flex().autodiff();
+        let mut rng = env_rng(seed, 0xACE);
+        let od = spec.obs_dim();
+        let outputs = spec.action_space.num_outputs();
+        let gaussian = matches!(spec.action_space, Space::Box(_)).then_some(cfg.log_std_init);
+        let actor = Actor::new(
+            od,
+            &cfg.hidden,
+            cfg.layer_m,
+            outputs,
+            gaussian,
+            &mut rng,
+            &device,
+        );
+        let critic = critic(od, &cfg.hidden, &mut rng, &device);
+        let adam = AdamConfig::new().with_epsilon(1e-5);
+        venv.reset(seed);
+        let n = cfg.steps_per_update();
+        let ad = match &spec.action_space {
+            Space::Discrete(_) => 1,
+            Space::Box(b) => b.dim(),
+        };
+        let buf = Rollout {
+            obs: vec![0.0; n * od],
+            raw_obs: vec![0.0; n * od],
+            actions: vec![0.0; n * ad],
+            logp: vec![0.0; n],
+            values: vec![0.0; n],
+            next_values: vec![0.0; n],
+            rewards: vec![0.0; n],
+            terminated: vec![false; n],
+            truncated: vec![false; n],
+            advantages: vec![0.0; n],
+            returns: vec![0.0; n],
+        };
+        Ok(Trainer {
+            norm: cfg.normalize_obs.then(|| RunningMeanStd::new(od)),
+            cfg: cfg.clone(),
+            spec,
+            venv,
+            device,
+            actor,
+            critic,
+            pi_opt: adam.init(),
+            v_opt: adam.init(),
+            rng,
+            buf,
+            env_actions_d: vec![0; cfg.n_envs],
+            env_actions_c: vec![0.0; cfg.n_envs * ad],
+            ep_return: vec![0.0; cfg.n_envs],
+            ep_length: vec![0; cfg.n_envs],
+            recent: VecDeque::with_capacity(100),
+            episodes: 0,
+            steps: 0,
+            updates: 0,
+            started: Instant::now(),
+        })
+    }
+
+    /// Env steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// Whether the step budget is spent.
+    pub fn done(&self) -> bool {
+        self.steps >= self.cfg.total_steps
+    }
+    /// The env's spec.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    /// The current actor as a policy file: the IR reads raw states (normalization folded in).
+    pub fn policy(&self) -> PolicyFile {
+        let norm = self.norm.as_ref().map(|n| (n.mean.clone(), n.std()));
+        let net = self
+            .actor
+            .mlp
+            .to_ir(norm.as_ref().map(|(m, s)| (m.as_slice(), s.as_slice())));
+        PolicyFile {
+            env: self.spec.id.clone(),
+            kind: if self.cfg.layer_m > 0 {
+                PolicyKind::Modified
+            } else {
+                PolicyKind::Original
+            },
+            action_space: self.spec.action_space.clone(),
+            layer_m: (self.cfg.layer_m > 0).then_some(self.cfg.layer_m),
+            net: PolicyNet::Relu(net),
+            log_std: self.actor.log_std.as_ref().map(|p| to_vec(p.val())),
+        }
+    }
+
+    /// The critic in the IR, reading raw states.
+    pub fn value_net(&self) -> ReluNet {
+        let norm = self.norm.as_ref().map(|n| (n.mean.clone(), n.std()));
+        self.critic
+            .to_ir(norm.as_ref().map(|(m, s)| (m.as_slice(), s.as_slice())))
+    }
+
+    /// Collect one rollout and update the policy and value networks.
+    pub fn update(&mut self) -> Result<UpdateMetrics, PpoError> {
+        let progress = self.steps as f64 / self.cfg.total_steps as f64;
+        let frac = if self.cfg.linear_schedule {
+            (1.0 - progress).max(0.0)
+        } else {
+            1.0
+        };
+        self.rollout()?;
+        let metrics = self.learn(frac);
+        self.updates += 1;
+        let (mean_return, mean_length) = if self.recent.is_empty() {
+            (f64::NAN, f64::NAN)
+        } else {
+            let n = self.recent.len() as f64;
+            (
+                self.recent.iter().map(|r| r.0).sum::<f64>() / n,
+                self.recent.iter().map(|r| r.1 as f64).sum::<f64>() / n,
+            )
+        };
+        Ok(UpdateMetrics {
+            update: self.updates,
+            steps: self.steps,
+            wall_s: self.started.elapsed().as_secs_f64(),
+            mean_return,
+            mean_length,
+            episodes: self.episodes,
+            pi_lr: self.cfg.pi_lr * frac,
+            ..metrics
+        })
+    }
+
+    fn rollout(&mut self) -> Result<(), PpoError> {
+        let (n_envs, steps) = (self.cfg.n_envs, self.cfg.n_steps);
+        let od = self.spec.obs_dim();
+        let actor = self.actor.mlp.to_ir(None);
+        let critic = self.critic.to_ir(None);
+        let (mut wa, mut wc) = (actor.workspace(), critic.workspace());
+        let mut out = vec![0.0f32; actor.out_dim()];
+        let mut v = [0.0f32];
+        let std = self.norm.as_ref().map(|n| n.std());
+        let log_std: Option<Vec<f32>> = self.actor.log_std.as_ref().map(|p| to_vec(p.val()));
+        let mut obs_n = vec![0.0f32; od];
+        let normalize = |x: &mut [f32]| {
+            if let (Some(n), Some(s)) = (&self.norm, &std) {
+                n.normalize(x, s);
+            }
+        };
+        let b = &mut self.buf;
+        for t in 0..steps {
+            for i in 0..n_envs {
+                let k = t * n_envs + i;
+                let raw = &self.venv.obs()[i * od..(i + 1) * od];
+                b.raw_obs[k * od..(k + 1) * od].copy_from_slice(raw);
+                let o = &mut b.obs[k * od..(k + 1) * od];
+                o.copy_from_slice(raw);
+                normalize(o);
+                actor.forward(o, &mut wa, &mut out);
+                critic.forward(o, &mut wc, &mut v);
+                b.values[k] = v[0];
+                match &self.spec.action_space {
+                    Space::Discrete(_) => {
+                        let (a, logp) = sample_categorical(&out, &mut self.rng);
+                        b.actions[k] = a as f32;
+                        b.logp[k] = logp;
+                        self.env_actions_d[i] = a as i64;
+                    }
+                    Space::Box(bx) => {
+                        let ls = log_std.as_ref().expect("Gaussian actor has log_std");
+                        let ad = bx.dim();
+                        let mut logp = 0.0f64;
+                        for d in 0..ad {
+                            let eps: f64 = StandardNormal.sample(&mut self.rng);
+                            let a = out[d] as f64 + (ls[d] as f64).exp() * eps;
+                            logp += -0.5 * eps * eps
+                                - ls[d] as f64
+                                - 0.5 * (2.0 * std::f64::consts::PI).ln();
+                            b.actions[k * ad + d] = a as f32;
+                            self.env_actions_c[i * ad + d] =
+                                (a as f32).clamp(bx.low[d], bx.high[d]);
+                        }
+                        b.logp[k] = logp as f32;
+                    }
+                }
+            }
+            let batch = match &self.spec.action_space {
+                Space::Discrete(_) => ActionBatch::Discrete(&self.env_actions_d),
+                Space::Box(_) => ActionBatch::Continuous(&self.env_actions_c),
+            };
+            self.venv.step(batch)?;
+            for i in 0..n_envs {
+                let k = t * n_envs + i;
+                let (r, te, tr) = (
+                    self.venv.rewards()[i],
+                    self.venv.terminated()[i],
+                    self.venv.truncated()[i],
+                );
+                b.rewards[k] = r as f32;
+                b.terminated[k] = te;
+                b.truncated[k] = tr;
+                self.ep_return[i] += r;
+                self.ep_length[i] += 1;
+                if te || tr {
+                    obs_n.copy_from_slice(&self.venv.final_obs()[i * od..(i + 1) * od]);
+                    normalize(&mut obs_n);
+                    critic.forward(&obs_n, &mut wc, &mut v);
+                    b.next_values[k] = v[0];
+                    if self.recent.len() == 100 {
+                        self.recent.pop_front();
+                    }
+                    self.recent
+                        .push_back((self.ep_return[i], self.ep_length[i]));
+                    self.episodes += 1;
+                    self.ep_return[i] = 0.0;
+                    self.ep_length[i] = 0;
+                }
+            }
+        }
+        // Where the episode goes on, the next state's value is the next step's value (or,
+        // after the last step, the value of the current observation).
+        for t in 0..steps {
+            for i in 0..n_envs {
+                let k = t * n_envs + i;
+                if b.terminated[k] || b.truncated[k] {
+                    continue;
+                }
+                b.next_values[k] = if t + 1 < steps {
+                    b.values[k + n_envs]
+                } else {
+                    obs_n.copy_from_slice(&self.venv.obs()[i * od..(i + 1) * od]);
+                    normalize(&mut obs_n);
+                    critic.forward(&obs_n, &mut wc, &mut v);
+                    v[0]
+                };
+            }
+        }
+        gae(
+            n_envs,
+            &b.rewards,
+            &b.values,
+            &b.next_values,
+            &b.terminated,
+            &b.truncated,
+            self.cfg.gamma as f32,
+            self.cfg.gae_lambda as f32,
+            &mut b.advantages,
+            &mut b.returns,
+        );
+        if let Some(n) = &mut self.norm {
+            n.update(&b.raw_obs);
+        }
+        self.steps += (n_envs * steps) as u64;
+        Ok(())
+    }
+
+    /// Tensors of the rollout rows `idx`: obs, action encoding, old log-probs, advantages, returns.
+    fn batch(&self, idx: &[usize], normalize_adv: bool) -> Batch {
+        let od = self.spec.obs_dim();
+        let b = &self.buf;
+        let n = idx.len();
+        let mut obs = Vec::with_capacity(n * od);
+        for &k in idx {
+            obs.extend_from_slice(&b.obs[k * od..(k + 1) * od]);
+        }
+        let (acts, width) = match &self.spec.action_space {
+            Space::Discrete(a) => {
+                let mut one_hot = vec![0.0f32; n * a];
+                for (j, &k) in idx.iter().enumerate() {
+                    one_hot[j * a + b.actions[k] as usize] = 1.0;
+                }
+                (one_hot, *a)
+            }
+            Space::Box(bx) => {
+                let ad = bx.dim();
+                let mut v = Vec::with_capacity(n * ad);
+                for &k in idx {
+                    v.extend_from_slice(&b.actions[k * ad..(k + 1) * ad]);
+                }
+                (v, ad)
+            }
+        };
+        let mut adv: Vec<f32> = idx.iter().map(|&k| b.advantages[k]).collect();
+        if normalize_adv && n > 1 {
+            let mean = adv.iter().map(|v| *v as f64).sum::<f64>() / n as f64;
+            let var = adv.iter().map(|v| (*v as f64 - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+            let sd = var.sqrt() + 1e-8;
+            adv.iter_mut()
+                .for_each(|v| *v = ((*v as f64 - mean) / sd) as f32);
+        }
+        let d = &self.device;
+        let t1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [n]), d);
+        Batch {
+            obs: Tensor::<2>::from_data(TensorData::new(obs, [n, od]), d),
+            actions: Tensor::<2>::from_data(TensorData::new(acts, [n, width]), d),
+            old_logp: t1(idx.iter().map(|&k| b.logp[k]).collect()),
+            adv: t1(adv),
+            ret: t1(idx.iter().map(|&k| b.returns[k]).collect()),
+        }
+    }
+
+    /// One policy gradient step on `batch`, unless the approximate KL already passed the
+    /// early-stop bound; returns (loss, kl, entropy, clip fraction, stepped).
+    fn pi_step(
+        &mut self,
+        batch: &Batch,
+        lr: f64,
+        clip: f32,
+        check_kl: bool,
+    ) -> (f64, f64, f64, f64, bool) {
+        let outputs = self.actor.mlp.forward(batch.obs.clone());
+        let (logp, entropy) = match &self.actor.log_std {
+            None => categorical_logp(outputs, batch.actions.clone()),
+            Some(ls) => gaussian_logp(outputs, ls.val(), batch.actions.clone()),
+        };
+        let (surrogate, kl, clip_frac) =
+            clipped_surrogate(logp, batch.old_logp.clone(), batch.adv.clone(), clip);
+        let kl_v = scalar(kl);
+        let loss = surrogate - entropy.clone().mul_scalar(self.cfg.ent_coef as f32);
+        let loss_v = scalar(loss.clone().detach());
+        let stats = (loss_v, kl_v, scalar(entropy.detach()), scalar(clip_frac));
+        if check_kl && self.cfg.target_kl > 0.0 && kl_v > 1.5 * self.cfg.target_kl {
+            return (stats.0, stats.1, stats.2, stats.3, false);
+        }
+        let mut grads = GradientsParams::from_grads(loss.backward(), &self.actor);
+        clip_global_norm(
+            &mut grads,
+            &actor_params(&self.actor),
+            self.cfg.max_grad_norm,
+        );
+        self.actor = self.pi_opt.step(lr, self.actor.clone(), grads);
+        (stats.0, stats.1, stats.2, stats.3, true)
+    }
+
+    fn v_step(&mut self, batch: &Batch, lr: f64) -> f64 {
+        let loss = value_loss(self.critic.forward(batch.obs.clone()), batch.ret.clone());
+        let loss_v = scalar(loss.clone().detach());
+        let mut grads = GradientsParams::from_grads(loss.backward(), &self.critic);
+        clip_global_norm(
+            &mut grads,
+            &mlp_params(&self.critic),
+            self.cfg.max_grad_norm,
+        );
+        self.critic = self.v_opt.step(lr, self.critic.clone(), grads);
+        loss_v
+    }
+
+    fn learn(&mut self, frac: f64) -> UpdateMetrics {
+        let n = self.cfg.steps_per_update();
+        let (pi_lr, v_lr) = (self.cfg.pi_lr * frac, self.cfg.v_lr * frac);
+        let clip = (self.cfg.clip
+            * if self.cfg.linear_schedule {
+                frac.max(1e-8)
+            } else {
+                1.0
+            }) as f32;
+        let mut m = UpdateMetrics {
+            update: 0,
+            steps: 0,
+            wall_s: 0.0,
+            mean_return: 0.0,
+            mean_length: 0.0,
+            episodes: 0,
+            pi_loss: 0.0,
+            v_loss: 0.0,
+            approx_kl: 0.0,
+            entropy: 0.0,
+            clip_frac: 0.0,
+            pi_lr,
+            pi_steps: 0,
+        };
+        let record = |m: &mut UpdateMetrics, (loss, kl, ent, cf, _): (f64, f64, f64, f64, bool)| {
+            m.pi_loss = loss;
+            m.approx_kl = kl;
+            m.entropy = ent;
+            m.clip_frac = cf;
+        };
+        match self.cfg.style {
+            UpdateStyle::Spinup => {
+                let all: Vec<usize> = (0..n).collect();
+                let batch = self.batch(&all, true);
+                for _ in 0..self.cfg.train_pi_iters {
+                    let r = self.pi_step(&batch, pi_lr, clip, true);
+                    let stepped = r.4;
+                    record(&mut m, r);
+                    if !stepped {
+                        break;
+                    }
+                    m.pi_steps += 1;
+                }
+                for _ in 0..self.cfg.train_v_iters {
+                    m.v_loss = self.v_step(&batch, v_lr);
+                }
+            }
+            UpdateStyle::Minibatch => {
+                let mut idx: Vec<usize> = (0..n).collect();
+                'epochs: for _ in 0..self.cfg.n_epochs {
+                    idx.shuffle(&mut self.rng);
+                    for chunk in idx.chunks(self.cfg.batch_size) {
+                        let batch = self.batch(chunk, true);
+                        let r = self.pi_step(&batch, pi_lr, clip, true);
+                        let stepped = r.4;
+                        record(&mut m, r);
+                        if !stepped {
+                            break 'epochs;
+                        }
+                        m.pi_steps += 1;
+                        m.v_loss = self.v_step(&batch, v_lr);
+                    }
+                }
+            }
+        }
+        m
+    }
+}
+
+struct Batch {
+    obs: Tensor<2>,
+    actions: Tensor<2>,
+    old_logp: Tensor<1>,
+    adv: Tensor<1>,
+    ret: Tensor<1>,
+}
+
+fn scalar(t: Tensor<1>) -> f64 {
+    to_vec(t)[0] as f64
+}
+
+/// Draw from softmax(logits); returns the action and its log-probability.
+fn sample_categorical(logits: &[f32], rng: &mut EnvRng) -> (usize, f32) {
+    let max = logits.iter().fold(f32::NEG_INFINITY, |a, b| a.max(*b)) as f64;
+    let z: f64 = logits.iter().map(|l| (*l as f64 - max).exp()).sum();
+    let u: f64 = rng.random::<f64>() * z;
+    let mut acc = 0.0;
+    let mut a = logits.len() - 1;
+    for (i, l) in logits.iter().enumerate() {
+        acc += (*l as f64 - max).exp();
+        if u < acc {
+            a = i;
+            break;
+        }
+    }
+    (a, (logits[a] as f64 - max - z.ln()) as f32)
+}
+
+enum AnyParam {
+    W(ParamId),
+    B(ParamId),
+}
+
+fn mlp_params(mlp: &Mlp) -> Vec<AnyParam> {
+    let mut v = Vec::new();
+    for l in &mlp.layers {
+        v.push(AnyParam::W(l.weight.id));
+        if let Some(b) = &l.bias {
+            v.push(AnyParam::B(b.id));
+        }
+    }
+    v
+}
+
+fn actor_params(actor: &Actor) -> Vec<AnyParam> {
+    let mut v = mlp_params(&actor.mlp);
+    if let Some(ls) = &actor.log_std {
+        v.push(AnyParam::B(ls.id));
+    }
+    v
+}
+
+/// Scale all gradients together so that their global L2 norm is at most `max_norm`
+/// (as PyTorch's `clip_grad_norm_`; burn's own clipping is per tensor).
+fn clip_global_norm(grads: &mut GradientsParams, params: &[AnyParam], max_norm: f64) {
+    if max_norm <= 0.0 {
+        return;
+    }
+    let mut sq = 0.0f64;
+    for p in params {
+        sq += match p {
+            AnyParam::W(id) => grads
+                .get::<2>(*id)
+                .map_or(0.0, |g| scalar(g.powi_scalar(2).sum())),
+            AnyParam::B(id) => grads
+                .get::<1>(*id)
+                .map_or(0.0, |g| scalar(g.powi_scalar(2).sum())),
+        };
+    }
+    let norm = sq.sqrt();
+    if norm <= max_norm {
+        return;
+    }
+    let coef = (max_norm / (norm + 1e-6)) as f32;
+    for p in params {
+        match p {
+            AnyParam::W(id) => {
+                if let Some(g) = grads.remove::<2>(*id) {
+                    grads.register(*id, g.mul_scalar(coef));
+                }
+            }
+            AnyParam::B(id) => {
+                if let Some(g) = grads.remove::<1>(*id) {
+                    grads.register(*id, g.mul_scalar(coef));
+                }
+            }
+        }
+    }
+}
