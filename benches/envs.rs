@@ -17,15 +17,10 @@ fn single_env(c: &mut Criterion) {
         let spec = env.spec().clone();
         let mut rng = env_rng(0, 1);
         let (discrete, continuous): (Vec<i64>, Vec<f32>) = match &spec.action_space {
-            Space::Discrete(k) => (
-                (0..STEPS).map(|_| rng.random_range(0..*k as i64)).collect(),
-                vec![],
-            ),
+            Space::Discrete(k) => ((0..STEPS).map(|_| rng.random_range(0..*k as i64)).collect(), vec![]),
             Space::Box(b) => (
                 vec![],
-                (0..STEPS * b.dim())
-                    .map(|_| b.low[0] + (b.high[0] - b.low[0]) * rng.random::<f32>())
-                    .collect(),
+                (0..STEPS * b.dim()).map(|_| b.low[0] + (b.high[0] - b.low[0]) * rng.random::<f32>()).collect(),
             ),
         };
         let ad = spec.action_space.num_outputs();
@@ -51,10 +46,7 @@ fn single_env(c: &mut Criterion) {
 }
 
 fn vec_env(c: &mut Criterion) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(2)
-        .build()
-        .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     let mut g = c.benchmark_group("vec_env_step_2_threads");
     for n in [64usize, 1024] {
         let rounds = 64;
@@ -69,8 +61,7 @@ fn vec_env(c: &mut Criterion) {
                 |_| {
                     pool.install(|| {
                         for r in 0..rounds {
-                            venv.step(ActionBatch::Discrete(&actions[r * n..(r + 1) * n]))
-                                .unwrap();
+                            venv.step(ActionBatch::Discrete(&actions[r * n..(r + 1) * n])).unwrap();
                         }
                     })
                 },

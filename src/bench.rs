@@ -28,9 +28,7 @@ impl ActionTable {
         let mut rng = env_rng(seed, u64::MAX);
         match space {
             Space::Discrete(k) => ActionTable {
-                discrete: (0..n * rounds)
-                    .map(|_| rng.random_range(0..*k as i64))
-                    .collect(),
+                discrete: (0..n * rounds).map(|_| rng.random_range(0..*k as i64)).collect(),
                 continuous: Vec::new(),
                 per_round: n,
                 rounds,
@@ -43,12 +41,7 @@ impl ActionTable {
                         lo + (hi - lo) * rng.random::<f32>()
                     })
                     .collect();
-                ActionTable {
-                    discrete: Vec::new(),
-                    continuous,
-                    per_round: n * d,
-                    rounds,
-                }
+                ActionTable { discrete: Vec::new(), continuous, per_round: n * d, rounds }
             }
         }
     }
@@ -89,12 +82,7 @@ pub fn single_env(id: &str, seconds: f64) -> Result<EnvThroughput, EnvError> {
         }
     }
     let rate = steps as f64 / start.elapsed().as_secs_f64();
-    Ok(EnvThroughput {
-        env: spec.id,
-        num_envs: 1,
-        threads: 1,
-        steps_per_s: rate,
-    })
+    Ok(EnvThroughput { env: spec.id, num_envs: 1, threads: 1, steps_per_s: rate })
 }
 
 /// Env steps/s of a `VecEnv` of `num_envs` envs on the current rayon pool, for about `seconds`.

@@ -19,10 +19,7 @@ pub enum ConfigError {
     #[error(transparent)]
     Env(#[from] EnvError),
     #[error("{path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    Io { path: String, source: std::io::Error },
     #[error("{path}: {msg}")]
     Invalid { path: String, msg: String },
 }
@@ -60,33 +57,20 @@ impl RunConfig {
             path: asset.clone(),
             msg: format!("no default config for {}", entry.id),
         })?;
-        let mut table: toml::Table = toml::from_str(text).map_err(|e| ConfigError::Invalid {
-            path: asset.clone(),
-            msg: e.to_string(),
-        })?;
+        let mut table: toml::Table =
+            toml::from_str(text).map_err(|e| ConfigError::Invalid { path: asset.clone(), msg: e.to_string() })?;
         let mut source = asset;
         if let Some(p) = overrides {
             source = p.display().to_string();
-            let user = std::fs::read_to_string(p).map_err(|e| ConfigError::Io {
-                path: source.clone(),
-                source: e,
-            })?;
-            let user: toml::Table = toml::from_str(&user).map_err(|e| ConfigError::Invalid {
-                path: source.clone(),
-                msg: e.to_string(),
-            })?;
+            let user = std::fs::read_to_string(p).map_err(|e| ConfigError::Io { path: source.clone(), source: e })?;
+            let user: toml::Table =
+                toml::from_str(&user).map_err(|e| ConfigError::Invalid { path: source.clone(), msg: e.to_string() })?;
             merge(&mut table, user);
         }
-        let cfg: RunConfig =
-            toml::Value::Table(table)
-                .try_into()
-                .map_err(|e: toml::de::Error| ConfigError::Invalid {
-                    path: source.clone(),
-                    msg: e.message().to_string(),
-                })?;
-        cfg.ppo
-            .validate()
-            .map_err(|msg| ConfigError::Invalid { path: source, msg })?;
+        let cfg: RunConfig = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
+            ConfigError::Invalid { path: source.clone(), msg: e.message().to_string() }
+        })?;
+        cfg.ppo.validate().map_err(|msg| ConfigError::Invalid { path: source, msg })?;
         Ok(cfg)
     }
 

@@ -128,75 +128,38 @@ fn main() {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Envs => list_envs(),
-        Command::Env {
-            command: EnvCommand::Serve { env },
-        } => {
+        Command::Env { command: EnvCommand::Serve { env } } => {
             let mut e = envs::make(&env)?;
             let stdin = std::io::stdin().lock();
             let stdout = BufWriter::new(std::io::stdout().lock());
             serve(e.as_mut(), stdin, stdout).context("env serve: I/O error")
         }
-        Command::Bench {
-            command:
-                BenchCommand::Envs {
-                    env,
-                    num_envs,
-                    seconds,
-                    json,
-                },
-        } => bench_envs(env, num_envs, seconds, json),
-        Command::Train {
-            env,
-            seed,
-            steps,
-            layer_m,
-            config,
-            out,
-        } => train(&env, seed, steps, layer_m, config, out),
-        Command::Eval {
-            env,
-            policy,
-            episodes,
-            seed,
-            json,
-        } => eval(&env, &policy, episodes, seed, json),
+        Command::Bench { command: BenchCommand::Envs { env, num_envs, seconds, json } } => {
+            bench_envs(env, num_envs, seconds, json)
+        }
+        Command::Train { env, seed, steps, layer_m, config, out } => train(&env, seed, steps, layer_m, config, out),
+        Command::Eval { env, policy, episodes, seed, json } => eval(&env, &policy, episodes, seed, json),
         Command::Predict { policy } => predict(&policy),
         Command::Pipeline { env, seed } => {
             let entry = envs::resolve_id(&env)?;
             eprintln!("pipeline {} (seed {seed}):", entry.id);
             eprintln!("  envs        built");
-            for stage in [
-                "train (PPO)",
-                "distill (MAGNets)",
-                "verify",
-                "export",
-                "render",
-            ] {
+            for stage in ["train (PPO)", "distill (MAGNets)", "verify", "export", "render"] {
                 eprintln!("  {stage:<18} not built yet");
             }
-            bail!(
-                "the pipeline cannot run yet: its training and distillation stages are not built"
-            );
+            bail!("the pipeline cannot run yet: its training and distillation stages are not built");
         }
     }
 }
 
 fn list_envs() -> Result<()> {
     let mut out = std::io::stdout().lock();
-    writeln!(
-        out,
-        "{:<26} {:<24} {:<14} {:>6} {:>9}  observation",
-        "id", "alias", "action", "steps", "threshold"
-    )?;
+    writeln!(out, "{:<26} {:<24} {:<14} {:>6} {:>9}  observation", "id", "alias", "action", "steps", "threshold")?;
     for entry in envs::registered() {
         let e = entry.make();
         let s = e.spec();
-        let threshold = s
-            .reward_threshold
-            .map_or("-".to_string(), |t| t.to_string());
-        let steps = s
-            .max_episode_steps
-            .map_or("-".to_string(), |t| t.to_string());
+        let threshold = s.reward_threshold.map_or("-".to_string(), |t| t.to_string());
+        let steps = s.max_episode_steps.map_or("-".to_string(), |t| t.to_string());
         writeln!(
             out,
             "{:<26} {:<24} {:<14} {:>6} {:>9}  {}",
@@ -220,15 +183,10 @@ fn bench_envs(env: Option<String>, num_envs: usize, seconds: f64, json: bool) ->
     }
     let ids: Vec<String> = match env {
         Some(e) => vec![envs::resolve_id(&e)?.id.to_string()],
-        None => envs::registered()
-            .iter()
-            .map(|e| e.id.to_string())
-            .collect(),
+        None => envs::registered().iter().map(|e| e.id.to_string()).collect(),
     };
     let bar = indicatif::ProgressBar::new(2 * ids.len() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").expect("template"),
-    );
+    bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").expect("template"));
     let mut results = Vec::new();
     for id in &ids {
         bar.set_message(format!("{id}, 1 env"));
@@ -245,17 +203,9 @@ fn bench_envs(env: Option<String>, num_envs: usize, seconds: f64, json: bool) ->
             writeln!(out, "{}", serde_json::to_string(r)?)?;
         }
     } else {
-        writeln!(
-            out,
-            "{:<26} {:>8} {:>8} {:>14}",
-            "env", "num_envs", "threads", "steps/s"
-        )?;
+        writeln!(out, "{:<26} {:>8} {:>8} {:>14}", "env", "num_envs", "threads", "steps/s")?;
         for r in &results {
-            writeln!(
-                out,
-                "{:<26} {:>8} {:>8} {:>14.3e}",
-                r.env, r.num_envs, r.threads, r.steps_per_s
-            )?;
+            writeln!(out, "{:<26} {:>8} {:>8} {:>14.3e}", r.env, r.num_envs, r.threads, r.steps_per_s)?;
         }
     }
     Ok(())
@@ -278,23 +228,14 @@ fn train(
         cfg.ppo.layer_m = m;
     }
     cfg.ppo.validate().map_err(anyhow::Error::msg)?;
-    let suffix = if cfg.ppo.layer_m > 0 {
-        format!("-m{}", cfg.ppo.layer_m)
-    } else {
-        String::new()
-    };
-    let dir =
-        out.unwrap_or_else(|| PathBuf::from(format!("runs/train-{}-s{seed}{suffix}", entry.alias)));
+    let suffix = if cfg.ppo.layer_m > 0 { format!("-m{}", cfg.ppo.layer_m) } else { String::new() };
+    let dir = out.unwrap_or_else(|| PathBuf::from(format!("runs/train-{}-s{seed}{suffix}", entry.alias)));
     let run = magnets::ppo::train_to_dir(env, &cfg, seed, &dir, true)?;
     let last = run.metrics.last();
     eprintln!(
         "trained {} ({}) for {} steps in {:.1} s: last mean return {:.2}",
         entry.id,
-        if cfg.ppo.layer_m > 0 {
-            format!("modified, Layer-M {}", cfg.ppo.layer_m)
-        } else {
-            "original".into()
-        },
+        if cfg.ppo.layer_m > 0 { format!("modified, Layer-M {}", cfg.ppo.layer_m) } else { "original".into() },
         run.steps,
         run.wall_s,
         last.map_or(f64::NAN, |m| m.mean_return)
@@ -323,10 +264,7 @@ fn eval(env: &str, policy: &Path, episodes: usize, seed: u64, json: bool) -> Res
             serde_json::json!({"env": id, "episodes": r.episodes, "mean": r.mean, "std": r.std, "mean_length": r.mean_length})
         );
     } else {
-        println!(
-            "{id}: {:.2} ± {:.2} over {} episodes (mean length {:.1})",
-            r.mean, r.std, r.episodes, r.mean_length
-        );
+        println!("{id}: {:.2} ± {:.2} over {} episodes (mean length {:.1})", r.mean, r.std, r.episodes, r.mean_length);
     }
     Ok(())
 }

@@ -12,36 +12,21 @@ fn magnets(args: &[&str], stdin: &str) -> Output {
         .stderr(Stdio::piped())
         .spawn()
         .expect("run magnets");
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(stdin.as_bytes())
-        .unwrap();
+    child.stdin.take().unwrap().write_all(stdin.as_bytes()).unwrap();
     child.wait_with_output().unwrap()
 }
 
 fn json_lines(out: &Output) -> Vec<Value> {
-    String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).expect(l))
-        .collect()
+    String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).expect(l)).collect()
 }
 
 fn floats(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
 }
 
 #[test]
 fn serve_answers_reset_and_step_and_survives_bad_lines() {
-    let out = magnets(
-        &["env", "serve", "cartpole"],
-        "{\"reset\":{\"seed\":0}}\n{\"step\":1}\n",
-    );
+    let out = magnets(&["env", "serve", "cartpole"], "{\"reset\":{\"seed\":0}}\n{\"step\":1}\n");
     assert!(out.status.success());
     let lines = json_lines(&out);
     assert_eq!(lines.len(), 2);
@@ -51,8 +36,7 @@ fn serve_answers_reset_and_step_and_survives_bad_lines() {
     assert_eq!(lines[1]["terminated"], false);
     assert_eq!(lines[1]["truncated"], false);
 
-    let input =
-        "{\"step\":0}\nnot json\n{\"reset\":{\"state\":[0,0,0.1,0]}}\n{\"jump\":1}\n{\"step\":3}\n\
+    let input = "{\"step\":0}\nnot json\n{\"reset\":{\"state\":[0,0,0.1,0]}}\n{\"jump\":1}\n{\"step\":3}\n\
                  {\"reset\":{\"state\":[1]}}\n{\"step\":0}\n{\"spec\":null}\n";
     let out = magnets(&["env", "serve", "CartPole-v1"], input);
     assert!(out.status.success(), "end of input ends with status 0");
@@ -61,26 +45,14 @@ fn serve_answers_reset_and_step_and_survives_bad_lines() {
     assert!(l[0]["error"].as_str().unwrap().contains("before reset"));
     assert!(l[1]["error"].as_str().unwrap().contains("malformed JSON"));
     assert_eq!(floats(&l[2]["state"]), vec![0.0, 0.0, 0.1, 0.0]);
-    assert!(l[3]["error"]
-        .as_str()
-        .unwrap()
-        .contains("unknown command 'jump'"));
-    assert!(l[4]["error"]
-        .as_str()
-        .unwrap()
-        .contains("outside Discrete(2)"));
-    assert!(l[5]["error"]
-        .as_str()
-        .unwrap()
-        .contains("state has 1 values"));
+    assert!(l[3]["error"].as_str().unwrap().contains("unknown command 'jump'"));
+    assert!(l[4]["error"].as_str().unwrap().contains("outside Discrete(2)"));
+    assert!(l[5]["error"].as_str().unwrap().contains("state has 1 values"));
     // the episode set before the bad lines goes on: hand-derived first Euler step from theta = 0.1
     let s = floats(&l[6]["state"]);
     assert_eq!(s[0], 0.0);
     assert_eq!(s[2], 0.1);
-    assert!(
-        s[1] < 0.0 && s[3] > 0.0,
-        "pushing left from theta = 0.1: cart moves left, pole falls right"
-    );
+    assert!(s[1] < 0.0 && s[3] > 0.0, "pushing left from theta = 0.1: cart moves left, pole falls right");
     assert_eq!(l[7]["id"], "CartPole-v1");
     assert_eq!(l[7]["action_space"]["n"], 2);
     assert_eq!(l[7]["max_episode_steps"], 500);
@@ -93,14 +65,8 @@ fn serve_takes_continuous_actions_as_arrays() {
     let l = json_lines(&magnets(&["env", "serve", "pendulum"], input));
     assert_eq!(l.len(), 5);
     assert!(l[1]["reward"].as_f64().unwrap() < 0.0);
-    assert!(l[2]["error"]
-        .as_str()
-        .unwrap()
-        .contains("outside the action space"));
-    assert!(l[3]["error"]
-        .as_str()
-        .unwrap()
-        .contains("array of 1 numbers"));
+    assert!(l[2]["error"].as_str().unwrap().contains("outside the action space"));
+    assert!(l[3]["error"].as_str().unwrap().contains("array of 1 numbers"));
     assert!(l[4]["error"].as_str().unwrap().contains("2 values"));
 }
 
@@ -109,10 +75,7 @@ fn unknown_env_is_one_clear_error() {
     let out = magnets(&["env", "serve", "nope"], "");
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        err.contains("unknown env 'nope'") && err.contains("cartpole (CartPole-v1)"),
-        "{err}"
-    );
+    assert!(err.contains("unknown env 'nope'") && err.contains("cartpole (CartPole-v1)"), "{err}");
 }
 
 #[test]
@@ -120,38 +83,15 @@ fn envs_lists_every_env() {
     let out = magnets(&["envs"], "");
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
-    for id in [
-        "CartPole-v1",
-        "MountainCar-v0",
-        "MountainCarContinuous-v0",
-        "Acrobot-v1",
-        "Pendulum-v1",
-    ] {
+    for id in ["CartPole-v1", "MountainCar-v0", "MountainCarContinuous-v0", "Acrobot-v1", "Pendulum-v1"] {
         assert!(text.contains(id), "{text}");
     }
 }
 
 #[test]
 fn bench_envs_prints_json_lines() {
-    let out = magnets(
-        &[
-            "bench",
-            "envs",
-            "--env",
-            "acrobot",
-            "--num-envs",
-            "8",
-            "--seconds",
-            "0.05",
-            "--json",
-        ],
-        "",
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = magnets(&["bench", "envs", "--env", "acrobot", "--num-envs", "8", "--seconds", "0.05", "--json"], "");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let l = json_lines(&out);
     assert_eq!(l.len(), 2);
     assert_eq!(l[0]["env"], "Acrobot-v1");
@@ -164,10 +104,7 @@ fn bench_envs_prints_json_lines() {
 #[test]
 fn pipeline_says_what_is_missing_and_fails() {
     let out = magnets(&["pipeline", "cartpole"], "");
-    assert!(
-        !out.status.success(),
-        "the pipeline must not pretend to succeed"
-    );
+    assert!(!out.status.success(), "the pipeline must not pretend to succeed");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("not built"), "{err}");
 }

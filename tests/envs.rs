@@ -4,21 +4,12 @@
 use magnets::envs::{make, registered, Action, BoxSpace, EnvError, Space};
 use rand::{RngExt, SeedableRng};
 
-fn random_action(
-    space: &Space,
-    rng: &mut rand::rngs::Xoshiro256PlusPlus,
-    buf: &mut Vec<f32>,
-) -> Option<i64> {
+fn random_action(space: &Space, rng: &mut rand::rngs::Xoshiro256PlusPlus, buf: &mut Vec<f32>) -> Option<i64> {
     match space {
         Space::Discrete(n) => Some(rng.random_range(0..*n as i64)),
         Space::Box(b) => {
             buf.clear();
-            buf.extend(
-                b.low
-                    .iter()
-                    .zip(&b.high)
-                    .map(|(lo, hi)| lo + (hi - lo) * rng.random::<f32>()),
-            );
+            buf.extend(b.low.iter().zip(&b.high).map(|(lo, hi)| lo + (hi - lo) * rng.random::<f32>()));
             None
         }
     }
@@ -30,11 +21,7 @@ fn unknown_env_lists_the_known_ones() {
     let msg = err.to_string();
     assert!(msg.contains("cartpoel"), "{msg}");
     for e in registered() {
-        assert!(
-            msg.contains(e.id) && msg.contains(e.alias),
-            "{msg} misses {}",
-            e.id
-        );
+        assert!(msg.contains(e.id) && msg.contains(e.alias), "{msg} misses {}", e.id);
     }
 }
 
@@ -55,28 +42,12 @@ fn ids_and_aliases_resolve() {
 #[test]
 fn bad_actions_are_errors_not_panics() {
     let mut cp = make("cartpole").unwrap();
-    assert!(matches!(
-        cp.step(Action::Discrete(0)),
-        Err(EnvError::NotReset { .. })
-    ));
+    assert!(matches!(cp.step(Action::Discrete(0)), Err(EnvError::NotReset { .. })));
     cp.reset(Some(0));
     let before = cp.state();
-    assert!(matches!(
-        cp.step(Action::Discrete(2)),
-        Err(EnvError::ActionOutOfRange {
-            action: 2,
-            n: 2,
-            ..
-        })
-    ));
-    assert!(matches!(
-        cp.step(Action::Discrete(-1)),
-        Err(EnvError::ActionOutOfRange { .. })
-    ));
-    assert!(matches!(
-        cp.step(Action::Continuous(&[0.0])),
-        Err(EnvError::ActionKind { .. })
-    ));
+    assert!(matches!(cp.step(Action::Discrete(2)), Err(EnvError::ActionOutOfRange { action: 2, n: 2, .. })));
+    assert!(matches!(cp.step(Action::Discrete(-1)), Err(EnvError::ActionOutOfRange { .. })));
+    assert!(matches!(cp.step(Action::Continuous(&[0.0])), Err(EnvError::ActionKind { .. })));
     // rejected actions leave the episode untouched
     assert_eq!(cp.state(), before);
     assert!(cp.step(Action::Discrete(1)).is_ok());
@@ -84,36 +55,17 @@ fn bad_actions_are_errors_not_panics() {
 
     let mut pe = make("pendulum").unwrap();
     pe.reset(Some(0));
-    assert!(matches!(
-        pe.step(Action::Continuous(&[f32::NAN])),
-        Err(EnvError::ActionNotFinite { .. })
-    ));
-    assert!(matches!(
-        pe.step(Action::Continuous(&[0.0, 1.0])),
-        Err(EnvError::ActionDim {
-            got: 2,
-            expected: 1,
-            ..
-        })
-    ));
-    assert!(matches!(
-        pe.step(Action::Discrete(0)),
-        Err(EnvError::ActionKind { .. })
-    ));
+    assert!(matches!(pe.step(Action::Continuous(&[f32::NAN])), Err(EnvError::ActionNotFinite { .. })));
+    assert!(matches!(pe.step(Action::Continuous(&[0.0, 1.0])), Err(EnvError::ActionDim { got: 2, expected: 1, .. })));
+    assert!(matches!(pe.step(Action::Discrete(0)), Err(EnvError::ActionKind { .. })));
 }
 
 #[test]
 fn bad_states_are_errors() {
     let mut ac = make("acrobot").unwrap();
     let e = ac.set_state(&[0.0; 3]).unwrap_err();
-    assert!(
-        e.to_string().contains("theta1, theta2, dtheta1, dtheta2"),
-        "{e}"
-    );
-    assert!(matches!(
-        ac.set_state(&[0.0, f64::NAN, 0.0, 0.0]),
-        Err(EnvError::StateNotFinite { index: 1, .. })
-    ));
+    assert!(e.to_string().contains("theta1, theta2, dtheta1, dtheta2"), "{e}");
+    assert!(matches!(ac.set_state(&[0.0, f64::NAN, 0.0, 0.0]), Err(EnvError::StateNotFinite { index: 1, .. })));
 }
 
 #[test]
@@ -122,10 +74,7 @@ fn stepping_after_the_episode_ended_asks_for_reset() {
     cp.set_state(&[2.39, 1.0, 0.0, 0.0]).unwrap();
     let s = cp.step(Action::Discrete(1)).unwrap();
     assert!(s.terminated && !s.truncated);
-    assert!(matches!(
-        cp.step(Action::Discrete(1)),
-        Err(EnvError::EpisodeOver { .. })
-    ));
+    assert!(matches!(cp.step(Action::Discrete(1)), Err(EnvError::EpisodeOver { .. })));
     cp.reset(None);
     assert!(cp.step(Action::Discrete(1)).is_ok());
 }
@@ -161,12 +110,7 @@ fn reset_is_deterministic_per_seed() {
         let (na, nb) = (a.reset(None), b.reset(None));
         assert_eq!(na, nb, "{}", e.id);
         let mut c = e.make();
-        assert_ne!(
-            na,
-            c.reset(Some(11)),
-            "{}: reset(None) must not repeat the seeded start",
-            e.id
-        );
+        assert_ne!(na, c.reset(Some(11)), "{}: reset(None) must not repeat the seeded start", e.id);
     }
 }
 
@@ -187,27 +131,14 @@ fn reset_distributions_match_gymnasium() {
         let states = stats(id);
         for d in 0..lo.len() {
             let xs: Vec<f64> = states.iter().map(|s| s[d]).collect();
-            let (mn, mx) = xs
-                .iter()
-                .fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
-            assert!(
-                mn >= lo[d] && mx <= hi[d],
-                "{id} dim {d}: [{mn}, {mx}] outside [{}, {}]",
-                lo[d],
-                hi[d]
-            );
+            let (mn, mx) = xs.iter().fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(*x), b.max(*x)));
+            assert!(mn >= lo[d] && mx <= hi[d], "{id} dim {d}: [{mn}, {mx}] outside [{}, {}]", lo[d], hi[d]);
             if hi[d] > lo[d] {
                 // uniform: the sample fills the support and centres on its middle
                 let w = hi[d] - lo[d];
-                assert!(
-                    mn < lo[d] + 0.01 * w && mx > hi[d] - 0.01 * w,
-                    "{id} dim {d} does not fill its support"
-                );
+                assert!(mn < lo[d] + 0.01 * w && mx > hi[d] - 0.01 * w, "{id} dim {d} does not fill its support");
                 let mean = xs.iter().sum::<f64>() / n as f64;
-                assert!(
-                    (mean - (lo[d] + hi[d]) / 2.0).abs() < 0.03 * w,
-                    "{id} dim {d}: mean {mean}"
-                );
+                assert!((mean - (lo[d] + hi[d]) / 2.0).abs() < 0.03 * w, "{id} dim {d}: mean {mean}");
             }
         }
         states
@@ -232,22 +163,14 @@ fn observations_stay_inside_the_declared_space() {
         let obs_space: &BoxSpace = &spec.observation_space;
         let mut obs = env.reset(Some(1));
         for _ in 0..20_000 {
-            assert!(
-                obs_space.contains(&obs),
-                "{}: {obs:?} outside the observation space",
-                e.id
-            );
+            assert!(obs_space.contains(&obs), "{}: {obs:?} outside the observation space", e.id);
             let d = random_action(&spec.action_space, &mut rng, &mut buf);
             let action = match d {
                 Some(a) => Action::Discrete(a),
                 None => Action::Continuous(&buf),
             };
             let s = env.step(action).unwrap();
-            obs = if s.terminated || s.truncated {
-                env.reset(None)
-            } else {
-                s.obs
-            };
+            obs = if s.terminated || s.truncated { env.reset(None) } else { s.obs };
         }
     }
 }

@@ -15,9 +15,7 @@ fn small_net() -> ReluNet {
 }
 
 fn random_dense(rng: &mut Rng, n_in: usize, n_out: usize, relu: bool) -> Dense {
-    let w = (0..n_out)
-        .map(|_| (0..n_in).map(|_| rng.random_range(-1.0..1.0)).collect())
-        .collect();
+    let w = (0..n_out).map(|_| (0..n_in).map(|_| rng.random_range(-1.0..1.0)).collect()).collect();
     let b = (0..n_out).map(|_| rng.random_range(-0.5..0.5)).collect();
     Dense::new(w, b, relu).unwrap()
 }
@@ -63,19 +61,11 @@ fn json_round_trip_and_bad_files() {
     let back: ReluNet = serde_json::from_str(&text).unwrap();
     assert_eq!(back, net);
     let ragged = r#"{"layers":[{"w":[[1,2],[3]],"b":[0,0],"relu":true}]}"#;
-    let e = serde_json::from_str::<ReluNet>(ragged)
-        .unwrap_err()
-        .to_string();
+    let e = serde_json::from_str::<ReluNet>(ragged).unwrap_err().to_string();
     assert!(e.contains("row 1 has 1 values"), "{e}");
-    let mismatch =
-        r#"{"layers":[{"w":[[1,2]],"b":[0],"relu":true},{"w":[[1,2]],"b":[0],"relu":false}]}"#;
-    let e = serde_json::from_str::<ReluNet>(mismatch)
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("layer 0 has 1 outputs but layer 1 has 2 inputs"),
-        "{e}"
-    );
+    let mismatch = r#"{"layers":[{"w":[[1,2]],"b":[0],"relu":true},{"w":[[1,2]],"b":[0],"relu":false}]}"#;
+    let e = serde_json::from_str::<ReluNet>(mismatch).unwrap_err().to_string();
+    assert!(e.contains("layer 0 has 1 outputs but layer 1 has 2 inputs"), "{e}");
     let dir = std::env::temp_dir().join(format!("magnets-nn-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let p = dir.join("net.json");
@@ -89,8 +79,7 @@ fn json_round_trip_and_bad_files() {
 #[test]
 fn nnet_normalization_is_honoured_on_read() {
     // The small net behind input normalization x_n = (x - [1, 2]) / [2, 4] and output y = 5 y_n + 3.
-    let text =
-        "// test network\n2,2,1,2,\n2,2,1,\n0,\n-10,-10,\n10,10,\n1.0,2.0,3.0,\n2.0,4.0,5.0,\n\
+    let text = "// test network\n2,2,1,2,\n2,2,1,\n0,\n-10,-10,\n10,10,\n1.0,2.0,3.0,\n2.0,4.0,5.0,\n\
                 1,-1,\n2,0.5,\n0.5,\n-1,\n1,-2,\n0.25,\n";
     let read = nnet::parse(text, "test.nnet").unwrap();
     assert_eq!(read.input_min, vec![-10.0, -10.0]);
@@ -103,19 +92,10 @@ fn nnet_normalization_is_honoured_on_read() {
 
 #[test]
 fn nnet_errors_name_the_line() {
-    let e = nnet::parse("2,2,1,2,\n2,2,1,\n0,\n-1,x,\n", "bad.nnet")
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("bad.nnet: line 4") && e.contains("'x' is not a number"),
-        "{e}"
-    );
-    let e = nnet::parse(
-        "1,2,1,2,\n2,1,\n0,\n-1,-1,\n1,1,\n0,0,0,\n1,1,1,\n1,\n",
-        "short.nnet",
-    )
-    .unwrap_err()
-    .to_string();
+    let e = nnet::parse("2,2,1,2,\n2,2,1,\n0,\n-1,x,\n", "bad.nnet").unwrap_err().to_string();
+    assert!(e.contains("bad.nnet: line 4") && e.contains("'x' is not a number"), "{e}");
+    let e =
+        nnet::parse("1,2,1,2,\n2,1,\n0,\n-1,-1,\n1,1,\n0,0,0,\n1,1,1,\n1,\n", "short.nnet").unwrap_err().to_string();
     assert!(e.contains("layer 1 weights"), "{e}");
 }
 
@@ -136,16 +116,8 @@ fn nnet_round_trip_preserves_outputs_for_any_activation_pattern() {
         assert_close(&read.net.eval(&x), &net.eval(&x), 1e-5);
     }
     // a plain NNet-shaped network comes back weight for weight
-    let plain = ReluNet::new(vec![
-        random_dense(&mut rng, 4, 6, true),
-        random_dense(&mut rng, 6, 2, false),
-    ])
-    .unwrap();
-    let back = nnet::parse(
-        &nnet::to_string(&plain, &[-1.0; 4], &[1.0; 4]),
-        "plain.nnet",
-    )
-    .unwrap();
+    let plain = ReluNet::new(vec![random_dense(&mut rng, 4, 6, true), random_dense(&mut rng, 6, 2, false)]).unwrap();
+    let back = nnet::parse(&nnet::to_string(&plain, &[-1.0; 4], &[1.0; 4]), "plain.nnet").unwrap();
     assert_eq!(back.net, plain);
 }
 
@@ -175,11 +147,7 @@ fn flattened_magnets_equal_unflattened_on_random_inputs() {
         ReluNet::new(layers).unwrap()
     };
     // k x k MAGNets of mixed sizes and one shallower net (padded with identity ReLUs)
-    let nets = vec![
-        magnet(&mut rng, 2, 3),
-        magnet(&mut rng, 4, 3),
-        magnet(&mut rng, 3, 2),
-    ];
+    let nets = vec![magnet(&mut rng, 2, 3), magnet(&mut rng, 4, 3), magnet(&mut rng, 3, 2)];
     let head = random_dense(&mut rng, 3, 2, false);
     let m = Magnets::new(nets, head).unwrap();
     let flat = m.flatten().unwrap();
@@ -195,13 +163,7 @@ fn flattened_magnets_equal_unflattened_on_random_inputs() {
 
 #[test]
 fn magnets_reject_bad_shapes() {
-    let two_out = ReluNet::new(vec![Dense::new(
-        vec![vec![1.0], vec![1.0]],
-        vec![0.0, 0.0],
-        true,
-    )
-    .unwrap()])
-    .unwrap();
+    let two_out = ReluNet::new(vec![Dense::new(vec![vec![1.0], vec![1.0]], vec![0.0, 0.0], true).unwrap()]).unwrap();
     let head = Dense::new(vec![vec![1.0]], vec![0.0], false).unwrap();
     assert!(Magnets::new(vec![two_out], head.clone()).is_err());
     let one = ReluNet::new(vec![Dense::new(vec![vec![1.0]], vec![0.0], true).unwrap()]).unwrap();

@@ -51,10 +51,7 @@ fn hot_paths_do_not_allocate() {
         assert_eq!(n, 0, "{}: step_into allocated {n} times", entry.id);
     }
 
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .build()
-        .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     pool.install(|| {
         let mut venv = VecEnv::new("cartpole", 64).unwrap();
         venv.reset(0);

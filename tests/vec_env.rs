@@ -14,20 +14,12 @@ struct Trace {
 }
 
 fn run(id: &str, n: usize, steps: usize, threads: usize) -> Trace {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let mut venv = VecEnv::new(id, n).unwrap();
         let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(42);
         venv.reset(9);
-        let mut t = Trace {
-            obs: vec![],
-            final_obs: vec![],
-            rewards: vec![],
-            flags: vec![],
-        };
+        let mut t = Trace { obs: vec![], final_obs: vec![], rewards: vec![], flags: vec![] };
         let k = venv.spec().action_space.num_outputs() as i64;
         for _ in 0..steps {
             let actions: Vec<i64> = (0..n).map(|_| rng.random_range(0..k)).collect();
@@ -35,13 +27,7 @@ fn run(id: &str, n: usize, steps: usize, threads: usize) -> Trace {
             t.obs.push(venv.obs().to_vec());
             t.final_obs.push(venv.final_obs().to_vec());
             t.rewards.push(venv.rewards().to_vec());
-            t.flags.push(
-                venv.terminated()
-                    .iter()
-                    .zip(venv.truncated())
-                    .map(|(a, b)| (*a, *b))
-                    .collect(),
-            );
+            t.flags.push(venv.terminated().iter().zip(venv.truncated()).map(|(a, b)| (*a, *b)).collect());
         }
         t
     })
@@ -79,23 +65,12 @@ fn autoreset_matches_envs_stepped_by_hand() {
         for (i, e) in singles.iter_mut().enumerate() {
             let s = e.step(Action::Discrete(actions[i])).unwrap();
             assert_eq!(venv.rewards()[i], s.reward);
-            assert_eq!(
-                (venv.terminated()[i], venv.truncated()[i]),
-                (s.terminated, s.truncated)
-            );
+            assert_eq!((venv.terminated()[i], venv.truncated()[i]), (s.terminated, s.truncated));
             if s.terminated || s.truncated {
                 ended += 1;
-                assert_eq!(
-                    &venv.final_obs()[i * 4..(i + 1) * 4],
-                    &s.obs[..],
-                    "final obs of env {i}"
-                );
+                assert_eq!(&venv.final_obs()[i * 4..(i + 1) * 4], &s.obs[..], "final obs of env {i}");
                 let first = e.reset(None);
-                assert_eq!(
-                    &venv.obs()[i * 4..(i + 1) * 4],
-                    &first[..],
-                    "autoreset obs of env {i}"
-                );
+                assert_eq!(&venv.obs()[i * 4..(i + 1) * 4], &first[..], "autoreset obs of env {i}");
             } else {
                 assert_eq!(&venv.obs()[i * 4..(i + 1) * 4], &s.obs[..]);
             }
@@ -121,14 +96,8 @@ fn truncated_episodes_keep_their_final_observation() {
             for i in 0..n {
                 let fin = &venv.final_obs()[i * 3..(i + 1) * 3];
                 let dtheta = (fin[2] - before[i * 3 + 2]).abs();
-                assert!(
-                    dtheta < 8.0 * 0.05 * 15.0 + 1e-3,
-                    "final obs is not the next state of the old episode"
-                );
-                assert!(
-                    venv.obs()[i * 3 + 2].abs() <= 1.0,
-                    "new episode starts with |theta_dot| <= 1"
-                );
+                assert!(dtheta < 8.0 * 0.05 * 15.0 + 1e-3, "final obs is not the next state of the old episode");
+                assert!(venv.obs()[i * 3 + 2].abs() <= 1.0, "new episode starts with |theta_dot| <= 1");
             }
             assert_ne!(venv.final_obs(), venv.obs());
         }
@@ -138,36 +107,15 @@ fn truncated_episodes_keep_their_final_observation() {
 #[test]
 fn a_bad_batch_is_rejected_whole() {
     let mut venv = VecEnv::new("cartpole", 4).unwrap();
-    assert!(matches!(
-        venv.step(ActionBatch::Discrete(&[0; 4])),
-        Err(EnvError::NotReset { .. })
-    ));
+    assert!(matches!(venv.step(ActionBatch::Discrete(&[0; 4])), Err(EnvError::NotReset { .. })));
     venv.reset(0);
     let before = venv.obs().to_vec();
-    assert!(matches!(
-        venv.step(ActionBatch::Discrete(&[0, 1, 5, 0])),
-        Err(EnvError::ActionOutOfRange { .. })
-    ));
-    assert!(matches!(
-        venv.step(ActionBatch::Discrete(&[0, 1])),
-        Err(EnvError::BatchSize {
-            got: 2,
-            expected: 4
-        })
-    ));
-    assert!(matches!(
-        venv.step(ActionBatch::Continuous(&[0.0; 4])),
-        Err(EnvError::ActionKind { .. })
-    ));
+    assert!(matches!(venv.step(ActionBatch::Discrete(&[0, 1, 5, 0])), Err(EnvError::ActionOutOfRange { .. })));
+    assert!(matches!(venv.step(ActionBatch::Discrete(&[0, 1])), Err(EnvError::BatchSize { got: 2, expected: 4 })));
+    assert!(matches!(venv.step(ActionBatch::Continuous(&[0.0; 4])), Err(EnvError::ActionKind { .. })));
     assert_eq!(venv.obs(), &before[..]);
     let mut p = VecEnv::new("pendulum", 2).unwrap();
     p.reset(0);
-    assert!(matches!(
-        p.step(ActionBatch::Continuous(&[0.0, f32::NAN])),
-        Err(EnvError::ActionNotFinite { .. })
-    ));
-    assert!(matches!(
-        p.step(ActionBatch::Continuous(&[0.0])),
-        Err(EnvError::ActionDim { .. })
-    ));
+    assert!(matches!(p.step(ActionBatch::Continuous(&[0.0, f32::NAN])), Err(EnvError::ActionNotFinite { .. })));
+    assert!(matches!(p.step(ActionBatch::Continuous(&[0.0])), Err(EnvError::ActionDim { .. })));
 }

@@ -40,8 +40,7 @@ fn dsdt(s: [f64; 4], a: f64) -> [f64; 4] {
     let d1 = M1 * (LC1 * LC1) + M2 * ((L1 * L1) + (LC2 * LC2) + 2.0 * L1 * LC2 * cos2) + I1 + I2;
     let d2 = M2 * ((LC2 * LC2) + L1 * LC2 * cos2) + I2;
     let phi2 = M2 * LC2 * G * (theta1 + theta2 - PI / 2.0).cos();
-    let phi1 = -M2 * L1 * LC2 * py_square(dtheta2) * sin2
-        - 2.0 * M2 * L1 * LC2 * dtheta2 * dtheta1 * sin2
+    let phi1 = -M2 * L1 * LC2 * py_square(dtheta2) * sin2 - 2.0 * M2 * L1 * LC2 * dtheta2 * dtheta1 * sin2
         + (M1 * LC1 + M2 * L1) * G * (theta1 - PI / 2.0).cos()
         + phi2;
     let ddtheta2 = (a + d2 / d1 * phi1 - M2 * L1 * LC2 * py_square(dtheta1) * sin2 - phi2)
@@ -75,14 +74,7 @@ impl Dynamics for Acrobot {
     fn spec(&self) -> EnvSpec {
         EnvSpec {
             id: "Acrobot-v1".into(),
-            observation_space: BoxSpace::symmetric(&[
-                1.0,
-                1.0,
-                1.0,
-                1.0,
-                MAX_VEL_1 as f32,
-                MAX_VEL_2 as f32,
-            ]),
+            observation_space: BoxSpace::symmetric(&[1.0, 1.0, 1.0, 1.0, MAX_VEL_1 as f32, MAX_VEL_2 as f32]),
             action_space: Space::Discrete(3),
             max_episode_steps: Some(500),
             reward_threshold: Some(-100.0),
@@ -109,8 +101,7 @@ impl Dynamics for Acrobot {
         let k2 = dsdt(axpy(y0, dt2, k1), torque);
         let k3 = dsdt(axpy(y0, dt2, k2), torque);
         let k4 = dsdt(axpy(y0, DT, k3), torque);
-        let ns: [f64; 4] =
-            std::array::from_fn(|i| y0[i] + DT / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        let ns: [f64; 4] = std::array::from_fn(|i| y0[i] + DT / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
         self.s = [
             wrap(ns[0], -PI, PI),
             wrap(ns[1], -PI, PI),
@@ -125,14 +116,7 @@ impl Dynamics for Acrobot {
     fn observe(&self, obs: &mut [f32]) {
         let (s0, c0) = self.s[0].sin_cos();
         let (s1, c1) = self.s[1].sin_cos();
-        obs[..6].copy_from_slice(&[
-            c0 as f32,
-            s0 as f32,
-            c1 as f32,
-            s1 as f32,
-            self.s[2] as f32,
-            self.s[3] as f32,
-        ]);
+        obs[..6].copy_from_slice(&[c0 as f32, s0 as f32, c1 as f32, s1 as f32, self.s[2] as f32, self.s[3] as f32]);
     }
 
     fn state(&self) -> Vec<f64> {

@@ -33,12 +33,7 @@ impl Dynamics for CartPole {
     const STATE_DIM: usize = 4;
 
     fn spec(&self) -> EnvSpec {
-        let high = [
-            (X_THRESHOLD * 2.0) as f32,
-            f32::INFINITY,
-            (THETA_THRESHOLD * 2.0) as f32,
-            f32::INFINITY,
-        ];
+        let high = [(X_THRESHOLD * 2.0) as f32, f32::INFINITY, (THETA_THRESHOLD * 2.0) as f32, f32::INFINITY];
         EnvSpec {
             id: "CartPole-v1".into(),
             observation_space: BoxSpace::symmetric(&high),
@@ -57,11 +52,7 @@ impl Dynamics for CartPole {
     #[inline]
     fn step(&mut self, action: Action<'_>) -> (f64, bool) {
         let [x, x_dot, theta, theta_dot] = self.s;
-        let force = if matches!(action, Action::Discrete(1)) {
-            FORCE_MAG
-        } else {
-            -FORCE_MAG
-        };
+        let force = if matches!(action, Action::Discrete(1)) { FORCE_MAG } else { -FORCE_MAG };
         let (sintheta, costheta) = theta.sin_cos();
         // Operation order as in Gymnasium, so that results agree to the last bit.
         let temp = (force + POLE_MASS_LENGTH * (theta_dot * theta_dot) * sintheta) / TOTAL_MASS;
@@ -73,10 +64,7 @@ impl Dynamics for CartPole {
         let theta = theta + TAU * theta_dot;
         let theta_dot = theta_dot + TAU * thetaacc;
         self.s = [x, x_dot, theta, theta_dot];
-        let terminated = x < -X_THRESHOLD
-            || x > X_THRESHOLD
-            || theta < -THETA_THRESHOLD
-            || theta > THETA_THRESHOLD;
+        let terminated = x < -X_THRESHOLD || x > X_THRESHOLD || theta < -THETA_THRESHOLD || theta > THETA_THRESHOLD;
         (1.0, terminated)
     }
 

@@ -81,39 +81,20 @@ pub enum EnvError {
     UnknownEnv { id: String, known: String },
     #[error("{env}: step called before reset; call reset first")]
     NotReset { env: String },
-    #[error(
-        "{env}: the episode is over (terminated or truncated); call reset before stepping again"
-    )]
+    #[error("{env}: the episode is over (terminated or truncated); call reset before stepping again")]
     EpisodeOver { env: String },
     #[error("{env}: discrete action {action} is outside Discrete({n}); use 0..{n}")]
     ActionOutOfRange { env: String, action: i64, n: usize },
     #[error("{env}: action has {got} values, the action space needs {expected}")]
-    ActionDim {
-        env: String,
-        got: usize,
-        expected: usize,
-    },
+    ActionDim { env: String, got: usize, expected: usize },
     #[error("{env}: action value {value} is not finite")]
     ActionNotFinite { env: String, value: f32 },
     #[error("{env}: expected a {expected} action, got a {got} one")]
-    ActionKind {
-        env: String,
-        expected: &'static str,
-        got: &'static str,
-    },
+    ActionKind { env: String, expected: &'static str, got: &'static str },
     #[error("{env}: state has {got} values, expected {expected} ({layout})")]
-    StateDim {
-        env: String,
-        got: usize,
-        expected: usize,
-        layout: &'static str,
-    },
+    StateDim { env: String, got: usize, expected: usize, layout: &'static str },
     #[error("{env}: state value {value} at index {index} is not finite")]
-    StateNotFinite {
-        env: String,
-        index: usize,
-        value: f64,
-    },
+    StateNotFinite { env: String, index: usize, value: f64 },
     #[error("batch of {got} actions for {expected} envs")]
     BatchSize { got: usize, expected: usize },
 }
@@ -144,12 +125,7 @@ pub trait Env: Send {
     fn step(&mut self, action: Action<'_>) -> Result<Step, EnvError> {
         let mut obs = vec![0.0; self.spec().obs_dim()];
         let o = self.step_into(action, &mut obs)?;
-        Ok(Step {
-            obs,
-            reward: o.reward,
-            terminated: o.terminated,
-            truncated: o.truncated,
-        })
+        Ok(Step { obs, reward: o.reward, terminated: o.terminated, truncated: o.truncated })
     }
     /// `set_state_into` returning an owned observation.
     fn set_state(&mut self, state: &[f64]) -> Result<Vec<f32>, EnvError> {

@@ -44,14 +44,8 @@ impl Num {
     }
     fn op(a: Num, b: Num, f64op: fn(f64, f64) -> f64, f32op: fn(f32, f32) -> f32) -> Num {
         match Num::kind_of(a, b) {
-            Kind::F32 => Num {
-                v: f32op(a.v as f32, b.v as f32) as f64,
-                k: Kind::F32,
-            },
-            k => Num {
-                v: f64op(a.v, b.v),
-                k,
-            },
+            Kind::F32 => Num { v: f32op(a.v as f32, b.v as f32) as f64, k: Kind::F32 },
+            k => Num { v: f64op(a.v, b.v), k },
         }
     }
     fn add(self, b: Num) -> Num {
@@ -111,10 +105,7 @@ impl Dynamics for MountainCarContinuous {
                 vec![MIN_POSITION as f32, -MAX_SPEED as f32],
                 vec![MAX_POSITION as f32, MAX_SPEED as f32],
             ),
-            action_space: Space::Box(BoxSpace::new(
-                vec![MIN_ACTION as f32],
-                vec![MAX_ACTION as f32],
-            )),
+            action_space: Space::Box(BoxSpace::new(vec![MIN_ACTION as f32], vec![MAX_ACTION as f32])),
             max_episode_steps: Some(999),
             reward_threshold: Some(90.0),
         }
@@ -131,23 +122,10 @@ impl Dynamics for MountainCarContinuous {
             Action::Continuous(v) => v[0],
             Action::Discrete(_) => unreachable!("validated by TimeLimited"),
         };
-        let state_kind = if self.state_is_f32 {
-            Kind::F32
-        } else {
-            Kind::F64
-        };
-        let mut position = Num {
-            v: self.s[0],
-            k: state_kind,
-        };
-        let mut velocity = Num {
-            v: self.s[1],
-            k: state_kind,
-        };
-        let action = Num {
-            v: a as f64,
-            k: Kind::F32,
-        };
+        let state_kind = if self.state_is_f32 { Kind::F32 } else { Kind::F64 };
+        let mut position = Num { v: self.s[0], k: state_kind };
+        let mut velocity = Num { v: self.s[1], k: state_kind };
+        let action = Num { v: a as f64, k: Kind::F32 };
 
         // force = min(max(action[0], min_action), max_action): Python's max/min keep the first
         // argument unless the second is strictly larger/smaller.

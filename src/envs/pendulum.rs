@@ -3,9 +3,7 @@
 //! The torque is a numpy float32 in Gymnasium, so the terms that touch it are float32
 //! arithmetic (numpy 2 promotion); they are computed in f32 here for bit-exact parity.
 
-use super::{
-    np_square_f32, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space,
-};
+use super::{np_square_f32, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
 use std::f64::consts::PI;
 
 const MAX_SPEED: f64 = 8.0;

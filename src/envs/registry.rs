@@ -1,8 +1,6 @@
 //! The registry: Gymnasium ids and short aliases mapped to constructors.
 
-use super::{
-    Acrobot, CartPole, Env, EnvError, MountainCar, MountainCarContinuous, Pendulum, TimeLimited,
-};
+use super::{Acrobot, CartPole, Env, EnvError, MountainCar, MountainCarContinuous, Pendulum, TimeLimited};
 
 /// One registered env.
 pub struct EnvEntry {
@@ -25,31 +23,15 @@ fn boxed<D: super::Dynamics>(d: D) -> Box<dyn Env> {
 }
 
 static ENTRIES: &[EnvEntry] = &[
-    EnvEntry {
-        id: "CartPole-v1",
-        alias: "cartpole",
-        make: || boxed(CartPole::new()),
-    },
-    EnvEntry {
-        id: "MountainCar-v0",
-        alias: "mountaincar",
-        make: || boxed(MountainCar::new()),
-    },
+    EnvEntry { id: "CartPole-v1", alias: "cartpole", make: || boxed(CartPole::new()) },
+    EnvEntry { id: "MountainCar-v0", alias: "mountaincar", make: || boxed(MountainCar::new()) },
     EnvEntry {
         id: "MountainCarContinuous-v0",
         alias: "mountaincar-continuous",
         make: || boxed(MountainCarContinuous::new()),
     },
-    EnvEntry {
-        id: "Acrobot-v1",
-        alias: "acrobot",
-        make: || boxed(Acrobot::new()),
-    },
-    EnvEntry {
-        id: "Pendulum-v1",
-        alias: "pendulum",
-        make: || boxed(Pendulum::new()),
-    },
+    EnvEntry { id: "Acrobot-v1", alias: "acrobot", make: || boxed(Acrobot::new()) },
+    EnvEntry { id: "Pendulum-v1", alias: "pendulum", make: || boxed(Pendulum::new()) },
 ];
 
 /// Every registered env, in a stable order.
@@ -59,17 +41,12 @@ pub fn registered() -> &'static [EnvEntry] {
 
 /// The entry for a Gymnasium id or alias (case-insensitive).
 pub fn resolve_id(id: &str) -> Result<&'static EnvEntry, EnvError> {
-    ENTRIES
-        .iter()
-        .find(|e| e.id.eq_ignore_ascii_case(id) || e.alias.eq_ignore_ascii_case(id))
-        .ok_or_else(|| EnvError::UnknownEnv {
+    ENTRIES.iter().find(|e| e.id.eq_ignore_ascii_case(id) || e.alias.eq_ignore_ascii_case(id)).ok_or_else(|| {
+        EnvError::UnknownEnv {
             id: id.to_string(),
-            known: ENTRIES
-                .iter()
-                .map(|e| format!("{} ({})", e.alias, e.id))
-                .collect::<Vec<_>>()
-                .join(", "),
-        })
+            known: ENTRIES.iter().map(|e| format!("{} ({})", e.alias, e.id)).collect::<Vec<_>>().join(", "),
+        }
+    })
 }
 
 /// A fresh env for a Gymnasium id or alias.

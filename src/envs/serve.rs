@@ -21,21 +21,10 @@ use std::io::{BufRead, Write};
 #[derive(Serialize)]
 #[serde(untagged)]
 pub enum Reply {
-    Reset {
-        obs: Vec<f32>,
-        state: Vec<f64>,
-    },
-    Step {
-        obs: Vec<f32>,
-        reward: f64,
-        terminated: bool,
-        truncated: bool,
-        state: Vec<f64>,
-    },
+    Reset { obs: Vec<f32>, state: Vec<f64> },
+    Step { obs: Vec<f32>, reward: f64, terminated: bool, truncated: bool, state: Vec<f64> },
     Spec(SpecReply),
-    Error {
-        error: String,
-    },
+    Error { error: String },
 }
 
 /// The spec as the protocol reports it, plus the internal state layout.
@@ -47,11 +36,7 @@ pub struct SpecReply {
 }
 
 /// Serve `env` over JSON lines until `input` ends. Only I/O errors stop it.
-pub fn serve(
-    env: &mut dyn Env,
-    input: impl BufRead,
-    mut output: impl Write,
-) -> std::io::Result<()> {
+pub fn serve(env: &mut dyn Env, input: impl BufRead, mut output: impl Write) -> std::io::Result<()> {
     for line in input.lines() {
         let line = line?;
         if line.trim().is_empty() {
@@ -68,32 +53,22 @@ pub fn serve(
 /// Answer one request line, or say what is wrong with it.
 pub fn handle_line(env: &mut dyn Env, line: &str) -> Result<Reply, String> {
     let v: Value = serde_json::from_str(line).map_err(|e| format!("malformed JSON: {e}"))?;
-    let obj = v
-        .as_object()
-        .ok_or("a request must be a JSON object such as {\"step\": 1}")?;
+    let obj = v.as_object().ok_or("a request must be a JSON object such as {\"step\": 1}")?;
     if obj.len() != 1 {
-        return Err(format!(
-            "a request has exactly one key (reset, step or spec); got {}",
-            obj.len()
-        ));
+        return Err(format!("a request has exactly one key (reset, step or spec); got {}", obj.len()));
     }
     let (cmd, arg) = obj.iter().next().expect("one key");
     match cmd.as_str() {
         "reset" => reset(env, arg),
         "step" => step(env, arg),
         "spec" => Ok(Reply::Spec(spec_reply(env))),
-        other => Err(format!(
-            "unknown command '{other}'; use reset, step or spec"
-        )),
+        other => Err(format!("unknown command '{other}'; use reset, step or spec")),
     }
 }
 
 /// The spec reply of `env`.
 pub fn spec_reply(env: &dyn Env) -> SpecReply {
-    SpecReply {
-        spec: env.spec().clone(),
-        state_layout: env.state_layout().split(", ").collect(),
-    }
+    SpecReply { spec: env.spec().clone(), state_layout: env.state_layout().split(", ").collect() }
 }
 
 fn reset(env: &mut dyn Env, arg: &Value) -> Result<Reply, String> {
@@ -109,9 +84,7 @@ fn reset(env: &mut dyn Env, arg: &Value) -> Result<Reply, String> {
     let obs = match (opts.get("seed"), opts.get("state")) {
         (Some(_), Some(_)) => return Err("reset takes a seed or a state, not both".into()),
         (Some(s), None) => {
-            let seed = s
-                .as_u64()
-                .ok_or_else(|| format!("seed must be a non-negative integer, got {s}"))?;
+            let seed = s.as_u64().ok_or_else(|| format!("seed must be a non-negative integer, got {s}"))?;
             env.reset(Some(seed))
         }
         (None, Some(s)) => {
@@ -120,37 +93,25 @@ fn reset(env: &mut dyn Env, arg: &Value) -> Result<Reply, String> {
         }
         (None, None) => env.reset(None),
     };
-    Ok(Reply::Reset {
-        obs,
-        state: env.state(),
-    })
+    Ok(Reply::Reset { obs, state: env.state() })
 }
 
 fn step(env: &mut dyn Env, arg: &Value) -> Result<Reply, String> {
     let continuous: Vec<f32>;
     let action = match env.spec().action_space.clone() {
         Space::Discrete(n) => {
-            let a = arg
-                .as_i64()
-                .ok_or_else(|| format!("this env takes an integer action in 0..{n}, got {arg}"))?;
+            let a = arg.as_i64().ok_or_else(|| format!("this env takes an integer action in 0..{n}, got {arg}"))?;
             Action::Discrete(a)
         }
         Space::Box(b) => {
             let box_desc = super::space::describe_box(&b);
             continuous = number_array(arg, "action")
-                .map_err(|_| {
-                    format!(
-                        "this env takes an array of {} numbers in {box_desc}, got {arg}",
-                        b.dim()
-                    )
-                })?
+                .map_err(|_| format!("this env takes an array of {} numbers in {box_desc}, got {arg}", b.dim()))?
                 .into_iter()
                 .map(|x| x as f32)
                 .collect();
             if continuous.len() == b.dim() && !b.contains(&continuous) {
-                return Err(format!(
-                    "action {continuous:?} is outside the action space {box_desc}"
-                ));
+                return Err(format!("action {continuous:?} is outside the action space {box_desc}"));
             }
             Action::Continuous(&continuous)
         }
@@ -166,13 +127,6 @@ fn step(env: &mut dyn Env, arg: &Value) -> Result<Reply, String> {
 }
 
 fn number_array(v: &Value, what: &str) -> Result<Vec<f64>, String> {
-    let arr = v
-        .as_array()
-        .ok_or_else(|| format!("{what} must be an array of numbers, got {v}"))?;
-    arr.iter()
-        .map(|x| {
-            x.as_f64()
-                .ok_or_else(|| format!("{what} must contain only numbers, got {x}"))
-        })
-        .collect()
+    let arr = v.as_array().ok_or_else(|| format!("{what} must be an array of numbers, got {v}"))?;
+    arr.iter().map(|x| x.as_f64().ok_or_else(|| format!("{what} must contain only numbers, got {x}"))).collect()
 }

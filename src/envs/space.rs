@@ -27,11 +27,7 @@ impl BoxSpace {
     }
     /// Whether `x` has the right length and lies inside the bounds (NaN never does).
     pub fn contains(&self, x: &[f32]) -> bool {
-        x.len() == self.dim()
-            && x.iter()
-                .zip(&self.low)
-                .zip(&self.high)
-                .all(|((v, lo), hi)| *v >= *lo && *v <= *hi)
+        x.len() == self.dim() && x.iter().zip(&self.low).zip(&self.high).all(|((v, lo), hi)| *v >= *lo && *v <= *hi)
     }
 }
 
@@ -92,12 +88,7 @@ pub fn describe_box(b: &BoxSpace) -> String {
     };
     let lows: Vec<String> = b.low.iter().map(|v| fmt(*v)).collect();
     let highs: Vec<String> = b.high.iter().map(|v| fmt(*v)).collect();
-    format!(
-        "Box([{}], [{}], ({},))",
-        lows.join(", "),
-        highs.join(", "),
-        b.dim()
-    )
+    format!("Box([{}], [{}], ({},))", lows.join(", "), highs.join(", "), b.dim())
 }
 
 impl Serialize for Space {
@@ -125,10 +116,7 @@ struct SpaceJson {
 }
 
 fn bounds(v: Option<Vec<Option<f32>>>, inf: f32, what: &str) -> Result<Vec<f32>, String> {
-    Ok(v.ok_or_else(|| format!("a box space needs '{what}'"))?
-        .into_iter()
-        .map(|x| x.unwrap_or(inf))
-        .collect())
+    Ok(v.ok_or_else(|| format!("a box space needs '{what}'"))?.into_iter().map(|x| x.unwrap_or(inf)).collect())
 }
 
 impl TryFrom<SpaceJson> for Space {

@@ -43,13 +43,7 @@ impl<D: Dynamics> TimeLimited<D> {
     /// Wrap `dynamics`; its RNG starts as `env_rng(0, 0)` until a seeded reset.
     pub fn new(dynamics: D) -> Self {
         let spec = dynamics.spec();
-        TimeLimited {
-            dynamics,
-            spec,
-            rng: env_rng(0, 0),
-            elapsed: 0,
-            phase: Phase::NotReset,
-        }
+        TimeLimited { dynamics, spec, rng: env_rng(0, 0), elapsed: 0, phase: Phase::NotReset }
     }
     /// The wrapped dynamics.
     pub fn dynamics(&self) -> &D {
@@ -65,41 +59,22 @@ impl<D: Dynamics> TimeLimited<D> {
         match (&self.spec.action_space, action) {
             (Space::Discrete(n), Action::Discrete(a)) => {
                 if a < 0 || a as u64 >= *n as u64 {
-                    return Err(EnvError::ActionOutOfRange {
-                        env: env(),
-                        action: a,
-                        n: *n,
-                    });
+                    return Err(EnvError::ActionOutOfRange { env: env(), action: a, n: *n });
                 }
             }
             (Space::Box(b), Action::Continuous(v)) => {
                 if v.len() != b.dim() {
-                    return Err(EnvError::ActionDim {
-                        env: env(),
-                        got: v.len(),
-                        expected: b.dim(),
-                    });
+                    return Err(EnvError::ActionDim { env: env(), got: v.len(), expected: b.dim() });
                 }
                 if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-                    return Err(EnvError::ActionNotFinite {
-                        env: env(),
-                        value: *x,
-                    });
+                    return Err(EnvError::ActionNotFinite { env: env(), value: *x });
                 }
             }
             (Space::Discrete(_), Action::Continuous(_)) => {
-                return Err(EnvError::ActionKind {
-                    env: env(),
-                    expected: "discrete",
-                    got: "continuous",
-                })
+                return Err(EnvError::ActionKind { env: env(), expected: "discrete", got: "continuous" })
             }
             (Space::Box(_), Action::Discrete(_)) => {
-                return Err(EnvError::ActionKind {
-                    env: env(),
-                    expected: "continuous",
-                    got: "discrete",
-                })
+                return Err(EnvError::ActionKind { env: env(), expected: "continuous", got: "discrete" })
             }
         }
         Ok(())
@@ -125,33 +100,18 @@ impl<D: Dynamics> Env for TimeLimited<D> {
     fn step_into(&mut self, action: Action<'_>, obs: &mut [f32]) -> Result<StepOutcome, EnvError> {
         match self.phase {
             Phase::Running => {}
-            Phase::NotReset => {
-                return Err(EnvError::NotReset {
-                    env: self.spec.id.clone(),
-                })
-            }
-            Phase::Over => {
-                return Err(EnvError::EpisodeOver {
-                    env: self.spec.id.clone(),
-                })
-            }
+            Phase::NotReset => return Err(EnvError::NotReset { env: self.spec.id.clone() }),
+            Phase::Over => return Err(EnvError::EpisodeOver { env: self.spec.id.clone() }),
         }
         self.check_action(action)?;
         let (reward, terminated) = self.dynamics.step(action);
         self.elapsed += 1;
-        let truncated = self
-            .spec
-            .max_episode_steps
-            .is_some_and(|m| self.elapsed >= m);
+        let truncated = self.spec.max_episode_steps.is_some_and(|m| self.elapsed >= m);
         if terminated || truncated {
             self.phase = Phase::Over;
         }
         self.dynamics.observe(obs);
-        Ok(StepOutcome {
-            reward,
-            terminated,
-            truncated,
-        })
+        Ok(StepOutcome { reward, terminated, truncated })
     }
 
     fn state(&self) -> Vec<f64> {
@@ -172,11 +132,7 @@ impl<D: Dynamics> Env for TimeLimited<D> {
             });
         }
         if let Some((index, value)) = state.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-            return Err(EnvError::StateNotFinite {
-                env: self.spec.id.clone(),
-                index,
-                value: *value,
-            });
+            return Err(EnvError::StateNotFinite { env: self.spec.id.clone(), index, value: *value });
         }
         self.dynamics.set_state(state);
         self.elapsed = 0;

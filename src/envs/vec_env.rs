@@ -46,10 +46,7 @@ impl VecEnv {
     pub fn from_envs(envs: Vec<Box<dyn Env>>) -> Self {
         assert!(!envs.is_empty(), "VecEnv needs at least one env");
         let spec = envs[0].spec().clone();
-        assert!(
-            envs.iter().all(|e| *e.spec() == spec),
-            "VecEnv envs must share one spec"
-        );
+        assert!(envs.iter().all(|e| *e.spec() == spec), "VecEnv envs must share one spec");
         let n = envs.len();
         let od = spec.obs_dim();
         VecEnv {
@@ -106,15 +103,13 @@ impl VecEnv {
     pub fn reset(&mut self, seed: u64) {
         let od = self.spec.obs_dim();
         let chunk = self.chunk_len();
-        self.envs
-            .par_chunks_mut(chunk)
-            .zip(self.obs.par_chunks_mut(chunk * od))
-            .enumerate()
-            .for_each(|(c, (envs, obs))| {
+        self.envs.par_chunks_mut(chunk).zip(self.obs.par_chunks_mut(chunk * od)).enumerate().for_each(
+            |(c, (envs, obs))| {
                 for (j, (env, o)) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).enumerate() {
                     env.reset_into(Some(mix_seed(seed, (c * chunk + j) as u64)), o);
                 }
-            });
+            },
+        );
         self.rewards.fill(0.0);
         self.terminated.fill(false);
         self.truncated.fill(false);
@@ -124,10 +119,7 @@ impl VecEnv {
     /// Envs per rayon task: the batch split evenly, two tasks per thread, but never tasks so
     /// small that scheduling them costs more than stepping them.
     fn chunk_len(&self) -> usize {
-        self.envs
-            .len()
-            .div_ceil(2 * rayon::current_num_threads())
-            .max(MIN_ENVS_PER_TASK)
+        self.envs.len().div_ceil(2 * rayon::current_num_threads()).max(MIN_ENVS_PER_TASK)
     }
 
     fn check_actions(&self, actions: ActionBatch<'_>) -> Result<(), EnvError> {
@@ -136,47 +128,25 @@ impl VecEnv {
         match (&self.spec.action_space, actions) {
             (Space::Discrete(k), ActionBatch::Discrete(a)) => {
                 if a.len() != n {
-                    return Err(EnvError::BatchSize {
-                        got: a.len(),
-                        expected: n,
-                    });
+                    return Err(EnvError::BatchSize { got: a.len(), expected: n });
                 }
                 if let Some(bad) = a.iter().find(|x| **x < 0 || **x as u64 >= *k as u64) {
-                    return Err(EnvError::ActionOutOfRange {
-                        env: id(),
-                        action: *bad,
-                        n: *k,
-                    });
+                    return Err(EnvError::ActionOutOfRange { env: id(), action: *bad, n: *k });
                 }
             }
             (Space::Box(b), ActionBatch::Continuous(a)) => {
                 if a.len() != n * b.dim() {
-                    return Err(EnvError::ActionDim {
-                        env: id(),
-                        got: a.len(),
-                        expected: n * b.dim(),
-                    });
+                    return Err(EnvError::ActionDim { env: id(), got: a.len(), expected: n * b.dim() });
                 }
                 if let Some(bad) = a.iter().find(|x| !x.is_finite()) {
-                    return Err(EnvError::ActionNotFinite {
-                        env: id(),
-                        value: *bad,
-                    });
+                    return Err(EnvError::ActionNotFinite { env: id(), value: *bad });
                 }
             }
             (Space::Discrete(_), ActionBatch::Continuous(_)) => {
-                return Err(EnvError::ActionKind {
-                    env: id(),
-                    expected: "discrete",
-                    got: "continuous",
-                })
+                return Err(EnvError::ActionKind { env: id(), expected: "discrete", got: "continuous" })
             }
             (Space::Box(_), ActionBatch::Discrete(_)) => {
-                return Err(EnvError::ActionKind {
-                    env: id(),
-                    expected: "continuous",
-                    got: "discrete",
-                })
+                return Err(EnvError::ActionKind { env: id(), expected: "continuous", got: "discrete" })
             }
         }
         Ok(())
@@ -186,9 +156,7 @@ impl VecEnv {
     /// checked first, so an error leaves every env untouched.
     pub fn step(&mut self, actions: ActionBatch<'_>) -> Result<(), EnvError> {
         if !self.is_reset {
-            return Err(EnvError::NotReset {
-                env: self.spec.id.clone(),
-            });
+            return Err(EnvError::NotReset { env: self.spec.id.clone() });
         }
         self.check_actions(actions)?;
         let od = self.spec.obs_dim();
@@ -205,28 +173,24 @@ impl VecEnv {
             .zip(self.terminated.par_chunks_mut(chunk))
             .zip(self.truncated.par_chunks_mut(chunk))
             .enumerate()
-            .try_for_each(
-                |(c, (((((envs, obs), final_obs), rewards), terminated), truncated))| {
-                    for j in 0..envs.len() {
-                        let i = c * chunk + j;
-                        let action = match actions {
-                            ActionBatch::Discrete(a) => Action::Discrete(a[i]),
-                            ActionBatch::Continuous(a) => {
-                                Action::Continuous(&a[i * ad..(i + 1) * ad])
-                            }
-                        };
-                        let o = &mut obs[j * od..(j + 1) * od];
-                        let out = envs[j].step_into(action, o)?;
-                        rewards[j] = out.reward;
-                        terminated[j] = out.terminated;
-                        truncated[j] = out.truncated;
-                        if out.terminated || out.truncated {
-                            final_obs[j * od..(j + 1) * od].copy_from_slice(o);
-                            envs[j].reset_into(None, o);
-                        }
+            .try_for_each(|(c, (((((envs, obs), final_obs), rewards), terminated), truncated))| {
+                for j in 0..envs.len() {
+                    let i = c * chunk + j;
+                    let action = match actions {
+                        ActionBatch::Discrete(a) => Action::Discrete(a[i]),
+                        ActionBatch::Continuous(a) => Action::Continuous(&a[i * ad..(i + 1) * ad]),
+                    };
+                    let o = &mut obs[j * od..(j + 1) * od];
+                    let out = envs[j].step_into(action, o)?;
+                    rewards[j] = out.reward;
+                    terminated[j] = out.terminated;
+                    truncated[j] = out.truncated;
+                    if out.terminated || out.truncated {
+                        final_obs[j * od..(j + 1) * od].copy_from_slice(o);
+                        envs[j].reset_into(None, o);
                     }
-                    Ok(())
-                },
-            )
+                }
+                Ok(())
+            })
     }
 }

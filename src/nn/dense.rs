@@ -36,16 +36,10 @@ impl Dense {
             return Err(NnError::Shape("a layer needs at least one input".into()));
         }
         if let Some((o, row)) = w.iter().enumerate().find(|(_, r)| r.len() != in_dim) {
-            return Err(NnError::Shape(format!(
-                "weight row {o} has {} values, row 0 has {in_dim}",
-                row.len()
-            )));
+            return Err(NnError::Shape(format!("weight row {o} has {} values, row 0 has {in_dim}", row.len())));
         }
         if b.len() != out_dim {
-            return Err(NnError::Shape(format!(
-                "{} biases for {out_dim} outputs",
-                b.len()
-            )));
+            return Err(NnError::Shape(format!("{} biases for {out_dim} outputs", b.len())));
         }
         if w.iter().flatten().chain(&b).any(|v| !v.is_finite()) {
             return Err(NnError::Shape("weights and biases must be finite".into()));
@@ -56,13 +50,7 @@ impl Dense {
                 wt[i * out_dim + o] = *v;
             }
         }
-        Ok(Dense {
-            in_dim,
-            out_dim,
-            wt,
-            b,
-            relu,
-        })
+        Ok(Dense { in_dim, out_dim, wt, b, relu })
     }
 
     /// Number of inputs.
@@ -87,9 +75,7 @@ impl Dense {
     }
     /// Weights as rows per output, `w[o][i]`.
     pub fn rows(&self) -> Vec<Vec<f32>> {
-        (0..self.out_dim)
-            .map(|o| (0..self.in_dim).map(|i| self.weight(o, i)).collect())
-            .collect()
+        (0..self.out_dim).map(|o| (0..self.in_dim).map(|i| self.weight(o, i)).collect()).collect()
     }
     /// Number of parameters (weights and biases).
     pub fn num_params(&self) -> usize {
@@ -125,10 +111,6 @@ impl TryFrom<DenseJson> for Dense {
 
 impl From<Dense> for DenseJson {
     fn from(d: Dense) -> Self {
-        DenseJson {
-            w: d.rows(),
-            b: d.b,
-            relu: d.relu,
-        }
+        DenseJson { w: d.rows(), b: d.b, relu: d.relu }
     }
 }

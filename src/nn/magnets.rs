@@ -21,30 +21,18 @@ impl Magnets {
     /// MAGNets from their nets (all with the same input size, one output each) and a head
     /// with one input per net.
     pub fn new(nets: Vec<ReluNet>, head: Dense) -> Result<Self, NnError> {
-        let first = nets
-            .first()
-            .ok_or_else(|| NnError::Shape("MAGNets need at least one net".into()))?;
+        let first = nets.first().ok_or_else(|| NnError::Shape("MAGNets need at least one net".into()))?;
         let in_dim = first.in_dim();
         for (k, n) in nets.iter().enumerate() {
             if n.in_dim() != in_dim {
-                return Err(NnError::Shape(format!(
-                    "MAGNet {k} reads {} inputs, MAGNet 0 reads {in_dim}",
-                    n.in_dim()
-                )));
+                return Err(NnError::Shape(format!("MAGNet {k} reads {} inputs, MAGNet 0 reads {in_dim}", n.in_dim())));
             }
             if n.out_dim() != 1 {
-                return Err(NnError::Shape(format!(
-                    "MAGNet {k} has {} outputs; a MAGNet has one",
-                    n.out_dim()
-                )));
+                return Err(NnError::Shape(format!("MAGNet {k} has {} outputs; a MAGNet has one", n.out_dim())));
             }
         }
         if head.in_dim() != nets.len() {
-            return Err(NnError::Shape(format!(
-                "head reads {} inputs for {} MAGNets",
-                head.in_dim(),
-                nets.len()
-            )));
+            return Err(NnError::Shape(format!("head reads {} inputs for {} MAGNets", head.in_dim(), nets.len())));
         }
         Ok(Magnets { nets, head })
     }
@@ -71,13 +59,7 @@ impl Magnets {
     }
     /// A workspace big enough for every net and the head.
     pub fn workspace(&self) -> Workspace {
-        let mut ws = Workspace::with_width(
-            self.nets
-                .iter()
-                .map(ReluNet::max_width)
-                .max()
-                .expect("non-empty"),
-        );
+        let mut ws = Workspace::with_width(self.nets.iter().map(ReluNet::max_width).max().expect("non-empty"));
         ws.h = vec![0.0; self.nets.len()];
         ws
     }
@@ -109,12 +91,7 @@ impl Magnets {
     /// block-diagonal), then the head. A net shallower than the deepest is extended with
     /// identity ReLU layers, which is exact because its output already passed a ReLU.
     pub fn flatten(&self) -> Result<ReluNet, NnError> {
-        let depth = self
-            .nets
-            .iter()
-            .map(|n| n.layers().len())
-            .max()
-            .expect("non-empty");
+        let depth = self.nets.iter().map(|n| n.layers().len()).max().expect("non-empty");
         for (k, n) in self.nets.iter().enumerate() {
             if n.layers().len() < depth && !n.layers().last().expect("non-empty").relu {
                 return Err(NnError::Shape(format!(
@@ -123,26 +100,16 @@ impl Magnets {
             }
         }
         let identity = Dense::new(vec![vec![1.0]], vec![0.0], true).expect("1x1 layer");
-        let layer_of = |n: &ReluNet, l: usize| -> Dense {
-            n.layers()
-                .get(l)
-                .cloned()
-                .unwrap_or_else(|| identity.clone())
-        };
+        let layer_of =
+            |n: &ReluNet, l: usize| -> Dense { n.layers().get(l).cloned().unwrap_or_else(|| identity.clone()) };
         let mut layers = Vec::with_capacity(depth + 1);
         for l in 0..depth {
             let blocks: Vec<Dense> = self.nets.iter().map(|n| layer_of(n, l)).collect();
             let relu = blocks[0].relu;
             if blocks.iter().any(|b| b.relu != relu) {
-                return Err(NnError::Shape(format!(
-                    "MAGNets disagree on ReLU at layer {l}; cannot stack them"
-                )));
+                return Err(NnError::Shape(format!("MAGNets disagree on ReLU at layer {l}; cannot stack them")));
             }
-            let width_in: usize = if l == 0 {
-                self.in_dim()
-            } else {
-                blocks.iter().map(Dense::in_dim).sum()
-            };
+            let width_in: usize = if l == 0 { self.in_dim() } else { blocks.iter().map(Dense::in_dim).sum() };
             let mut rows = Vec::new();
             let mut bias = Vec::new();
             let mut offset = 0;
@@ -176,9 +143,6 @@ impl TryFrom<MagnetsJson> for Magnets {
 
 impl From<Magnets> for MagnetsJson {
     fn from(m: Magnets) -> Self {
-        MagnetsJson {
-            nets: m.nets,
-            head: m.head,
-        }
+        MagnetsJson { nets: m.nets, head: m.head }
     }
 }

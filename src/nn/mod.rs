@@ -16,19 +16,9 @@ pub enum NnError {
     #[error("network shape: {0}")]
     Shape(String),
     #[error("{path}: line {line}: {msg}")]
-    Parse {
-        path: String,
-        line: usize,
-        msg: String,
-    },
+    Parse { path: String, line: usize, msg: String },
     #[error("{path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    Io { path: String, source: std::io::Error },
     #[error("{path}: not a valid network JSON file: {source}")]
-    Json {
-        path: String,
-        source: serde_json::Error,
-    },
+    Json { path: String, source: serde_json::Error },
 }

@@ -19,36 +19,24 @@ pub struct NnetNetwork {
 
 /// Parse NNet text; `path` only names the source in errors.
 pub fn parse(text: &str, path: &str) -> Result<NnetNetwork, NnError> {
-    let err = |line: usize, msg: String| NnError::Parse {
-        path: path.to_string(),
-        line,
-        msg,
-    };
+    let err = |line: usize, msg: String| NnError::Parse { path: path.to_string(), line, msg };
     let mut lines = text.lines().enumerate().filter(|(_, l)| {
         let t = l.trim();
         !t.is_empty() && !t.starts_with("//")
     });
     let mut next_numbers = |what: &str| -> Result<(usize, Vec<f64>), NnError> {
-        let (n, l) = lines
-            .next()
-            .ok_or_else(|| err(0, format!("file ends before {what}")))?;
+        let (n, l) = lines.next().ok_or_else(|| err(0, format!("file ends before {what}")))?;
         let vals = l
             .split(',')
             .map(str::trim)
             .filter(|s| !s.is_empty())
-            .map(|s| {
-                s.parse::<f64>()
-                    .map_err(|_| err(n + 1, format!("'{s}' is not a number ({what})")))
-            })
+            .map(|s| s.parse::<f64>().map_err(|_| err(n + 1, format!("'{s}' is not a number ({what})"))))
             .collect::<Result<Vec<_>, _>>()?;
         Ok((n + 1, vals))
     };
     let (ln, header) = next_numbers("the header")?;
     if header.len() < 3 {
-        return Err(err(
-            ln,
-            "header needs numLayers, inputSize, outputSize, maxLayerSize".into(),
-        ));
+        return Err(err(ln, "header needs numLayers, inputSize, outputSize, maxLayerSize".into()));
     }
     let as_size = |v: f64, ln: usize| -> Result<usize, NnError> {
         if v >= 1.0 && v.fract() == 0.0 {
@@ -60,34 +48,18 @@ pub fn parse(text: &str, path: &str) -> Result<NnetNetwork, NnError> {
     let num_layers = as_size(header[0], ln)?;
     let (ln, sizes) = next_numbers("the layer sizes")?;
     if sizes.len() < num_layers + 1 {
-        return Err(err(
-            ln,
-            format!(
-                "{} layer sizes for {num_layers} layers (need {})",
-                sizes.len(),
-                num_layers + 1
-            ),
-        ));
+        return Err(err(ln, format!("{} layer sizes for {num_layers} layers (need {})", sizes.len(), num_layers + 1)));
     }
-    let sizes = sizes[..num_layers + 1]
-        .iter()
-        .map(|v| as_size(*v, ln))
-        .collect::<Result<Vec<_>, _>>()?;
+    let sizes = sizes[..num_layers + 1].iter().map(|v| as_size(*v, ln)).collect::<Result<Vec<_>, _>>()?;
     let (n_in, n_out) = (sizes[0], sizes[num_layers]);
     if as_size(header[1], 1)? != n_in || as_size(header[2], 1)? != n_out {
-        return Err(err(
-            ln,
-            "header input/output sizes disagree with the layer sizes".into(),
-        ));
+        return Err(err(ln, "header input/output sizes disagree with the layer sizes".into()));
     }
     let _unused_flag = next_numbers("the symmetric flag")?;
     let mut take = |what: &str, len: usize| -> Result<Vec<f64>, NnError> {
         let (ln, v) = next_numbers(what)?;
         if v.len() < len {
-            return Err(err(
-                ln,
-                format!("{what}: {} values, expected {len}", v.len()),
-            ));
+            return Err(err(ln, format!("{what}: {} values, expected {len}", v.len())));
         }
         Ok(v[..len].to_vec())
     };
@@ -96,17 +68,13 @@ pub fn parse(text: &str, path: &str) -> Result<NnetNetwork, NnError> {
     let means = take("means", n_in + 1)?;
     let ranges = take("ranges", n_in + 1)?;
     if let Some(r) = ranges.iter().find(|r| **r == 0.0 || !r.is_finite()) {
-        return Err(err(
-            0,
-            format!("normalization range {r} must be finite and non-zero"),
-        ));
+        return Err(err(0, format!("normalization range {r} must be finite and non-zero")));
     }
     let mut layers = Vec::with_capacity(num_layers);
     for l in 0..num_layers {
         let (fan_in, fan_out) = (sizes[l], sizes[l + 1]);
-        let mut w: Vec<Vec<f64>> = (0..fan_out)
-            .map(|_| take(&format!("layer {} weights", l + 1), fan_in))
-            .collect::<Result<_, _>>()?;
+        let mut w: Vec<Vec<f64>> =
+            (0..fan_out).map(|_| take(&format!("layer {} weights", l + 1), fan_in)).collect::<Result<_, _>>()?;
         let mut b: Vec<f64> = (0..fan_out)
             .map(|_| take(&format!("layer {} biases", l + 1), 1).map(|v| v[0]))
             .collect::<Result<_, _>>()?;
@@ -139,10 +107,7 @@ pub fn parse(text: &str, path: &str) -> Result<NnetNetwork, NnError> {
 /// Read an NNet file.
 pub fn read(path: &Path) -> Result<NnetNetwork, NnError> {
     let p = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| NnError::Io {
-        path: p.clone(),
-        source,
-    })?;
+    let text = std::fs::read_to_string(path).map_err(|source| NnError::Io { path: p.clone(), source })?;
     parse(&text, &p)
 }
 
@@ -157,10 +122,7 @@ pub fn to_nnet_layers(net: &ReluNet) -> Vec<Dense> {
     for (k, layer) in src.iter().enumerate() {
         let mut rows = layer.rows();
         if split {
-            rows = rows
-                .into_iter()
-                .map(|r| r.iter().copied().chain(r.iter().map(|v| -v)).collect())
-                .collect();
+            rows = rows.into_iter().map(|r| r.iter().copied().chain(r.iter().map(|v| -v)).collect()).collect();
         }
         let bias = layer.biases().to_vec();
         let last = k + 1 == src.len();
@@ -168,10 +130,7 @@ pub fn to_nnet_layers(net: &ReluNet) -> Vec<Dense> {
         if last || layer.relu {
             out.push(Dense::new(rows, bias, !last || layer.relu).expect("valid shapes"));
         } else {
-            let neg_rows: Vec<Vec<f32>> = rows
-                .iter()
-                .map(|r| r.iter().map(|v| -v).collect())
-                .collect();
+            let neg_rows: Vec<Vec<f32>> = rows.iter().map(|r| r.iter().map(|v| -v).collect()).collect();
             let neg_bias: Vec<f32> = bias.iter().map(|v| -v).collect();
             let all_rows = rows.into_iter().chain(neg_rows).collect();
             let all_bias = bias.into_iter().chain(neg_bias).collect();
@@ -181,9 +140,7 @@ pub fn to_nnet_layers(net: &ReluNet) -> Vec<Dense> {
     }
     if out.last().expect("non-empty").relu {
         let n = out.last().expect("non-empty").out_dim();
-        let eye = (0..n)
-            .map(|o| (0..n).map(|i| if i == o { 1.0 } else { 0.0 }).collect())
-            .collect();
+        let eye = (0..n).map(|o| (0..n).map(|i| if i == o { 1.0 } else { 0.0 }).collect()).collect();
         out.push(Dense::new(eye, vec![0.0; n], false).expect("identity"));
     }
     out
@@ -198,18 +155,8 @@ pub fn to_string(net: &ReluNet, input_min: &[f32], input_max: &[f32]) -> String 
     sizes.extend(layers.iter().map(Dense::out_dim));
     let join = |v: &mut dyn Iterator<Item = String>| v.collect::<Vec<_>>().join(",") + ",";
     let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "// Neural network written by magnets (NNet format; hidden ReLU, linear output)"
-    );
-    let _ = writeln!(
-        s,
-        "{},{},{},{},",
-        layers.len(),
-        n_in,
-        net.out_dim(),
-        sizes.iter().max().expect("non-empty")
-    );
+    let _ = writeln!(s, "// Neural network written by magnets (NNet format; hidden ReLU, linear output)");
+    let _ = writeln!(s, "{},{},{},{},", layers.len(), n_in, net.out_dim(), sizes.iter().max().expect("non-empty"));
     let _ = writeln!(s, "{}", join(&mut sizes.iter().map(|v| v.to_string())));
     let _ = writeln!(s, "0,");
     let _ = writeln!(s, "{}", join(&mut input_min.iter().map(|v| v.to_string())));
@@ -228,12 +175,7 @@ pub fn to_string(net: &ReluNet, input_min: &[f32], input_max: &[f32]) -> String 
 }
 
 /// Write `net` as an NNet file, atomically.
-pub fn write(
-    net: &ReluNet,
-    input_min: &[f32],
-    input_max: &[f32],
-    path: &Path,
-) -> Result<(), NnError> {
+pub fn write(net: &ReluNet, input_min: &[f32], input_max: &[f32], path: &Path) -> Result<(), NnError> {
     if input_min.len() != net.in_dim() || input_max.len() != net.in_dim() {
         return Err(NnError::Shape(format!(
             "input domain has {} / {} bounds for {} inputs",
@@ -242,10 +184,6 @@ pub fn write(
             net.in_dim()
         )));
     }
-    write_atomic(path, to_string(net, input_min, input_max).as_bytes()).map_err(|source| {
-        NnError::Io {
-            path: path.display().to_string(),
-            source,
-        }
-    })
+    write_atomic(path, to_string(net, input_min, input_max).as_bytes())
+        .map_err(|source| NnError::Io { path: path.display().to_string(), source })
 }

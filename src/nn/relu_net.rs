@@ -29,11 +29,7 @@ pub struct Workspace {
 impl Workspace {
     /// Buffers for layers of up to `width` units.
     pub fn with_width(width: usize) -> Self {
-        Workspace {
-            a: vec![0.0; width],
-            b: vec![0.0; width],
-            h: Vec::new(),
-        }
+        Workspace { a: vec![0.0; width], b: vec![0.0; width], h: Vec::new() }
     }
     pub(crate) fn ensure(&mut self, width: usize) {
         if self.a.len() < width {
@@ -76,11 +72,7 @@ impl ReluNet {
     }
     /// Widest layer output.
     pub fn max_width(&self) -> usize {
-        self.layers
-            .iter()
-            .map(Dense::out_dim)
-            .max()
-            .expect("non-empty")
+        self.layers.iter().map(Dense::out_dim).max().expect("non-empty")
     }
     /// Number of parameters.
     pub fn num_params(&self) -> usize {
@@ -123,20 +115,14 @@ impl ReluNet {
     /// Read a network from its JSON file.
     pub fn load_json(path: &Path) -> Result<Self, NnError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| NnError::Io {
-            path: p.clone(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|source| NnError::Io { path: p.clone(), source })?;
         serde_json::from_str(&text).map_err(|source| NnError::Json { path: p, source })
     }
 
     /// Write the network as JSON, atomically (temp file, then rename).
     pub fn save_json(&self, path: &Path) -> Result<(), NnError> {
         let text = serde_json::to_string(self).expect("network serializes");
-        write_atomic(path, text.as_bytes()).map_err(|source| NnError::Io {
-            path: path.display().to_string(),
-            source,
-        })
+        write_atomic(path, text.as_bytes()).map_err(|source| NnError::Io { path: path.display().to_string(), source })
     }
 }
 

@@ -25,25 +25,13 @@ impl EvalResult {
         let mean = returns.iter().sum::<f64>() / n;
         let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / n).sqrt();
         let mean_length = lengths.iter().map(|l| *l as f64).sum::<f64>() / n;
-        EvalResult {
-            episodes: returns.len(),
-            mean,
-            std,
-            mean_length,
-            returns,
-            lengths,
-        }
+        EvalResult { episodes: returns.len(), mean, std, mean_length, returns, lengths }
     }
 }
 
 /// Run `episodes` episodes with deterministic actions; episode `e` starts from `reset(seed + e)`.
 /// Episodes run in parallel; the result does not depend on the thread count.
-pub fn evaluate(
-    policy: &PolicyFile,
-    env_id: &str,
-    episodes: usize,
-    seed: u64,
-) -> Result<EvalResult, EnvError> {
+pub fn evaluate(policy: &PolicyFile, env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
     let per_episode: Vec<(f64, u32)> = (0..episodes)
         .into_par_iter()
         .map(|e| {
@@ -53,9 +41,7 @@ pub fn evaluate(
             let (mut ret, mut len) = (0.0, 0u32);
             loop {
                 let step = match runner.act(&obs) {
-                    ActionOut::Discrete(a) => {
-                        env.step_into(Action::Discrete(a as i64), &mut obs)?
-                    }
+                    ActionOut::Discrete(a) => env.step_into(Action::Discrete(a as i64), &mut obs)?,
                     ActionOut::Continuous(a) => env.step_into(Action::Continuous(a), &mut obs)?,
                 };
                 ret += step.reward;

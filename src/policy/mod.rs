@@ -54,15 +54,9 @@ pub struct PolicyFile {
 #[derive(Debug, thiserror::Error)]
 pub enum PolicyError {
     #[error("{path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    Io { path: String, source: std::io::Error },
     #[error("{path}: not a valid policy file: {source}")]
-    Json {
-        path: String,
-        source: serde_json::Error,
-    },
+    Json { path: String, source: serde_json::Error },
     #[error("{path}: {msg}")]
     Mismatch { path: String, msg: String },
 }
@@ -99,12 +93,7 @@ impl PolicyFile {
 
     /// Check the file's internal consistency; `path` names it in errors.
     pub fn validate(&self, path: &str) -> Result<(), PolicyError> {
-        let bad = |msg: String| {
-            Err(PolicyError::Mismatch {
-                path: path.to_string(),
-                msg,
-            })
-        };
+        let bad = |msg: String| Err(PolicyError::Mismatch { path: path.to_string(), msg });
         if self.out_dim() != self.action_space.num_outputs() {
             return bad(format!(
                 "network has {} outputs but the action space {} needs {}",
@@ -114,11 +103,9 @@ impl PolicyFile {
             ));
         }
         match (&self.action_space, &self.log_std) {
-            (Space::Box(b), Some(ls)) if ls.len() != b.dim() => bad(format!(
-                "log_std has {} values for {} action dimensions",
-                ls.len(),
-                b.dim()
-            )),
+            (Space::Box(b), Some(ls)) if ls.len() != b.dim() => {
+                bad(format!("log_std has {} values for {} action dimensions", ls.len(), b.dim()))
+            }
             (Space::Discrete(_), Some(_)) => bad("a discrete policy has no log_std".into()),
             _ => Ok(()),
         }
@@ -126,12 +113,7 @@ impl PolicyFile {
 
     /// Check that the policy fits `spec` (same env, same shapes).
     pub fn check_env(&self, spec: &EnvSpec, path: &str) -> Result<(), PolicyError> {
-        let bad = |msg: String| {
-            Err(PolicyError::Mismatch {
-                path: path.to_string(),
-                msg,
-            })
-        };
+        let bad = |msg: String| Err(PolicyError::Mismatch { path: path.to_string(), msg });
         if self.env != spec.id {
             return bad(format!("policy is for {}, not {}", self.env, spec.id));
         }
@@ -157,14 +139,9 @@ impl PolicyFile {
     /// Read and validate a policy file.
     pub fn load(path: &Path) -> Result<Self, PolicyError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| PolicyError::Io {
-            path: p.clone(),
-            source,
-        })?;
-        let f: PolicyFile = serde_json::from_str(&text).map_err(|source| PolicyError::Json {
-            path: p.clone(),
-            source,
-        })?;
+        let text = std::fs::read_to_string(path).map_err(|source| PolicyError::Io { path: p.clone(), source })?;
+        let f: PolicyFile =
+            serde_json::from_str(&text).map_err(|source| PolicyError::Json { path: p.clone(), source })?;
         f.validate(&p)?;
         Ok(f)
     }
@@ -172,10 +149,8 @@ impl PolicyFile {
     /// Write the policy as JSON, atomically.
     pub fn save(&self, path: &Path) -> Result<(), PolicyError> {
         let text = serde_json::to_string(self).expect("policy serializes");
-        write_atomic(path, text.as_bytes()).map_err(|source| PolicyError::Io {
-            path: path.display().to_string(),
-            source,
-        })
+        write_atomic(path, text.as_bytes())
+            .map_err(|source| PolicyError::Io { path: path.display().to_string(), source })
     }
 
     /// A reusable evaluator of this policy.
@@ -184,11 +159,7 @@ impl PolicyFile {
             PolicyNet::Relu(n) => n.workspace(),
             PolicyNet::Magnets(m) => m.workspace(),
         };
-        PolicyRunner {
-            policy: self,
-            ws,
-            out: vec![0.0; self.out_dim()],
-        }
+        PolicyRunner { policy: self, ws, out: vec![0.0; self.out_dim()] }
     }
 }
 

@@ -100,10 +100,7 @@ impl PpoConfig {
             return Err("ppo.n_envs and ppo.n_steps must be at least 1".into());
         }
         if self.hidden.is_empty() || self.hidden.contains(&0) {
-            return Err(format!(
-                "ppo.hidden must list positive layer sizes, got {:?}",
-                self.hidden
-            ));
+            return Err(format!("ppo.hidden must list positive layer sizes, got {:?}", self.hidden));
         }
         if self.style == UpdateStyle::Minibatch && (self.batch_size == 0 || self.n_epochs == 0) {
             return Err("ppo.batch_size and ppo.n_epochs must be at least 1".into());

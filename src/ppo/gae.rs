@@ -22,14 +22,7 @@ pub fn gae(
 ) {
     let len = rewards.len();
     assert!(len % n_envs == 0, "rollout length is a multiple of n_envs");
-    for arr in [
-        values.len(),
-        next_values.len(),
-        terminated.len(),
-        truncated.len(),
-        advantages.len(),
-        returns.len(),
-    ] {
+    for arr in [values.len(), next_values.len(), terminated.len(), truncated.len(), advantages.len(), returns.len()] {
         assert_eq!(arr, len, "rollout buffers have one entry per step");
     }
     let steps = len / n_envs;
@@ -38,11 +31,7 @@ pub fn gae(
         for t in (0..steps).rev() {
             let k = t * n_envs + i;
             let not_term = if terminated[k] { 0.0 } else { 1.0 };
-            let not_done = if terminated[k] || truncated[k] {
-                0.0
-            } else {
-                1.0
-            };
+            let not_done = if terminated[k] || truncated[k] { 0.0 } else { 1.0 };
             let delta = rewards[k] + gamma * not_term * next_values[k] - values[k];
             next_adv = delta + gamma * lambda * not_done * next_adv;
             advantages[k] = next_adv;

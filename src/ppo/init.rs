@@ -9,9 +9,7 @@ use rand_distr::{Distribution, StandardNormal};
 pub fn orthogonal(rng: &mut EnvRng, out_dim: usize, in_dim: usize, gain: f64) -> Vec<Vec<f32>> {
     let (rows, cols) = (out_dim.max(in_dim), out_dim.min(in_dim));
     // columns of a rows x cols Gaussian matrix, orthonormalized (modified Gram-Schmidt)
-    let mut q: Vec<Vec<f64>> = (0..cols)
-        .map(|_| (0..rows).map(|_| StandardNormal.sample(rng)).collect())
-        .collect();
+    let mut q: Vec<Vec<f64>> = (0..cols).map(|_| (0..rows).map(|_| StandardNormal.sample(rng)).collect()).collect();
     for j in 0..cols {
         for k in 0..j {
             let dot: f64 = (0..rows).map(|r| q[j][r] * q[k][r]).sum();

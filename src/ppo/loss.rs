@@ -16,11 +16,7 @@ pub fn categorical_logp(logits: Tensor<2>, one_hot: Tensor<2>) -> (Tensor<1>, Te
 
 /// Log-probabilities of actions `[B, A]` under a diagonal Gaussian (means `[B, A]`,
 /// log-std `[A]`), and the entropy (state-independent).
-pub fn gaussian_logp(
-    means: Tensor<2>,
-    log_std: Tensor<1>,
-    actions: Tensor<2>,
-) -> (Tensor<1>, Tensor<1>) {
+pub fn gaussian_logp(means: Tensor<2>, log_std: Tensor<1>, actions: Tensor<2>) -> (Tensor<1>, Tensor<1>) {
     let a = log_std.dims()[0];
     let ls = log_std.clone().unsqueeze_dim::<2>(0);
     let z = (actions - means) / ls.clone().exp();
@@ -44,12 +40,7 @@ pub fn clipped_surrogate(
     let surr2 = ratio.clone().clamp(1.0 - clip, 1.0 + clip) * advantages;
     let loss = surr1.min_pair(surr2).mean().neg();
     let approx_kl = ((ratio.clone() - 1.0) - log_ratio).mean().detach();
-    let clip_frac = (ratio - 1.0)
-        .abs()
-        .greater_elem(clip)
-        .float()
-        .mean()
-        .detach();
+    let clip_frac = (ratio - 1.0).abs().greater_elem(clip).float().mean().detach();
     (loss, approx_kl, clip_frac)
 }
 

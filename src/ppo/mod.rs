@@ -23,10 +23,7 @@ pub enum PpoError {
     #[error(transparent)]
     Env(#[from] crate::envs::EnvError),
     #[error("{path}: {source}")]
-    Io {
-        path: String,
-        source: std::io::Error,
-    },
+    Io { path: String, source: std::io::Error },
     #[error("{0}")]
     Policy(String),
 }

@@ -27,18 +27,12 @@ fn linear_from_rows(w: &[Vec<f32>], b: &[f32], device: &Device) -> Linear {
     }
     let weight = Tensor::<2>::from_data(TensorData::new(data, [in_dim, out_dim]), device);
     let bias = Tensor::<1>::from_data(TensorData::new(b.to_vec(), [out_dim]), device);
-    Linear {
-        weight: Param::from_tensor(weight),
-        bias: Some(Param::from_tensor(bias)),
-    }
+    Linear { weight: Param::from_tensor(weight), bias: Some(Param::from_tensor(bias)) }
 }
 
 /// Values of a tensor as f32.
 pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
-    t.into_data()
-        .convert::<f32>()
-        .try_to_vec::<f32>()
-        .expect("f32 tensor data")
+    t.into_data().convert::<f32>().try_to_vec::<f32>().expect("f32 tensor data")
 }
 
 impl Mlp {
@@ -48,11 +42,7 @@ impl Mlp {
         let n = sizes.len() - 1;
         let layers = (0..n)
             .map(|k| {
-                let gain = if k + 1 == n {
-                    head_gain
-                } else {
-                    std::f64::consts::SQRT_2
-                };
+                let gain = if k + 1 == n { head_gain } else { std::f64::consts::SQRT_2 };
                 let w = orthogonal(rng, sizes[k + 1], sizes[k], gain);
                 linear_from_rows(&w, &vec![0.0; sizes[k + 1]], device)
             })
@@ -62,13 +52,7 @@ impl Mlp {
 
     /// The same network from the IR (all hidden layers must be ReLU, the last linear).
     pub fn from_ir(net: &ReluNet, device: &Device) -> Self {
-        Mlp {
-            layers: net
-                .layers()
-                .iter()
-                .map(|d| linear_from_rows(&d.rows(), d.biases(), device))
-                .collect(),
-        }
+        Mlp { layers: net.layers().iter().map(|d| linear_from_rows(&d.rows(), d.biases(), device)).collect() }
     }
 
     /// Forward pass on a batch `[B, in]`.
@@ -94,13 +78,9 @@ impl Mlp {
             .map(|(k, l)| {
                 let [in_dim, out_dim] = l.weight.val().dims();
                 let wt = to_vec(l.weight.val());
-                let b = l
-                    .bias
-                    .as_ref()
-                    .map_or(vec![0.0; out_dim], |b| to_vec(b.val()));
-                let mut rows: Vec<Vec<f64>> = (0..out_dim)
-                    .map(|o| (0..in_dim).map(|i| wt[i * out_dim + o] as f64).collect())
-                    .collect();
+                let b = l.bias.as_ref().map_or(vec![0.0; out_dim], |b| to_vec(b.val()));
+                let mut rows: Vec<Vec<f64>> =
+                    (0..out_dim).map(|o| (0..in_dim).map(|i| wt[i * out_dim + o] as f64).collect()).collect();
                 let mut bias: Vec<f64> = b.iter().map(|v| *v as f64).collect();
                 if let (0, Some((mean, std))) = (k, norm) {
                     for (row, bo) in rows.iter_mut().zip(bias.iter_mut()) {
@@ -110,17 +90,16 @@ impl Mlp {
                         }
                     }
                 }
-                let rows32 = rows
-                    .iter()
-                    .map(|r| r.iter().map(|v| *v as f32).collect())
-                    .collect();
-                Dense::new(rows32, bias.iter().map(|v| *v as f32).collect(), k + 1 < n)
-                    .expect("valid layer")
+                let rows32 = rows.iter().map(|r| r.iter().map(|v| *v as f32).collect()).collect();
+                Dense::new(rows32, bias.iter().map(|v| *v as f32).collect(), k + 1 < n).expect("valid layer")
             })
             .collect();
         ReluNet::new(layers).expect("valid network")
     }
 }
+
+/// Initial bias of the Layer-M units.
+pub const LAYER_M_BIAS_INIT: f32 = 0.5;
 
 /// The policy network: an MLP to logits or means, and a log-std for Gaussian policies.
 #[derive(Module, Debug)]
@@ -147,15 +126,17 @@ impl Actor {
         }
         sizes.push(outputs);
         let log_std = gaussian.map(|init| {
-            Param::from_tensor(Tensor::<1>::from_data(
-                TensorData::new(vec![init as f32; outputs], [outputs]),
-                device,
-            ))
+            Param::from_tensor(Tensor::<1>::from_data(TensorData::new(vec![init as f32; outputs], [outputs]), device))
         });
-        Actor {
-            mlp: Mlp::new(&sizes, 0.01, rng, device),
-            log_std,
+        let mut mlp = Mlp::new(&sizes, 0.01, rng, device);
+        if layer_m > 0 {
+            // With only M units, a Layer-M that goes dead on every state never recovers
+            // (no gradient reaches it); a positive bias starts every unit active.
+            let k = mlp.layers.len() - 2;
+            let b = Tensor::<1>::from_data(TensorData::new(vec![LAYER_M_BIAS_INIT; layer_m], [layer_m]), device);
+            mlp.layers[k].bias = Some(Param::from_tensor(b));
         }
+        Actor { mlp, log_std }
     }
 }
 

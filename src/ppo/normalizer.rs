@@ -16,11 +16,7 @@ pub const NORM_EPS: f64 = 1e-8;
 impl RunningMeanStd {
     /// Mean 0, variance 1, and a tiny prior count (SB3's epsilon = 1e-4).
     pub fn new(dim: usize) -> Self {
-        RunningMeanStd {
-            mean: vec![0.0; dim],
-            var: vec![1.0; dim],
-            count: 1e-4,
-        }
+        RunningMeanStd { mean: vec![0.0; dim], var: vec![1.0; dim], count: 1e-4 }
     }
 
     /// Fold a batch of rows `[n × dim]` into the statistics.
@@ -36,9 +32,7 @@ impl RunningMeanStd {
             let bvar = col.map(|v| (v - bmean).powi(2)).sum::<f64>() / n as f64;
             let delta = bmean - self.mean[d];
             let tot = self.count + n as f64;
-            let m2 = self.var[d] * self.count
-                + bvar * n as f64
-                + delta * delta * self.count * n as f64 / tot;
+            let m2 = self.var[d] * self.count + bvar * n as f64 + delta * delta * self.count * n as f64 / tot;
             self.mean[d] += delta * n as f64 / tot;
             self.var[d] = m2 / tot;
         }

@@ -40,10 +40,7 @@ fn csv_row(m: &UpdateMetrics) -> String {
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> PpoError + '_ {
-    move |e| PpoError::Io {
-        path: path.display().to_string(),
-        source: e,
-    }
+    move |e| PpoError::Io { path: path.display().to_string(), source: e }
 }
 
 /// Train `env` with `cfg` and `seed`; write `config.toml`, `metrics.csv` and `policy.json`
@@ -60,19 +57,13 @@ pub fn train_to_dir(
     write_atomic(&config_path, cfg.to_toml().as_bytes()).map_err(io_err(&config_path))?;
     let mut trainer = Trainer::new(env, &cfg.ppo, seed)?;
     let csv_path = dir.join("metrics.csv");
-    let mut csv =
-        std::io::BufWriter::new(std::fs::File::create(&csv_path).map_err(io_err(&csv_path))?);
+    let mut csv = std::io::BufWriter::new(std::fs::File::create(&csv_path).map_err(io_err(&csv_path))?);
     writeln!(csv, "{METRICS_HEADER}").map_err(io_err(&csv_path))?;
-    let bar = if show_progress {
-        indicatif::ProgressBar::new(cfg.ppo.total_steps)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
+    let bar =
+        if show_progress { indicatif::ProgressBar::new(cfg.ppo.total_steps) } else { indicatif::ProgressBar::hidden() };
     bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{prefix} {bar:30} {pos}/{len} steps  {msg}  [{elapsed_precise}]",
-        )
-        .expect("template"),
+        indicatif::ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} steps  {msg}  [{elapsed_precise}]")
+            .expect("template"),
     );
     bar.set_prefix(trainer.spec().id.clone());
     let mut metrics = Vec::new();
@@ -80,25 +71,14 @@ pub fn train_to_dir(
         let m = trainer.update()?;
         writeln!(csv, "{}", csv_row(&m)).map_err(io_err(&csv_path))?;
         bar.set_position(m.steps.min(cfg.ppo.total_steps));
-        bar.set_message(format!(
-            "return {:.1} (len {:.0}, {} episodes)",
-            m.mean_return, m.mean_length, m.episodes
-        ));
+        bar.set_message(format!("return {:.1} (len {:.0}, {} episodes)", m.mean_return, m.mean_length, m.episodes));
         metrics.push(m);
     }
     bar.finish_and_clear();
     csv.flush().map_err(io_err(&csv_path))?;
     let policy = trainer.policy();
     let policy_path = dir.join("policy.json");
-    policy
-        .save(&policy_path)
-        .map_err(|e| PpoError::Policy(e.to_string()))?;
+    policy.save(&policy_path).map_err(|e| PpoError::Policy(e.to_string()))?;
     let wall_s = metrics.last().map_or(0.0, |m| m.wall_s);
-    Ok(TrainedRun {
-        policy,
-        policy_path,
-        steps: trainer.steps(),
-        wall_s,
-        metrics,
-    })
+    Ok(TrainedRun { policy, policy_path, steps: trainer.steps(), wall_s, metrics })
 }

@@ -90,15 +90,7 @@ impl Trainer {
         let od = spec.obs_dim();
         let outputs = spec.action_space.num_outputs();
         let gaussian = matches!(spec.action_space, Space::Box(_)).then_some(cfg.log_std_init);
-        let actor = Actor::new(
-            od,
-            &cfg.hidden,
-            cfg.layer_m,
-            outputs,
-            gaussian,
-            &mut rng,
-            &device,
-        );
+        let actor = Actor::new(od, &cfg.hidden, cfg.layer_m, outputs, gaussian, &mut rng, &device);
         let critic = critic(od, &cfg.hidden, &mut rng, &device);
         let adam = AdamConfig::new().with_epsilon(1e-5);
         venv.reset(seed);
@@ -160,17 +152,10 @@ impl Trainer {
     /// The current actor as a policy file: the IR reads raw states (normalization folded in).
     pub fn policy(&self) -> PolicyFile {
         let norm = self.norm.as_ref().map(|n| (n.mean.clone(), n.std()));
-        let net = self
-            .actor
-            .mlp
-            .to_ir(norm.as_ref().map(|(m, s)| (m.as_slice(), s.as_slice())));
+        let net = self.actor.mlp.to_ir(norm.as_ref().map(|(m, s)| (m.as_slice(), s.as_slice())));
         PolicyFile {
             env: self.spec.id.clone(),
-            kind: if self.cfg.layer_m > 0 {
-                PolicyKind::Modified
-            } else {
-                PolicyKind::Original
-            },
+            kind: if self.cfg.layer_m > 0 { PolicyKind::Modified } else { PolicyKind::Original },
             action_space: self.spec.action_space.clone(),
             layer_m: (self.cfg.layer_m > 0).then_some(self.cfg.layer_m),
             net: PolicyNet::Relu(net),
@@ -181,18 +166,13 @@ impl Trainer {
     /// The critic in the IR, reading raw states.
     pub fn value_net(&self) -> ReluNet {
         let norm = self.norm.as_ref().map(|n| (n.mean.clone(), n.std()));
-        self.critic
-            .to_ir(norm.as_ref().map(|(m, s)| (m.as_slice(), s.as_slice())))
+        self.critic.to_ir(norm.as_ref().map(|(m, s)| (m.as_slice(), s.as_slice())))
     }
 
     /// Collect one rollout and update the policy and value networks.
     pub fn update(&mut self) -> Result<UpdateMetrics, PpoError> {
         let progress = self.steps as f64 / self.cfg.total_steps as f64;
-        let frac = if self.cfg.linear_schedule {
-            (1.0 - progress).max(0.0)
-        } else {
-            1.0
-        };
+        let frac = if self.cfg.linear_schedule { (1.0 - progress).max(0.0) } else { 1.0 };
         self.rollout()?;
         let metrics = self.learn(frac);
         self.updates += 1;
@@ -200,10 +180,7 @@ impl Trainer {
             (f64::NAN, f64::NAN)
         } else {
             let n = self.recent.len() as f64;
-            (
-                self.recent.iter().map(|r| r.0).sum::<f64>() / n,
-                self.recent.iter().map(|r| r.1 as f64).sum::<f64>() / n,
-            )
+            (self.recent.iter().map(|r| r.0).sum::<f64>() / n, self.recent.iter().map(|r| r.1 as f64).sum::<f64>() / n)
         };
         Ok(UpdateMetrics {
             update: self.updates,
@@ -259,12 +236,9 @@ impl Trainer {
                         for d in 0..ad {
                             let eps: f64 = StandardNormal.sample(&mut self.rng);
                             let a = out[d] as f64 + (ls[d] as f64).exp() * eps;
-                            logp += -0.5 * eps * eps
-                                - ls[d] as f64
-                                - 0.5 * (2.0 * std::f64::consts::PI).ln();
+                            logp += -0.5 * eps * eps - ls[d] as f64 - 0.5 * (2.0 * std::f64::consts::PI).ln();
                             b.actions[k * ad + d] = a as f32;
-                            self.env_actions_c[i * ad + d] =
-                                (a as f32).clamp(bx.low[d], bx.high[d]);
+                            self.env_actions_c[i * ad + d] = (a as f32).clamp(bx.low[d], bx.high[d]);
                         }
                         b.logp[k] = logp as f32;
                     }
@@ -277,11 +251,7 @@ impl Trainer {
             self.venv.step(batch)?;
             for i in 0..n_envs {
                 let k = t * n_envs + i;
-                let (r, te, tr) = (
-                    self.venv.rewards()[i],
-                    self.venv.terminated()[i],
-                    self.venv.truncated()[i],
-                );
+                let (r, te, tr) = (self.venv.rewards()[i], self.venv.terminated()[i], self.venv.truncated()[i]);
                 b.rewards[k] = r as f32;
                 b.terminated[k] = te;
                 b.truncated[k] = tr;
@@ -295,8 +265,7 @@ impl Trainer {
                     if self.recent.len() == 100 {
                         self.recent.pop_front();
                     }
-                    self.recent
-                        .push_back((self.ep_return[i], self.ep_length[i]));
+                    self.recent.push_back((self.ep_return[i], self.ep_length[i]));
                     self.episodes += 1;
                     self.ep_return[i] = 0.0;
                     self.ep_length[i] = 0;
@@ -371,8 +340,7 @@ impl Trainer {
             let mean = adv.iter().map(|v| *v as f64).sum::<f64>() / n as f64;
             let var = adv.iter().map(|v| (*v as f64 - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
             let sd = var.sqrt() + 1e-8;
-            adv.iter_mut()
-                .for_each(|v| *v = ((*v as f64 - mean) / sd) as f32);
+            adv.iter_mut().for_each(|v| *v = ((*v as f64 - mean) / sd) as f32);
         }
         let d = &self.device;
         let t1 = |v: Vec<f32>| Tensor::<1>::from_data(TensorData::new(v, [n]), d);
@@ -387,20 +355,13 @@ impl Trainer {
 
     /// One policy gradient step on `batch`, unless the approximate KL already passed the
     /// early-stop bound; returns (loss, kl, entropy, clip fraction, stepped).
-    fn pi_step(
-        &mut self,
-        batch: &Batch,
-        lr: f64,
-        clip: f32,
-        check_kl: bool,
-    ) -> (f64, f64, f64, f64, bool) {
+    fn pi_step(&mut self, batch: &Batch, lr: f64, clip: f32, check_kl: bool) -> (f64, f64, f64, f64, bool) {
         let outputs = self.actor.mlp.forward(batch.obs.clone());
         let (logp, entropy) = match &self.actor.log_std {
             None => categorical_logp(outputs, batch.actions.clone()),
             Some(ls) => gaussian_logp(outputs, ls.val(), batch.actions.clone()),
         };
-        let (surrogate, kl, clip_frac) =
-            clipped_surrogate(logp, batch.old_logp.clone(), batch.adv.clone(), clip);
+        let (surrogate, kl, clip_frac) = clipped_surrogate(logp, batch.old_logp.clone(), batch.adv.clone(), clip);
         let kl_v = scalar(kl);
         let loss = surrogate - entropy.clone().mul_scalar(self.cfg.ent_coef as f32);
         let loss_v = scalar(loss.clone().detach());
@@ -409,11 +370,7 @@ impl Trainer {
             return (stats.0, stats.1, stats.2, stats.3, false);
         }
         let mut grads = GradientsParams::from_grads(loss.backward(), &self.actor);
-        clip_global_norm(
-            &mut grads,
-            &actor_params(&self.actor),
-            self.cfg.max_grad_norm,
-        );
+        clip_global_norm(&mut grads, &actor_params(&self.actor), self.cfg.max_grad_norm);
         self.actor = self.pi_opt.step(lr, self.actor.clone(), grads);
         (stats.0, stats.1, stats.2, stats.3, true)
     }
@@ -422,11 +379,7 @@ impl Trainer {
         let loss = value_loss(self.critic.forward(batch.obs.clone()), batch.ret.clone());
         let loss_v = scalar(loss.clone().detach());
         let mut grads = GradientsParams::from_grads(loss.backward(), &self.critic);
-        clip_global_norm(
-            &mut grads,
-            &mlp_params(&self.critic),
-            self.cfg.max_grad_norm,
-        );
+        clip_global_norm(&mut grads, &mlp_params(&self.critic), self.cfg.max_grad_norm);
         self.critic = self.v_opt.step(lr, self.critic.clone(), grads);
         loss_v
     }
@@ -434,12 +387,7 @@ impl Trainer {
     fn learn(&mut self, frac: f64) -> UpdateMetrics {
         let n = self.cfg.steps_per_update();
         let (pi_lr, v_lr) = (self.cfg.pi_lr * frac, self.cfg.v_lr * frac);
-        let clip = (self.cfg.clip
-            * if self.cfg.linear_schedule {
-                frac.max(1e-8)
-            } else {
-                1.0
-            }) as f32;
+        let clip = (self.cfg.clip * if self.cfg.linear_schedule { frac.max(1e-8) } else { 1.0 }) as f32;
         let mut m = UpdateMetrics {
             update: 0,
             steps: 0,
@@ -562,12 +510,8 @@ fn clip_global_norm(grads: &mut GradientsParams, params: &[AnyParam], max_norm: 
     let mut sq = 0.0f64;
     for p in params {
         sq += match p {
-            AnyParam::W(id) => grads
-                .get::<2>(*id)
-                .map_or(0.0, |g| scalar(g.powi_scalar(2).sum())),
-            AnyParam::B(id) => grads
-                .get::<1>(*id)
-                .map_or(0.0, |g| scalar(g.powi_scalar(2).sum())),
+            AnyParam::W(id) => grads.get::<2>(*id).map_or(0.0, |g| scalar(g.powi_scalar(2).sum())),
+            AnyParam::B(id) => grads.get::<1>(*id).map_or(0.0, |g| scalar(g.powi_scalar(2).sum())),
         };
     }
     let norm = sq.sqrt();

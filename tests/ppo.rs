@@ -1,0 +1,170 @@
+//! PPO pieces against hand-computed values, IR conversion against burn, reproducibility,
+//! and a CartPole training run.
+
+use burn::tensor::{Device, Tensor, TensorData};
+use magnets::envs::env_rng;
+use magnets::ppo::gae::gae;
+use magnets::ppo::loss::{categorical_logp, clipped_surrogate, gaussian_logp};
+use magnets::ppo::model::{to_vec, Actor};
+use magnets::ppo::{PpoConfig, Trainer};
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol
+}
+
+/// Two envs, four steps. Env 0: an episode terminates at step 1, the next is truncated at
+/// step 3 with final-observation value 2.0. Env 1 runs on. gamma 0.9, lambda 0.8.
+#[test]
+fn gae_matches_a_hand_computed_example() {
+    // time-major [t][env]
+    let rewards = [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+    let values = [0.5, 0.0, 0.6, 0.0, 0.7, 0.0, 0.8, 0.0];
+    // next_values: env 0 step 1 is terminal (9.0 must be ignored); step 3 bootstraps 2.0
+    let next_values = [0.6, 0.0, 9.0, 0.0, 0.8, 0.0, 2.0, 0.0];
+    let terminated = [false, false, true, false, false, false, false, false];
+    let truncated = [false, false, false, false, false, false, true, false];
+    let mut adv = [0.0f32; 8];
+    let mut ret = [0.0f32; 8];
+    gae(2, &rewards, &values, &next_values, &terminated, &truncated, 0.9, 0.8, &mut adv, &mut ret);
+    // env 0: A3 = 1 + 0.9*2 - 0.8 = 2; A2 = (1 + 0.72 - 0.7) + 0.72*2 = 2.46;
+    //        A1 = 1 - 0.6 = 0.4 (terminal); A0 = (1 + 0.54 - 0.5) + 0.72*0.4 = 1.328
+    // env 1: delta = 1 every step: 1, 1.72, 2.2384, 2.611648 (backwards)
+    let want_adv = [1.328, 2.611648, 0.4, 2.2384, 2.46, 1.72, 2.0, 1.0];
+    for k in 0..8 {
+        assert!(close(adv[k] as f64, want_adv[k], 1e-5), "adv[{k}] = {} want {}", adv[k], want_adv[k]);
+        assert!(close(ret[k] as f64, want_adv[k] + values[k] as f64, 1e-5), "ret[{k}]");
+    }
+}
+
+fn t1(v: &[f32], d: &Device) -> Tensor<1> {
+    Tensor::from_data(TensorData::new(v.to_vec(), [v.len()]), d)
+}
+
+#[test]
+fn clipped_surrogate_matches_a_hand_computed_example() {
+    let d = Device::flex();
+    // ratios 1.5, 0.5, 1.1; advantages 1, 1, -2; clip 0.2
+    let logp = t1(&[1.5f32.ln(), 0.5f32.ln(), 1.1f32.ln()], &d);
+    let (loss, kl, clip_frac) = clipped_surrogate(logp, t1(&[0.0; 3], &d), t1(&[1.0, 1.0, -2.0], &d), 0.2);
+    // min(r A, clip(r) A) = [1.2, 0.5, -2.2] -> loss = -(-0.5 / 3)
+    assert!(close(to_vec(loss)[0] as f64, 0.5 / 3.0, 1e-6));
+    assert!(close(to_vec(clip_frac)[0] as f64, 2.0 / 3.0, 1e-6));
+    let want_kl = ((0.5 - 1.5f64.ln()) + (-0.5 - 0.5f64.ln()) + (0.1 - 1.1f64.ln())) / 3.0;
+    assert!(close(to_vec(kl)[0] as f64, want_kl, 1e-6));
+}
+
+#[test]
+fn log_probabilities_match_hand_computed_values() {
+    let d = Device::flex();
+    let logits = Tensor::<2>::from_data(TensorData::new(vec![0.0f32, 3.0f32.ln()], [1, 2]), &d);
+    let one_hot = Tensor::<2>::from_data(TensorData::new(vec![0.0f32, 1.0], [1, 2]), &d);
+    let (logp, ent) = categorical_logp(logits, one_hot);
+    assert!(close(to_vec(logp)[0] as f64, 0.75f64.ln(), 1e-6));
+    assert!(close(to_vec(ent)[0] as f64, -(0.25 * 0.25f64.ln() + 0.75 * 0.75f64.ln()), 1e-6));
+    // N(0, 2^2) x N(1, 0.5^2) at (2, 1.5): z = (1, 1)
+    let means = Tensor::<2>::from_data(TensorData::new(vec![0.0f32, 1.0], [1, 2]), &d);
+    let actions = Tensor::<2>::from_data(TensorData::new(vec![2.0f32, 1.5], [1, 2]), &d);
+    let (logp, ent) = gaussian_logp(means, t1(&[2.0f32.ln(), 0.5f32.ln()], &d), actions);
+    let h = 0.5 * (2.0 * std::f64::consts::PI).ln();
+    assert!(close(to_vec(logp)[0] as f64, (-0.5 - 2f64.ln() - h) + (-0.5 - 0.5f64.ln() - h), 1e-5));
+    assert!(close(to_vec(ent)[0] as f64, 2f64.ln() + 0.5f64.ln() + 2.0 * (0.5 + h), 1e-5));
+}
+
+#[test]
+fn ir_conversion_matches_burn_with_and_without_normalization() {
+    let d = Device::flex();
+    let mut rng = env_rng(3, 0);
+    let actor = Actor::new(4, &[16, 8], 2, 3, None, &mut rng, &d);
+    // non-zero biases so that the bias path is exercised
+    let states: Vec<f32> = (0..40).map(|i| ((i * 37 % 17) as f32 - 8.0) * 0.3).collect();
+    let mean = [0.5, -0.2, 0.1, 2.0];
+    let std = [2.0, 0.5, 1.5, 3.0];
+    let normalized: Vec<f32> =
+        states.iter().enumerate().map(|(k, v)| ((*v as f64 - mean[k % 4]) / std[k % 4]) as f32).collect();
+    let burn_out = to_vec(actor.mlp.forward(Tensor::from_data(TensorData::new(normalized.clone(), [10, 4]), &d)));
+    let plain = actor.mlp.to_ir(None);
+    let folded = actor.mlp.to_ir(Some((&mean, &std)));
+    assert_eq!(plain.layers().len(), 4, "16, 8, Layer-M 2, head");
+    for s in 0..10 {
+        let a = plain.eval(&normalized[s * 4..s * 4 + 4]);
+        let b = folded.eval(&states[s * 4..s * 4 + 4]);
+        for o in 0..3 {
+            let want = burn_out[s * 3 + o];
+            assert!(
+                (a[o] - want).abs() <= 1e-5 && (b[o] - want).abs() <= 1e-5,
+                "state {s} output {o}: {} {} {want}",
+                a[o],
+                b[o]
+            );
+        }
+    }
+}
+
+fn short_config(style: &str) -> PpoConfig {
+    let text = format!(
+        r#"style = "{style}"
+total_steps = 2048
+n_envs = 4
+n_steps = 128
+batch_size = 64
+n_epochs = 2
+train_pi_iters = 5
+train_v_iters = 5
+hidden = [32, 32]
+layer_m = 2
+gamma = 0.99
+gae_lambda = 0.95
+clip = 0.2
+pi_lr = 0.001
+v_lr = 0.001
+ent_coef = 0.01
+max_grad_norm = 0.5
+target_kl = 0.02
+normalize_obs = true
+"#
+    );
+    toml::from_str(&text).unwrap()
+}
+
+fn run_with_threads(env: &str, style: &str, threads: usize, seed: u64) -> (Vec<String>, String) {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let mut t = Trainer::new(env, &short_config(style), seed).unwrap();
+        let mut rows = Vec::new();
+        while !t.done() {
+            let m = t.update().unwrap();
+            rows.push(format!(
+                "{} {} {} {} {} {} {} {}",
+                m.steps, m.mean_return, m.pi_loss, m.v_loss, m.approx_kl, m.entropy, m.clip_frac, m.pi_steps
+            ));
+        }
+        (rows, serde_json::to_string(&t.policy()).unwrap())
+    })
+}
+
+#[test]
+fn same_seed_gives_identical_metrics_and_weights_for_one_and_two_threads() {
+    for (env, style) in [("acrobot", "minibatch"), ("pendulum", "spinup")] {
+        let one = run_with_threads(env, style, 1, 7);
+        let two = run_with_threads(env, style, 2, 7);
+        assert_eq!(one.0, two.0, "{env}: metrics differ");
+        assert_eq!(one.1, two.1, "{env}: weights differ");
+        // and the seed matters: the equality above is not vacuous
+        assert_ne!(run_with_threads(env, style, 2, 8).1, one.1, "{env}: another seed gave the same weights");
+    }
+}
+
+/// The default CartPole config trains both policies to the reward threshold (seed 0).
+#[test]
+fn cartpole_defaults_reach_the_threshold_for_original_and_modified_policies() {
+    let mut cfg = magnets::config::RunConfig::load("cartpole", None).unwrap();
+    for layer_m in [0, 2] {
+        cfg.ppo.layer_m = layer_m;
+        let mut t = Trainer::new("cartpole", &cfg.ppo, 0).unwrap();
+        while !t.done() {
+            t.update().unwrap();
+        }
+        let r = magnets::policy::evaluate(&t.policy(), "CartPole-v1", 100, 1000).unwrap();
+        assert!(r.mean >= 475.0, "Layer-M {layer_m}: 100-episode mean {}", r.mean);
+    }
+}
