@@ -2,6 +2,7 @@
 //! key by key by a user's TOML file; the resolved config is written into the run directory.
 
 use crate::envs::{resolve_id, EnvError};
+use crate::magnets::MagnetsConfig;
 use crate::ppo::PpoConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -11,6 +12,7 @@ use std::path::Path;
 #[serde(deny_unknown_fields)]
 pub struct RunConfig {
     pub ppo: PpoConfig,
+    pub magnets: MagnetsConfig,
 }
 
 /// A config that cannot be used.
@@ -70,7 +72,8 @@ impl RunConfig {
         let cfg: RunConfig = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
             ConfigError::Invalid { path: source.clone(), msg: e.message().to_string() }
         })?;
-        cfg.ppo.validate().map_err(|msg| ConfigError::Invalid { path: source, msg })?;
+        cfg.ppo.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
+        cfg.magnets.validate().map_err(|msg| ConfigError::Invalid { path: source, msg })?;
         Ok(cfg)
     }
 

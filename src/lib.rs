@@ -4,6 +4,8 @@ pub mod atomic_file;
 pub mod bench;
 pub mod config;
 pub mod envs;
+pub mod magnets;
 pub mod nn;
+pub mod pipeline;
 pub mod policy;
 pub mod ppo;

@@ -82,6 +82,38 @@ enum Command {
         /// Random seed of the run.
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Run directory (default runs/<env>-s<seed>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Layer-M size of the modified policy (default: the env's config).
+        #[arg(long)]
+        layer_m: Option<usize>,
+        /// MAGNet size k (k x k hidden units; default: the env's config).
+        #[arg(long)]
+        magnet_size: Option<usize>,
+        /// A TOML file whose keys override the env's defaults (assets/<env>.toml).
+        #[arg(long)]
+        config: Option<PathBuf>,
+    },
+    /// Distil a modified policy (trained with --layer-m) into MAGNets.
+    Distill {
+        /// Env id or alias.
+        env: String,
+        /// The modified policy's JSON file.
+        #[arg(long)]
+        policy: PathBuf,
+        /// MAGNet size k (default: the env's config).
+        #[arg(long)]
+        magnet_size: Option<usize>,
+        /// A TOML file whose keys override the env's defaults.
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Seed of the dataset episodes and the MAGNets' initialization.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output directory (default runs/distill-<env>-s<seed>).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -140,14 +172,11 @@ fn run(cli: Cli) -> Result<()> {
         Command::Train { env, seed, steps, layer_m, config, out } => train(&env, seed, steps, layer_m, config, out),
         Command::Eval { env, policy, episodes, seed, json } => eval(&env, &policy, episodes, seed, json),
         Command::Predict { policy } => predict(&policy),
-        Command::Pipeline { env, seed } => {
-            let entry = envs::resolve_id(&env)?;
-            eprintln!("pipeline {} (seed {seed}):", entry.id);
-            eprintln!("  envs        built");
-            for stage in ["train (PPO)", "distill (MAGNets)", "verify", "export", "render"] {
-                eprintln!("  {stage:<18} not built yet");
-            }
-            bail!("the pipeline cannot run yet: its training and distillation stages are not built");
+        Command::Pipeline { env, seed, out, layer_m, magnet_size, config } => {
+            pipeline(&env, seed, out, layer_m, magnet_size, config)
+        }
+        Command::Distill { env, policy, magnet_size, config, seed, out } => {
+            distill(&env, &policy, magnet_size, config, seed, out)
         }
     }
 }
@@ -298,5 +327,77 @@ fn predict(path: &Path) -> Result<()> {
         writeln!(out, "{reply}")?;
         out.flush()?;
     }
+    Ok(())
+}
+
+fn pipeline(
+    env: &str,
+    seed: u64,
+    out: Option<PathBuf>,
+    layer_m: Option<usize>,
+    magnet_size: Option<usize>,
+    config: Option<PathBuf>,
+) -> Result<()> {
+    let entry = envs::resolve_id(env)?;
+    let mut cfg = magnets::config::RunConfig::load(env, config.as_deref())?;
+    if let Some(m) = layer_m {
+        cfg.magnets.layer_m = m;
+    }
+    if let Some(k) = magnet_size {
+        cfg.magnets.magnet_size = k;
+    }
+    cfg.magnets.validate().map_err(anyhow::Error::msg)?;
+    let dir = out.unwrap_or_else(|| magnets::pipeline::default_dir(entry.alias, seed));
+    eprintln!("pipeline {} (seed {seed}) into {}", entry.id, dir.display());
+    let mut stage = 0;
+    let s = magnets::pipeline::run(env, &cfg, seed, &dir, |line| {
+        stage += 1;
+        eprintln!("[{stage}/5] {line}");
+    })?;
+    for skipped in &s.stages_not_built {
+        eprintln!("skipped: {skipped} (not built yet)");
+    }
+    println!("{}", magnets::pipeline::summary_markdown(&s));
+    eprintln!(
+        "run directory: {} (summary.json, summary.md, original.json, modified.json, magnets.json)",
+        dir.display()
+    );
+    Ok(())
+}
+
+fn distill(
+    env: &str,
+    policy: &Path,
+    magnet_size: Option<usize>,
+    config: Option<PathBuf>,
+    seed: u64,
+    out: Option<PathBuf>,
+) -> Result<()> {
+    let (modified, id) = load_policy_for(env, policy)?;
+    let entry = envs::resolve_id(env)?;
+    let mut cfg = magnets::config::RunConfig::load(env, config.as_deref())?;
+    if let Some(k) = magnet_size {
+        cfg.magnets.magnet_size = k;
+    }
+    let m = &cfg.magnets;
+    let dir = out.unwrap_or_else(|| PathBuf::from(format!("runs/distill-{}-s{seed}", entry.alias)));
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    let ds = magnets::magnets::collect(&modified, id, m.episodes_deterministic, m.episodes_stochastic, seed)?;
+    eprintln!("dataset: {} states; dead Layer-M neurons {:?}", ds.len(), ds.dead_neurons());
+    let bar = indicatif::ProgressBar::new(m.epochs as u64);
+    let d = magnets::magnets::distill(&modified, &ds, m, seed, |_, loss| {
+        bar.inc(1);
+        bar.set_message(format!("mse {loss:.3e}"));
+    })?;
+    bar.finish_and_clear();
+    let policy = magnets::magnets::magnets_policy(&modified, &d);
+    let path = dir.join("magnets.json");
+    policy.save(&path)?;
+    println!("{:<8} {:>12} {:>12} {:>8}", "neuron", "train MSE", "val MSE", "val R²");
+    for f in &d.fits {
+        println!("{:<8} {:>12.4e} {:>12.4e} {:>8.4}", f.neuron, f.train_mse, f.val_mse, f.val_r2);
+    }
+    println!("action agreement with the modified policy on held-out states: {:.4}", d.agreement);
+    println!("MAGNets policy: {} ({} parameters)", path.display(), policy.num_params());
     Ok(())
 }

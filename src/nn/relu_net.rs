@@ -105,6 +105,16 @@ impl ReluNet {
         last.forward(&cur[..last.in_dim()], out);
     }
 
+    /// The network without its last layer, and that layer: for a modified policy, the body
+    /// ending in Layer-M and the action head. `None` for a one-layer network.
+    pub fn split_last(&self) -> Option<(ReluNet, Dense)> {
+        let (head, body) = self.layers.split_last()?;
+        if body.is_empty() {
+            return None;
+        }
+        Some((ReluNet { layers: body.to_vec() }, head.clone()))
+    }
+
     /// Evaluate on `x`, allocating (for tests and one-off use).
     pub fn eval(&self, x: &[f32]) -> Vec<f32> {
         let mut out = vec![0.0; self.out_dim()];

@@ -48,6 +48,9 @@ pub struct PolicyFile {
     /// State-independent log standard deviations of a Gaussian policy (box spaces).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub log_std: Option<Vec<f32>>,
+    /// For MAGNets policies: the Layer-M neuron each MAGNet imitates (dead ones have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub live_neurons: Option<Vec<usize>>,
 }
 
 /// What can be wrong with a policy file.
@@ -200,6 +203,36 @@ impl PolicyRunner<'_> {
             }
         }
     }
+}
+
+/// Draw from softmax(logits); returns the action and its log-probability.
+pub fn sample_categorical(logits: &[f32], rng: &mut crate::envs::EnvRng) -> (usize, f32) {
+    use rand::RngExt;
+    let max = logits.iter().fold(f32::NEG_INFINITY, |a, b| a.max(*b)) as f64;
+    let z: f64 = logits.iter().map(|l| (*l as f64 - max).exp()).sum();
+    let u: f64 = rng.random::<f64>() * z;
+    let mut acc = 0.0;
+    let mut a = logits.len() - 1;
+    for (i, l) in logits.iter().enumerate() {
+        acc += (*l as f64 - max).exp();
+        if u < acc {
+            a = i;
+            break;
+        }
+    }
+    (a, (logits[a] as f64 - max - z.ln()) as f32)
+}
+
+/// Draw `mean + exp(log_std) * N(0, 1)` per dimension into `out`; returns the log-probability.
+pub fn sample_gaussian(mean: &[f32], log_std: &[f32], rng: &mut crate::envs::EnvRng, out: &mut [f32]) -> f32 {
+    use rand_distr::{Distribution, StandardNormal};
+    let mut logp = 0.0f64;
+    for d in 0..mean.len() {
+        let eps: f64 = StandardNormal.sample(rng);
+        out[d] = (mean[d] as f64 + (log_std[d] as f64).exp() * eps) as f32;
+        logp += -0.5 * eps * eps - log_std[d] as f64 - 0.5 * (2.0 * std::f64::consts::PI).ln();
+    }
+    logp as f32
 }
 
 /// Index of the largest value, the first one on ties (as numpy and torch do).

@@ -9,13 +9,11 @@ use super::normalizer::RunningMeanStd;
 use super::PpoError;
 use crate::envs::{env_rng, ActionBatch, EnvRng, EnvSpec, Space, VecEnv};
 use crate::nn::ReluNet;
-use crate::policy::{PolicyFile, PolicyKind, PolicyNet};
+use crate::policy::{sample_categorical, sample_gaussian, PolicyFile, PolicyKind, PolicyNet};
 use burn::module::ParamId;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::{Device, Tensor, TensorData};
 use rand::seq::SliceRandom;
-use rand::RngExt;
-use rand_distr::{Distribution, StandardNormal};
 use serde::Serialize;
 use std::collections::VecDeque;
 use std::time::Instant;
@@ -160,6 +158,7 @@ impl Trainer {
             layer_m: (self.cfg.layer_m > 0).then_some(self.cfg.layer_m),
             net: PolicyNet::Relu(net),
             log_std: self.actor.log_std.as_ref().map(|p| to_vec(p.val())),
+            live_neurons: None,
         }
     }
 
@@ -232,15 +231,11 @@ impl Trainer {
                     Space::Box(bx) => {
                         let ls = log_std.as_ref().expect("Gaussian actor has log_std");
                         let ad = bx.dim();
-                        let mut logp = 0.0f64;
+                        let a = &mut b.actions[k * ad..(k + 1) * ad];
+                        b.logp[k] = sample_gaussian(&out, ls, &mut self.rng, a);
                         for d in 0..ad {
-                            let eps: f64 = StandardNormal.sample(&mut self.rng);
-                            let a = out[d] as f64 + (ls[d] as f64).exp() * eps;
-                            logp += -0.5 * eps * eps - ls[d] as f64 - 0.5 * (2.0 * std::f64::consts::PI).ln();
-                            b.actions[k * ad + d] = a as f32;
-                            self.env_actions_c[i * ad + d] = (a as f32).clamp(bx.low[d], bx.high[d]);
+                            self.env_actions_c[i * ad + d] = a[d].clamp(bx.low[d], bx.high[d]);
                         }
-                        b.logp[k] = logp as f32;
                     }
                 }
             }
@@ -458,23 +453,6 @@ struct Batch {
 
 fn scalar(t: Tensor<1>) -> f64 {
     to_vec(t)[0] as f64
-}
-
-/// Draw from softmax(logits); returns the action and its log-probability.
-fn sample_categorical(logits: &[f32], rng: &mut EnvRng) -> (usize, f32) {
-    let max = logits.iter().fold(f32::NEG_INFINITY, |a, b| a.max(*b)) as f64;
-    let z: f64 = logits.iter().map(|l| (*l as f64 - max).exp()).sum();
-    let u: f64 = rng.random::<f64>() * z;
-    let mut acc = 0.0;
-    let mut a = logits.len() - 1;
-    for (i, l) in logits.iter().enumerate() {
-        acc += (*l as f64 - max).exp();
-        if u < acc {
-            a = i;
-            break;
-        }
-    }
-    (a, (logits[a] as f64 - max - z.ln()) as f32)
 }
 
 enum AnyParam {

@@ -1,0 +1,47 @@
+//! MAGNets settings (`[magnets]` in `assets/<env>.toml`).
+
+use serde::{Deserialize, Serialize};
+
+/// Layer-M size, MAGNet size, dataset and distillation settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MagnetsConfig {
+    /// Layer-M size M of the modified policy.
+    pub layer_m: usize,
+    /// MAGNet size k: each MAGNet is state -> k -> k -> 1 (ReLU throughout).
+    pub magnet_size: usize,
+    /// Episodes of the modified policy with deterministic actions in the dataset.
+    pub episodes_deterministic: usize,
+    /// Episodes with sampled actions (they visit states off the deterministic path).
+    pub episodes_stochastic: usize,
+    /// Adam learning rate (the paper: 1e-4).
+    pub lr: f64,
+    /// Passes over the training split (the paper: 250).
+    pub epochs: usize,
+    /// Minibatch size (the paper: 4000).
+    pub batch_size: usize,
+    /// Share of the dataset held out for validation.
+    pub val_fraction: f64,
+}
+
+impl MagnetsConfig {
+    /// Check values that would make distillation meaningless; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.layer_m == 0 || self.magnet_size == 0 {
+            return Err("magnets.layer_m and magnets.magnet_size must be at least 1".into());
+        }
+        if self.episodes_deterministic + self.episodes_stochastic == 0 {
+            return Err("magnets.episodes_deterministic + magnets.episodes_stochastic must be at least 1".into());
+        }
+        if !(self.lr > 0.0 && self.lr.is_finite()) {
+            return Err(format!("magnets.lr must be > 0, got {}", self.lr));
+        }
+        if self.epochs == 0 || self.batch_size == 0 {
+            return Err("magnets.epochs and magnets.batch_size must be at least 1".into());
+        }
+        if !(0.0..0.9).contains(&self.val_fraction) {
+            return Err(format!("magnets.val_fraction must be in [0, 0.9), got {}", self.val_fraction));
+        }
+        Ok(())
+    }
+}

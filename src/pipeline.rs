@@ -1,0 +1,260 @@
+//! The end-to-end run: train the original and the modified policy, collect the dataset,
+//! distil MAGNets, evaluate all three, and write the run directory with its summary.
+
+use crate::atomic_file::write_atomic;
+use crate::config::RunConfig;
+use crate::envs::resolve_id;
+use crate::magnets::{collect, distill, magnets_policy, Dataset};
+use crate::policy::{evaluate, EvalResult, PolicyFile};
+use crate::ppo::train_to_dir;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// First reset seed of the 100 evaluation episodes (disjoint from the dataset's seeds).
+pub const EVAL_SEED: u64 = 1_000_000;
+/// Evaluation episodes per policy.
+pub const EVAL_EPISODES: usize = 100;
+
+/// Mean and spread of a policy's return.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReturnStats {
+    pub mean: f64,
+    pub std: f64,
+    pub episodes: usize,
+    pub mean_length: f64,
+}
+
+impl From<&EvalResult> for ReturnStats {
+    fn from(r: &EvalResult) -> Self {
+        ReturnStats { mean: r.mean, std: r.std, episodes: r.episodes, mean_length: r.mean_length }
+    }
+}
+
+/// `summary.json` of a run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub env: String,
+    pub seed: u64,
+    pub layer_m: usize,
+    pub magnet_size: usize,
+    pub dead_neurons: Vec<usize>,
+    pub return_original: ReturnStats,
+    pub return_modified: ReturnStats,
+    pub return_magnets: ReturnStats,
+    pub params_original: usize,
+    pub params_modified: usize,
+    pub params_magnets: usize,
+    pub bytes_original: usize,
+    pub bytes_magnets: usize,
+    pub inference_ns_original: f64,
+    pub inference_ns_modified: f64,
+    pub inference_ns_magnets: f64,
+    /// Share of held-out states where MAGNets choose the modified policy's action
+    /// (discrete), or mean |difference| of the action means (continuous).
+    pub action_agreement: f64,
+    pub magnet_fits: Vec<crate::magnets::NeuronFit>,
+    pub dataset_rows: usize,
+    pub train_steps_original: u64,
+    pub train_steps_modified: u64,
+    /// Seconds per stage.
+    pub wall_s: std::collections::BTreeMap<String, f64>,
+    /// Later stages and whether they ran.
+    pub stages_not_built: Vec<String>,
+}
+
+/// What can go wrong in the pipeline.
+#[derive(Debug, thiserror::Error)]
+pub enum PipelineError {
+    #[error(transparent)]
+    Env(#[from] crate::envs::EnvError),
+    #[error(transparent)]
+    Ppo(#[from] crate::ppo::PpoError),
+    #[error(transparent)]
+    Dataset(#[from] crate::magnets::dataset::DatasetError),
+    #[error(transparent)]
+    Distill(#[from] crate::magnets::distill::DistillError),
+    #[error(transparent)]
+    Policy(#[from] crate::policy::PolicyError),
+    #[error("{path}: {source}")]
+    Io { path: String, source: std::io::Error },
+}
+
+/// Median single-state inference time in ns over states of `ds`.
+pub fn inference_ns(policy: &PolicyFile, ds: &Dataset) -> f64 {
+    let mut runner = policy.runner();
+    let n = ds.len().max(1);
+    let sd = ds.state_dim;
+    let mut per_call: Vec<f64> = (0..101)
+        .map(|rep| {
+            let start = Instant::now();
+            let mut acc = 0.0f32;
+            for j in 0..1000 {
+                let r = (rep * 1000 + j) % n;
+                acc += runner.outputs(&ds.states[r * sd..(r + 1) * sd])[0];
+            }
+            std::hint::black_box(acc);
+            start.elapsed().as_nanos() as f64 / 1000.0
+        })
+        .collect();
+    per_call.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+    per_call[per_call.len() / 2]
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> PipelineError + '_ {
+    move |source| PipelineError::Io { path: path.display().to_string(), source }
+}
+
+/// Run everything for `env` into `dir`, reporting each finished stage through `log`.
+pub fn run(
+    env: &str,
+    cfg: &RunConfig,
+    seed: u64,
+    dir: &Path,
+    mut log: impl FnMut(&str),
+) -> Result<Summary, PipelineError> {
+    let entry = resolve_id(env)?;
+    let id = entry.id;
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let cfg_path = dir.join("config.toml");
+    write_atomic(&cfg_path, cfg.to_toml().as_bytes()).map_err(io(&cfg_path))?;
+    let mut wall = std::collections::BTreeMap::new();
+
+    let t = Instant::now();
+    let mut orig_cfg = cfg.clone();
+    orig_cfg.ppo.layer_m = 0;
+    let original = train_to_dir(id, &orig_cfg, seed, &dir.join("train-original"), true)?;
+    original.policy.save(&dir.join("original.json"))?;
+    wall.insert("train_original".to_string(), t.elapsed().as_secs_f64());
+    log(&format!("train original: {} steps in {:.1} s", original.steps, t.elapsed().as_secs_f64()));
+
+    let t = Instant::now();
+    let mut mod_cfg = cfg.clone();
+    mod_cfg.ppo.layer_m = cfg.magnets.layer_m;
+    let modified = train_to_dir(id, &mod_cfg, seed, &dir.join("train-modified"), true)?;
+    modified.policy.save(&dir.join("modified.json"))?;
+    wall.insert("train_modified".to_string(), t.elapsed().as_secs_f64());
+    log(&format!(
+        "train modified (Layer-M {}): {} steps in {:.1} s",
+        cfg.magnets.layer_m,
+        modified.steps,
+        t.elapsed().as_secs_f64()
+    ));
+
+    let t = Instant::now();
+    let m = &cfg.magnets;
+    let ds = collect(&modified.policy, id, m.episodes_deterministic, m.episodes_stochastic, seed)?;
+    wall.insert("dataset".to_string(), t.elapsed().as_secs_f64());
+    log(&format!("dataset: {} states, dead Layer-M neurons {:?}", ds.len(), ds.dead_neurons()));
+
+    let t = Instant::now();
+    let bar = indicatif::ProgressBar::new(m.epochs as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("distill {bar:30} {pos}/{len} epochs  {msg}").expect("template"),
+    );
+    let d = distill(&modified.policy, &ds, m, seed, |_, loss| {
+        bar.inc(1);
+        bar.set_message(format!("mse {loss:.3e}"));
+    })?;
+    bar.finish_and_clear();
+    let magnets = magnets_policy(&modified.policy, &d);
+    magnets.save(&dir.join("magnets.json"))?;
+    wall.insert("distill".to_string(), t.elapsed().as_secs_f64());
+    log(&format!(
+        "distill: {} MAGNets of {}x{}, validation R² {:?}, agreement {:.4}",
+        d.live.len(),
+        m.magnet_size,
+        m.magnet_size,
+        d.fits.iter().map(|f| (f.val_r2 * 1e4).round() / 1e4).collect::<Vec<_>>(),
+        d.agreement
+    ));
+
+    let t = Instant::now();
+    let r_orig = evaluate(&original.policy, id, EVAL_EPISODES, EVAL_SEED)?;
+    let r_mod = evaluate(&modified.policy, id, EVAL_EPISODES, EVAL_SEED)?;
+    let r_mag = evaluate(&magnets, id, EVAL_EPISODES, EVAL_SEED)?;
+    wall.insert("evaluate".to_string(), t.elapsed().as_secs_f64());
+    log(&format!("evaluate: original {:.2}, modified {:.2}, MAGNets {:.2}", r_orig.mean, r_mod.mean, r_mag.mean));
+
+    let summary = Summary {
+        env: id.to_string(),
+        seed,
+        layer_m: m.layer_m,
+        magnet_size: m.magnet_size,
+        dead_neurons: d.dead.clone(),
+        return_original: (&r_orig).into(),
+        return_modified: (&r_mod).into(),
+        return_magnets: (&r_mag).into(),
+        params_original: original.policy.num_params(),
+        params_modified: modified.policy.num_params(),
+        params_magnets: magnets.num_params(),
+        bytes_original: 4 * original.policy.num_params(),
+        bytes_magnets: 4 * magnets.num_params(),
+        inference_ns_original: inference_ns(&original.policy, &ds),
+        inference_ns_modified: inference_ns(&modified.policy, &ds),
+        inference_ns_magnets: inference_ns(&magnets, &ds),
+        action_agreement: d.agreement,
+        magnet_fits: d.fits.clone(),
+        dataset_rows: ds.len(),
+        train_steps_original: original.steps,
+        train_steps_modified: modified.steps,
+        wall_s: wall,
+        stages_not_built: ["verify", "export", "render"].iter().map(|s| s.to_string()).collect(),
+    };
+    let json_path = dir.join("summary.json");
+    write_atomic(&json_path, serde_json::to_string_pretty(&summary).expect("summary serializes").as_bytes())
+        .map_err(io(&json_path))?;
+    let md_path = dir.join("summary.md");
+    write_atomic(&md_path, summary_markdown(&summary).as_bytes()).map_err(io(&md_path))?;
+    Ok(summary)
+}
+
+/// The summary as a table a person reads.
+pub fn summary_markdown(s: &Summary) -> String {
+    let row = |name: &str, r: &ReturnStats, params: usize, ns: f64| {
+        format!(
+            "| {name} | {:.2} ± {:.2} | {:.1} | {params} | {} | {ns:.0} |\n",
+            r.mean,
+            r.std,
+            r.mean_length,
+            4 * params
+        )
+    };
+    let mut md = format!(
+        "# {} — seed {}, Layer-M {}, MAGNets {}x{}\n\n| policy | return (100 episodes) | mean length | params | bytes (f32) | inference ns |\n|---|---|---|---|---|---|\n",
+        s.env, s.seed, s.layer_m, s.magnet_size, s.magnet_size
+    );
+    md += &row("original PPO", &s.return_original, s.params_original, s.inference_ns_original);
+    md += &row(
+        &format!("modified PPO (Layer-M {})", s.layer_m),
+        &s.return_modified,
+        s.params_modified,
+        s.inference_ns_modified,
+    );
+    md += &row(
+        &format!("MAGNets ({}x{})", s.magnet_size, s.magnet_size),
+        &s.return_magnets,
+        s.params_magnets,
+        s.inference_ns_magnets,
+    );
+    md += &format!(
+        "\nDead Layer-M neurons: {:?}. Action agreement with the modified policy on held-out states: {:.4}.\n",
+        s.dead_neurons, s.action_agreement
+    );
+    md += &format!(
+        "MAGNets inference is {:.1}x faster and {:.1}x smaller than the original policy.\n",
+        s.inference_ns_original / s.inference_ns_magnets,
+        s.params_original as f64 / s.params_magnets as f64
+    );
+    md += "\n| stage | seconds |\n|---|---|\n";
+    for (k, v) in &s.wall_s {
+        md += &format!("| {k} | {v:.1} |\n");
+    }
+    md += &format!("\nNot built yet (skipped): {}.\n", s.stages_not_built.join(", "));
+    md
+}
+
+/// The default run directory `runs/<alias>-s<seed>`.
+pub fn default_dir(alias: &str, seed: u64) -> PathBuf {
+    PathBuf::from(format!("runs/{alias}-s{seed}"))
+}
