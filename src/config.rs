@@ -20,8 +20,8 @@ pub struct RunConfig {
 pub enum ConfigError {
     #[error(transparent)]
     Env(#[from] EnvError),
-    #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    #[error("{path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
     #[error("{path}: {msg}")]
     Invalid { path: String, msg: String },
 }
@@ -64,7 +64,7 @@ impl RunConfig {
         let mut source = asset;
         if let Some(p) = overrides {
             source = p.display().to_string();
-            let user = std::fs::read_to_string(p).map_err(|e| ConfigError::Io { path: source.clone(), source: e })?;
+            let user = std::fs::read_to_string(p).map_err(|e| ConfigError::Io { path: source.clone(), cause: e })?;
             let user: toml::Table =
                 toml::from_str(&user).map_err(|e| ConfigError::Invalid { path: source.clone(), msg: e.to_string() })?;
             merge(&mut table, user);

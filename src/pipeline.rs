@@ -76,8 +76,8 @@ pub enum PipelineError {
     Distill(#[from] crate::magnets::distill::DistillError),
     #[error(transparent)]
     Policy(#[from] crate::policy::PolicyError),
-    #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    #[error("{path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
 }
 
 /// Median single-state inference time in ns over states of `ds`.
@@ -102,7 +102,7 @@ pub fn inference_ns(policy: &PolicyFile, ds: &Dataset) -> f64 {
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> PipelineError + '_ {
-    move |source| PipelineError::Io { path: path.display().to_string(), source }
+    move |cause| PipelineError::Io { path: path.display().to_string(), cause }
 }
 
 /// Run everything for `env` into `dir`, reporting each finished stage through `log`.

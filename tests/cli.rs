@@ -102,9 +102,27 @@ fn bench_envs_prints_json_lines() {
 }
 
 #[test]
-fn pipeline_says_what_is_missing_and_fails() {
-    let out = magnets(&["pipeline", "cartpole"], "");
-    assert!(!out.status.success(), "the pipeline must not pretend to succeed");
+fn pipeline_rejects_bad_input_with_one_clear_line() {
+    let out = magnets(&["pipeline", "cartpol"], "");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown env 'cartpol'"));
+    let out = magnets(&["pipeline", "cartpole", "--layer-m", "0"], "");
+    assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("not built"), "{err}");
+    assert!(err.contains("magnets.layer_m"), "{err}");
+    let dir = std::env::temp_dir().join(format!("magnets-badcfg-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("bad.toml");
+    std::fs::write(
+        &cfg,
+        "[ppo]
+learning_rate = 3
+",
+    )
+    .unwrap();
+    let out = magnets(&["train", "cartpole", "--config", cfg.to_str().unwrap()], "");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.toml") && err.contains("learning_rate"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

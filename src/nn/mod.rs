@@ -17,8 +17,8 @@ pub enum NnError {
     Shape(String),
     #[error("{path}: line {line}: {msg}")]
     Parse { path: String, line: usize, msg: String },
-    #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
-    #[error("{path}: not a valid network JSON file: {source}")]
-    Json { path: String, source: serde_json::Error },
+    #[error("{path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
+    #[error("{path}: not a valid network JSON file: {cause}")]
+    Json { path: String, cause: serde_json::Error },
 }

@@ -107,7 +107,7 @@ pub fn parse(text: &str, path: &str) -> Result<NnetNetwork, NnError> {
 /// Read an NNet file.
 pub fn read(path: &Path) -> Result<NnetNetwork, NnError> {
     let p = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| NnError::Io { path: p.clone(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|cause| NnError::Io { path: p.clone(), cause })?;
     parse(&text, &p)
 }
 
@@ -185,5 +185,5 @@ pub fn write(net: &ReluNet, input_min: &[f32], input_max: &[f32], path: &Path) -
         )));
     }
     write_atomic(path, to_string(net, input_min, input_max).as_bytes())
-        .map_err(|source| NnError::Io { path: path.display().to_string(), source })
+        .map_err(|cause| NnError::Io { path: path.display().to_string(), cause })
 }

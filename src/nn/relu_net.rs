@@ -125,14 +125,14 @@ impl ReluNet {
     /// Read a network from its JSON file.
     pub fn load_json(path: &Path) -> Result<Self, NnError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| NnError::Io { path: p.clone(), source })?;
-        serde_json::from_str(&text).map_err(|source| NnError::Json { path: p, source })
+        let text = std::fs::read_to_string(path).map_err(|cause| NnError::Io { path: p.clone(), cause })?;
+        serde_json::from_str(&text).map_err(|cause| NnError::Json { path: p, cause })
     }
 
     /// Write the network as JSON, atomically (temp file, then rename).
     pub fn save_json(&self, path: &Path) -> Result<(), NnError> {
         let text = serde_json::to_string(self).expect("network serializes");
-        write_atomic(path, text.as_bytes()).map_err(|source| NnError::Io { path: path.display().to_string(), source })
+        write_atomic(path, text.as_bytes()).map_err(|cause| NnError::Io { path: path.display().to_string(), cause })
     }
 }
 

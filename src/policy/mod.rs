@@ -56,10 +56,10 @@ pub struct PolicyFile {
 /// What can be wrong with a policy file.
 #[derive(Debug, thiserror::Error)]
 pub enum PolicyError {
-    #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
-    #[error("{path}: not a valid policy file: {source}")]
-    Json { path: String, source: serde_json::Error },
+    #[error("{path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
+    #[error("{path}: not a valid policy file: {cause}")]
+    Json { path: String, cause: serde_json::Error },
     #[error("{path}: {msg}")]
     Mismatch { path: String, msg: String },
 }
@@ -142,9 +142,9 @@ impl PolicyFile {
     /// Read and validate a policy file.
     pub fn load(path: &Path) -> Result<Self, PolicyError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| PolicyError::Io { path: p.clone(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|cause| PolicyError::Io { path: p.clone(), cause })?;
         let f: PolicyFile =
-            serde_json::from_str(&text).map_err(|source| PolicyError::Json { path: p.clone(), source })?;
+            serde_json::from_str(&text).map_err(|cause| PolicyError::Json { path: p.clone(), cause })?;
         f.validate(&p)?;
         Ok(f)
     }
@@ -152,8 +152,7 @@ impl PolicyFile {
     /// Write the policy as JSON, atomically.
     pub fn save(&self, path: &Path) -> Result<(), PolicyError> {
         let text = serde_json::to_string(self).expect("policy serializes");
-        write_atomic(path, text.as_bytes())
-            .map_err(|source| PolicyError::Io { path: path.display().to_string(), source })
+        write_atomic(path, text.as_bytes()).map_err(|cause| PolicyError::Io { path: path.display().to_string(), cause })
     }
 
     /// A reusable evaluator of this policy.

@@ -22,8 +22,8 @@ pub enum PpoError {
     Config(String),
     #[error(transparent)]
     Env(#[from] crate::envs::EnvError),
-    #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    #[error("{path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
     #[error("{0}")]
     Policy(String),
 }

@@ -40,7 +40,7 @@ fn csv_row(m: &UpdateMetrics) -> String {
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> PpoError + '_ {
-    move |e| PpoError::Io { path: path.display().to_string(), source: e }
+    move |e| PpoError::Io { path: path.display().to_string(), cause: e }
 }
 
 /// Train `env` with `cfg` and `seed`; write `config.toml`, `metrics.csv` and `policy.json`

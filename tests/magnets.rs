@@ -1,0 +1,138 @@
+//! MAGNets: dead-neuron removal and distillation against a hand-built modified policy whose
+//! Layer-M neurons are known functions; the pipeline's summary on a tiny budget.
+
+use magnets::envs::{make, Space};
+use magnets::magnets::{collect, distill, magnets_policy, MagnetsConfig};
+use magnets::nn::{Dense, ReluNet};
+use magnets::policy::{PolicyFile, PolicyKind, PolicyNet};
+
+/// A CartPole "modified policy" built by hand: Layer-M neurons
+/// h0 = relu(theta + 0.5 theta_dot + 0.3), h1 = relu(-1) = 0 (dead), h2 = relu(0.5 x + 0.2 x_dot + 0.5),
+/// head = [[1, 5, -1], [-1, 7, 1]] h + [0, 0.1].
+fn hand_built_modified() -> PolicyFile {
+    let first =
+        Dense::new(vec![vec![0.0, 0.0, 1.0, 0.5], vec![0.0; 4], vec![0.5, 0.2, 0.0, 0.0]], vec![0.3, -1.0, 0.5], true)
+            .unwrap();
+    let eye = (0..3).map(|o| (0..3).map(|i| if i == o { 1.0 } else { 0.0 }).collect()).collect();
+    let layer_m = Dense::new(eye, vec![0.0; 3], true).unwrap();
+    let head = Dense::new(vec![vec![1.0, 5.0, -1.0], vec![-1.0, 7.0, 1.0]], vec![0.0, 0.1], false).unwrap();
+    PolicyFile {
+        env: "CartPole-v1".into(),
+        kind: PolicyKind::Modified,
+        action_space: Space::Discrete(2),
+        layer_m: Some(3),
+        net: PolicyNet::Relu(ReluNet::new(vec![first, layer_m, head]).unwrap()),
+        log_std: None,
+        live_neurons: None,
+    }
+}
+
+fn config() -> MagnetsConfig {
+    MagnetsConfig {
+        layer_m: 3,
+        magnet_size: 4,
+        episodes_deterministic: 30,
+        episodes_stochastic: 30,
+        lr: 0.01,
+        epochs: 300,
+        batch_size: 256,
+        val_fraction: 0.2,
+    }
+}
+
+#[test]
+fn dead_neurons_are_dropped_and_magnets_reproduce_the_policy() {
+    let modified = hand_built_modified();
+    let ds = collect(&modified, "CartPole-v1", 30, 30, 0).unwrap();
+    assert!(ds.len() > 500, "{} states", ds.len());
+    assert_eq!(ds.dead_neurons(), vec![1]);
+    let d = distill(&modified, &ds, &config(), 0, |_, _| {}).unwrap();
+    assert_eq!(d.live, vec![0, 2]);
+    assert_eq!(d.magnets.nets().len(), 2);
+    // the head keeps exactly the live columns and the bias
+    assert_eq!(d.magnets.head().rows(), vec![vec![1.0, -1.0], vec![-1.0, 1.0]]);
+    assert_eq!(d.magnets.head().biases(), &[0.0, 0.1]);
+    for f in &d.fits {
+        assert!(f.val_r2 > 0.99, "neuron {} R² {}", f.neuron, f.val_r2);
+    }
+    // against the hand-written formulas, on fresh states of the policy's own episodes
+    let policy = magnets_policy(&modified, &d);
+    let mut runner = policy.runner();
+    let mut env = make("cartpole").unwrap();
+    let mut worst: f32 = 0.0;
+    for s in 0..20 {
+        let o = env.reset(Some(5000 + s));
+        let h0 = (o[2] + 0.5 * o[3] + 0.3).max(0.0);
+        let h2 = (0.5 * o[0] + 0.2 * o[1] + 0.5).max(0.0);
+        let want = [h0 - h2, -h0 + h2 + 0.1];
+        let got = runner.outputs(&o);
+        for k in 0..2 {
+            worst = worst.max((got[k] - want[k]).abs());
+        }
+    }
+    assert!(worst < 0.05, "MAGNets outputs differ from the policy's by {worst}");
+    assert!(d.agreement > 0.95, "action agreement {}", d.agreement);
+}
+
+#[test]
+fn distilling_a_policy_without_layer_m_is_a_clear_error() {
+    let mut p = hand_built_modified();
+    p.layer_m = None;
+    let e = collect(&p, "CartPole-v1", 1, 0, 0).unwrap_err().to_string();
+    assert!(e.contains("no Layer-M"), "{e}");
+}
+
+#[test]
+fn pipeline_on_a_tiny_budget_writes_a_complete_summary() {
+    let dir = std::env::temp_dir().join(format!("magnets-pipeline-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("tiny.toml");
+    std::fs::write(
+        &cfg,
+        "[ppo]\ntotal_steps = 512\nn_epochs = 2\n[magnets]\nepisodes_deterministic = 2\nepisodes_stochastic = 2\nepochs = 3\n",
+    )
+    .unwrap();
+    let run = dir.join("run");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_magnets"))
+        .args(["pipeline", "cartpole", "--seed", "3", "--config"])
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&run)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "env",
+        "seed",
+        "layer_m",
+        "magnet_size",
+        "dead_neurons",
+        "params_original",
+        "params_magnets",
+        "bytes_original",
+        "bytes_magnets",
+        "inference_ns_original",
+        "inference_ns_magnets",
+        "wall_s",
+    ] {
+        assert!(!s[key].is_null(), "summary.json lacks {key}");
+    }
+    for key in ["return_original", "return_modified", "return_magnets"] {
+        assert_eq!(s[key]["episodes"], 100, "{key}");
+        assert!(s[key]["mean"].as_f64().is_some() && s[key]["std"].as_f64().is_some(), "{key}");
+    }
+    assert_eq!(s["env"], "CartPole-v1");
+    assert_eq!(s["seed"], 3);
+    assert_eq!(s["bytes_magnets"].as_u64().unwrap(), 4 * s["params_magnets"].as_u64().unwrap());
+    for f in ["original.json", "modified.json", "magnets.json", "summary.md", "config.toml"] {
+        assert!(run.join(f).exists(), "{f} missing");
+    }
+    for f in ["original.json", "modified.json", "magnets.json"] {
+        PolicyFile::load(&run.join(f)).unwrap();
+    }
+    assert!(String::from_utf8_lossy(&out.stdout).contains("| MAGNets (2x2) |"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
