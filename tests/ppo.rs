@@ -120,7 +120,7 @@ v_lr = 0.001
 ent_coef = 0.01
 max_grad_norm = 0.5
 target_kl = 0.02
-normalize_obs = true
+normalize_obs = "running"
 "#
     );
     toml::from_str(&text).unwrap()

@@ -13,6 +13,22 @@ pub enum UpdateStyle {
     Minibatch,
 }
 
+/// How observations are standardized before the networks see them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ObsNormalization {
+    /// Raw observations.
+    #[default]
+    None,
+    /// Running mean and variance over every observation seen (SB3's VecNormalize without
+    /// its clipping, which could not be folded into a ReLU network's first layer). Beware
+    /// dimensions whose early variance is tiny (Acrobot's cosines): they blow up later.
+    Running,
+    /// The fixed affine map of the observation box onto [-1, 1] (unbounded dimensions
+    /// pass unchanged).
+    Bounds,
+}
+
 /// Every PPO hyper-parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -56,9 +72,9 @@ pub struct PpoConfig {
     /// Spinup: value gradient steps per update.
     #[serde(default = "default_iters")]
     pub train_v_iters: usize,
-    /// Normalize observations with running mean/std (folded into the saved policy).
+    /// Observation normalization, folded into the saved policy's first layer.
     #[serde(default)]
-    pub normalize_obs: bool,
+    pub normalize_obs: ObsNormalization,
     /// Initial log-std of a Gaussian policy.
     #[serde(default)]
     pub log_std_init: f64,

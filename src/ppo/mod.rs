@@ -11,7 +11,7 @@ pub mod normalizer;
 pub mod run;
 pub mod trainer;
 
-pub use config::{PpoConfig, UpdateStyle};
+pub use config::{ObsNormalization, PpoConfig, UpdateStyle};
 pub use run::{train_to_dir, TrainedRun};
 pub use trainer::{Trainer, UpdateMetrics};
 

@@ -19,6 +19,23 @@ impl RunningMeanStd {
         RunningMeanStd { mean: vec![0.0; dim], var: vec![1.0; dim], count: 1e-4 }
     }
 
+    /// The fixed standardization of a box onto [-1, 1]: mean = midpoint, std = half-width
+    /// (unbounded dimensions: mean 0, std 1).
+    pub fn from_bounds(low: &[f32], high: &[f32]) -> Self {
+        let (mut mean, mut var) = (Vec::new(), Vec::new());
+        for (lo, hi) in low.iter().zip(high) {
+            let (lo, hi) = (*lo as f64, *hi as f64);
+            if lo.is_finite() && hi.is_finite() && hi > lo {
+                mean.push((lo + hi) / 2.0);
+                var.push(((hi - lo) / 2.0).powi(2) - NORM_EPS);
+            } else {
+                mean.push(0.0);
+                var.push(1.0 - NORM_EPS);
+            }
+        }
+        RunningMeanStd { mean, var, count: f64::INFINITY }
+    }
+
     /// Fold a batch of rows `[n × dim]` into the statistics.
     pub fn update(&mut self, batch: &[f32]) {
         let dim = self.mean.len();

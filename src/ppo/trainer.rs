@@ -1,7 +1,7 @@
 //! The PPO trainer: rollouts on a `VecEnv` with the policy in the plain-Rust IR (fast,
 //! allocation-free inference), updates with burn.
 
-use super::config::{PpoConfig, UpdateStyle};
+use super::config::{ObsNormalization, PpoConfig, UpdateStyle};
 use super::gae::gae;
 use super::loss::{categorical_logp, clipped_surrogate, gaussian_logp, value_loss};
 use super::model::{critic, to_vec, Actor, Mlp};
@@ -111,7 +111,14 @@ impl Trainer {
             returns: vec![0.0; n],
         };
         Ok(Trainer {
-            norm: cfg.normalize_obs.then(|| RunningMeanStd::new(od)),
+            norm: match cfg.normalize_obs {
+                ObsNormalization::None => None,
+                ObsNormalization::Running => Some(RunningMeanStd::new(od)),
+                ObsNormalization::Bounds => Some(RunningMeanStd::from_bounds(
+                    &spec.observation_space.low,
+                    &spec.observation_space.high,
+                )),
+            },
             cfg: cfg.clone(),
             spec,
             venv,
@@ -297,7 +304,7 @@ impl Trainer {
             &mut b.advantages,
             &mut b.returns,
         );
-        if let Some(n) = &mut self.norm {
+        if let (Some(n), ObsNormalization::Running) = (&mut self.norm, self.cfg.normalize_obs) {
             n.update(&b.raw_obs);
         }
         self.steps += (n_envs * steps) as u64;
