@@ -9,3 +9,4 @@ pub mod nn;
 pub mod pipeline;
 pub mod policy;
 pub mod ppo;
+pub mod render;

@@ -51,6 +51,10 @@ enum Command {
         /// Output directory (default runs/train-<env>-s<seed>[-m<M>]).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Continue the run in the output directory from its checkpoint.json (Ctrl-C writes
+        /// one; so does every 30 s of training). --steps may raise the budget.
+        #[arg(long)]
+        resume: bool,
     },
     /// Evaluate a policy file with deterministic actions.
     Eval {
@@ -151,6 +155,8 @@ enum BenchCommand {
 }
 
 fn main() {
+    // Ctrl-C: training loops checkpoint and stop after their current update.
+    let _ = ctrlc::set_handler(magnets::ppo::run::request_stop);
     if let Err(e) = run(Cli::parse()) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
@@ -169,7 +175,9 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench { command: BenchCommand::Envs { env, num_envs, seconds, json } } => {
             bench_envs(env, num_envs, seconds, json)
         }
-        Command::Train { env, seed, steps, layer_m, config, out } => train(&env, seed, steps, layer_m, config, out),
+        Command::Train { env, seed, steps, layer_m, config, out, resume } => {
+            train(&env, seed, steps, layer_m, config, out, resume)
+        }
         Command::Eval { env, policy, episodes, seed, json } => eval(&env, &policy, episodes, seed, json),
         Command::Predict { policy } => predict(&policy),
         Command::Pipeline { env, seed, out, layer_m, magnet_size, config } => {
@@ -247,6 +255,7 @@ fn train(
     layer_m: Option<usize>,
     config: Option<PathBuf>,
     out: Option<PathBuf>,
+    resume: bool,
 ) -> Result<()> {
     let entry = envs::resolve_id(env)?;
     let mut cfg = magnets::config::RunConfig::load(env, config.as_deref())?;
@@ -259,7 +268,19 @@ fn train(
     cfg.ppo.validate().map_err(anyhow::Error::msg)?;
     let suffix = if cfg.ppo.layer_m > 0 { format!("-m{}", cfg.ppo.layer_m) } else { String::new() };
     let dir = out.unwrap_or_else(|| PathBuf::from(format!("runs/train-{}-s{seed}{suffix}", entry.alias)));
-    let run = magnets::ppo::train_to_dir(env, &cfg, seed, &dir, true)?;
+    if resume {
+        let ckpt = dir.join(magnets::ppo::run::CHECKPOINT_FILE);
+        if !ckpt.exists() {
+            bail!("--resume: {} has no {}", dir.display(), magnets::ppo::run::CHECKPOINT_FILE);
+        }
+        // the run keeps its own settings; only --steps may raise the budget
+        let c = magnets::ppo::checkpoint::Checkpoint::load(&ckpt)?;
+        cfg.ppo = c.cfg;
+        if let Some(s) = steps {
+            cfg.ppo.total_steps = s;
+        }
+    }
+    let run = magnets::ppo::train_to_dir(env, &cfg, seed, &dir, true, resume)?;
     let last = run.metrics.last();
     eprintln!(
         "trained {} ({}) for {} steps in {:.1} s: last mean return {:.2}",

@@ -123,7 +123,7 @@ pub fn run(
     let t = Instant::now();
     let mut orig_cfg = cfg.clone();
     orig_cfg.ppo.layer_m = 0;
-    let original = train_to_dir(id, &orig_cfg, seed, &dir.join("train-original"), true)?;
+    let original = train_to_dir(id, &orig_cfg, seed, &dir.join("train-original"), true, false)?;
     original.policy.save(&dir.join("original.json"))?;
     wall.insert("train_original".to_string(), t.elapsed().as_secs_f64());
     log(&format!("train original: {} steps in {:.1} s", original.steps, t.elapsed().as_secs_f64()));
@@ -131,7 +131,7 @@ pub fn run(
     let t = Instant::now();
     let mut mod_cfg = cfg.clone();
     mod_cfg.ppo.layer_m = cfg.magnets.layer_m;
-    let modified = train_to_dir(id, &mod_cfg, seed, &dir.join("train-modified"), true)?;
+    let modified = train_to_dir(id, &mod_cfg, seed, &dir.join("train-modified"), true, false)?;
     modified.policy.save(&dir.join("modified.json"))?;
     wall.insert("train_modified".to_string(), t.elapsed().as_secs_f64());
     log(&format!(
@@ -140,6 +140,13 @@ pub fn run(
         modified.steps,
         t.elapsed().as_secs_f64()
     ));
+
+    let curve = dir.join("reward_curve.png");
+    let runs = [
+        ("original", crate::ppo::run::read_return_curve(&dir.join("train-original/metrics.csv"))?),
+        ("modified", crate::ppo::run::read_return_curve(&dir.join("train-modified/metrics.csv"))?),
+    ];
+    crate::render::plots::reward_curve(&curve, id, &runs).map_err(io(&curve))?;
 
     let t = Instant::now();
     let m = &cfg.magnets;

@@ -2,6 +2,7 @@
 //! clipped update in two styles (Spinning Up and minibatch). The only place besides
 //! distillation that knows burn; trained actors leave as `nn` IR policy files.
 
+pub mod checkpoint;
 pub mod config;
 pub mod gae;
 mod init;
@@ -26,4 +27,8 @@ pub enum PpoError {
     Io { path: String, cause: std::io::Error },
     #[error("{0}")]
     Policy(String),
+    #[error(transparent)]
+    Checkpoint(#[from] checkpoint::CheckpointError),
+    #[error("interrupted after {steps} steps; checkpoint saved to {path} (continue with --resume)")]
+    Interrupted { steps: u64, path: String },
 }

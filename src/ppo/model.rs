@@ -5,7 +5,7 @@
 use super::init::orthogonal;
 use crate::envs::EnvRng;
 use crate::nn::{Dense, ReluNet};
-use burn::module::{Module, Param};
+use burn::module::{Module, Param, ParamId};
 use burn::nn::Linear;
 use burn::tensor::activation::relu;
 use burn::tensor::{Device, Tensor, TensorData};
@@ -53,6 +53,24 @@ impl Mlp {
     /// The same network from the IR (all hidden layers must be ReLU, the last linear).
     pub fn from_ir(net: &ReluNet, device: &Device) -> Self {
         Mlp { layers: net.layers().iter().map(|d| linear_from_rows(&d.rows(), d.biases(), device)).collect() }
+    }
+
+    /// `from_ir` with given parameter ids (weight, bias per layer), so that a saved optimizer
+    /// state finds its parameters again.
+    pub fn from_ir_with_ids(net: &ReluNet, ids: &[u64], device: &Device) -> Self {
+        let mut mlp = Mlp::from_ir(net, device);
+        for (k, layer) in mlp.layers.iter_mut().enumerate() {
+            layer.weight.id = ParamId::from(ids[2 * k]);
+            if let Some(b) = &mut layer.bias {
+                b.id = ParamId::from(ids[2 * k + 1]);
+            }
+        }
+        mlp
+    }
+
+    /// Parameter ids, weight then bias per layer.
+    pub fn param_ids(&self) -> Vec<u64> {
+        self.layers.iter().flat_map(|l| [l.weight.id.val(), l.bias.as_ref().map_or(0, |b| b.id.val())]).collect()
     }
 
     /// Forward pass on a batch `[B, in]`.

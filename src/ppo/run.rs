@@ -1,11 +1,13 @@
 //! Training into a directory: progress bar, metrics CSV, resolved config, final policy.
 
+use super::checkpoint::Checkpoint;
 use super::{PpoError, Trainer, UpdateMetrics};
 use crate::atomic_file::write_atomic;
 use crate::config::RunConfig;
 use crate::policy::PolicyFile;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What a finished training run left behind.
 pub struct TrainedRun {
@@ -43,42 +45,112 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> PpoError + '_ {
     move |e| PpoError::Io { path: path.display().to_string(), cause: e }
 }
 
-/// Train `env` with `cfg` and `seed`; write `config.toml`, `metrics.csv` and `policy.json`
-/// into `dir`. `show_progress` draws a progress bar on stderr.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Ask running training loops to checkpoint and stop after their current update (Ctrl-C).
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Seconds between periodic checkpoints.
+const CHECKPOINT_EVERY_S: f64 = 30.0;
+
+/// Name of the checkpoint file in a training directory.
+pub const CHECKPOINT_FILE: &str = "checkpoint.json";
+
+/// Keep the header and the rows of updates `<= updates` of an existing metrics file.
+fn truncate_metrics(path: &Path, updates: usize) -> Result<(), PpoError> {
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    let mut kept = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let keep = i == 0 || line.split(',').next().and_then(|u| u.parse::<usize>().ok()).is_some_and(|u| u <= updates);
+        if keep {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    write_atomic(path, kept.as_bytes()).map_err(io_err(path))
+}
+
+/// (steps, mean_return) of every row of a metrics file (all sessions of a resumed run).
+pub fn read_return_curve(path: &Path) -> Result<Vec<(f64, f64)>, PpoError> {
+    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    Ok(text
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let mut f = l.split(',');
+            let steps = f.nth(1)?.parse().ok()?;
+            let ret = f.nth(1)?.parse().ok()?;
+            Some((steps, ret))
+        })
+        .collect())
+}
+
+/// Train `env` with `cfg` and `seed`; write `config.toml`, `metrics.csv`, `checkpoint.json`
+/// (every 30 s, on Ctrl-C and at the end) and `policy.json` into `dir`. With `resume`, continue
+/// from `dir/checkpoint.json` (then `cfg` only contributes `total_steps`).
 pub fn train_to_dir(
     env: &str,
     cfg: &RunConfig,
     seed: u64,
     dir: &Path,
     show_progress: bool,
+    resume: bool,
 ) -> Result<TrainedRun, PpoError> {
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-    let config_path = dir.join("config.toml");
-    write_atomic(&config_path, cfg.to_toml().as_bytes()).map_err(io_err(&config_path))?;
-    let mut trainer = Trainer::new(env, &cfg.ppo, seed)?;
+    let ckpt_path = dir.join(CHECKPOINT_FILE);
     let csv_path = dir.join("metrics.csv");
-    let mut csv = std::io::BufWriter::new(std::fs::File::create(&csv_path).map_err(io_err(&csv_path))?);
-    writeln!(csv, "{METRICS_HEADER}").map_err(io_err(&csv_path))?;
-    let bar =
-        if show_progress { indicatif::ProgressBar::new(cfg.ppo.total_steps) } else { indicatif::ProgressBar::hidden() };
+    let mut trainer = if resume {
+        let c = Checkpoint::load(&ckpt_path)?;
+        if crate::envs::resolve_id(env)?.id != c.env {
+            return Err(PpoError::Config(format!("{} is a checkpoint of {}, not {env}", ckpt_path.display(), c.env)));
+        }
+        truncate_metrics(&csv_path, c.updates)?;
+        Trainer::resume(c, Some(cfg.ppo.total_steps))?
+    } else {
+        let config_path = dir.join("config.toml");
+        write_atomic(&config_path, cfg.to_toml().as_bytes()).map_err(io_err(&config_path))?;
+        std::fs::write(&csv_path, format!("{METRICS_HEADER}\n")).map_err(io_err(&csv_path))?;
+        Trainer::new(env, &cfg.ppo, seed)?
+    };
+    let total = cfg.ppo.total_steps;
+    let mut csv =
+        std::io::BufWriter::new(std::fs::OpenOptions::new().append(true).open(&csv_path).map_err(io_err(&csv_path))?);
+    let bar = if show_progress { indicatif::ProgressBar::new(total) } else { indicatif::ProgressBar::hidden() };
     bar.set_style(
         indicatif::ProgressStyle::with_template("{prefix} {bar:30} {pos}/{len} steps  {msg}  [{elapsed_precise}]")
             .expect("template"),
     );
     bar.set_prefix(trainer.spec().id.clone());
+    bar.set_position(trainer.steps().min(total));
     let mut metrics = Vec::new();
+    let mut last_ckpt = trainer.wall_s();
     while !trainer.done() {
         let m = trainer.update()?;
         writeln!(csv, "{}", csv_row(&m)).map_err(io_err(&csv_path))?;
-        bar.set_position(m.steps.min(cfg.ppo.total_steps));
+        bar.set_position(m.steps.min(total));
         bar.set_message(format!("return {:.1} (len {:.0}, {} episodes)", m.mean_return, m.mean_length, m.episodes));
         metrics.push(m);
+        let stop = STOP.load(Ordering::SeqCst);
+        if stop || trainer.wall_s() - last_ckpt >= CHECKPOINT_EVERY_S {
+            csv.flush().map_err(io_err(&csv_path))?;
+            trainer.checkpoint().save(&ckpt_path)?;
+            last_ckpt = trainer.wall_s();
+        }
+        if stop {
+            bar.abandon();
+            return Err(PpoError::Interrupted { steps: trainer.steps(), path: ckpt_path.display().to_string() });
+        }
     }
     bar.finish_and_clear();
     csv.flush().map_err(io_err(&csv_path))?;
+    trainer.checkpoint().save(&ckpt_path)?;
+    let curve = dir.join("reward_curve.png");
+    let points = read_return_curve(&csv_path)?;
+    crate::render::plots::reward_curve(&curve, &trainer.spec().id, &[("PPO", points)]).map_err(io_err(&curve))?;
     let policy = trainer.policy();
     let policy_path = dir.join("policy.json");
     policy.save(&policy_path).map_err(|e| PpoError::Policy(e.to_string()))?;
-    let wall_s = metrics.last().map_or(0.0, |m| m.wall_s);
-    Ok(TrainedRun { policy, policy_path, steps: trainer.steps(), wall_s, metrics })
+    Ok(TrainedRun { policy, policy_path, steps: trainer.steps(), wall_s: trainer.wall_s(), metrics })
 }

@@ -1,6 +1,7 @@
 //! The PPO trainer: rollouts on a `VecEnv` with the policy in the plain-Rust IR (fast,
 //! allocation-free inference), updates with burn.
 
+use super::checkpoint::{Checkpoint, CHECKPOINT_FORMAT};
 use super::config::{ObsNormalization, PpoConfig, UpdateStyle};
 use super::gae::gae;
 use super::loss::{categorical_logp, clipped_surrogate, gaussian_logp, value_loss};
@@ -74,7 +75,10 @@ pub struct Trainer {
     episodes: u64,
     steps: u64,
     updates: usize,
+    seed: u64,
     started: Instant,
+    /// Wall seconds of earlier sessions of a resumed run.
+    wall_offset: f64,
 }
 
 impl Trainer {
@@ -114,10 +118,9 @@ impl Trainer {
             norm: match cfg.normalize_obs {
                 ObsNormalization::None => None,
                 ObsNormalization::Running => Some(RunningMeanStd::new(od)),
-                ObsNormalization::Bounds => Some(RunningMeanStd::from_bounds(
-                    &spec.observation_space.low,
-                    &spec.observation_space.high,
-                )),
+                ObsNormalization::Bounds => {
+                    Some(RunningMeanStd::from_bounds(&spec.observation_space.low, &spec.observation_space.high))
+                }
             },
             cfg: cfg.clone(),
             spec,
@@ -137,8 +140,82 @@ impl Trainer {
             episodes: 0,
             steps: 0,
             updates: 0,
+            seed,
             started: Instant::now(),
+            wall_offset: 0.0,
         })
+    }
+
+    /// Freeze the run between updates.
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            format: CHECKPOINT_FORMAT.to_string(),
+            env: self.spec.id.clone(),
+            seed: self.seed,
+            cfg: self.cfg.clone(),
+            steps: self.steps,
+            updates: self.updates,
+            episodes: self.episodes,
+            recent: self.recent.iter().copied().collect(),
+            actor: self.actor.mlp.to_ir(None),
+            actor_ids: self.actor.mlp.param_ids(),
+            log_std: self.actor.log_std.as_ref().map(|p| to_vec(p.val())),
+            log_std_id: self.actor.log_std.as_ref().map(|p| p.id.val()),
+            critic: self.critic.to_ir(None),
+            critic_ids: self.critic.param_ids(),
+            norm: self.norm.clone(),
+            rng: self.rng.clone(),
+            pi_opt: self.pi_opt.into_bytes().expect("optimizer state serializes").to_vec(),
+            v_opt: self.v_opt.into_bytes().expect("optimizer state serializes").to_vec(),
+            wall_s: self.wall_s(),
+        }
+    }
+
+    /// Continue a checkpointed run; `total_steps` may raise the step budget.
+    pub fn resume(c: Checkpoint, total_steps: Option<u64>) -> Result<Self, PpoError> {
+        let mut cfg = c.cfg.clone();
+        if let Some(t) = total_steps {
+            cfg.total_steps = t;
+        }
+        let mut t = Trainer::new(&c.env, &cfg, c.seed)?;
+        if t.spec.obs_dim() != c.actor.in_dim() || t.spec.action_space.num_outputs() != c.actor.out_dim() {
+            return Err(PpoError::Config(format!("checkpoint networks do not fit {}", c.env)));
+        }
+        t.venv.reset(crate::envs::mix_seed(c.seed, c.updates as u64 + 1));
+        t.actor.mlp = Mlp::from_ir_with_ids(&c.actor, &c.actor_ids, &t.device);
+        if let (Some(ls), Some(id)) = (&c.log_std, c.log_std_id) {
+            let v = Tensor::<1>::from_data(TensorData::new(ls.clone(), [ls.len()]), &t.device);
+            let mut p = burn::module::Param::from_tensor(v);
+            p.id = ParamId::from(id);
+            t.actor.log_std = Some(p);
+        }
+        t.critic = Mlp::from_ir_with_ids(&c.critic, &c.critic_ids, &t.device);
+        let adam = AdamConfig::new().with_epsilon(1e-5);
+        let load = |bytes: Vec<u8>| {
+            adam.init()
+                .from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))
+                .map_err(|e| PpoError::Config(format!("checkpoint optimizer state: {e:?}")))
+        };
+        t.pi_opt = load(c.pi_opt)?;
+        t.v_opt = load(c.v_opt)?;
+        t.norm = c.norm;
+        t.rng = c.rng;
+        t.steps = c.steps;
+        t.updates = c.updates;
+        t.episodes = c.episodes;
+        t.recent = c.recent.into_iter().collect();
+        t.wall_offset = c.wall_s;
+        Ok(t)
+    }
+
+    /// Wall seconds of training so far (across resumed sessions).
+    pub fn wall_s(&self) -> f64 {
+        self.wall_offset + self.started.elapsed().as_secs_f64()
+    }
+
+    /// Updates done so far.
+    pub fn updates(&self) -> usize {
+        self.updates
     }
 
     /// Env steps taken so far.
@@ -191,7 +268,7 @@ impl Trainer {
         Ok(UpdateMetrics {
             update: self.updates,
             steps: self.steps,
-            wall_s: self.started.elapsed().as_secs_f64(),
+            wall_s: self.wall_s(),
             mean_return,
             mean_length,
             episodes: self.episodes,

@@ -1,0 +1,79 @@
+//! Training checkpoints: everything needed to continue a run after an interruption.
+//!
+//! A checkpoint is taken between updates. Resuming restores the networks, both Adam states,
+//! the observation statistics, the counters and the RNG; the envs restart their episodes
+//! (seeded from the run's seed and the update count), so a resumed run is a faithful
+//! continuation but not bit-identical to an uninterrupted one.
+
+use super::config::PpoConfig;
+use super::normalizer::RunningMeanStd;
+use crate::atomic_file::write_atomic;
+use crate::envs::EnvRng;
+use crate::nn::ReluNet;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Format tag of checkpoint files.
+pub const CHECKPOINT_FORMAT: &str = "magnets-ppo-checkpoint/1";
+
+/// A training run frozen between two updates.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Checkpoint {
+    pub format: String,
+    pub env: String,
+    pub seed: u64,
+    pub cfg: PpoConfig,
+    pub steps: u64,
+    pub updates: usize,
+    pub episodes: u64,
+    /// Returns and lengths of the last (up to) 100 episodes.
+    pub recent: Vec<(f64, u32)>,
+    /// The actor on normalized inputs (not folded), its parameter ids, its log-std.
+    pub actor: ReluNet,
+    pub actor_ids: Vec<u64>,
+    pub log_std: Option<Vec<f32>>,
+    pub log_std_id: Option<u64>,
+    pub critic: ReluNet,
+    pub critic_ids: Vec<u64>,
+    pub norm: Option<RunningMeanStd>,
+    pub rng: EnvRng,
+    /// burn's serialized Adam states.
+    pub pi_opt: Vec<u8>,
+    pub v_opt: Vec<u8>,
+    pub wall_s: f64,
+}
+
+/// What is wrong with a checkpoint file.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("{path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
+    #[error("{path}: not a valid checkpoint: {cause}")]
+    Json { path: String, cause: serde_json::Error },
+    #[error("{path}: {msg}")]
+    Mismatch { path: String, msg: String },
+}
+
+impl Checkpoint {
+    /// Write atomically.
+    pub fn save(&self, path: &Path) -> Result<(), CheckpointError> {
+        let text = serde_json::to_string(self).expect("checkpoint serializes");
+        write_atomic(path, text.as_bytes())
+            .map_err(|cause| CheckpointError::Io { path: path.display().to_string(), cause })
+    }
+
+    /// Read and check the format tag.
+    pub fn load(path: &Path) -> Result<Self, CheckpointError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|cause| CheckpointError::Io { path: p.clone(), cause })?;
+        let c: Checkpoint =
+            serde_json::from_str(&text).map_err(|cause| CheckpointError::Json { path: p.clone(), cause })?;
+        if c.format != CHECKPOINT_FORMAT {
+            return Err(CheckpointError::Mismatch {
+                path: p,
+                msg: format!("format '{}', expected '{CHECKPOINT_FORMAT}'", c.format),
+            });
+        }
+        Ok(c)
+    }
+}

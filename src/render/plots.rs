@@ -1,0 +1,108 @@
+//! Line plots as PNG with plotters' bitmap backend and an embedded font (no system fonts,
+//! no GPU), e.g. the reward curve of training.
+
+use super::png_file::write_rgb;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+const FONT: &str = "magnets-sans";
+static REGISTER: Once = Once::new();
+
+fn register_font() {
+    REGISTER.call_once(|| {
+        plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
+            .unwrap_or_else(|_| panic!("embedded font is valid"));
+    });
+}
+
+/// One named curve of (x, y) points; NaN points are skipped.
+pub struct Series<'a> {
+    pub name: &'a str,
+    pub points: Vec<(f64, f64)>,
+}
+
+const COLORS: [RGBColor; 4] =
+    [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40)];
+
+/// Draw `series` as lines into a `width × height` PNG at `path`.
+pub fn line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series<'_>],
+    (width, height): (u32, u32),
+) -> std::io::Result<()> {
+    register_font();
+    let finite = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    let pts: Vec<(f64, f64)> = series.iter().flat_map(|s| s.points.iter().filter(finite).copied()).collect();
+    let (x0, x1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    let (x0, x1) = if pts.is_empty() {
+        (0.0, 1.0)
+    } else if x1 > x0 {
+        (x0, x1)
+    } else {
+        (x0 - 1.0, x0 + 1.0)
+    };
+    let (y0, y1) = if pts.is_empty() {
+        (0.0, 1.0)
+    } else if y1 > y0 {
+        (y0, y1)
+    } else {
+        (y0 - 1.0, y0 + 1.0)
+    };
+    let pad = (y1 - y0) * 0.05;
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(std::io::Error::other)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FONT, 22))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+            .map_err(std::io::Error::other)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style((FONT, 14))
+            .draw()
+            .map_err(std::io::Error::other)?;
+        for (k, s) in series.iter().enumerate() {
+            let color = COLORS[k % COLORS.len()];
+            chart
+                .draw_series(LineSeries::new(s.points.iter().filter(finite).copied(), color.stroke_width(2)))
+                .map_err(std::io::Error::other)?
+                .label(s.name)
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 14))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerRight)
+            .draw()
+            .map_err(std::io::Error::other)?;
+        root.present().map_err(std::io::Error::other)?;
+    }
+    write_rgb(path, width, height, &buf)
+}
+
+/// The reward curve of one or more training runs: (env steps, mean return of the last 100
+/// episodes) per run.
+pub fn reward_curve(path: &Path, env: &str, runs: &[(&str, Vec<(f64, f64)>)]) -> std::io::Result<()> {
+    let series: Vec<Series<'_>> = runs.iter().map(|(name, pts)| Series { name, points: pts.clone() }).collect();
+    line_plot(
+        path,
+        &format!("{env}: training return"),
+        "env steps",
+        "mean return (last 100 episodes)",
+        &series,
+        (800, 500),
+    )
+}
