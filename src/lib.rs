@@ -10,3 +10,4 @@ pub mod pipeline;
 pub mod policy;
 pub mod ppo;
 pub mod render;
+pub mod verify;

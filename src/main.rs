@@ -79,6 +79,25 @@ enum Command {
         #[arg(long)]
         policy: PathBuf,
     },
+    /// Output ranges of a network over a box of inputs, as JSON:
+    /// {"outputs": [{"min", "max", "argmin", "argmax", "exact"}]}.
+    Verify {
+        /// Network file: NNet (.nnet), a policy JSON, or a network JSON ({"layers": [...]}).
+        #[arg(long)]
+        net: PathBuf,
+        /// The box, "lo:hi,lo:hi,..." (one pair per input).
+        #[arg(long = "box", allow_hyphen_values = true)]
+        bx: String,
+        /// random (sampled, a lower estimate) or exact (sound bounds, closed by branch and bound).
+        #[arg(long, default_value = "exact")]
+        method: String,
+        /// Samples of the random method.
+        #[arg(long, default_value_t = 10_000)]
+        samples: usize,
+        /// Boxes the exact method may bound per extreme before it reports a sound, not exact, range.
+        #[arg(long, default_value_t = 200_000)]
+        max_boxes: usize,
+    },
     /// Train, distil, evaluate, verify and export one env end to end.
     Pipeline {
         /// Env id or alias, e.g. cartpole or CartPole-v1.
@@ -183,6 +202,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Pipeline { env, seed, out, layer_m, magnet_size, config } => {
             pipeline(&env, seed, out, layer_m, magnet_size, config)
         }
+        Command::Verify { net, bx, method, samples, max_boxes } => verify(&net, &bx, &method, samples, max_boxes),
         Command::Distill { env, policy, magnet_size, config, seed, out } => {
             distill(&env, &policy, magnet_size, config, seed, out)
         }
@@ -420,5 +440,37 @@ fn distill(
     }
     println!("action agreement with the modified policy on held-out states: {:.4}", d.agreement);
     println!("MAGNets policy: {} ({} parameters)", path.display(), policy.num_params());
+    Ok(())
+}
+
+/// A network from an NNet file, a policy file or a bare network JSON.
+fn load_any_net(path: &Path) -> Result<magnets::nn::ReluNet> {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("nnet")) {
+        return Ok(magnets::nn::nnet::read(path)?.net);
+    }
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    if let Ok(p) = serde_json::from_str::<PolicyFile>(&text) {
+        p.validate(&path.display().to_string())?;
+        return Ok(p.relu_net());
+    }
+    serde_json::from_str::<magnets::nn::ReluNet>(&text)
+        .with_context(|| format!("{}: neither an NNet file, a policy file nor a network JSON", path.display()))
+}
+
+fn verify(net: &Path, bx: &str, method: &str, samples: usize, max_boxes: usize) -> Result<()> {
+    let net = load_any_net(net)?;
+    let bx = magnets::verify::parse_box(bx).map_err(anyhow::Error::msg)?;
+    if bx.len() != net.in_dim() {
+        bail!("--box has {} dimensions, the network reads {} inputs", bx.len(), net.in_dim());
+    }
+    let ranges: Vec<magnets::verify::Range> = match method {
+        "random" => magnets::verify::random_ranges(&net, &bx, samples, 0),
+        "exact" => {
+            let opts = magnets::verify::ExactOptions { max_boxes, ..Default::default() };
+            (0..net.out_dim()).map(|j| magnets::verify::exact_range(&net, &bx, j, &opts)).collect()
+        }
+        other => bail!("unknown --method '{other}': use random or exact (bayesopt is not built yet)"),
+    };
+    println!("{}", serde_json::json!({ "outputs": ranges }));
     Ok(())
 }

@@ -36,6 +36,8 @@ pub struct Checkpoint {
     pub critic: ReluNet,
     pub critic_ids: Vec<u64>,
     pub norm: Option<RunningMeanStd>,
+    #[serde(default)]
+    pub ret_norm: Option<RunningMeanStd>,
     pub rng: EnvRng,
     /// burn's serialized Adam states.
     pub pi_opt: Vec<u8>,

@@ -75,6 +75,10 @@ pub struct PpoConfig {
     /// Observation normalization, folded into the saved policy's first layer.
     #[serde(default)]
     pub normalize_obs: ObsNormalization,
+    /// Scale rewards for learning by the running std of the discounted return (SB3's
+    /// VecNormalize reward normalization, clipped at ±10). Returns reported stay raw.
+    #[serde(default)]
+    pub normalize_reward: bool,
     /// Initial log-std of a Gaussian policy.
     #[serde(default)]
     pub log_std_init: f64,

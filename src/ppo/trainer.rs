@@ -66,6 +66,10 @@ pub struct Trainer {
     v_opt: burn::optim::ModuleOptimizer,
     rng: EnvRng,
     norm: Option<RunningMeanStd>,
+    /// Running statistics of the discounted return, for reward normalization.
+    ret_norm: Option<RunningMeanStd>,
+    /// Discounted return so far, per env.
+    disc_return: Vec<f64>,
     buf: Rollout,
     env_actions_d: Vec<i64>,
     env_actions_c: Vec<f32>,
@@ -122,6 +126,8 @@ impl Trainer {
                     Some(RunningMeanStd::from_bounds(&spec.observation_space.low, &spec.observation_space.high))
                 }
             },
+            ret_norm: cfg.normalize_reward.then(|| RunningMeanStd::new(1)),
+            disc_return: vec![0.0; cfg.n_envs],
             cfg: cfg.clone(),
             spec,
             venv,
@@ -164,6 +170,7 @@ impl Trainer {
             critic: self.critic.to_ir(None),
             critic_ids: self.critic.param_ids(),
             norm: self.norm.clone(),
+            ret_norm: self.ret_norm.clone(),
             rng: self.rng.clone(),
             pi_opt: self.pi_opt.into_bytes().expect("optimizer state serializes").to_vec(),
             v_opt: self.v_opt.into_bytes().expect("optimizer state serializes").to_vec(),
@@ -199,6 +206,7 @@ impl Trainer {
         t.pi_opt = load(c.pi_opt)?;
         t.v_opt = load(c.v_opt)?;
         t.norm = c.norm;
+        t.ret_norm = c.ret_norm;
         t.rng = c.rng;
         t.steps = c.steps;
         t.updates = c.updates;
@@ -331,7 +339,17 @@ impl Trainer {
             for i in 0..n_envs {
                 let k = t * n_envs + i;
                 let (r, te, tr) = (self.venv.rewards()[i], self.venv.terminated()[i], self.venv.truncated()[i]);
-                b.rewards[k] = r as f32;
+                b.rewards[k] = match &mut self.ret_norm {
+                    None => r as f32,
+                    Some(rn) => {
+                        self.disc_return[i] = self.disc_return[i] * self.cfg.gamma + r;
+                        rn.update(&[self.disc_return[i] as f32]);
+                        (r / (rn.var[0] + super::normalizer::NORM_EPS).sqrt()).clamp(-10.0, 10.0) as f32
+                    }
+                };
+                if te || tr {
+                    self.disc_return[i] = 0.0;
+                }
                 b.terminated[k] = te;
                 b.truncated[k] = tr;
                 self.ep_return[i] += r;

@@ -1,0 +1,125 @@
+//! Exact ranges by branch and bound over input splits: sound upper bounds from linear bound
+//! propagation, lower bounds from concrete witnesses, until the gap is within tolerance.
+
+use super::bounds::{backward_upper, pre_bounds, NetF64};
+use super::{InputBox, Range};
+use crate::nn::ReluNet;
+use std::collections::BinaryHeap;
+
+/// Tolerances and limits of the exact method.
+#[derive(Clone, Copy, Debug)]
+pub struct ExactOptions {
+    pub abs_tol: f64,
+    pub rel_tol: f64,
+    /// Boxes to bound before giving up on closing the gap (the result is then sound, not exact).
+    pub max_boxes: usize,
+}
+
+impl Default for ExactOptions {
+    fn default() -> Self {
+        ExactOptions { abs_tol: 1e-6, rel_tol: 1e-6, max_boxes: 200_000 }
+    }
+}
+
+/// Outward margin for the rounding of f64 bound arithmetic.
+fn margin(v: f64) -> f64 {
+    1e-12 * (1.0 + v.abs())
+}
+
+struct Node {
+    ub: f64,
+    bx: InputBox,
+    coef: Vec<f64>,
+}
+impl PartialEq for Node {
+    fn eq(&self, o: &Self) -> bool {
+        self.ub == o.ub
+    }
+}
+impl Eq for Node {}
+impl PartialOrd for Node {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Node {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.ub.total_cmp(&o.ub)
+    }
+}
+
+/// The maximum of `c · net(x)` over `bx`: (sound upper bound, best value found, its point, closed within tolerance).
+pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) -> (f64, f64, Vec<f64>, bool) {
+    let obj = NetF64::with_objective(net, c);
+    let last = obj.layers.len() - 1;
+    let bound = |b: &InputBox| -> (f64, Vec<f64>) {
+        let pre = pre_bounds(&obj, b);
+        let (ub, coef) = backward_upper(&obj, last, &[1.0], 1, &pre, b);
+        (ub[0].min(pre.hi[last][0]), coef)
+    };
+    let mut best = f64::NEG_INFINITY;
+    let mut arg = Vec::new();
+    let try_point = |x: Vec<f64>, best: &mut f64, arg: &mut Vec<f64>| {
+        let v = obj.eval(&x);
+        if v > *best {
+            *best = v;
+            *arg = x;
+        }
+    };
+    let center = |b: &InputBox| b.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
+    let corner = |b: &InputBox, coef: &[f64]| {
+        b.iter().zip(coef).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>()
+    };
+    let (ub0, coef0) = bound(bx);
+    try_point(center(bx), &mut best, &mut arg);
+    try_point(corner(bx, &coef0), &mut best, &mut arg);
+    let mut heap = BinaryHeap::new();
+    heap.push(Node { ub: ub0, bx: bx.clone(), coef: coef0 });
+    let mut pruned_ub = f64::NEG_INFINITY;
+    let mut boxes = 1usize;
+    let tol = |best: f64| opts.abs_tol + opts.rel_tol * best.abs();
+    while let Some(top) = heap.peek() {
+        let global = top.ub.max(pruned_ub);
+        if global - best <= tol(best) {
+            return (global + margin(global), best, arg, true);
+        }
+        if boxes >= opts.max_boxes {
+            return (global + margin(global), best, arg, false);
+        }
+        let node = heap.pop().expect("peeked");
+        // split where the bound's linear part varies most over the box
+        let d = (0..node.bx.len())
+            .max_by(|&a, &b| {
+                let sa = node.coef[a].abs() * (node.bx[a].1 - node.bx[a].0);
+                let sb = node.coef[b].abs() * (node.bx[b].1 - node.bx[b].0);
+                sa.total_cmp(&sb).then((node.bx[a].1 - node.bx[a].0).total_cmp(&(node.bx[b].1 - node.bx[b].0)))
+            })
+            .expect("non-empty box");
+        let mid = 0.5 * (node.bx[d].0 + node.bx[d].1);
+        for half in [(node.bx[d].0, mid), (mid, node.bx[d].1)] {
+            let mut child = node.bx.clone();
+            child[d] = half;
+            let (ub, coef) = bound(&child);
+            boxes += 1;
+            try_point(center(&child), &mut best, &mut arg);
+            try_point(corner(&child, &coef), &mut best, &mut arg);
+            if ub - best <= tol(best) {
+                pruned_ub = pruned_ub.max(ub);
+            } else {
+                heap.push(Node { ub, bx: child, coef });
+            }
+        }
+    }
+    let global = pruned_ub.max(best);
+    (global + margin(global), best, arg, true)
+}
+
+/// The exact range of output `j` of `net` over `bx`.
+pub fn exact_range(net: &ReluNet, bx: &InputBox, j: usize, opts: &ExactOptions) -> Range {
+    let mut c = vec![0.0; net.out_dim()];
+    c[j] = 1.0;
+    let (hi, _, argmax, ex_hi) = maximize(net, &c, bx, opts);
+    c[j] = -1.0;
+    let (neg_lo, _, argmin, ex_lo) = maximize(net, &c, bx, opts);
+    Range { min: -neg_lo, max: hi, argmin, argmax, exact: ex_hi && ex_lo }
+}

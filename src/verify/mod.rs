@@ -1,0 +1,65 @@
+//! Verification: ranges of a `ReluNet`'s outputs over boxes of the state space — a sampled
+//! lower estimate (`random`), and a sound and complete one (`exact`: linear bound propagation
+//! closed by branch and bound against concrete witnesses). Independent of any training code.
+
+pub mod bounds;
+pub mod exact;
+pub mod input_box;
+
+pub use exact::{exact_range, ExactOptions};
+pub use input_box::{parse_box, InputBox};
+
+use crate::envs::env_rng;
+use crate::nn::ReluNet;
+use rand::RngExt;
+use serde::Serialize;
+
+/// The range of one output over a box, with the points where the extremes were seen.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+    pub argmin: Vec<f64>,
+    pub argmax: Vec<f64>,
+    /// `min`/`max` are sound bounds within tolerance of the true extremes.
+    pub exact: bool,
+}
+
+/// The network evaluated in f64 on `x` (the real-valued function of its f32 weights).
+pub fn eval_f64(net: &ReluNet, x: &[f64]) -> Vec<f64> {
+    let mut a = x.to_vec();
+    for layer in net.layers() {
+        let mut z: Vec<f64> = (0..layer.out_dim())
+            .map(|o| layer.bias(o) as f64 + (0..layer.in_dim()).map(|i| layer.weight(o, i) as f64 * a[i]).sum::<f64>())
+            .collect();
+        if layer.relu {
+            z.iter_mut().for_each(|v| *v = v.max(0.0));
+        }
+        a = z;
+    }
+    a
+}
+
+/// Ranges seen on `samples` uniform points of `bx` (a lower estimate of the true range).
+pub fn random_ranges(net: &ReluNet, bx: &InputBox, samples: usize, seed: u64) -> Vec<Range> {
+    let mut rng = env_rng(seed, 0x5A3);
+    let n_out = net.out_dim();
+    let mut out: Vec<Range> = (0..n_out)
+        .map(|_| Range { min: f64::INFINITY, max: f64::NEG_INFINITY, argmin: vec![], argmax: vec![], exact: false })
+        .collect();
+    for _ in 0..samples.max(1) {
+        let x: Vec<f64> = bx.iter().map(|(lo, hi)| lo + (hi - lo) * rng.random::<f64>()).collect();
+        let y = eval_f64(net, &x);
+        for (r, v) in out.iter_mut().zip(y) {
+            if v < r.min {
+                r.min = v;
+                r.argmin = x.clone();
+            }
+            if v > r.max {
+                r.max = v;
+                r.argmax = x.clone();
+            }
+        }
+    }
+    out
+}

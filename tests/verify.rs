@@ -1,0 +1,120 @@
+//! The exact verifier against an independent big-M MILP (tests/fixtures/make_verify_milp.py),
+//! and soundness under dense sampling.
+
+use magnets::nn::ReluNet;
+use magnets::verify::{eval_f64, exact_range, random_ranges, ExactOptions, InputBox};
+use rand::{RngExt, SeedableRng};
+use serde_json::Value;
+
+fn cases() -> Vec<(ReluNet, InputBox, Vec<(f64, f64)>)> {
+    let path = format!("{}/tests/fixtures/verify_milp.json", env!("CARGO_MANIFEST_DIR"));
+    let data: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    data["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            let net: ReluNet = serde_json::from_value(c["net"].clone()).unwrap();
+            let bx =
+                c["box"].as_array().unwrap().iter().map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap())).collect();
+            let outs = c["outputs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|o| (o["min"].as_f64().unwrap(), o["max"].as_f64().unwrap()))
+                .collect();
+            (net, bx, outs)
+        })
+        .collect()
+}
+
+fn tol(v: f64) -> f64 {
+    1e-5 * (1.0 + v.abs())
+}
+
+/// Every range is sound (never narrower than the MILP's); every range flagged exact agrees
+/// with the MILP within tolerance. Input splitting alone does not close every gap within the
+/// box budget (measured: 380 of 421 outputs close with 20,000 boxes); the others come back
+/// sound but flagged not exact. Closing them needs ReLU splitting (not built yet).
+#[test]
+fn exact_ranges_agree_with_the_milp_reference_and_contain_sampled_ranges() {
+    let cases = cases();
+    assert!(cases.len() >= 200);
+    let opts = ExactOptions { max_boxes: 20_000, ..ExactOptions::default() };
+    let (mut outputs, mut closed) = (0, 0);
+    let mut open_by_dim = std::collections::BTreeMap::new();
+    for (k, (net, bx, want)) in cases.iter().enumerate() {
+        let sampled = random_ranges(net, bx, 500, k as u64);
+        for (j, (wmin, wmax)) in want.iter().enumerate() {
+            let r = exact_range(net, bx, j, &opts);
+            // sound: never narrower than the truth
+            assert!(r.max >= wmax - tol(*wmax), "case {k} output {j}: max {} below the MILP's {wmax}", r.max);
+            assert!(r.min <= wmin + tol(*wmin), "case {k} output {j}: min {} above the MILP's {wmin}", r.min);
+            if r.exact {
+                closed += 1;
+                assert!((r.max - wmax).abs() <= tol(*wmax), "case {k} output {j}: max {} vs MILP {wmax}", r.max);
+                assert!((r.min - wmin).abs() <= tol(*wmin), "case {k} output {j}: min {} vs MILP {wmin}", r.min);
+            } else {
+                *open_by_dim.entry(bx.len()).or_insert(0) += 1;
+            }
+            // the witnesses attain the extremes (when exact) and lie within the range
+            let (at_max, at_min) = (eval_f64(net, &r.argmax)[j], eval_f64(net, &r.argmin)[j]);
+            assert!(at_max <= r.max && at_min >= r.min, "case {k}: witnesses outside the range");
+            if r.exact {
+                assert!(
+                    (at_max - r.max).abs() <= tol(r.max) && (at_min - r.min).abs() <= tol(r.min),
+                    "case {k}: witnesses"
+                );
+            }
+            assert!(r.argmax.iter().zip(bx).all(|(x, (lo, hi))| x >= lo && x <= hi));
+            // sampling never finds more than the exact range
+            assert!(sampled[j].max <= r.max && sampled[j].min >= r.min, "case {k} output {j}: samples outside");
+            outputs += 1;
+        }
+    }
+    eprintln!("{} cases, {outputs} outputs: all sound, {closed} exact and equal to the MILP; not closed by input dimension: {open_by_dim:?}", cases.len());
+    // a regression guard on completeness, below today's 90%
+    assert!(closed * 100 >= outputs * 85, "only {closed} of {outputs} ranges closed");
+}
+
+#[test]
+fn dense_sampling_never_leaves_the_exact_range() {
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(9);
+    for (k, (net, bx, _)) in cases().iter().enumerate().take(60) {
+        let ranges: Vec<_> = (0..net.out_dim()).map(|j| exact_range(net, bx, j, &ExactOptions::default())).collect();
+        let mut ws = net.workspace();
+        let mut y32 = vec![0.0f32; net.out_dim()];
+        for s in 0..4000 {
+            // uniform points, plus the box's corners (where linear pieces peak)
+            let x: Vec<f64> = bx
+                .iter()
+                .enumerate()
+                .map(|(d, (lo, hi))| {
+                    if s < 64 {
+                        if (s >> d) & 1 == 1 {
+                            *hi
+                        } else {
+                            *lo
+                        }
+                    } else {
+                        lo + (hi - lo) * rng.random::<f64>()
+                    }
+                })
+                .collect();
+            let y = eval_f64(net, &x);
+            let x32: Vec<f32> = x.iter().map(|v| *v as f32).collect();
+            net.forward(&x32, &mut ws, &mut y32);
+            for (j, r) in ranges.iter().enumerate() {
+                assert!(
+                    y[j] <= r.max && y[j] >= r.min,
+                    "case {k}: f({x:?})[{j}] = {} outside [{}, {}]",
+                    y[j],
+                    r.min,
+                    r.max
+                );
+                // the f32 network agrees with its real-valued function to f32 rounding
+                assert!((y32[j] as f64 - y[j]).abs() <= 1e-4 * (1.0 + y[j].abs()));
+            }
+        }
+    }
+}
