@@ -13,6 +13,17 @@ use std::path::Path;
 pub struct RunConfig {
     pub ppo: PpoConfig,
     pub magnets: MagnetsConfig,
+    pub verify: VerifyConfig,
+}
+
+/// Verification settings (`[verify]`): the grid of hypercubes and the exact method's budget.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VerifyConfig {
+    pub grid: crate::verify::grid::Grid,
+    /// Boxes the exact method bounds per extreme of each cube before it settles for a sound,
+    /// not exact, range.
+    pub max_boxes: usize,
 }
 
 /// A config that cannot be used.
@@ -73,7 +84,12 @@ impl RunConfig {
             ConfigError::Invalid { path: source.clone(), msg: e.message().to_string() }
         })?;
         cfg.ppo.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
-        cfg.magnets.validate().map_err(|msg| ConfigError::Invalid { path: source, msg })?;
+        cfg.magnets.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
+        let dims = entry.make().spec().obs_dim();
+        cfg.verify
+            .grid
+            .validate(dims)
+            .map_err(|msg| ConfigError::Invalid { path: source, msg: format!("verify.{msg}") })?;
         Ok(cfg)
     }
 

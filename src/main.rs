@@ -79,24 +79,37 @@ enum Command {
         #[arg(long)]
         policy: PathBuf,
     },
-    /// Output ranges of a network over a box of inputs, as JSON:
-    /// {"outputs": [{"min", "max", "argmin", "argmax", "exact"}]}.
+    /// Output ranges of a policy over every hypercube of the env's grid (writes verify.json),
+    /// or of any network over one box (--net FILE --box "lo:hi,..."; prints
+    /// {"outputs": [{"min", "max", "argmin", "argmax", "exact"}]}).
     Verify {
-        /// Network file: NNet (.nnet), a policy JSON, or a network JSON ({"layers": [...]}).
+        /// Env id or alias: verify --policy over the env's grid (assets/<env>.toml or --grid).
+        env: Option<String>,
+        /// Policy JSON file (grid mode).
         #[arg(long)]
-        net: PathBuf,
+        policy: Option<PathBuf>,
+        /// A TOML file with [verify] keys (grid, max_boxes) overriding the env's defaults.
+        #[arg(long)]
+        grid: Option<PathBuf>,
+        /// Output file of grid mode.
+        #[arg(long, default_value = "verify.json")]
+        out: PathBuf,
+        /// Network file for one box: NNet (.nnet), a policy JSON, or a network JSON.
+        #[arg(long)]
+        net: Option<PathBuf>,
         /// The box, "lo:hi,lo:hi,..." (one pair per input).
         #[arg(long = "box", allow_hyphen_values = true)]
-        bx: String,
+        bx: Option<String>,
         /// random (sampled, a lower estimate) or exact (sound bounds, closed by branch and bound).
         #[arg(long, default_value = "exact")]
         method: String,
         /// Samples of the random method.
         #[arg(long, default_value_t = 10_000)]
         samples: usize,
-        /// Boxes the exact method may bound per extreme before it reports a sound, not exact, range.
-        #[arg(long, default_value_t = 200_000)]
-        max_boxes: usize,
+        /// Boxes the exact method may bound per extreme (default: 200000 for one box, the
+        /// env's verify.max_boxes per cube on a grid).
+        #[arg(long)]
+        max_boxes: Option<usize>,
     },
     /// Train, distil, evaluate, verify and export one env end to end.
     Pipeline {
@@ -202,7 +215,17 @@ fn run(cli: Cli) -> Result<()> {
         Command::Pipeline { env, seed, out, layer_m, magnet_size, config } => {
             pipeline(&env, seed, out, layer_m, magnet_size, config)
         }
-        Command::Verify { net, bx, method, samples, max_boxes } => verify(&net, &bx, &method, samples, max_boxes),
+        Command::Verify { env, policy, grid, out, net, bx, method, samples, max_boxes } => match (env, net) {
+            (Some(env), None) => {
+                let policy = policy.ok_or_else(|| anyhow::anyhow!("verify <ENV> needs --policy FILE"))?;
+                verify_grid(&env, &policy, grid, &out, &method, samples, max_boxes)
+            }
+            (None, Some(net)) => {
+                let bx = bx.ok_or_else(|| anyhow::anyhow!("verify --net needs --box \"lo:hi,...\""))?;
+                verify(&net, &bx, &method, samples, max_boxes.unwrap_or(200_000))
+            }
+            _ => bail!("verify takes either <ENV> --policy FILE (a grid) or --net FILE --box \"lo:hi,...\" (one box)"),
+        },
         Command::Distill { env, policy, magnet_size, config, seed, out } => {
             distill(&env, &policy, magnet_size, config, seed, out)
         }
@@ -393,7 +416,7 @@ fn pipeline(
     let mut stage = 0;
     let s = magnets::pipeline::run(env, &cfg, seed, &dir, |line| {
         stage += 1;
-        eprintln!("[{stage}/5] {line}");
+        eprintln!("[{stage}/6] {line}");
     })?;
     for skipped in &s.stages_not_built {
         eprintln!("skipped: {skipped} (not built yet)");
@@ -457,19 +480,62 @@ fn load_any_net(path: &Path) -> Result<magnets::nn::ReluNet> {
         .with_context(|| format!("{}: neither an NNet file, a policy file nor a network JSON", path.display()))
 }
 
+fn parse_method(method: &str, samples: usize, max_boxes: usize) -> Result<magnets::verify::grid::Method> {
+    Ok(match method {
+        "random" => magnets::verify::grid::Method::Random { samples },
+        "exact" => {
+            magnets::verify::grid::Method::Exact(magnets::verify::ExactOptions { max_boxes, ..Default::default() })
+        }
+        other => bail!("unknown --method '{other}': use random or exact (bayesopt is not built yet)"),
+    })
+}
+
+fn verify_grid(
+    env: &str,
+    policy: &Path,
+    grid: Option<PathBuf>,
+    out: &Path,
+    method: &str,
+    samples: usize,
+    max_boxes: Option<usize>,
+) -> Result<()> {
+    let (policy, id) = load_policy_for(env, policy)?;
+    let cfg = magnets::config::RunConfig::load(env, grid.as_deref())?;
+    let method = parse_method(method, samples, max_boxes.unwrap_or(cfg.verify.max_boxes))?;
+    let g = &cfg.verify.grid;
+    let bar = indicatif::ProgressBar::new(g.len() as u64);
+    let report = magnets::verify::grid::verify_policy(&policy, g, method, &|| bar.inc(1));
+    bar.finish_and_clear();
+    report.save(out).with_context(|| format!("writing {}", out.display()))?;
+    println!(
+        "{id}: {} hypercubes in {:.2} s, {} with every range exact; {}",
+        g.len(),
+        report.seconds,
+        report.exact_cubes,
+        out.display()
+    );
+    let cubes = &report.cubes;
+    if let magnets::envs::Space::Discrete(n) = policy.action_space {
+        let mut hist = vec![0usize; n + 1];
+        for c in cubes {
+            hist[c.actions.len()] += 1;
+        }
+        println!("cubes by number of possible actions: {:?}", &hist[1..]);
+    }
+    Ok(())
+}
+
 fn verify(net: &Path, bx: &str, method: &str, samples: usize, max_boxes: usize) -> Result<()> {
     let net = load_any_net(net)?;
     let bx = magnets::verify::parse_box(bx).map_err(anyhow::Error::msg)?;
     if bx.len() != net.in_dim() {
         bail!("--box has {} dimensions, the network reads {} inputs", bx.len(), net.in_dim());
     }
-    let ranges: Vec<magnets::verify::Range> = match method {
-        "random" => magnets::verify::random_ranges(&net, &bx, samples, 0),
-        "exact" => {
-            let opts = magnets::verify::ExactOptions { max_boxes, ..Default::default() };
+    let ranges: Vec<magnets::verify::Range> = match parse_method(method, samples, max_boxes)? {
+        magnets::verify::grid::Method::Random { samples } => magnets::verify::random_ranges(&net, &bx, samples, 0),
+        magnets::verify::grid::Method::Exact(opts) => {
             (0..net.out_dim()).map(|j| magnets::verify::exact_range(&net, &bx, j, &opts)).collect()
         }
-        other => bail!("unknown --method '{other}': use random or exact (bayesopt is not built yet)"),
     };
     println!("{}", serde_json::json!({ "outputs": ranges }));
     Ok(())

@@ -7,6 +7,8 @@ use crate::envs::resolve_id;
 use crate::magnets::{collect, distill, magnets_policy, Dataset};
 use crate::policy::{evaluate, EvalResult, PolicyFile};
 use crate::ppo::train_to_dir;
+use crate::verify::grid::{verify_policy, Method};
+use crate::verify::ExactOptions;
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -59,6 +61,14 @@ pub struct Summary {
     pub train_steps_modified: u64,
     /// Seconds per stage.
     pub wall_s: std::collections::BTreeMap<String, f64>,
+    /// Hypercubes of the env's verification grid.
+    pub verify_cubes: usize,
+    /// Seconds to verify the grid exactly on the MAGNets and on the original policy.
+    pub verify_s_magnets: f64,
+    pub verify_s_original: f64,
+    /// Cubes where every range closed within tolerance.
+    pub verify_exact_cubes_magnets: usize,
+    pub verify_exact_cubes_original: usize,
     /// Later stages and whether they ran.
     pub stages_not_built: Vec<String>,
 }
@@ -183,6 +193,23 @@ pub fn run(
     wall.insert("evaluate".to_string(), t.elapsed().as_secs_f64());
     log(&format!("evaluate: original {:.2}, modified {:.2}, MAGNets {:.2}", r_orig.mean, r_mod.mean, r_mag.mean));
 
+    let t = Instant::now();
+    let grid = &cfg.verify.grid;
+    let method = Method::Exact(ExactOptions { max_boxes: cfg.verify.max_boxes, ..ExactOptions::default() });
+    let v_mag = verify_policy(&magnets, grid, method, &|| {});
+    v_mag.save(&dir.join("verify_magnets.json")).map_err(io(&dir.join("verify_magnets.json")))?;
+    let v_orig = verify_policy(&original.policy, grid, method, &|| {});
+    v_orig.save(&dir.join("verify_original.json")).map_err(io(&dir.join("verify_original.json")))?;
+    wall.insert("verify".to_string(), t.elapsed().as_secs_f64());
+    log(&format!(
+        "verify ({} hypercubes, exact): MAGNets {:.2} s ({} exact), original {:.2} s ({} exact)",
+        grid.len(),
+        v_mag.seconds,
+        v_mag.exact_cubes,
+        v_orig.seconds,
+        v_orig.exact_cubes
+    ));
+
     let summary = Summary {
         env: id.to_string(),
         seed,
@@ -206,7 +233,12 @@ pub fn run(
         train_steps_original: original.steps,
         train_steps_modified: modified.steps,
         wall_s: wall,
-        stages_not_built: ["verify", "export", "render"].iter().map(|s| s.to_string()).collect(),
+        verify_cubes: grid.len(),
+        verify_s_magnets: v_mag.seconds,
+        verify_s_original: v_orig.seconds,
+        verify_exact_cubes_magnets: v_mag.exact_cubes,
+        verify_exact_cubes_original: v_orig.exact_cubes,
+        stages_not_built: ["verify (bayesopt)", "export", "render"].iter().map(|s| s.to_string()).collect(),
     };
     let json_path = dir.join("summary.json");
     write_atomic(&json_path, serde_json::to_string_pretty(&summary).expect("summary serializes").as_bytes())
@@ -252,6 +284,15 @@ pub fn summary_markdown(s: &Summary) -> String {
         "MAGNets inference is {:.1}x faster and {:.1}x smaller than the original policy.\n",
         s.inference_ns_original / s.inference_ns_magnets,
         s.params_original as f64 / s.params_magnets as f64
+    );
+    md += &format!(
+        "Exact verification of the {}-hypercube grid: MAGNets {:.2} s ({} cubes exact), original {:.2} s ({} cubes exact): {:.0}x faster.\n",
+        s.verify_cubes,
+        s.verify_s_magnets,
+        s.verify_exact_cubes_magnets,
+        s.verify_s_original,
+        s.verify_exact_cubes_original,
+        s.verify_s_original / s.verify_s_magnets.max(1e-9)
     );
     md += "\n| stage | seconds |\n|---|---|\n";
     for (k, v) in &s.wall_s {

@@ -90,7 +90,8 @@ fn pipeline_on_a_tiny_budget_writes_a_complete_summary() {
     let cfg = dir.join("tiny.toml");
     std::fs::write(
         &cfg,
-        "[ppo]\ntotal_steps = 512\nn_epochs = 2\n[magnets]\nepisodes_deterministic = 2\nepisodes_stochastic = 2\nepochs = 3\n",
+        "[ppo]\ntotal_steps = 512\nn_epochs = 2\n[magnets]\nepisodes_deterministic = 2\nepisodes_stochastic = 2\nepochs = 3\n\
+         [verify]\nmax_boxes = 20\n",
     )
     .unwrap();
     let run = dir.join("run");
@@ -117,6 +118,9 @@ fn pipeline_on_a_tiny_budget_writes_a_complete_summary() {
         "inference_ns_original",
         "inference_ns_magnets",
         "wall_s",
+        "verify_cubes",
+        "verify_s_magnets",
+        "verify_s_original",
     ] {
         assert!(!s[key].is_null(), "summary.json lacks {key}");
     }
@@ -125,6 +129,10 @@ fn pipeline_on_a_tiny_budget_writes_a_complete_summary() {
         assert!(s[key]["mean"].as_f64().is_some() && s[key]["std"].as_f64().is_some(), "{key}");
     }
     assert_eq!(s["env"], "CartPole-v1");
+    assert_eq!(s["verify_cubes"], 1024);
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("verify_magnets.json")).unwrap()).unwrap();
+    assert_eq!(report["cubes"].as_array().unwrap().len(), 1024);
     assert_eq!(s["seed"], 3);
     assert_eq!(s["bytes_magnets"].as_u64().unwrap(), 4 * s["params_magnets"].as_u64().unwrap());
     for f in ["original.json", "modified.json", "magnets.json", "summary.md", "config.toml"] {

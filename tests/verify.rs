@@ -118,3 +118,24 @@ fn dense_sampling_never_leaves_the_exact_range() {
         }
     }
 }
+
+#[test]
+fn grids_enumerate_hypercubes_and_action_sets_follow_the_overlap_rule() {
+    use magnets::verify::grid::{action_set, Grid};
+    use magnets::verify::Range;
+    let cfg = magnets::config::RunConfig::load("cartpole", None).unwrap();
+    let g: &Grid = &cfg.verify.grid;
+    assert_eq!(g.len(), 1024, "the paper's CartPole grid");
+    let close = |a: &[(f64, f64)], b: &[(f64, f64)]| {
+        a.iter().zip(b).all(|(x, y)| (x.0 - y.0).abs() < 1e-12 && (x.1 - y.1).abs() < 1e-12)
+    };
+    assert!(close(&g.cube(0), &[(-2.4, -1.8), (-2.0, -1.5), (-0.2, -0.1), (-2.0, -1.0)]));
+    assert!(close(&g.cube(1), &[(-1.8, -1.2), (-2.0, -1.5), (-0.2, -0.1), (-2.0, -1.0)]));
+    assert!(close(&g.cube(1023), &[(1.8, 2.4), (1.5, 2.0), (0.1, 0.2), (1.0, 2.0)]));
+    let mc = magnets::config::RunConfig::load("mountaincar", None).unwrap();
+    assert_eq!(mc.verify.grid.len(), 252, "the paper's MountainCar grid");
+    let r = |min: f64, max: f64| Range { min, max, argmin: vec![], argmax: vec![], exact: true };
+    // best max is action 1 ([0.5, 2]); action 0 reaches 1 >= 0.5 and overlaps; action 2 tops out at 0.4
+    assert_eq!(action_set(&[r(0.0, 1.0), r(0.5, 2.0), r(-1.0, 0.4)]), vec![0, 1]);
+    assert_eq!(action_set(&[r(3.0, 4.0), r(0.0, 1.0)]), vec![0]);
+}

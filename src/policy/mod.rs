@@ -157,17 +157,25 @@ impl PolicyFile {
 
     /// A reusable evaluator of this policy.
     pub fn runner(&self) -> PolicyRunner<'_> {
-        let ws = match &self.net {
-            PolicyNet::Relu(n) => n.workspace(),
-            PolicyNet::Magnets(m) => m.workspace(),
+        // MAGNets run as their flattened network: one pass of a few small layers costs less
+        // than a pass per MAGNet, and gives the same outputs (the added terms are exact zeros).
+        let flat = match &self.net {
+            PolicyNet::Relu(_) => None,
+            PolicyNet::Magnets(m) => Some(m.flatten().expect("MAGNets of a policy file flatten")),
         };
-        PolicyRunner { policy: self, ws, out: vec![0.0; self.out_dim()] }
+        let ws = match (&self.net, &flat) {
+            (_, Some(f)) => f.workspace(),
+            (PolicyNet::Relu(n), None) => n.workspace(),
+            (PolicyNet::Magnets(m), None) => m.workspace(),
+        };
+        PolicyRunner { policy: self, flat, ws, out: vec![0.0; self.out_dim()] }
     }
 }
 
 /// A policy with its scratch buffers: answers states without allocating.
 pub struct PolicyRunner<'a> {
     policy: &'a PolicyFile,
+    flat: Option<ReluNet>,
     ws: Workspace,
     out: Vec<f32>,
 }
@@ -182,9 +190,10 @@ pub enum ActionOut<'a> {
 impl PolicyRunner<'_> {
     /// The action outputs (logits or means) for `obs`.
     pub fn outputs(&mut self, obs: &[f32]) -> &[f32] {
-        match &self.policy.net {
-            PolicyNet::Relu(n) => n.forward(obs, &mut self.ws, &mut self.out),
-            PolicyNet::Magnets(m) => m.forward(obs, &mut self.ws, &mut self.out),
+        match (&self.policy.net, &self.flat) {
+            (_, Some(f)) => f.forward(obs, &mut self.ws, &mut self.out),
+            (PolicyNet::Relu(n), None) => n.forward(obs, &mut self.ws, &mut self.out),
+            (PolicyNet::Magnets(m), None) => m.forward(obs, &mut self.ws, &mut self.out),
         }
         &self.out
     }

@@ -4,6 +4,7 @@
 
 pub mod bounds;
 pub mod exact;
+pub mod grid;
 pub mod input_box;
 
 pub use exact::{exact_range, ExactOptions};

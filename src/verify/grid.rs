@@ -1,0 +1,164 @@
+//! Grids of hypercubes over the state space and verification of a policy on every cube.
+
+use super::{exact_range, random_ranges, ExactOptions, InputBox, Range};
+use crate::envs::Space;
+use crate::nn::ReluNet;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// One axis of a grid: cells of width `step` from `min` to `max`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GridAxis {
+    pub min: f64,
+    pub max: f64,
+    pub step: f64,
+}
+
+/// A grid: one axis per state dimension.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Grid {
+    pub axes: Vec<GridAxis>,
+}
+
+impl GridAxis {
+    /// Number of cells (the last one may be narrower when `step` does not divide the span).
+    pub fn cells(&self) -> usize {
+        (((self.max - self.min) / self.step) - 1e-9).ceil().max(1.0) as usize
+    }
+    fn cell(&self, k: usize) -> (f64, f64) {
+        let lo = self.min + k as f64 * self.step;
+        (lo, (lo + self.step).min(self.max))
+    }
+}
+
+impl Grid {
+    /// Check that every axis is a finite, non-empty span with a positive step.
+    pub fn validate(&self, dims: usize) -> Result<(), String> {
+        if self.axes.len() != dims {
+            return Err(format!("grid has {} axes, the state has {dims} dimensions", self.axes.len()));
+        }
+        for (d, a) in self.axes.iter().enumerate() {
+            if !(a.min.is_finite() && a.max.is_finite() && a.step.is_finite()) || a.max <= a.min || a.step <= 0.0 {
+                return Err(format!("grid axis {d}: need finite min < max and step > 0, got {a:?}"));
+            }
+        }
+        Ok(())
+    }
+    /// Number of hypercubes.
+    pub fn len(&self) -> usize {
+        self.axes.iter().map(GridAxis::cells).product()
+    }
+    /// Whether the grid has no cube (never, once validated).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Cube number `i` (axis 0 varies fastest).
+    pub fn cube(&self, mut i: usize) -> InputBox {
+        self.axes
+            .iter()
+            .map(|a| {
+                let n = a.cells();
+                let k = i % n;
+                i /= n;
+                a.cell(k)
+            })
+            .collect()
+    }
+}
+
+/// The verification result of one cube.
+#[derive(Clone, Debug, Serialize)]
+pub struct CubeResult {
+    pub index: usize,
+    pub bounds: InputBox,
+    /// One range per policy output (logit or action mean).
+    pub ranges: Vec<Range>,
+    /// Discrete: the paper's rule — the action with the largest max, plus every action whose
+    /// range overlaps that action's range. Continuous: empty (the ranges are the means').
+    pub actions: Vec<usize>,
+}
+
+/// How ranges are computed.
+#[derive(Clone, Copy, Debug)]
+pub enum Method {
+    Random { samples: usize },
+    Exact(ExactOptions),
+}
+
+/// Actions the policy may take in a cube, by the paper's overlap rule.
+pub fn action_set(ranges: &[Range]) -> Vec<usize> {
+    let best = (0..ranges.len()).max_by(|a, b| ranges[*a].max.total_cmp(&ranges[*b].max)).expect("outputs");
+    (0..ranges.len()).filter(|&a| a == best || ranges[a].max >= ranges[best].min).collect()
+}
+
+/// Verify `net` on the cubes `[start, end)` of `grid`, in parallel over cubes.
+pub fn verify_grid(
+    net: &ReluNet,
+    space: &Space,
+    grid: &Grid,
+    range: std::ops::Range<usize>,
+    method: Method,
+    progress: &(dyn Fn() + Sync),
+) -> Vec<CubeResult> {
+    range
+        .into_par_iter()
+        .map(|i| {
+            let bx = grid.cube(i);
+            let ranges = match method {
+                Method::Random { samples } => random_ranges(net, &bx, samples, i as u64),
+                Method::Exact(opts) => (0..net.out_dim()).map(|j| exact_range(net, &bx, j, &opts)).collect(),
+            };
+            let actions = if matches!(space, Space::Discrete(_)) { action_set(&ranges) } else { Vec::new() };
+            progress();
+            CubeResult { index: i, bounds: bx, ranges, actions }
+        })
+        .collect()
+}
+
+/// A verified grid: what `verify.json` holds.
+#[derive(Clone, Debug, Serialize)]
+pub struct GridReport {
+    pub env: String,
+    pub policy_kind: crate::policy::PolicyKind,
+    pub method: String,
+    pub grid: Grid,
+    pub seconds: f64,
+    /// Cubes where every output's range is exact.
+    pub exact_cubes: usize,
+    pub cubes: Vec<CubeResult>,
+}
+
+/// Verify a policy on the whole grid and time it.
+pub fn verify_policy(
+    policy: &crate::policy::PolicyFile,
+    grid: &Grid,
+    method: Method,
+    progress: &(dyn Fn() + Sync),
+) -> GridReport {
+    let net = policy.relu_net();
+    let t = std::time::Instant::now();
+    let cubes = verify_grid(&net, &policy.action_space, grid, 0..grid.len(), method, progress);
+    let seconds = t.elapsed().as_secs_f64();
+    GridReport {
+        env: policy.env.clone(),
+        policy_kind: policy.kind,
+        method: match method {
+            Method::Random { samples } => format!("random ({samples} samples)"),
+            Method::Exact(o) => {
+                format!("exact (tol {:e} + {:e} rel, {} boxes per extreme)", o.abs_tol, o.rel_tol, o.max_boxes)
+            }
+        },
+        grid: grid.clone(),
+        seconds,
+        exact_cubes: cubes.iter().filter(|c| c.ranges.iter().all(|r| r.exact)).count(),
+        cubes,
+    }
+}
+
+impl GridReport {
+    /// Write as JSON, atomically.
+    pub fn save(&self, path: &std::path::Path) -> std::io::Result<()> {
+        crate::atomic_file::write_atomic(path, serde_json::to_string(self).expect("report serializes").as_bytes())
+    }
+}
