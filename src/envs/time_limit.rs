@@ -53,32 +53,35 @@ impl<D: Dynamics> TimeLimited<D> {
     pub fn elapsed_steps(&self) -> u32 {
         self.elapsed
     }
+}
 
-    fn check_action(&self, action: Action<'_>) -> Result<(), EnvError> {
-        let env = || self.spec.id.clone();
-        match (&self.spec.action_space, action) {
-            (Space::Discrete(n), Action::Discrete(a)) => {
-                if a < 0 || a as u64 >= *n as u64 {
-                    return Err(EnvError::ActionOutOfRange { env: env(), action: a, n: *n });
-                }
-            }
-            (Space::Box(b), Action::Continuous(v)) => {
-                if v.len() != b.dim() {
-                    return Err(EnvError::ActionDim { env: env(), got: v.len(), expected: b.dim() });
-                }
-                if let Some(x) = v.iter().find(|x| !x.is_finite()) {
-                    return Err(EnvError::ActionNotFinite { env: env(), value: *x });
-                }
-            }
-            (Space::Discrete(_), Action::Continuous(_)) => {
-                return Err(EnvError::ActionKind { env: env(), expected: "discrete", got: "continuous" })
-            }
-            (Space::Box(_), Action::Discrete(_)) => {
-                return Err(EnvError::ActionKind { env: env(), expected: "continuous", got: "discrete" })
+/// Whether `action` belongs to the action space of `spec`: a discrete index in range, or a
+/// continuous vector of the right length with finite values (out-of-box values are allowed,
+/// as in Gymnasium, where the envs clip them).
+pub(crate) fn check_action(spec: &EnvSpec, action: Action<'_>) -> Result<(), EnvError> {
+    let env = || spec.id.clone();
+    match (&spec.action_space, action) {
+        (Space::Discrete(n), Action::Discrete(a)) => {
+            if a < 0 || a as u64 >= *n as u64 {
+                return Err(EnvError::ActionOutOfRange { env: env(), action: a, n: *n });
             }
         }
-        Ok(())
+        (Space::Box(b), Action::Continuous(v)) => {
+            if v.len() != b.dim() {
+                return Err(EnvError::ActionDim { env: env(), got: v.len(), expected: b.dim() });
+            }
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                return Err(EnvError::ActionNotFinite { env: env(), value: *x });
+            }
+        }
+        (Space::Discrete(_), Action::Continuous(_)) => {
+            return Err(EnvError::ActionKind { env: env(), expected: "discrete", got: "continuous" })
+        }
+        (Space::Box(_), Action::Discrete(_)) => {
+            return Err(EnvError::ActionKind { env: env(), expected: "continuous", got: "discrete" })
+        }
     }
+    Ok(())
 }
 
 impl<D: Dynamics> Env for TimeLimited<D> {
@@ -103,7 +106,7 @@ impl<D: Dynamics> Env for TimeLimited<D> {
             Phase::NotReset => return Err(EnvError::NotReset { env: self.spec.id.clone() }),
             Phase::Over => return Err(EnvError::EpisodeOver { env: self.spec.id.clone() }),
         }
-        self.check_action(action)?;
+        check_action(&self.spec, action)?;
         let (reward, terminated) = self.dynamics.step(action);
         self.elapsed += 1;
         let truncated = self.spec.max_episode_steps.is_some_and(|m| self.elapsed >= m);

@@ -10,6 +10,7 @@
 //! (tens of µs on a busy machine); run the stepping loop inside the pool (e.g. in
 //! `rayon::scope` or `ThreadPool::install`) so the calling thread is a worker itself.
 
+use super::time_limit::check_action;
 use super::{make, mix_seed, Action, Env, EnvError, EnvSpec, Space};
 use rayon::prelude::*;
 
@@ -124,32 +125,17 @@ impl VecEnv {
 
     fn check_actions(&self, actions: ActionBatch<'_>) -> Result<(), EnvError> {
         let n = self.envs.len();
-        let id = || self.spec.id.clone();
-        match (&self.spec.action_space, actions) {
-            (Space::Discrete(k), ActionBatch::Discrete(a)) => {
-                if a.len() != n {
-                    return Err(EnvError::BatchSize { got: a.len(), expected: n });
-                }
-                if let Some(bad) = a.iter().find(|x| **x < 0 || **x as u64 >= *k as u64) {
-                    return Err(EnvError::ActionOutOfRange { env: id(), action: *bad, n: *k });
-                }
+        let ad = self.spec.action_space.num_outputs();
+        match actions {
+            ActionBatch::Discrete(a) if a.len() != n => Err(EnvError::BatchSize { got: a.len(), expected: n }),
+            ActionBatch::Continuous(a) if matches!(self.spec.action_space, Space::Box(_)) && a.len() != n * ad => {
+                Err(EnvError::ActionDim { env: self.spec.id.clone(), got: a.len(), expected: n * ad })
             }
-            (Space::Box(b), ActionBatch::Continuous(a)) => {
-                if a.len() != n * b.dim() {
-                    return Err(EnvError::ActionDim { env: id(), got: a.len(), expected: n * b.dim() });
-                }
-                if let Some(bad) = a.iter().find(|x| !x.is_finite()) {
-                    return Err(EnvError::ActionNotFinite { env: id(), value: *bad });
-                }
-            }
-            (Space::Discrete(_), ActionBatch::Continuous(_)) => {
-                return Err(EnvError::ActionKind { env: id(), expected: "discrete", got: "continuous" })
-            }
-            (Space::Box(_), ActionBatch::Discrete(_)) => {
-                return Err(EnvError::ActionKind { env: id(), expected: "continuous", got: "discrete" })
+            ActionBatch::Discrete(a) => a.iter().try_for_each(|x| check_action(&self.spec, Action::Discrete(*x))),
+            ActionBatch::Continuous(a) => {
+                a.chunks(ad.max(1)).try_for_each(|x| check_action(&self.spec, Action::Continuous(x)))
             }
         }
-        Ok(())
     }
 
     /// Step every env with its action, autoresetting finished ones. The whole batch is
