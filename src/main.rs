@@ -121,12 +121,14 @@ enum Command {
         /// Run directory (default runs/<env>-s<seed>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Layer-M size of the modified policy (default: the env's config).
-        #[arg(long)]
-        layer_m: Option<usize>,
-        /// MAGNet size k (k x k hidden units; default: the env's config).
-        #[arg(long)]
-        magnet_size: Option<usize>,
+        /// Layer-M size of the modified policy (default: the env's config); a list such as
+        /// 1,2,4 runs a sweep.
+        #[arg(long, value_delimiter = ',')]
+        layer_m: Vec<usize>,
+        /// MAGNet size k (k x k hidden units; default: the env's config); a list such as 2,4,8
+        /// runs a sweep.
+        #[arg(long, value_delimiter = ',')]
+        magnet_size: Vec<usize>,
         /// A TOML file whose keys override the env's defaults (assets/<env>.toml).
         #[arg(long)]
         config: Option<PathBuf>,
@@ -398,19 +400,32 @@ fn pipeline(
     env: &str,
     seed: u64,
     out: Option<PathBuf>,
-    layer_m: Option<usize>,
-    magnet_size: Option<usize>,
+    layer_m: Vec<usize>,
+    magnet_size: Vec<usize>,
     config: Option<PathBuf>,
 ) -> Result<()> {
     let entry = envs::resolve_id(env)?;
     let mut cfg = magnets::config::RunConfig::load(env, config.as_deref())?;
-    if let Some(m) = layer_m {
+    if let [m] = layer_m[..] {
         cfg.magnets.layer_m = m;
     }
-    if let Some(k) = magnet_size {
+    if let [k] = magnet_size[..] {
         cfg.magnets.magnet_size = k;
     }
     cfg.magnets.validate().map_err(anyhow::Error::msg)?;
+    if layer_m.len() > 1 || magnet_size.len() > 1 {
+        let ms = if layer_m.is_empty() { vec![cfg.magnets.layer_m] } else { layer_m };
+        let ks = if magnet_size.is_empty() { vec![cfg.magnets.magnet_size] } else { magnet_size };
+        if ms.contains(&0) || ks.contains(&0) {
+            bail!("--layer-m and --magnet-size take sizes of at least 1");
+        }
+        let dir = out.unwrap_or_else(|| PathBuf::from(format!("runs/{}-s{seed}-sweep", entry.alias)));
+        eprintln!("sweep {} (seed {seed}): Layer-M {ms:?} x MAGNets {ks:?} into {}", entry.id, dir.display());
+        let s = magnets::pipeline::sweep(env, &cfg, seed, &dir, &ms, &ks, |line| eprintln!("{line}"))?;
+        println!("{}", magnets::pipeline::sweep_markdown(&s));
+        eprintln!("sweep table: {} and sweep.json", dir.join("sweep.md").display());
+        return Ok(());
+    }
     let dir = out.unwrap_or_else(|| magnets::pipeline::default_dir(entry.alias, seed));
     eprintln!("pipeline {} (seed {seed}) into {}", entry.id, dir.display());
     let mut stage = 0;

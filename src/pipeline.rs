@@ -4,9 +4,9 @@
 use crate::atomic_file::write_atomic;
 use crate::config::RunConfig;
 use crate::envs::resolve_id;
-use crate::magnets::{collect, distill, magnets_policy, Dataset};
+use crate::magnets::{collect, distill, magnets_policy, Dataset, Distilled, MagnetsConfig};
 use crate::policy::{evaluate, EvalResult, PolicyFile};
-use crate::ppo::train_to_dir;
+use crate::ppo::{train_to_dir, TrainedRun};
 use crate::verify::grid::{verify_policy, Method};
 use crate::verify::ExactOptions;
 use serde::Serialize;
@@ -115,6 +115,124 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> PipelineError + '_ {
     move |cause| PipelineError::Io { path: path.display().to_string(), cause }
 }
 
+/// Train a PPO policy (Layer-M `layer_m`, 0 for none) with the run's settings into `dir`.
+fn train_stage(id: &str, cfg: &RunConfig, layer_m: usize, seed: u64, dir: &Path) -> Result<TrainedRun, PipelineError> {
+    let mut c = cfg.clone();
+    c.ppo.layer_m = layer_m;
+    Ok(train_to_dir(id, &c, seed, dir, true, false)?)
+}
+
+/// Distil `modified` on `ds` with a progress bar; returns the distillation and its policy file.
+fn distill_stage(
+    modified: &PolicyFile,
+    ds: &Dataset,
+    m: &MagnetsConfig,
+    seed: u64,
+) -> Result<(Distilled, PolicyFile), PipelineError> {
+    let bar = indicatif::ProgressBar::new(m.epochs as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("distill {bar:30} {pos}/{len} epochs  {msg}").expect("template"),
+    );
+    let d = distill(modified, ds, m, seed, |_, loss| {
+        bar.inc(1);
+        bar.set_message(format!("mse {loss:.3e}"));
+    })?;
+    bar.finish_and_clear();
+    let p = magnets_policy(modified, &d);
+    Ok((d, p))
+}
+
+/// One cell of a sweep: a Layer-M size and a MAGNet size.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepRow {
+    pub layer_m: usize,
+    pub magnet_size: usize,
+    pub dead_neurons: Vec<usize>,
+    pub return_modified: ReturnStats,
+    pub return_magnets: ReturnStats,
+    pub params_magnets: usize,
+}
+
+/// The sweep's result: the original policy's return and one row per (Layer-M, MAGNet size).
+#[derive(Clone, Debug, Serialize)]
+pub struct Sweep {
+    pub env: String,
+    pub seed: u64,
+    pub return_original: ReturnStats,
+    pub rows: Vec<SweepRow>,
+}
+
+/// Train the original policy once, a modified policy per Layer-M size, distil each into every
+/// MAGNet size, evaluate all; write `sweep.json` and `sweep.md` (the paper's Tables 7-8 shape).
+pub fn sweep(
+    env: &str,
+    cfg: &RunConfig,
+    seed: u64,
+    dir: &Path,
+    layer_ms: &[usize],
+    sizes: &[usize],
+    mut log: impl FnMut(&str),
+) -> Result<Sweep, PipelineError> {
+    let id = resolve_id(env)?.id;
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let original = train_stage(id, cfg, 0, seed, &dir.join("train-original"))?;
+    let r_orig = evaluate(&original.policy, id, EVAL_EPISODES, EVAL_SEED)?;
+    log(&format!("original: {:.2}", r_orig.mean));
+    let mut rows = Vec::new();
+    for &lm in layer_ms {
+        let modified = train_stage(id, cfg, lm, seed, &dir.join(format!("train-modified-m{lm}")))?;
+        let r_mod = evaluate(&modified.policy, id, EVAL_EPISODES, EVAL_SEED)?;
+        let mut m = cfg.magnets.clone();
+        m.layer_m = lm;
+        let ds = collect(&modified.policy, id, m.episodes_deterministic, m.episodes_stochastic, seed)?;
+        for &k in sizes {
+            m.magnet_size = k;
+            let (d, policy) = distill_stage(&modified.policy, &ds, &m, seed)?;
+            policy.save(&dir.join(format!("magnets-m{lm}-k{k}.json")))?;
+            let r_mag = evaluate(&policy, id, EVAL_EPISODES, EVAL_SEED)?;
+            log(&format!("Layer-M {lm}, MAGNets {k}x{k}: modified {:.2}, MAGNets {:.2}", r_mod.mean, r_mag.mean));
+            rows.push(SweepRow {
+                layer_m: lm,
+                magnet_size: k,
+                dead_neurons: d.dead.clone(),
+                return_modified: (&r_mod).into(),
+                return_magnets: (&r_mag).into(),
+                params_magnets: policy.num_params(),
+            });
+        }
+    }
+    let sweep = Sweep { env: id.to_string(), seed, return_original: (&r_orig).into(), rows };
+    let json_path = dir.join("sweep.json");
+    write_atomic(&json_path, serde_json::to_string_pretty(&sweep).expect("sweep serializes").as_bytes())
+        .map_err(io(&json_path))?;
+    let md_path = dir.join("sweep.md");
+    write_atomic(&md_path, sweep_markdown(&sweep).as_bytes()).map_err(io(&md_path))?;
+    Ok(sweep)
+}
+
+/// The sweep as a table: Layer-M size, MAGNets size, return of PPO (modified), return of MAGNets.
+pub fn sweep_markdown(s: &Sweep) -> String {
+    let mut md = format!(
+        "# {} — seed {}; original PPO {:.2} ± {:.2}\n\n| Layer-M size | MAGNets size | return PPO (modified) | return MAGNets | MAGNets params | dead neurons |\n|---|---|---|---|---|---|\n",
+        s.env, s.seed, s.return_original.mean, s.return_original.std
+    );
+    for r in &s.rows {
+        md += &format!(
+            "| {} | {}x{} | {:.2} ± {:.2} | {:.2} ± {:.2} | {} | {:?} |\n",
+            r.layer_m,
+            r.magnet_size,
+            r.magnet_size,
+            r.return_modified.mean,
+            r.return_modified.std,
+            r.return_magnets.mean,
+            r.return_magnets.std,
+            r.params_magnets,
+            r.dead_neurons
+        );
+    }
+    md
+}
+
 /// Run everything for `env` into `dir`, reporting each finished stage through `log`.
 pub fn run(
     env: &str,
@@ -131,17 +249,13 @@ pub fn run(
     let mut wall = std::collections::BTreeMap::new();
 
     let t = Instant::now();
-    let mut orig_cfg = cfg.clone();
-    orig_cfg.ppo.layer_m = 0;
-    let original = train_to_dir(id, &orig_cfg, seed, &dir.join("train-original"), true, false)?;
+    let original = train_stage(id, cfg, 0, seed, &dir.join("train-original"))?;
     original.policy.save(&dir.join("original.json"))?;
     wall.insert("train_original".to_string(), t.elapsed().as_secs_f64());
     log(&format!("train original: {} steps in {:.1} s", original.steps, t.elapsed().as_secs_f64()));
 
     let t = Instant::now();
-    let mut mod_cfg = cfg.clone();
-    mod_cfg.ppo.layer_m = cfg.magnets.layer_m;
-    let modified = train_to_dir(id, &mod_cfg, seed, &dir.join("train-modified"), true, false)?;
+    let modified = train_stage(id, cfg, cfg.magnets.layer_m, seed, &dir.join("train-modified"))?;
     modified.policy.save(&dir.join("modified.json"))?;
     wall.insert("train_modified".to_string(), t.elapsed().as_secs_f64());
     log(&format!(
@@ -165,16 +279,7 @@ pub fn run(
     log(&format!("dataset: {} states, dead Layer-M neurons {:?}", ds.len(), ds.dead_neurons()));
 
     let t = Instant::now();
-    let bar = indicatif::ProgressBar::new(m.epochs as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("distill {bar:30} {pos}/{len} epochs  {msg}").expect("template"),
-    );
-    let d = distill(&modified.policy, &ds, m, seed, |_, loss| {
-        bar.inc(1);
-        bar.set_message(format!("mse {loss:.3e}"));
-    })?;
-    bar.finish_and_clear();
-    let magnets = magnets_policy(&modified.policy, &d);
+    let (d, magnets) = distill_stage(&modified.policy, &ds, m, seed)?;
     magnets.save(&dir.join("magnets.json"))?;
     wall.insert("distill".to_string(), t.elapsed().as_secs_f64());
     log(&format!(
