@@ -9,7 +9,6 @@ use super::model::{critic, to_vec, Actor, Mlp};
 use super::normalizer::RunningMeanStd;
 use super::PpoError;
 use crate::envs::{env_rng, ActionBatch, EnvRng, EnvSpec, Space, VecEnv};
-use crate::nn::ReluNet;
 use crate::policy::{sample_categorical, sample_gaussian, PolicyFile, PolicyKind, PolicyNet};
 use burn::module::ParamId;
 use burn::optim::{AdamConfig, GradientsParams};
@@ -252,12 +251,6 @@ impl Trainer {
             log_std: self.actor.log_std.as_ref().map(|p| to_vec(p.val())),
             live_neurons: None,
         }
-    }
-
-    /// The critic in the IR, reading raw states.
-    pub fn value_net(&self) -> ReluNet {
-        let norm = self.norm.as_ref().map(|n| (n.mean.clone(), n.std()));
-        self.critic.to_ir(norm.as_ref().map(|(m, s)| (m.as_slice(), s.as_slice())))
     }
 
     /// Collect one rollout and update the policy and value networks.

@@ -22,9 +22,9 @@ pub struct NetF64 {
 }
 
 impl NetF64 {
-    /// The network followed by the linear objective `c · y` (one output).
-    pub fn with_objective(net: &ReluNet, c: &[f64]) -> Self {
-        let mut layers: Vec<LayerF64> = net
+    /// The network's layers in f64 (the exact values of its f32 weights).
+    pub fn from_net(net: &ReluNet) -> Self {
+        let layers = net
             .layers()
             .iter()
             .map(|d| LayerF64 {
@@ -38,13 +38,18 @@ impl NetF64 {
                 relu: d.relu,
             })
             .collect();
-        let n = net.out_dim();
-        layers.push(LayerF64 { n_in: n, n_out: 1, w: c.to_vec(), b: vec![0.0], relu: false });
         NetF64 { layers }
     }
 
-    /// The objective's value at `x`.
-    pub fn eval(&self, x: &[f64]) -> f64 {
+    /// The network followed by the linear objective `c · y` (one output).
+    pub fn with_objective(net: &ReluNet, c: &[f64]) -> Self {
+        let mut f = NetF64::from_net(net);
+        f.layers.push(LayerF64 { n_in: net.out_dim(), n_out: 1, w: c.to_vec(), b: vec![0.0], relu: false });
+        f
+    }
+
+    /// All outputs at `x`.
+    pub fn eval_all(&self, x: &[f64]) -> Vec<f64> {
         let mut a = x.to_vec();
         for l in &self.layers {
             let mut z: Vec<f64> =
@@ -54,7 +59,12 @@ impl NetF64 {
             }
             a = z;
         }
-        a[0]
+        a
+    }
+
+    /// The first output at `x` (the objective's value for `with_objective`).
+    pub fn eval(&self, x: &[f64]) -> f64 {
+        self.eval_all(x)[0]
     }
 }
 

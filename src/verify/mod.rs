@@ -28,29 +28,20 @@ pub struct Range {
 
 /// The network evaluated in f64 on `x` (the real-valued function of its f32 weights).
 pub fn eval_f64(net: &ReluNet, x: &[f64]) -> Vec<f64> {
-    let mut a = x.to_vec();
-    for layer in net.layers() {
-        let mut z: Vec<f64> = (0..layer.out_dim())
-            .map(|o| layer.bias(o) as f64 + (0..layer.in_dim()).map(|i| layer.weight(o, i) as f64 * a[i]).sum::<f64>())
-            .collect();
-        if layer.relu {
-            z.iter_mut().for_each(|v| *v = v.max(0.0));
-        }
-        a = z;
-    }
-    a
+    bounds::NetF64::from_net(net).eval_all(x)
 }
 
 /// Ranges seen on `samples` uniform points of `bx` (a lower estimate of the true range).
 pub fn random_ranges(net: &ReluNet, bx: &InputBox, samples: usize, seed: u64) -> Vec<Range> {
     let mut rng = env_rng(seed, 0x5A3);
+    let f = bounds::NetF64::from_net(net);
     let n_out = net.out_dim();
     let mut out: Vec<Range> = (0..n_out)
         .map(|_| Range { min: f64::INFINITY, max: f64::NEG_INFINITY, argmin: vec![], argmax: vec![], exact: false })
         .collect();
     for _ in 0..samples.max(1) {
         let x: Vec<f64> = bx.iter().map(|(lo, hi)| lo + (hi - lo) * rng.random::<f64>()).collect();
-        let y = eval_f64(net, &x);
+        let y = f.eval_all(&x);
         for (r, v) in out.iter_mut().zip(y) {
             if v < r.min {
                 r.min = v;
