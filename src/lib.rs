@@ -4,6 +4,7 @@ pub mod atomic_file;
 pub mod bench;
 pub mod config;
 pub mod envs;
+pub mod export;
 pub mod magnets;
 pub mod nn;
 pub mod pipeline;

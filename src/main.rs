@@ -133,6 +133,47 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+    /// Write a policy as a program (Python, C, Rust) and for verification tools (ONNX, NNet,
+    /// VNN-LIB): DIR/policy.py, policy.h + policy.c, policy.rs, policy.onnx, policy.nnet, vnnlib/.
+    Export {
+        /// Policy JSON file (from train, distill or pipeline), or a bare network (.nnet, .onnx
+        /// or network JSON), exported as a discrete policy over inputs x0, x1, ...
+        #[arg(long)]
+        policy: PathBuf,
+        /// Formats, comma-separated (default: all).
+        #[arg(long, value_delimiter = ',', value_enum)]
+        format: Vec<magnets::export::Format>,
+        /// Output directory.
+        #[arg(long, default_value = "export")]
+        out: PathBuf,
+        /// Round the programs' constants to D decimals for reading (the paper rounds to 2) and
+        /// report the return of the rounded policy; ONNX, NNet and VNN-LIB stay exact.
+        #[arg(long)]
+        decimals: Option<u32>,
+        /// A verify.json of this policy: the VNN-LIB properties use its grid and state its
+        /// claims (needed for continuous actions).
+        #[arg(long)]
+        verify: Option<PathBuf>,
+        /// A TOML file with [verify] keys (the grid of the VNN-LIB properties).
+        #[arg(long)]
+        grid: Option<PathBuf>,
+        /// Episodes of the return comparison (with --decimals).
+        #[arg(long, default_value_t = 100)]
+        episodes: usize,
+    },
+    /// Build a policy's C program for an Arduino Uno (ATmega328P) with avr-gcc and time one
+    /// decision on simavr: cycles, flash and RAM bytes (writes DIR/profile.json).
+    Profile {
+        /// Policy JSON file.
+        #[arg(long)]
+        policy: PathBuf,
+        /// Working and output directory.
+        #[arg(long, default_value = "avr")]
+        out: PathBuf,
+        /// Round the constants to D decimals first.
+        #[arg(long)]
+        decimals: Option<u32>,
+    },
     /// Distil a modified policy (trained with --layer-m) into MAGNets.
     Distill {
         /// Env id or alias.
@@ -228,6 +269,10 @@ fn run(cli: Cli) -> Result<()> {
             }
             _ => bail!("verify takes either <ENV> --policy FILE (a grid) or --net FILE --box \"lo:hi,...\" (one box)"),
         },
+        Command::Export { policy, format, out, decimals, verify, grid, episodes } => {
+            export(&policy, &format, &out, decimals, verify.as_deref(), grid.as_deref(), episodes)
+        }
+        Command::Profile { policy, out, decimals } => profile(&policy, &out, decimals),
         Command::Distill { env, policy, magnet_size, config, seed, out } => {
             distill(&env, &policy, magnet_size, config, seed, out)
         }
@@ -553,5 +598,108 @@ fn verify(net: &Path, bx: &str, method: &str, samples: usize, max_boxes: usize) 
         }
     };
     println!("{}", serde_json::json!({ "outputs": ranges }));
+    Ok(())
+}
+
+/// A policy file, or a bare network wrapped as a discrete policy over inputs x0, x1, ...
+fn load_export_policy(path: &Path) -> Result<(PolicyFile, Vec<String>, magnets::envs::BoxSpace)> {
+    let text_policy = std::fs::read_to_string(path).ok().and_then(|t| serde_json::from_str::<PolicyFile>(&t).ok());
+    if let Some(p) = text_policy {
+        p.validate(&path.display().to_string())?;
+        let spec = envs::make(&p.env)?.spec().clone();
+        p.check_env(&spec, &path.display().to_string())?;
+        return Ok((p, spec.observation_names, spec.observation_space));
+    }
+    let (net, space) = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("onnx")) {
+        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+        let net = magnets::export::onnx::read(&bytes, &path.display().to_string())?;
+        let n = net.in_dim();
+        (net, magnets::envs::BoxSpace::new(vec![f32::NEG_INFINITY; n], vec![f32::INFINITY; n]))
+    } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("nnet")) {
+        let n = magnets::nn::nnet::read(path)?;
+        (n.net, magnets::envs::BoxSpace::new(n.input_min, n.input_max))
+    } else {
+        let net = load_any_net(path)?;
+        let n = net.in_dim();
+        (net, magnets::envs::BoxSpace::new(vec![f32::NEG_INFINITY; n], vec![f32::INFINITY; n]))
+    };
+    let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("network").to_string();
+    let policy = PolicyFile {
+        env: name,
+        kind: magnets::policy::PolicyKind::Original,
+        action_space: magnets::envs::Space::Discrete(net.out_dim()),
+        layer_m: None,
+        net: magnets::policy::PolicyNet::Relu(net),
+        log_std: None,
+        live_neurons: None,
+    };
+    let names = (0..policy.in_dim()).map(|i| format!("x{i}")).collect();
+    Ok((policy, names, space))
+}
+
+fn export(
+    path: &Path,
+    formats: &[magnets::export::Format],
+    out: &Path,
+    decimals: Option<u32>,
+    verify: Option<&Path>,
+    grid: Option<&Path>,
+    episodes: usize,
+) -> Result<()> {
+    use magnets::export::{export, ExportInput, Format};
+    let formats = if formats.is_empty() { Format::ALL.to_vec() } else { formats.to_vec() };
+    let (policy, names, observation_space) = load_export_policy(path)?;
+    let is_env = envs::resolve_id(&policy.env).is_ok();
+    let report = verify.map(magnets::verify::grid::GridReport::load).transpose().map_err(anyhow::Error::msg)?;
+    let grid = match (&report, is_env, formats.contains(&Format::Vnnlib)) {
+        (Some(r), _, _) => Some(r.grid.clone()),
+        (None, true, true) => Some(magnets::config::RunConfig::load(&policy.env, grid)?.verify.grid),
+        (None, false, true) => bail!("--format vnnlib of a bare network needs --verify verify.json (for its grid)"),
+        _ => None,
+    };
+    let input = ExportInput { policy: &policy, names, observation_space, grid, report: report.as_ref(), decimals };
+    let written = export(&input, &formats, out)?;
+    let program = magnets::export::program_of(&input);
+    println!("{}", program.title);
+    println!("{} multiplications per decision; written:", program.num_multiplies());
+    for w in &written {
+        println!("  {}", w.display());
+    }
+    if let (Some(d), true) = (decimals, is_env) {
+        if episodes == 0 {
+            bail!("--episodes must be at least 1");
+        }
+        let seed = magnets::pipeline::EVAL_SEED;
+        let exact = magnets::policy::evaluate(&policy, &policy.env, episodes, seed)?;
+        let rounded = magnets::export::program::round_policy(&policy, d);
+        let r = magnets::policy::evaluate(&rounded, &policy.env, episodes, seed)?;
+        println!(
+            "return over {episodes} episodes (seeds {seed}..): exact {:.2} ± {:.2}, rounded to {d} decimals {:.2} ± {:.2}",
+            exact.mean, exact.std, r.mean, r.std
+        );
+    }
+    Ok(())
+}
+
+fn profile(path: &Path, out: &Path, decimals: Option<u32>) -> Result<()> {
+    use magnets::export::avr::ProfileOutcome;
+    let (policy, names, observation_space) = load_export_policy(path)?;
+    let input =
+        magnets::export::ExportInput { policy: &policy, names, observation_space, grid: None, report: None, decimals };
+    let bar = indicatif::ProgressBar::new_spinner();
+    bar.set_message("avr-gcc, then simavr");
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let outcome = magnets::export::profile_avr(&input, out, 0)?;
+    bar.finish_and_clear();
+    match &outcome {
+        ProfileOutcome::Skipped(line) => println!("{line}"),
+        ProfileOutcome::Profiled(p) => {
+            let path = out.join("profile.json");
+            magnets::atomic_file::write_atomic(&path, serde_json::to_string_pretty(p)?.as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
+            println!("{}", magnets::export::avr::describe(p));
+            println!("profile: {}", path.display());
+        }
+    }
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! Acrobot-v1, ported from Gymnasium 1.x `acrobot.py`: "book" dynamics, one RK4 step of
 //! dt = 0.2, angle wrapping and velocity clipping, 500 steps.
 
-use super::{py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
 use std::f64::consts::PI;
 
 const DT: f64 = 0.2;
@@ -76,6 +76,14 @@ impl Dynamics for Acrobot {
             id: "Acrobot-v1".into(),
             observation_space: BoxSpace::symmetric(&[1.0, 1.0, 1.0, 1.0, MAX_VEL_1 as f32, MAX_VEL_2 as f32]),
             action_space: Space::Discrete(3),
+            observation_names: names(&[
+                "cos_theta1",
+                "sin_theta1",
+                "cos_theta2",
+                "sin_theta2",
+                "theta1_dot",
+                "theta2_dot",
+            ]),
             max_episode_steps: Some(500),
             reward_threshold: Some(-100.0),
         }

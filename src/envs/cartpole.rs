@@ -1,6 +1,6 @@
 //! CartPole-v1, ported from Gymnasium 1.x `cartpole.py` (Euler integrator, 500 steps).
 
-use super::{uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+use super::{names, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
 
 const GRAVITY: f64 = 9.8;
 const MASS_CART: f64 = 1.0;
@@ -38,6 +38,7 @@ impl Dynamics for CartPole {
             id: "CartPole-v1".into(),
             observation_space: BoxSpace::symmetric(&high),
             action_space: Space::Discrete(2),
+            observation_names: names(&["cart_position", "cart_velocity", "pole_angle", "pole_angular_velocity"]),
             max_episode_steps: Some(500),
             reward_threshold: Some(475.0),
         }

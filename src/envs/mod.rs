@@ -37,8 +37,16 @@ pub struct EnvSpec {
     pub id: String,
     pub observation_space: BoxSpace,
     pub action_space: Space,
+    /// One identifier per observation component (as Gymnasium's docs name them); exported
+    /// programs use them as variable names.
+    pub observation_names: Vec<String>,
     pub max_episode_steps: Option<u32>,
     pub reward_threshold: Option<f64>,
+}
+
+/// Owned observation names from a literal list.
+pub(crate) fn names(list: &[&str]) -> Vec<String> {
+    list.iter().map(|s| s.to_string()).collect()
 }
 
 impl EnvSpec {

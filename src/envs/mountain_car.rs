@@ -1,6 +1,6 @@
 //! MountainCar-v0, ported from Gymnasium 1.x `mountain_car.py` (200 steps).
 
-use super::{uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+use super::{names, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
 
 const MIN_POSITION: f64 = -1.2;
 const MAX_POSITION: f64 = 0.6;
@@ -35,6 +35,7 @@ impl Dynamics for MountainCar {
                 vec![MAX_POSITION as f32, MAX_SPEED as f32],
             ),
             action_space: Space::Discrete(3),
+            observation_names: names(&["position", "velocity"]),
             max_episode_steps: Some(200),
             reward_threshold: Some(-110.0),
         }

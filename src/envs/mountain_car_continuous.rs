@@ -5,7 +5,7 @@
 //! rules (NEP 50) with [`Num`]: float32 op Python-float stays float32 (the Python float is
 //! rounded first), float32 op float64 becomes float64.
 
-use super::{py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
 
 const MIN_ACTION: f64 = -1.0;
 const MAX_ACTION: f64 = 1.0;
@@ -106,6 +106,7 @@ impl Dynamics for MountainCarContinuous {
                 vec![MAX_POSITION as f32, MAX_SPEED as f32],
             ),
             action_space: Space::Box(BoxSpace::new(vec![MIN_ACTION as f32], vec![MAX_ACTION as f32])),
+            observation_names: names(&["position", "velocity"]),
             max_episode_steps: Some(999),
             reward_threshold: Some(90.0),
         }

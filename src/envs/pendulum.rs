@@ -3,7 +3,7 @@
 //! The torque is a numpy float32 in Gymnasium, so the terms that touch it are float32
 //! arithmetic (numpy 2 promotion); they are computed in f32 here for bit-exact parity.
 
-use super::{np_square_f32, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+use super::{names, np_square_f32, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
 use std::f64::consts::PI;
 
 const MAX_SPEED: f64 = 8.0;
@@ -40,6 +40,7 @@ impl Dynamics for Pendulum {
             id: "Pendulum-v1".into(),
             observation_space: BoxSpace::symmetric(&[1.0, 1.0, MAX_SPEED as f32]),
             action_space: Space::Box(BoxSpace::new(vec![-MAX_TORQUE], vec![MAX_TORQUE])),
+            observation_names: names(&["cos_theta", "sin_theta", "theta_dot"]),
             max_episode_steps: Some(200),
             reward_threshold: None,
         }

@@ -68,7 +68,7 @@ impl Grid {
 }
 
 /// The verification result of one cube.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CubeResult {
     pub index: usize,
     pub bounds: InputBox,
@@ -117,7 +117,7 @@ pub fn verify_grid(
 }
 
 /// A verified grid: what `verify.json` holds.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct GridReport {
     pub env: String,
     pub policy_kind: crate::policy::PolicyKind,
@@ -157,6 +157,12 @@ pub fn verify_policy(
 }
 
 impl GridReport {
+    /// Read a `verify.json`.
+    pub fn load(path: &std::path::Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        serde_json::from_str(&text).map_err(|e| format!("{}: not a verify.json report: {e}", path.display()))
+    }
+
     /// Write as JSON, atomically.
     pub fn save(&self, path: &std::path::Path) -> std::io::Result<()> {
         crate::atomic_file::write_atomic(path, serde_json::to_string(self).expect("report serializes").as_bytes())

@@ -16,7 +16,7 @@ use rand::RngExt;
 use serde::Serialize;
 
 /// The range of one output over a box, with the points where the extremes were seen.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Range {
     pub min: f64,
     pub max: f64,

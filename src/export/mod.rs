@@ -1,0 +1,215 @@
+//! Export: a policy as a short program (Python, C, Rust) and in the formats verification tools
+//! read (ONNX, NNet, VNN-LIB); and the edge profile of the C program on an ATmega328P.
+//!
+//! Reads the `nn` IR only (through `PolicyFile`); nothing here trains or verifies.
+
+pub mod avr;
+pub mod c;
+pub mod onnx;
+pub mod program;
+pub mod python;
+pub mod rust_src;
+pub mod tools;
+pub mod vnnlib;
+
+use crate::atomic_file::write_atomic;
+use crate::envs::{BoxSpace, Space};
+use crate::policy::PolicyFile;
+use crate::verify::grid::{Grid, GridReport};
+use program::Program;
+use std::path::{Path, PathBuf};
+
+/// An export format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// `policy.py`: `outputs(state)` and `get_action(state)`, no dependencies.
+    Python,
+    /// `policy.h` + `policy.c`: C99, float32, no heap, no libm.
+    C,
+    /// `policy.rs`: a `no_std`-compatible module.
+    Rust,
+    /// `policy.onnx`: Gemm + Relu, opset 17.
+    Onnx,
+    /// `policy.nnet`: the Reluplex/Marabou text format.
+    Nnet,
+    /// `vnnlib/`: one property per hypercube and action (or output), with instances.csv.
+    Vnnlib,
+}
+
+impl Format {
+    /// Every format, in the order the pipeline writes them.
+    pub const ALL: [Format; 6] = [Format::Python, Format::C, Format::Rust, Format::Onnx, Format::Nnet, Format::Vnnlib];
+}
+
+/// What can go wrong in an export.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error("{path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
+    #[error("{0}")]
+    Invalid(String),
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ExportError + '_ {
+    move |cause| ExportError::Io { path: path.display().to_string(), cause }
+}
+
+/// What an export reads besides the policy.
+pub struct ExportInput<'a> {
+    pub policy: &'a PolicyFile,
+    /// One name per state component (the env's observation names).
+    pub names: Vec<String>,
+    /// The env's observation space: the NNet input domain.
+    pub observation_space: BoxSpace,
+    /// The hypercubes of VNN-LIB properties, and the report whose claims they state.
+    pub grid: Option<Grid>,
+    pub report: Option<&'a GridReport>,
+    /// Round the constants of the programs (python, c, rust) to this many decimals; ONNX,
+    /// NNet and VNN-LIB always carry the exact network, so that re-checks match our results.
+    pub decimals: Option<u32>,
+}
+
+/// The straight-line program of the input (rounded if asked).
+pub fn program_of(input: &ExportInput) -> Program {
+    let mut p = match input.decimals {
+        Some(d) => program::from_policy(&program::round_policy(input.policy, d), &input.names),
+        None => program::from_policy(input.policy, &input.names),
+    };
+    if let Some(d) = input.decimals {
+        p.notes.push(format!("constants rounded to {d} decimals (the outputs differ from the trained policy's)"));
+    }
+    p
+}
+
+/// Write `formats` into `dir`; returns the paths written.
+pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Vec<PathBuf>, ExportError> {
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let program = program_of(input);
+    let mut written = Vec::new();
+    let mut put = |name: &str, bytes: &[u8]| -> Result<(), ExportError> {
+        let path = dir.join(name);
+        write_atomic(&path, bytes).map_err(io(&path))?;
+        written.push(path);
+        Ok(())
+    };
+    let net = input.policy.relu_net();
+    let mut put_dir = None;
+    for f in formats {
+        match f {
+            Format::Python => put("policy.py", python::write(&program).as_bytes())?,
+            Format::C => {
+                let (h, c) = c::write(&program);
+                put("policy.h", h.as_bytes())?;
+                put("policy.c", c.as_bytes())?;
+            }
+            Format::Rust => put("policy.rs", rust_src::write(&program).as_bytes())?,
+            Format::Onnx => {
+                let doc =
+                    format!("{} (exact network; outputs: {})", program.title, outputs_doc(&input.policy.action_space));
+                put("policy.onnx", &onnx::to_bytes(&net, &doc, &format!("state: [{}]", input.names.join(", "))))?;
+            }
+            Format::Nnet => {
+                let (lo, hi) = finite_domain(&input.observation_space);
+                put("policy.nnet", crate::nn::nnet::to_string(&net, &lo, &hi).as_bytes())?;
+            }
+            Format::Vnnlib => {
+                let grid = input.grid.as_ref().or(input.report.map(|r| &r.grid)).ok_or_else(|| {
+                    ExportError::Invalid("VNN-LIB properties need a grid (the env's, or a verify.json)".into())
+                })?;
+                if let Some(r) = input.report {
+                    if r.grid != *grid {
+                        return Err(ExportError::Invalid("the verify.json was made on another grid".into()));
+                    }
+                    if r.env != input.policy.env || r.policy_kind != input.policy.kind {
+                        return Err(ExportError::Invalid(format!(
+                            "the verify.json is of the {} {:?} policy, not this {} {:?} one",
+                            r.env, r.policy_kind, input.policy.env, input.policy.kind
+                        )));
+                    }
+                }
+                let title = format!("{} (policy.onnx)", program.title);
+                let props = vnnlib::Properties {
+                    title: &title,
+                    space: &input.policy.action_space,
+                    n_outputs: net.out_dim(),
+                    grid,
+                    report: input.report,
+                };
+                let vdir = dir.join("vnnlib");
+                vnnlib::write(&props, &vdir).map_err(ExportError::Invalid)?;
+                put_dir = Some(vdir);
+            }
+        }
+    }
+    written.extend(put_dir);
+    Ok(written)
+}
+
+fn outputs_doc(space: &Space) -> &'static str {
+    match space {
+        Space::Discrete(_) => "logits, the action is their argmax",
+        Space::Box(_) => "action means, the action is their clip to the action box",
+    }
+}
+
+/// The observation space with infinite bounds replaced by the largest finite f32 (NNet
+/// readers parse numbers, not `inf`).
+pub fn finite_domain(space: &BoxSpace) -> (Vec<f32>, Vec<f32>) {
+    let fin = |v: f32| v.clamp(f32::MIN, f32::MAX);
+    (space.low.iter().map(|v| fin(*v)).collect(), space.high.iter().map(|v| fin(*v)).collect())
+}
+
+/// Bound of the sampling box where the observation space is unbounded (or wider than this).
+pub const SAMPLE_CAP: f32 = 10.0;
+
+/// `n` random states inside the observation space (infinite or very wide bounds capped at
+/// ±`SAMPLE_CAP`), reproducible from `seed`.
+pub fn sample_states(space: &BoxSpace, n: usize, seed: u64) -> Vec<Vec<f32>> {
+    use rand::RngExt;
+    let mut rng = crate::envs::env_rng(seed, 0xE4B0);
+    (0..n)
+        .map(|_| {
+            space
+                .low
+                .iter()
+                .zip(&space.high)
+                .map(|(lo, hi)| {
+                    let (lo, hi) = (lo.max(-SAMPLE_CAP), hi.min(SAMPLE_CAP));
+                    lo + (hi - lo) * rng.random::<f32>()
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The IR's outputs and deterministic action (discrete only) on each state.
+pub fn reference_outputs(policy: &PolicyFile, states: &[Vec<f32>]) -> Vec<(Vec<f32>, Option<usize>)> {
+    let mut runner = policy.runner();
+    states
+        .iter()
+        .map(|s| {
+            let out = runner.outputs(s).to_vec();
+            let act = match runner.act(s) {
+                crate::policy::ActionOut::Discrete(a) => Some(a),
+                crate::policy::ActionOut::Continuous(_) => None,
+            };
+            (out, act)
+        })
+        .collect()
+}
+
+/// Number of states the AVR profile times.
+pub const PROFILE_STATES: usize = 16;
+
+/// Export the C program of `input` into `dir` and profile it on the ATmega328P.
+pub fn profile_avr(input: &ExportInput, dir: &Path, seed: u64) -> Result<avr::ProfileOutcome, ExportError> {
+    if let Err(line) = avr::tools_present() {
+        return Ok(avr::ProfileOutcome::Skipped(line));
+    }
+    export(input, &[Format::C], dir)?;
+    let states = sample_states(&input.observation_space, PROFILE_STATES, seed);
+    let rounded = input.decimals.map(|d| program::round_policy(input.policy, d));
+    let reference = reference_outputs(rounded.as_ref().unwrap_or(input.policy), &states);
+    avr::profile(&program_of(input), dir, &states, &reference).map_err(ExportError::Invalid)
+}
