@@ -14,6 +14,25 @@ pub struct RunConfig {
     pub ppo: PpoConfig,
     pub magnets: MagnetsConfig,
     pub verify: VerifyConfig,
+    #[serde(default)]
+    pub export: ExportConfig,
+}
+
+/// Export settings (`[export]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExportConfig {
+    /// Decimals of the rounded programs the pipeline writes beside the exact ones (the paper
+    /// prints its programs with 2); their return is measured too.
+    pub decimals: u32,
+    /// Profile the C programs on the ATmega328P (needs avr-gcc and simavr; skipped without).
+    pub avr_profile: bool,
+}
+
+impl Default for ExportConfig {
+    fn default() -> Self {
+        ExportConfig { decimals: 2, avr_profile: true }
+    }
 }
 
 /// Verification settings (`[verify]`): the grid of hypercubes and the exact method's budget.

@@ -160,6 +160,9 @@ enum Command {
         /// Episodes of the return comparison (with --decimals).
         #[arg(long, default_value_t = 100)]
         episodes: usize,
+        /// Write the C program as weight tables and loops instead of straight-line code.
+        #[arg(long)]
+        c_tables: bool,
     },
     /// Build a policy's C program for an Arduino Uno (ATmega328P) with avr-gcc and time one
     /// decision on simavr: cycles, flash and RAM bytes (writes DIR/profile.json).
@@ -173,6 +176,10 @@ enum Command {
         /// Round the constants to D decimals first.
         #[arg(long)]
         decimals: Option<u32>,
+        /// Build the C program as weight tables in flash and loops (for networks too big to
+        /// write out straight-line, such as the original 64 x 64 PPO policy).
+        #[arg(long)]
+        tables: bool,
     },
     /// Distil a modified policy (trained with --layer-m) into MAGNets.
     Distill {
@@ -269,10 +276,10 @@ fn run(cli: Cli) -> Result<()> {
             }
             _ => bail!("verify takes either <ENV> --policy FILE (a grid) or --net FILE --box \"lo:hi,...\" (one box)"),
         },
-        Command::Export { policy, format, out, decimals, verify, grid, episodes } => {
-            export(&policy, &format, &out, decimals, verify.as_deref(), grid.as_deref(), episodes)
+        Command::Export { policy, format, out, decimals, verify, grid, episodes, c_tables } => {
+            export(&policy, &format, &out, decimals, verify.as_deref(), grid.as_deref(), episodes, c_tables)
         }
-        Command::Profile { policy, out, decimals } => profile(&policy, &out, decimals),
+        Command::Profile { policy, out, decimals, tables } => profile(&policy, &out, decimals, tables),
         Command::Distill { env, policy, magnet_size, config, seed, out } => {
             distill(&env, &policy, magnet_size, config, seed, out)
         }
@@ -476,14 +483,14 @@ fn pipeline(
     let mut stage = 0;
     let s = magnets::pipeline::run(env, &cfg, seed, &dir, |line| {
         stage += 1;
-        eprintln!("[{stage}/6] {line}");
+        eprintln!("[{stage}/7] {line}");
     })?;
     for skipped in &s.stages_not_built {
         eprintln!("skipped: {skipped} (not built yet)");
     }
     println!("{}", magnets::pipeline::summary_markdown(&s));
     eprintln!(
-        "run directory: {} (summary.json, summary.md, original.json, modified.json, magnets.json)",
+        "run directory: {} (summary.json, summary.md, original.json, modified.json, magnets.json, export/)",
         dir.display()
     );
     Ok(())
@@ -645,6 +652,7 @@ fn export(
     verify: Option<&Path>,
     grid: Option<&Path>,
     episodes: usize,
+    c_tables: bool,
 ) -> Result<()> {
     use magnets::export::{export, ExportInput, Format};
     let formats = if formats.is_empty() { Format::ALL.to_vec() } else { formats.to_vec() };
@@ -657,7 +665,8 @@ fn export(
         (None, false, true) => bail!("--format vnnlib of a bare network needs --verify verify.json (for its grid)"),
         _ => None,
     };
-    let input = ExportInput { policy: &policy, names, observation_space, grid, report: report.as_ref(), decimals };
+    let input =
+        ExportInput { policy: &policy, names, observation_space, grid, report: report.as_ref(), decimals, c_tables };
     let written = export(&input, &formats, out)?;
     let program = magnets::export::program_of(&input);
     println!("{}", program.title);
@@ -681,11 +690,18 @@ fn export(
     Ok(())
 }
 
-fn profile(path: &Path, out: &Path, decimals: Option<u32>) -> Result<()> {
+fn profile(path: &Path, out: &Path, decimals: Option<u32>, tables: bool) -> Result<()> {
     use magnets::export::avr::ProfileOutcome;
     let (policy, names, observation_space) = load_export_policy(path)?;
-    let input =
-        magnets::export::ExportInput { policy: &policy, names, observation_space, grid: None, report: None, decimals };
+    let input = magnets::export::ExportInput {
+        policy: &policy,
+        names,
+        observation_space,
+        grid: None,
+        report: None,
+        decimals,
+        c_tables: tables,
+    };
     let bar = indicatif::ProgressBar::new_spinner();
     bar.set_message("avr-gcc, then simavr");
     bar.enable_steady_tick(std::time::Duration::from_millis(200));

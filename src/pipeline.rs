@@ -69,8 +69,35 @@ pub struct Summary {
     /// Cubes where every range closed within tolerance.
     pub verify_exact_cubes_magnets: usize,
     pub verify_exact_cubes_original: usize,
+    /// What the export stage wrote and measured.
+    pub export: ExportSummary,
     /// Later stages and whether they ran.
     pub stages_not_built: Vec<String>,
+}
+
+/// The export stage: where the files are, the rounded program's return, the edge profile.
+#[derive(Clone, Debug, Serialize)]
+pub struct ExportSummary {
+    /// Run-directory-relative folder of the MAGNets policy's files (all formats).
+    pub dir: String,
+    /// Folder of the original policy's files.
+    pub dir_original: String,
+    /// Folder of the MAGNets programs with rounded constants.
+    pub dir_rounded: String,
+    pub decimals: u32,
+    /// Return of the MAGNets policy with its constants rounded to `decimals`.
+    pub return_magnets_rounded: ReturnStats,
+    /// Multiplications per decision of the straight-line programs.
+    pub multiplies_magnets: usize,
+    pub multiplies_original: usize,
+    /// VNN-LIB properties written for the MAGNets policy and those we claim unsat.
+    pub vnnlib_files: usize,
+    pub vnnlib_claimed_unsat: usize,
+    /// ATmega328P profiles: MAGNets straight-line, original straight-line (as exported), and
+    /// the original as weight tables in flash (the way it can fit).
+    pub avr_magnets: crate::export::avr::ProfileOutcome,
+    pub avr_original: crate::export::avr::ProfileOutcome,
+    pub avr_original_tables: crate::export::avr::ProfileOutcome,
 }
 
 /// What can go wrong in the pipeline.
@@ -86,6 +113,8 @@ pub enum PipelineError {
     Distill(#[from] crate::magnets::distill::DistillError),
     #[error(transparent)]
     Policy(#[from] crate::policy::PolicyError),
+    #[error(transparent)]
+    Export(#[from] crate::export::ExportError),
     #[error("{path}: {cause}")]
     Io { path: String, cause: std::io::Error },
 }
@@ -315,6 +344,20 @@ pub fn run(
         v_orig.exact_cubes
     ));
 
+    let t = Instant::now();
+    let export = export_stage(id, cfg, dir, &original.policy, &magnets, &v_mag, &v_orig)?;
+    wall.insert("export".to_string(), t.elapsed().as_secs_f64());
+    let avr_line = match &export.avr_magnets {
+        crate::export::avr::ProfileOutcome::Profiled(p) => {
+            format!("MAGNets on ATmega328P {:.0} cycles, {} B flash", p.cycles_mean.unwrap_or(f64::NAN), p.policy_flash_bytes)
+        }
+        crate::export::avr::ProfileOutcome::Skipped(line) => line.clone(),
+    };
+    log(&format!(
+        "export into {}: MAGNets rounded to {} decimals {:.2}; {avr_line}",
+        export.dir, export.decimals, export.return_magnets_rounded.mean
+    ));
+
     let summary = Summary {
         env: id.to_string(),
         seed,
@@ -343,7 +386,8 @@ pub fn run(
         verify_s_original: v_orig.seconds,
         verify_exact_cubes_magnets: v_mag.exact_cubes,
         verify_exact_cubes_original: v_orig.exact_cubes,
-        stages_not_built: ["verify (bayesopt)", "export", "render"].iter().map(|s| s.to_string()).collect(),
+        export,
+        stages_not_built: ["verify (bayesopt)", "render"].iter().map(|s| s.to_string()).collect(),
     };
     let json_path = dir.join("summary.json");
     write_atomic(&json_path, serde_json::to_string_pretty(&summary).expect("summary serializes").as_bytes())
@@ -351,6 +395,83 @@ pub fn run(
     let md_path = dir.join("summary.md");
     write_atomic(&md_path, summary_markdown(&summary).as_bytes()).map_err(io(&md_path))?;
     Ok(summary)
+}
+
+/// Export both policies in every format, the rounded MAGNets programs, and the AVR profiles.
+fn export_stage(
+    id: &str,
+    cfg: &RunConfig,
+    dir: &Path,
+    original: &PolicyFile,
+    magnets: &PolicyFile,
+    v_mag: &crate::verify::grid::GridReport,
+    v_orig: &crate::verify::grid::GridReport,
+) -> Result<ExportSummary, PipelineError> {
+    use crate::export::{export, profile_avr, program_of, ExportInput, Format};
+    let spec = crate::envs::make(id)?.spec().clone();
+    let input = |policy, report| ExportInput {
+        policy,
+        names: spec.observation_names.clone(),
+        observation_space: spec.observation_space.clone(),
+        grid: Some(cfg.verify.grid.clone()),
+        report: Some(report),
+        decimals: None,
+        c_tables: false,
+    };
+    let (mag_in, orig_in) = (input(magnets, v_mag), input(original, v_orig));
+    let (d_mag, d_orig, d_round) = ("export", "export/original", "export/rounded");
+    export(&mag_in, &Format::ALL, &dir.join(d_mag))?;
+    export(&orig_in, &Format::ALL, &dir.join(d_orig))?;
+    let d = cfg.export.decimals;
+    let rounded_in = ExportInput { decimals: Some(d), ..input(magnets, v_mag) };
+    export(&rounded_in, &[Format::Python, Format::C, Format::Rust], &dir.join(d_round))?;
+    let rounded = crate::export::program::round_policy(magnets, d);
+    let r_round = evaluate(&rounded, id, EVAL_EPISODES, EVAL_SEED)?;
+    let expected = std::fs::read_to_string(dir.join(d_mag).join("vnnlib/expected.csv")).unwrap_or_default();
+    let skipped = || crate::export::avr::ProfileOutcome::Skipped("AVR profile off ([export] avr_profile = false)".into());
+    let (avr_m, avr_o, avr_t) = if cfg.export.avr_profile {
+        let avr = dir.join("export/avr");
+        (
+            profile_avr(&mag_in, &avr.join("magnets"), 0)?,
+            profile_avr(&orig_in, &avr.join("original"), 0)?,
+            profile_avr(&ExportInput { c_tables: true, ..input(original, v_orig) }, &avr.join("original_tables"), 0)?,
+        )
+    } else {
+        (skipped(), skipped(), skipped())
+    };
+    Ok(ExportSummary {
+        dir: d_mag.into(),
+        dir_original: d_orig.into(),
+        dir_rounded: d_round.into(),
+        decimals: d,
+        return_magnets_rounded: (&r_round).into(),
+        multiplies_magnets: program_of(&mag_in).num_multiplies(),
+        multiplies_original: program_of(&orig_in).num_multiplies(),
+        vnnlib_files: expected.lines().skip(1).count(),
+        vnnlib_claimed_unsat: expected.lines().filter(|l| l.ends_with(",unsat")).count(),
+        avr_magnets: avr_m,
+        avr_original: avr_o,
+        avr_original_tables: avr_t,
+    })
+}
+
+fn avr_row(name: &str, p: &crate::export::avr::ProfileOutcome) -> String {
+    use crate::export::avr::ProfileOutcome;
+    match p {
+        ProfileOutcome::Skipped(line) => format!("| {name} | {line} | | | |\n"),
+        ProfileOutcome::Profiled(p) => {
+            let cyc = match (p.cycles_mean, p.microseconds_mean) {
+                (Some(c), Some(us)) => format!("{c:.0} ({us:.0} µs)"),
+                _ => p.note.clone().unwrap_or_else(|| "-".into()),
+            };
+            format!(
+                "| {name} | {cyc} | {} | {} | {} |\n",
+                p.policy_flash_bytes,
+                p.policy_static_ram_bytes + p.policy_stack_bytes,
+                if p.fits_uno { "yes" } else { "no" }
+            )
+        }
+    }
 }
 
 /// The summary as a table a person reads.
@@ -399,6 +520,24 @@ pub fn summary_markdown(s: &Summary) -> String {
         s.verify_exact_cubes_original,
         s.verify_s_original / s.verify_s_magnets.max(1e-9)
     );
+    let e = &s.export;
+    md += &format!(
+        "\nExport: {}/ (policy.py, policy.h/.c, policy.rs, policy.onnx, policy.nnet, vnnlib/: {} properties, {} claimed unsat), {}/, {}/. MAGNets rounded to {} decimals: {:.2} ± {:.2} ({} multiplications per decision; the original {}).\n",
+        e.dir,
+        e.vnnlib_files,
+        e.vnnlib_claimed_unsat,
+        e.dir_original,
+        e.dir_rounded,
+        e.decimals,
+        e.return_magnets_rounded.mean,
+        e.return_magnets_rounded.std,
+        e.multiplies_magnets,
+        e.multiplies_original
+    );
+    md += "\n| ATmega328P @ 16 MHz | cycles per decision | flash bytes | RAM bytes (static + stack) | fits an Uno |\n|---|---|---|---|---|\n";
+    md += &avr_row("MAGNets (straight-line C)", &e.avr_magnets);
+    md += &avr_row("original (straight-line C)", &e.avr_original);
+    md += &avr_row("original (weight tables in flash)", &e.avr_original_tables);
     md += "\n| stage | seconds |\n|---|---|\n";
     for (k, v) in &s.wall_s {
         md += &format!("| {k} | {v:.1} |\n");

@@ -161,7 +161,7 @@ fn check(what: &str, policy: &PolicyFile, states: &[Vec<f32>], got: &Answers) {
 }
 
 fn input_of<'a>(policy: &'a PolicyFile, names: Vec<String>, space: BoxSpace) -> ExportInput<'a> {
-    ExportInput { policy, names, observation_space: space, grid: None, report: None, decimals: None }
+    ExportInput { policy, names, observation_space: space, grid: None, report: None, decimals: None, c_tables: false }
 }
 
 fn write_states(dir: &Path, states: &[Vec<f32>]) -> PathBuf {
@@ -269,26 +269,36 @@ fn programs_match_ir(name: &str, policy: &PolicyFile, names: Vec<String>, space:
     let dir = scratch(name);
     let states = export::sample_states(&space, STATES, 11);
     let input = input_of(policy, names, space);
-    export::export(&input, &[Format::Python, Format::C, Format::Rust], &dir).unwrap();
+    export::export(&input, &[Format::Python, Format::Rust], &dir).unwrap();
     let continuous = matches!(policy.action_space, Space::Box(_));
     let text = states_as_text(&states);
 
-    // C, with warnings as errors: the program must be clean C99
-    std::fs::write(dir.join("main.c"), if continuous { C_MAIN_CONTINUOUS } else { C_MAIN_DISCRETE }).unwrap();
-    run(Command::new("cc").current_dir(&dir).args([
-        "-std=c99",
-        "-O2",
-        "-Wall",
-        "-Wextra",
-        "-Werror",
-        "-pedantic",
-        "policy.c",
-        "main.c",
-        "-o",
-        "policy_c",
-    ]));
-    let c = parse_answers(&run_with_stdin(&mut Command::new(dir.join("policy_c")), &text));
-    check(&format!("{name}: C"), policy, &states, &c);
+    // C, with warnings as errors (the program must be clean C99): straight-line, then as tables
+    let c_main = if continuous { C_MAIN_CONTINUOUS } else { C_MAIN_DISCRETE };
+    for tables in [false, true] {
+        let cdir = dir.join(if tables { "c_tables" } else { "c" });
+        export::export(
+            &ExportInput { c_tables: tables, ..input_of(policy, input.names.clone(), input.observation_space.clone()) },
+            &[Format::C],
+            &cdir,
+        )
+        .unwrap();
+        std::fs::write(cdir.join("main.c"), c_main).unwrap();
+        run(Command::new("cc").current_dir(&cdir).args([
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "policy.c",
+            "main.c",
+            "-o",
+            "policy_c",
+        ]));
+        let c = parse_answers(&run_with_stdin(&mut Command::new(cdir.join("policy_c")), &text));
+        check(&format!("{name}: C{}", if tables { " (tables)" } else { "" }), policy, &states, &c);
+    }
 
     // Python, standard library only
     let states_file = write_states(&dir, &states);

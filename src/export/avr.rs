@@ -182,7 +182,7 @@ int main(void) {{
     s
 }
 
-/// `text`, `data`, `bss` of an object or ELF (`avr-size`, Berkeley format).
+/// `text`, `data`, `bss` of an object or ELF (`avr-size`, Berkeley format); `file` is relative to `dir`.
 fn sizes(file: &Path, dir: &Path) -> Result<(usize, usize, usize), String> {
     let out = run_tool("avr-size", &[file.to_str().expect("utf-8 path")], dir, 60)?;
     let line = out.lines().nth(1).ok_or_else(|| format!("avr-size printed no sizes: {out}"))?;
@@ -258,7 +258,7 @@ pub fn profile(
     let mut args: Vec<&str> = cflags.to_vec();
     args.extend(["-fstack-usage", "-c", "policy.c", "-o", "policy.o"]);
     run_tool("avr-gcc", &args, dir, 600)?;
-    let (text, data, bss) = sizes(&dir.join("policy.o"), dir)?;
+    let (text, data, bss) = sizes(Path::new("policy.o"), dir)?;
     let stack = stack_bytes(&dir.join("policy.su"));
     let mut prof = AvrProfile {
         mcu: MCU.into(),
@@ -286,12 +286,15 @@ pub fn profile(
             "does not link for the {MCU} ({} bytes of flash for the policy alone, {} available): {}",
             text + data,
             FLASH_BYTES,
-            e.lines().find(|l| l.contains("overflowed")).unwrap_or("link failed").trim()
+            e.lines()
+                .find_map(|l| l.find("region").map(|i| &l[i..]))
+                .unwrap_or("link failed")
+                .trim()
         ));
         prof.fits_uno = false;
         return Ok(ProfileOutcome::Profiled(prof));
     }
-    let (ft, fd, fb) = sizes(&dir.join("firmware.elf"), dir)?;
+    let (ft, fd, fb) = sizes(Path::new("firmware.elf"), dir)?;
     prof.firmware_flash_bytes = Some(ft + fd);
     prof.firmware_ram_bytes = Some(fd + fb);
     let out = run_tool("simavr", &["-m", MCU, "-f", "16000000", "firmware.elf"], dir, 600)?;

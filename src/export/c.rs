@@ -2,6 +2,7 @@
 //! that builds for an Arduino Uno (avr-gcc) and for the host.
 
 use super::program::{literal, sum_expression, ActionRule, Program};
+use crate::nn::ReluNet;
 use std::fmt::Write;
 
 /// The texts of `policy.h` and `policy.c`.
@@ -99,6 +100,13 @@ fn source(p: &Program) -> String {
     }
     let _ = writeln!(s, "}}");
     let _ = writeln!(s);
+    s += &act_source(p);
+    s
+}
+
+/// `magnets_act`, over `magnets_outputs`.
+fn act_source(p: &Program) -> String {
+    let mut s = String::new();
     match &p.action {
         ActionRule::Argmax => {
             let _ = writeln!(s, "int magnets_act(const float *state) {{");
@@ -126,4 +134,100 @@ fn source(p: &Program) -> String {
         }
     }
     s
+}
+
+/// The C program of a plain network as weight tables and one loop per layer, for networks
+/// too big for straight-line code on a microcontroller (an original 64 x 64 PPO policy is
+/// ~190 KB of AVR code written out, 18 KB as tables). On AVR the tables live in flash
+/// (`PROGMEM`); elsewhere they are plain `const` arrays. Sums run bias first, then inputs in
+/// order, as the IR does. `p` gives the header's description; `net` the numbers.
+pub fn write_tables(p: &Program, net: &ReluNet) -> (String, String) {
+    let mut s = comment_block(p);
+    let _ = writeln!(s, "#include <stddef.h>");
+    let _ = writeln!(s, "#include \"policy.h\"");
+    let _ = writeln!(s);
+    let _ = writeln!(s, "#ifdef __AVR__");
+    let _ = writeln!(s, "#include <avr/pgmspace.h>");
+    let _ = writeln!(s, "#define MAGNETS_TABLE PROGMEM");
+    let _ = writeln!(s, "#define MAGNETS_READ(p) pgm_read_float(p)");
+    let _ = writeln!(s, "#else");
+    let _ = writeln!(s, "#define MAGNETS_TABLE");
+    let _ = writeln!(s, "#define MAGNETS_READ(p) (*(p))");
+    let _ = writeln!(s, "#endif");
+    let depth = net.layers().len();
+    for (l, d) in net.layers().iter().enumerate() {
+        let _ = writeln!(s);
+        let act = if d.relu { "ReLU" } else { "linear" };
+        let _ = writeln!(
+            s,
+            "/* layer {}: {} -> {}, {act}; W{} holds one row per output */",
+            l + 1,
+            d.in_dim(),
+            d.out_dim(),
+            l + 1
+        );
+        let _ = writeln!(s, "static const float W{}[{} * {}] MAGNETS_TABLE = {{", l + 1, d.out_dim(), d.in_dim());
+        let all: Vec<String> = d.rows().into_iter().flatten().map(c_literal).collect();
+        for chunk in all.chunks(8) {
+            let _ = writeln!(s, "    {},", chunk.join(", "));
+        }
+        let _ = writeln!(s, "}};");
+        let b: Vec<String> = d.biases().iter().map(|v| c_literal(*v)).collect();
+        let _ = writeln!(s, "static const float B{}[{}] MAGNETS_TABLE = {{", l + 1, d.out_dim());
+        for chunk in b.chunks(8) {
+            let _ = writeln!(s, "    {},", chunk.join(", "));
+        }
+        let _ = writeln!(s, "}};");
+    }
+    let _ = writeln!(s);
+    let _ = writeln!(
+        s,
+        "static void dense(const float *w, const float *b, const float *x, size_t n_in, size_t n_out, int relu, float *y) {{"
+    );
+    let _ = writeln!(s, "    for (size_t o = 0; o < n_out; o++) {{");
+    let _ = writeln!(s, "        float sum = MAGNETS_READ(&b[o]);");
+    let _ = writeln!(s, "        for (size_t i = 0; i < n_in; i++) sum += MAGNETS_READ(&w[o * n_in + i]) * x[i];");
+    let _ = writeln!(s, "        y[o] = (relu && !(sum > 0.0f)) ? 0.0f : sum;");
+    let _ = writeln!(s, "    }}");
+    let _ = writeln!(s, "}}");
+    let _ = writeln!(s);
+    let width = net.layers()[..depth - 1].iter().map(|d| d.out_dim()).max().unwrap_or(1);
+    let _ = writeln!(s, "void magnets_outputs(const float *state, float *out) {{");
+    match depth {
+        1 => {}
+        2 => {
+            let _ = writeln!(s, "    float a[{width}];");
+        }
+        _ => {
+            let _ = writeln!(s, "    float a[{width}], b[{width}];");
+        }
+    }
+    for (l, d) in net.layers().iter().enumerate() {
+        let x = if l == 0 {
+            "state"
+        } else if l % 2 == 1 {
+            "a"
+        } else {
+            "b"
+        };
+        let y = if l + 1 == depth {
+            "out"
+        } else if l % 2 == 0 {
+            "a"
+        } else {
+            "b"
+        };
+        let _ = writeln!(
+            s,
+            "    dense(W{n}, B{n}, {x}, {}, {}, {}, {y});",
+            d.in_dim(),
+            d.out_dim(),
+            d.relu as u8,
+            n = l + 1
+        );
+    }
+    let _ = writeln!(s, "}}");
+    let _ = writeln!(s);
+    s += &act_source(p);
+    (header(p), s)
 }

@@ -68,6 +68,9 @@ pub struct ExportInput<'a> {
     /// Round the constants of the programs (python, c, rust) to this many decimals; ONNX,
     /// NNet and VNN-LIB always carry the exact network, so that re-checks match our results.
     pub decimals: Option<u32>,
+    /// Write the C program as weight tables and loops (`c::write_tables`) instead of
+    /// straight-line code: for networks too big to write out on a microcontroller.
+    pub c_tables: bool,
 }
 
 /// The straight-line program of the input (rounded if asked).
@@ -99,7 +102,12 @@ pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Vec
         match f {
             Format::Python => put("policy.py", python::write(&program).as_bytes())?,
             Format::C => {
-                let (h, c) = c::write(&program);
+                let (h, c) = if input.c_tables {
+                    let exact = input.decimals.map(|d| program::round_policy(input.policy, d));
+                    c::write_tables(&program, &exact.as_ref().unwrap_or(input.policy).relu_net())
+                } else {
+                    c::write(&program)
+                };
                 put("policy.h", h.as_bytes())?;
                 put("policy.c", c.as_bytes())?;
             }
