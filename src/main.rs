@@ -710,11 +710,8 @@ fn profile(path: &Path, out: &Path, decimals: Option<u32>, tables: bool) -> Resu
     match &outcome {
         ProfileOutcome::Skipped(line) => println!("{line}"),
         ProfileOutcome::Profiled(p) => {
-            let path = out.join("profile.json");
-            magnets::atomic_file::write_atomic(&path, serde_json::to_string_pretty(p)?.as_bytes())
-                .with_context(|| format!("writing {}", path.display()))?;
             println!("{}", magnets::export::avr::describe(p));
-            println!("profile: {}", path.display());
+            println!("profile: {}", out.join("profile.json").display());
         }
     }
     Ok(())

@@ -349,7 +349,11 @@ pub fn run(
     wall.insert("export".to_string(), t.elapsed().as_secs_f64());
     let avr_line = match &export.avr_magnets {
         crate::export::avr::ProfileOutcome::Profiled(p) => {
-            format!("MAGNets on ATmega328P {:.0} cycles, {} B flash", p.cycles_mean.unwrap_or(f64::NAN), p.policy_flash_bytes)
+            format!(
+                "MAGNets on ATmega328P {:.0} cycles, {} B flash",
+                p.cycles_mean.unwrap_or(f64::NAN),
+                p.policy_flash_bytes
+            )
         }
         crate::export::avr::ProfileOutcome::Skipped(line) => line.clone(),
     };
@@ -428,7 +432,8 @@ fn export_stage(
     let rounded = crate::export::program::round_policy(magnets, d);
     let r_round = evaluate(&rounded, id, EVAL_EPISODES, EVAL_SEED)?;
     let expected = std::fs::read_to_string(dir.join(d_mag).join("vnnlib/expected.csv")).unwrap_or_default();
-    let skipped = || crate::export::avr::ProfileOutcome::Skipped("AVR profile off ([export] avr_profile = false)".into());
+    let skipped =
+        || crate::export::avr::ProfileOutcome::Skipped("AVR profile off ([export] avr_profile = false)".into());
     let (avr_m, avr_o, avr_t) = if cfg.export.avr_profile {
         let avr = dir.join("export/avr");
         (

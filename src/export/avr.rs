@@ -287,6 +287,7 @@ pub fn profile(
             text + data,
             FLASH_BYTES,
             e.lines()
+                .filter(|l| l.contains("overflowed"))
                 .find_map(|l| l.find("region").map(|i| &l[i..]))
                 .unwrap_or("link failed")
                 .trim()

@@ -210,7 +210,8 @@ pub fn reference_outputs(policy: &PolicyFile, states: &[Vec<f32>]) -> Vec<(Vec<f
 /// Number of states the AVR profile times.
 pub const PROFILE_STATES: usize = 16;
 
-/// Export the C program of `input` into `dir` and profile it on the ATmega328P.
+/// Export the C program of `input` into `dir`, profile it on the ATmega328P, and write
+/// `dir/profile.json`.
 pub fn profile_avr(input: &ExportInput, dir: &Path, seed: u64) -> Result<avr::ProfileOutcome, ExportError> {
     if let Err(line) = avr::tools_present() {
         return Ok(avr::ProfileOutcome::Skipped(line));
@@ -219,5 +220,9 @@ pub fn profile_avr(input: &ExportInput, dir: &Path, seed: u64) -> Result<avr::Pr
     let states = sample_states(&input.observation_space, PROFILE_STATES, seed);
     let rounded = input.decimals.map(|d| program::round_policy(input.policy, d));
     let reference = reference_outputs(rounded.as_ref().unwrap_or(input.policy), &states);
-    avr::profile(&program_of(input), dir, &states, &reference).map_err(ExportError::Invalid)
+    let outcome = avr::profile(&program_of(input), dir, &states, &reference).map_err(ExportError::Invalid)?;
+    let path = dir.join("profile.json");
+    write_atomic(&path, serde_json::to_string_pretty(&outcome).expect("profile serializes").as_bytes())
+        .map_err(io(&path))?;
+    Ok(outcome)
 }
