@@ -181,6 +181,34 @@ enum Command {
         #[arg(long)]
         tables: bool,
     },
+    /// Render episodes headless to PNG frames (DIR/frame_0000.png, ...) and DIR/episode.gif.
+    Render {
+        /// Env id or alias.
+        env: String,
+        /// Who acts: a policy JSON file, `random`, or `heuristic` (a simple hand-written controller).
+        #[arg(long, default_value = "heuristic")]
+        policy: String,
+        /// Episodes, one after the other (frames are numbered across them).
+        #[arg(long, default_value_t = 1)]
+        episodes: usize,
+        /// At most this many frames in all.
+        #[arg(long, default_value_t = 1000)]
+        frames: usize,
+        /// Output directory.
+        #[arg(long, default_value = "frames")]
+        out: PathBuf,
+        /// Also write DIR/episode.gif (at the env's Gymnasium frame rate).
+        #[arg(long)]
+        gif: bool,
+        /// Episode e starts from reset(seed + e).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Frame width and height in pixels.
+        #[arg(long, default_value_t = 600)]
+        width: u32,
+        #[arg(long, default_value_t = 400)]
+        height: u32,
+    },
     /// Distil a modified policy (trained with --layer-m) into MAGNets.
     Distill {
         /// Env id or alias.
@@ -280,6 +308,9 @@ fn run(cli: Cli) -> Result<()> {
             export(&policy, &format, &out, decimals, verify.as_deref(), grid.as_deref(), episodes, c_tables)
         }
         Command::Profile { policy, out, decimals, tables } => profile(&policy, &out, decimals, tables),
+        Command::Render { env, policy, episodes, frames, out, gif, seed, width, height } => {
+            render(&env, &policy, episodes, frames, &out, gif, seed, (width, height))
+        }
         Command::Distill { env, policy, magnet_size, config, seed, out } => {
             distill(&env, &policy, magnet_size, config, seed, out)
         }
@@ -713,6 +744,62 @@ fn profile(path: &Path, out: &Path, decimals: Option<u32>, tables: bool) -> Resu
             println!("{}", magnets::export::avr::describe(p));
             println!("profile: {}", out.join("profile.json").display());
         }
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn render(
+    env: &str,
+    who: &str,
+    episodes: usize,
+    frames: usize,
+    out: &Path,
+    gif: bool,
+    seed: u64,
+    (width, height): (u32, u32),
+) -> Result<()> {
+    use magnets::render::episode::{render_episode, render_fps, Actor, Recorder};
+    if episodes == 0 || frames == 0 {
+        bail!("--episodes and --frames must be at least 1");
+    }
+    let mut e = envs::make(env)?;
+    let id = e.spec().id.clone();
+    let policy = match who {
+        "random" | "heuristic" => None,
+        path => Some(load_policy_for(env, Path::new(path))?.0),
+    };
+    let actor = match (who, &policy) {
+        (_, Some(p)) => Actor::Policy(p),
+        ("random", None) => Actor::Random,
+        _ => Actor::Heuristic,
+    };
+    let mut renderer = magnets::render::gpu::Renderer::new(width, height)?;
+    let mut rec = Recorder::new(out, width, height, render_fps(&id), gif)?;
+    let bar = indicatif::ProgressBar::new(frames as u64);
+    bar.set_style(indicatif::ProgressStyle::with_template("render {bar:30} {pos}/{len} frames").expect("template"));
+    let mut lines = Vec::new();
+    let mut render_s = 0.0;
+    for ep in 0..episodes {
+        if rec.files.len() >= frames {
+            break;
+        }
+        let r = render_episode(&mut renderer, e.as_mut(), &actor, seed + ep as u64, frames, &mut rec, |n| {
+            bar.set_position(n as u64)
+        })?;
+        render_s += r.render_s;
+        lines.push(format!("episode {ep}: {} steps, return {:.2}, {} frames", r.steps, r.episode_return, r.frames));
+    }
+    bar.finish_and_clear();
+    let n = rec.files.len();
+    let gif_path = rec.finish()?;
+    println!("{id} on {}: {n} frames of {width}x{height}, {:.1} ms per frame to render and read back", renderer.adapter, 1e3 * render_s / n as f64);
+    for l in lines {
+        println!("{l}");
+    }
+    println!("frames: {}/frame_0000.png .. frame_{:04}.png", out.display(), n - 1);
+    if let Some(g) = gif_path {
+        println!("gif: {}", g.display());
     }
     Ok(())
 }

@@ -2,10 +2,16 @@
 //! dt = 0.2, angle wrapping and velocity clipping, 500 steps.
 
 use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+use crate::render::scene::{rotated_rect, Rgba, Scene, Shape};
 use std::f64::consts::PI;
+
+const LINK_COLOR: Rgba = Rgba::rgb(0, 204, 204);
+const JOINT_COLOR: Rgba = Rgba::rgb(204, 204, 0);
 
 const DT: f64 = 0.2;
 const L1: f64 = 1.0;
+/// Length of the second link (Gymnasium's LINK_LENGTH_2; only the rendering uses it).
+const L2: f64 = 1.0;
 const M1: f64 = 1.0;
 const M2: f64 = 1.0;
 const LC1: f64 = 0.5;
@@ -133,5 +139,32 @@ impl Dynamics for Acrobot {
 
     fn set_state(&mut self, state: &[f64]) {
         self.s.copy_from_slice(state);
+    }
+
+    fn scene(&self) -> Scene {
+        // Gymnasium's render(): 500 x 500, the pivot in the middle, y up
+        let size = 500.0f32;
+        let bound = (L1 + L2) as f32 + 0.2;
+        let scale = size / (2.0 * bound);
+        let c = size / 2.0;
+        let (s0, s1) = (self.s[0] as f32, self.s[1] as f32);
+        let p1 = [L1 as f32 * s0.sin() * scale, -(L1 as f32) * s0.cos() * scale];
+        let mut sc = Scene::new([0.0, 0.0, size, size], Rgba::WHITE);
+        let top = 1.0 * scale + c;
+        sc.push(Shape::Line {
+            points: vec![[-2.2 * scale + c, top], [2.2 * scale + c, top]],
+            width: 1.0,
+            color: Rgba::BLACK,
+        });
+        let links = [([0.0, 0.0], s0 - std::f32::consts::FRAC_PI_2, L1 as f32), (p1, s0 + s1 - std::f32::consts::FRAC_PI_2, L2 as f32)];
+        for (p, th, len) in links {
+            let origin = [p[0] + c, p[1] + c];
+            sc.push(Shape::Polygon {
+                points: rotated_rect(0.0, len * scale, -0.1 * scale, 0.1 * scale, th, origin),
+                fill: LINK_COLOR,
+            });
+            sc.push(Shape::Circle { center: origin, radius: 0.1 * scale, fill: JOINT_COLOR });
+        }
+        sc
     }
 }

@@ -120,6 +120,8 @@ pub trait Env: Send {
     fn state(&self) -> Vec<f64>;
     /// Names of the state entries, in order.
     fn state_layout(&self) -> &'static str;
+    /// What the env looks like now (shapes in world coordinates, as Gymnasium draws it).
+    fn scene(&self) -> crate::render::scene::Scene;
     /// Set the internal state and start a new episode (the step counter restarts); writes the observation.
     fn set_state_into(&mut self, state: &[f64], obs: &mut [f32]) -> Result<(), EnvError>;
 

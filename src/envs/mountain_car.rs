@@ -1,6 +1,7 @@
 //! MountainCar-v0, ported from Gymnasium 1.x `mountain_car.py` (200 steps).
 
 use super::{names, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+use crate::render::scene::{rotated_rect, Rgba, Scene, Shape};
 
 const MIN_POSITION: f64 = -1.2;
 const MAX_POSITION: f64 = 0.6;
@@ -76,4 +77,44 @@ impl Dynamics for MountainCar {
     fn set_state(&mut self, state: &[f64]) {
         self.s.copy_from_slice(state);
     }
+
+    fn scene(&self) -> Scene {
+        scene_at(self.s[0])
+    }
+}
+
+/// Gymnasium's picture of a mountain car at `position` (shared with the continuous variant):
+/// 600 x 400, the hill `sin(3x) * 0.45 + 0.55`, the car tilted with the slope, the goal flag.
+pub(crate) fn scene_at(position: f64) -> Scene {
+    let (w, h) = (600.0f32, 400.0f32);
+    let min = MIN_POSITION as f32;
+    let scale = w / (MAX_POSITION - MIN_POSITION) as f32;
+    let height = |x: f32| (3.0 * x).sin() * 0.45 + 0.55;
+    let mut sc = Scene::new([0.0, 0.0, w, h], Rgba::WHITE);
+    let hill: Vec<[f32; 2]> = (0..100)
+        .map(|i| {
+            let x = min + (MAX_POSITION as f32 - min) * i as f32 / 99.0;
+            [(x - min) * scale, height(x) * scale]
+        })
+        .collect();
+    sc.push(Shape::Line { points: hill, width: 1.0, color: Rgba::BLACK });
+    let pos = position as f32;
+    let (car_w, car_h, clearance) = (40.0, 20.0, 10.0);
+    let angle = (3.0 * pos).cos();
+    let origin = [(pos - min) * scale, clearance + height(pos) * scale];
+    sc.push(Shape::Polygon { points: rotated_rect(-car_w / 2.0, car_w / 2.0, 0.0, car_h, angle, origin), fill: Rgba::BLACK });
+    for dx in [car_w / 4.0, -car_w / 4.0] {
+        let (s, c) = angle.sin_cos();
+        let center = [origin[0] + dx * c, origin[1] + dx * s];
+        sc.push(Shape::Circle { center, radius: car_h / 2.5, fill: Rgba::rgb(128, 128, 128) });
+    }
+    let flag_x = (GOAL_POSITION as f32 - min) * scale;
+    let flag_y1 = height(GOAL_POSITION as f32) * scale;
+    let flag_y2 = flag_y1 + 50.0;
+    sc.push(Shape::Line { points: vec![[flag_x, flag_y1], [flag_x, flag_y2]], width: 1.0, color: Rgba::BLACK });
+    sc.push(Shape::Polygon {
+        points: vec![[flag_x, flag_y2], [flag_x, flag_y2 - 10.0], [flag_x + 25.0, flag_y2 - 5.0]],
+        fill: Rgba::rgb(204, 204, 0),
+    });
+    sc
 }

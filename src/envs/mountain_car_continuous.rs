@@ -6,6 +6,7 @@
 //! rounded first), float32 op float64 becomes float64.
 
 use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+use crate::render::scene::Scene;
 
 const MIN_ACTION: f64 = -1.0;
 const MAX_ACTION: f64 = 1.0;
@@ -177,5 +178,9 @@ impl Dynamics for MountainCarContinuous {
     fn set_state(&mut self, state: &[f64]) {
         self.s.copy_from_slice(state);
         self.state_is_f32 = false;
+    }
+
+    fn scene(&self) -> Scene {
+        super::mountain_car::scene_at(self.s[0])
     }
 }

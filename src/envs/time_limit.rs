@@ -21,6 +21,8 @@ pub trait Dynamics: Send + 'static {
     fn state(&self) -> Vec<f64>;
     /// Replace the internal state; `state` has `STATE_DIM` finite entries.
     fn set_state(&mut self, state: &[f64]);
+    /// What the env looks like now, as Gymnasium draws it.
+    fn scene(&self) -> crate::render::scene::Scene;
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -123,6 +125,10 @@ impl<D: Dynamics> Env for TimeLimited<D> {
 
     fn state_layout(&self) -> &'static str {
         D::STATE_LAYOUT
+    }
+
+    fn scene(&self) -> crate::render::scene::Scene {
+        self.dynamics.scene()
     }
 
     fn set_state_into(&mut self, state: &[f64], obs: &mut [f32]) -> Result<(), EnvError> {

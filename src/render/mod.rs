@@ -1,5 +1,8 @@
-//! Pictures: plots as PNG (plotters' bitmap backend, no GPU). Scene rendering comes with the
-//! rendering issue.
+//! Pictures: env scenes rasterized headless (egui over wgpu; llvmpipe without a GPU) into PNG
+//! frames and GIFs, and plots as PNG (plotters' bitmap backend, no GPU).
 
+pub mod episode;
+pub mod gpu;
 pub mod plots;
 pub mod png_file;
+pub mod scene;

@@ -20,3 +20,21 @@ pub fn encode_rgb(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
 pub fn write_rgb(path: &Path, width: u32, height: u32, rgb: &[u8]) -> std::io::Result<()> {
     write_atomic(path, &encode_rgb(width, height, rgb))
 }
+
+/// Encode an RGBA8 buffer `[height × width × 4]` as PNG bytes.
+pub fn encode_rgba(width: u32, height: u32, rgba: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, width, height);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header().expect("PNG header into memory");
+        w.write_image_data(rgba).expect("PNG data into memory");
+    }
+    out
+}
+
+/// Write an RGBA8 image as a PNG file.
+pub fn write_rgba(path: &Path, width: u32, height: u32, rgba: &[u8]) -> std::io::Result<()> {
+    write_atomic(path, &encode_rgba(width, height, rgba))
+}

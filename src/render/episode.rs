@@ -1,0 +1,200 @@
+//! One episode as pictures: each step's scene with an overlay (step, return, action),
+//! rendered, written as `frame_0000.png`, ... and appended to an animated GIF.
+
+use super::gpu::{RenderError, Renderer, RgbaImage};
+use crate::envs::{Action, Env, EnvError, Space};
+use crate::policy::{ActionOut, PolicyFile};
+use std::path::{Path, PathBuf};
+
+/// Who acts in a rendered episode.
+pub enum Actor<'a> {
+    /// A policy file's deterministic action.
+    Policy(&'a PolicyFile),
+    /// Uniform random actions.
+    Random,
+    /// A hand-written controller (`heuristic_action`).
+    Heuristic,
+}
+
+/// What can go wrong while rendering an episode.
+#[derive(Debug, thiserror::Error)]
+pub enum EpisodeError {
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    #[error("{path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
+    #[error("{path}: GIF: {cause}")]
+    Gif { path: String, cause: String },
+}
+
+/// What was rendered.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct EpisodeRender {
+    pub frames: usize,
+    pub steps: usize,
+    pub episode_return: f64,
+    /// Seconds spent rendering and reading back (not encoding).
+    pub render_s: f64,
+}
+
+/// Gymnasium's frame rate of an env (its `metadata["render_fps"]`).
+pub fn render_fps(env_id: &str) -> u32 {
+    match env_id {
+        "CartPole-v1" => 50,
+        "Pendulum-v1" | "Acrobot-v1" => 15,
+        _ => 30,
+    }
+}
+
+/// A simple controller per env, for looking at an env without a trained policy: CartPole
+/// pushes towards where the pole falls, the mountain cars push along their velocity (pumping
+/// energy), Acrobot torques along the first joint's velocity, Pendulum damps and lifts.
+pub fn heuristic_action(env_id: &str, obs: &[f32], out: &mut [f32]) -> Option<i64> {
+    match env_id {
+        "CartPole-v1" => Some((obs[2] + 0.5 * obs[3] > 0.0) as i64),
+        "MountainCar-v0" => Some(if obs[1] < 0.0 { 0 } else { 2 }),
+        "MountainCarContinuous-v0" => {
+            out[0] = if obs[1] < 0.0 { -1.0 } else { 1.0 };
+            None
+        }
+        "Acrobot-v1" => Some(if obs[4] < 0.0 { 0 } else { 2 }),
+        "Pendulum-v1" => {
+            let theta = obs[1].atan2(obs[0]);
+            out[0] = (-(8.0 * theta + 2.0 * obs[2])).clamp(-2.0, 2.0);
+            None
+        }
+        _ => Some(0),
+    }
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EpisodeError + '_ {
+    move |cause| EpisodeError::Io { path: path.display().to_string(), cause }
+}
+
+fn describe_action(a: Action<'_>) -> String {
+    match a {
+        Action::Discrete(a) => a.to_string(),
+        Action::Continuous(v) => format!("{:?}", v.iter().map(|x| (x * 1000.0).round() / 1000.0).collect::<Vec<_>>()),
+    }
+}
+
+/// Writes frames as `dir/frame_0000.png`, `frame_0001.png`, ... (numbered across episodes) and,
+/// if asked, appends them to `dir/episode.gif` (written beside it, renamed by `finish`).
+pub struct Recorder {
+    dir: PathBuf,
+    gif: Option<gif::Encoder<std::io::BufWriter<std::fs::File>>>,
+    delay_cs: u16,
+    pub files: Vec<PathBuf>,
+}
+
+impl Recorder {
+    /// A recorder into `dir` of `width` x `height` frames at `fps` (the GIF's frame rate).
+    pub fn new(dir: &Path, width: u32, height: u32, fps: u32, gif: bool) -> Result<Self, EpisodeError> {
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+        let gif = if gif {
+            let tmp = dir.join("episode.gif.partial");
+            let f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+            let mut e = gif::Encoder::new(std::io::BufWriter::new(f), width as u16, height as u16, &[])
+                .map_err(|e| gif_err(dir, e))?;
+            e.set_repeat(gif::Repeat::Infinite).map_err(|e| gif_err(dir, e))?;
+            Some(e)
+        } else {
+            None
+        };
+        Ok(Recorder { dir: dir.to_path_buf(), gif, delay_cs: (100.0 / fps.max(1) as f64).round() as u16, files: Vec::new() })
+    }
+
+    /// Write one frame.
+    pub fn push(&mut self, img: &RgbaImage) -> Result<(), EpisodeError> {
+        let path = self.dir.join(format!("frame_{:04}.png", self.files.len()));
+        super::png_file::write_rgba(&path, img.width, img.height, &img.pixels).map_err(io(&path))?;
+        self.files.push(path);
+        if let Some(e) = self.gif.as_mut() {
+            let mut px = img.pixels.clone();
+            let mut f = gif::Frame::from_rgba_speed(img.width as u16, img.height as u16, &mut px, 30);
+            f.delay = self.delay_cs;
+            e.write_frame(&f).map_err(|e| gif_err(&self.dir, e))?;
+        }
+        Ok(())
+    }
+
+    /// Close the GIF; returns its path.
+    pub fn finish(self) -> Result<Option<PathBuf>, EpisodeError> {
+        let Some(e) = self.gif else { return Ok(None) };
+        let mut bw = e.into_inner().map_err(|e| gif_err(&self.dir, e))?;
+        std::io::Write::flush(&mut bw).map_err(io(&self.dir))?;
+        drop(bw);
+        let (tmp, path) = (self.dir.join("episode.gif.partial"), self.dir.join("episode.gif"));
+        std::fs::rename(&tmp, &path).map_err(io(&path))?;
+        Ok(Some(path))
+    }
+}
+
+fn gif_err(dir: &Path, e: impl std::fmt::Display) -> EpisodeError {
+    EpisodeError::Gif { path: dir.join("episode.gif").display().to_string(), cause: e.to_string() }
+}
+
+/// Render one episode from `reset(seed)` into `rec`, until it ends or `rec` holds `max_frames`
+/// frames (the first frame is the reset state, each later one follows a step).
+pub fn render_episode(
+    renderer: &mut Renderer,
+    env: &mut dyn Env,
+    actor: &Actor,
+    seed: u64,
+    max_frames: usize,
+    rec: &mut Recorder,
+    mut progress: impl FnMut(usize),
+) -> Result<EpisodeRender, EpisodeError> {
+    use rand::RngExt;
+    let spec = env.spec().clone();
+    let mut rng = crate::envs::env_rng(seed, 0xF4A);
+    let mut runner = match actor {
+        Actor::Policy(p) => Some(p.runner()),
+        _ => None,
+    };
+    let mut obs = env.reset(Some(seed));
+    let mut cont = vec![0.0f32; spec.action_space.num_outputs()];
+    let (mut ret, mut steps, mut last_action) = (0.0, 0usize, String::from("-"));
+    let (first, mut render_s, mut done) = (rec.files.len(), 0.0, false);
+    while rec.files.len() < max_frames {
+        let mut scene = env.scene();
+        scene.overlay(&[format!("step {steps}"), format!("return {ret:.2}"), format!("action {last_action}")]);
+        let t = std::time::Instant::now();
+        let img = renderer.render(&scene)?;
+        render_s += t.elapsed().as_secs_f64();
+        rec.push(&img)?;
+        progress(rec.files.len());
+        if done || rec.files.len() >= max_frames {
+            break;
+        }
+        let action = match (actor, &spec.action_space) {
+            (Actor::Policy(_), _) => match runner.as_mut().expect("policy runner").act(&obs) {
+                ActionOut::Discrete(a) => Action::Discrete(a as i64),
+                ActionOut::Continuous(v) => {
+                    cont.copy_from_slice(v);
+                    Action::Continuous(&cont)
+                }
+            },
+            (Actor::Random, Space::Discrete(n)) => Action::Discrete(rng.random_range(0..*n as i64)),
+            (Actor::Random, Space::Box(b)) => {
+                for (c, (lo, hi)) in cont.iter_mut().zip(b.low.iter().zip(&b.high)) {
+                    *c = lo + (hi - lo) * rng.random::<f32>();
+                }
+                Action::Continuous(&cont)
+            }
+            (Actor::Heuristic, _) => match heuristic_action(&spec.id, &obs, &mut cont) {
+                Some(a) => Action::Discrete(a),
+                None => Action::Continuous(&cont),
+            },
+        };
+        last_action = describe_action(action);
+        let step = env.step(action)?;
+        obs = step.obs;
+        ret += step.reward;
+        steps += 1;
+        done = step.terminated || step.truncated;
+    }
+    Ok(EpisodeRender { frames: rec.files.len() - first, steps, episode_return: ret, render_s })
+}
