@@ -793,7 +793,11 @@ fn render(
     bar.finish_and_clear();
     let n = rec.files.len();
     let gif_path = rec.finish()?;
-    println!("{id} on {}: {n} frames of {width}x{height}, {:.1} ms per frame to render and read back", renderer.adapter, 1e3 * render_s / n as f64);
+    println!(
+        "{id} on {}: {n} frames of {width}x{height}, {:.1} ms per frame to render and read back",
+        renderer.adapter,
+        1e3 * render_s / n as f64
+    );
     for l in lines {
         println!("{l}");
     }

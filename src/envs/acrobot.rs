@@ -2,7 +2,7 @@
 //! dt = 0.2, angle wrapping and velocity clipping, 500 steps.
 
 use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
-use crate::render::scene::{rotated_rect, Rgba, Scene, Shape};
+use crate::render::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
 use std::f64::consts::PI;
 
 const LINK_COLOR: Rgba = Rgba::rgb(0, 204, 204);
@@ -149,14 +149,17 @@ impl Dynamics for Acrobot {
         let c = size / 2.0;
         let (s0, s1) = (self.s[0] as f32, self.s[1] as f32);
         let p1 = [L1 as f32 * s0.sin() * scale, -(L1 as f32) * s0.cos() * scale];
-        let mut sc = Scene::new([0.0, 0.0, size, size], Rgba::WHITE);
+        let mut sc = Scene::new(pygame_view(size, size), Rgba::WHITE);
         let top = 1.0 * scale + c;
         sc.push(Shape::Line {
             points: vec![[-2.2 * scale + c, top], [2.2 * scale + c, top]],
             width: 1.0,
             color: Rgba::BLACK,
         });
-        let links = [([0.0, 0.0], s0 - std::f32::consts::FRAC_PI_2, L1 as f32), (p1, s0 + s1 - std::f32::consts::FRAC_PI_2, L2 as f32)];
+        let links = [
+            ([0.0, 0.0], s0 - std::f32::consts::FRAC_PI_2, L1 as f32),
+            (p1, s0 + s1 - std::f32::consts::FRAC_PI_2, L2 as f32),
+        ];
         for (p, th, len) in links {
             let origin = [p[0] + c, p[1] + c];
             sc.push(Shape::Polygon {

@@ -1,7 +1,7 @@
 //! CartPole-v1, ported from Gymnasium 1.x `cartpole.py` (Euler integrator, 500 steps).
 
 use super::{names, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
-use crate::render::scene::{rotated_rect, Rgba, Scene, Shape};
+use crate::render::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
 
 /// Gymnasium's colours.
 const POLE_COLOR: Rgba = Rgba::rgb(202, 152, 101);
@@ -97,7 +97,7 @@ impl Dynamics for CartPole {
         let (cart_w, cart_h) = (50.0, 30.0);
         let cart_x = self.s[0] as f32 * scale + w / 2.0;
         let cart_y = 100.0;
-        let mut sc = Scene::new([0.0, 0.0, w, h], Rgba::WHITE);
+        let mut sc = Scene::new(pygame_view(w, h), Rgba::WHITE);
         sc.push(Shape::Line { points: vec![[0.0, cart_y], [w, cart_y]], width: 1.0, color: Rgba::BLACK });
         sc.push(Shape::Polygon {
             points: rotated_rect(-cart_w / 2.0, cart_w / 2.0, -cart_h / 2.0, cart_h / 2.0, 0.0, [cart_x, cart_y]),
@@ -105,7 +105,14 @@ impl Dynamics for CartPole {
         });
         let axle = [cart_x, cart_y + cart_h / 4.0];
         sc.push(Shape::Polygon {
-            points: rotated_rect(-pole_w / 2.0, pole_w / 2.0, -pole_w / 2.0, pole_len - pole_w / 2.0, -self.s[2] as f32, axle),
+            points: rotated_rect(
+                -pole_w / 2.0,
+                pole_w / 2.0,
+                -pole_w / 2.0,
+                pole_len - pole_w / 2.0,
+                -self.s[2] as f32,
+                axle,
+            ),
             fill: POLE_COLOR,
         });
         sc.push(Shape::Circle { center: axle, radius: pole_w / 2.0, fill: AXLE_COLOR });

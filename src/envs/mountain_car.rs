@@ -1,7 +1,7 @@
 //! MountainCar-v0, ported from Gymnasium 1.x `mountain_car.py` (200 steps).
 
 use super::{names, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
-use crate::render::scene::{rotated_rect, Rgba, Scene, Shape};
+use crate::render::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
 
 const MIN_POSITION: f64 = -1.2;
 const MAX_POSITION: f64 = 0.6;
@@ -90,7 +90,7 @@ pub(crate) fn scene_at(position: f64) -> Scene {
     let min = MIN_POSITION as f32;
     let scale = w / (MAX_POSITION - MIN_POSITION) as f32;
     let height = |x: f32| (3.0 * x).sin() * 0.45 + 0.55;
-    let mut sc = Scene::new([0.0, 0.0, w, h], Rgba::WHITE);
+    let mut sc = Scene::new(pygame_view(w, h), Rgba::WHITE);
     let hill: Vec<[f32; 2]> = (0..100)
         .map(|i| {
             let x = min + (MAX_POSITION as f32 - min) * i as f32 / 99.0;
@@ -102,7 +102,10 @@ pub(crate) fn scene_at(position: f64) -> Scene {
     let (car_w, car_h, clearance) = (40.0, 20.0, 10.0);
     let angle = (3.0 * pos).cos();
     let origin = [(pos - min) * scale, clearance + height(pos) * scale];
-    sc.push(Shape::Polygon { points: rotated_rect(-car_w / 2.0, car_w / 2.0, 0.0, car_h, angle, origin), fill: Rgba::BLACK });
+    sc.push(Shape::Polygon {
+        points: rotated_rect(-car_w / 2.0, car_w / 2.0, 0.0, car_h, angle, origin),
+        fill: Rgba::BLACK,
+    });
     for dx in [car_w / 4.0, -car_w / 4.0] {
         let (s, c) = angle.sin_cos();
         let center = [origin[0] + dx * c, origin[1] + dx * s];

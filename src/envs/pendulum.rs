@@ -4,7 +4,7 @@
 //! arithmetic (numpy 2 promotion); they are computed in f32 here for bit-exact parity.
 
 use super::{names, np_square_f32, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
-use crate::render::scene::{rotated_rect, Rgba, Scene, Shape};
+use crate::render::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
 
 const ROD_COLOR: Rgba = Rgba::rgb(204, 77, 77);
 use std::f64::consts::PI;
@@ -94,8 +94,11 @@ impl Dynamics for Pendulum {
         let c = [size / 2.0, size / 2.0];
         let (len, width) = (1.0 * scale, 0.2 * scale);
         let angle = self.s[0] as f32 + std::f32::consts::FRAC_PI_2;
-        let mut sc = Scene::new([0.0, 0.0, size, size], Rgba::WHITE);
-        sc.push(Shape::Polygon { points: rotated_rect(0.0, len, -width / 2.0, width / 2.0, angle, c), fill: ROD_COLOR });
+        let mut sc = Scene::new(pygame_view(size, size), Rgba::WHITE);
+        sc.push(Shape::Polygon {
+            points: rotated_rect(0.0, len, -width / 2.0, width / 2.0, angle, c),
+            fill: ROD_COLOR,
+        });
         sc.push(Shape::Circle { center: c, radius: width / 2.0, fill: ROD_COLOR });
         let end = [c[0] + len * angle.cos(), c[1] + len * angle.sin()];
         sc.push(Shape::Circle { center: end, radius: width / 2.0, fill: ROD_COLOR });

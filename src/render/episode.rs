@@ -103,7 +103,12 @@ impl Recorder {
         } else {
             None
         };
-        Ok(Recorder { dir: dir.to_path_buf(), gif, delay_cs: (100.0 / fps.max(1) as f64).round() as u16, files: Vec::new() })
+        Ok(Recorder {
+            dir: dir.to_path_buf(),
+            gif,
+            delay_cs: (100.0 / fps.max(1) as f64).round() as u16,
+            files: Vec::new(),
+        })
     }
 
     /// Write one frame.

@@ -226,9 +226,7 @@ impl Renderer {
         self.device
             .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
             .map_err(|e| RenderError::Device(e.to_string()))?;
-        rx.recv()
-            .map_err(|e| RenderError::Device(e.to_string()))?
-            .map_err(|e| RenderError::Device(e.to_string()))?;
+        rx.recv().map_err(|e| RenderError::Device(e.to_string()))?.map_err(|e| RenderError::Device(e.to_string()))?;
         let mut pixels = Vec::with_capacity((4 * w * h) as usize);
         {
             let data = slice.get_mapped_range().map_err(|e| RenderError::Device(e.to_string()))?;

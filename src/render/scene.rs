@@ -65,9 +65,19 @@ impl Scene {
     }
 }
 
+/// The view of a scene drawn in Gymnasium's pygame screen coordinates (`w` x `h` pixels,
+/// y up after its final flip): pygame puts integer coordinates at pixel centres, so the view
+/// is shifted by half a pixel and a 1 px line at `y = 100` lands on one pixel row, as there.
+pub fn pygame_view(w: f32, h: f32) -> [f32; 4] {
+    [-0.5, -0.5, w - 0.5, h - 0.5]
+}
+
 /// The corners of the rectangle `[l, r] x [b, t]` of a local frame, rotated by `angle`
 /// (radians, counter-clockwise) about the frame's origin and moved to `origin`.
 pub fn rotated_rect(l: f32, r: f32, b: f32, t: f32, angle: f32, origin: [f32; 2]) -> Vec<[f32; 2]> {
     let (s, c) = angle.sin_cos();
-    [[l, b], [l, t], [r, t], [r, b]].iter().map(|[x, y]| [origin[0] + x * c - y * s, origin[1] + x * s + y * c]).collect()
+    [[l, b], [l, t], [r, t], [r, b]]
+        .iter()
+        .map(|[x, y]| [origin[0] + x * c - y * s, origin[1] + x * s + y * c])
+        .collect()
 }

@@ -1,0 +1,119 @@
+//! Rendering a known state and checking pixels against geometry derived by hand from
+//! Gymnasium's `render()` (CartPole: 600 x 400 screen, 125 px per metre, cart 50 x 30 px with
+//! its centre 100 px above the bottom, pole 10 x 125 px hinged 7.5 px above the cart centre),
+//! and against a frame Gymnasium itself drew (`tests/fixtures/make_render_fixtures.py`).
+//!
+//! Without a graphics adapter these tests say so and pass, unless MAGNETS_REQUIRE_RENDER=1
+//! (CI sets it: llvmpipe is there), where they fail.
+
+use magnets::envs::{self, Env};
+use magnets::render::gpu::{RenderError, Renderer, RgbaImage};
+
+fn renderer() -> Option<Renderer> {
+    match Renderer::new(600, 400) {
+        Ok(r) => Some(r),
+        Err(e @ RenderError::NoAdapter(_)) if std::env::var("MAGNETS_REQUIRE_RENDER").as_deref() != Ok("1") => {
+            eprintln!("render test skipped: {e}");
+            None
+        }
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn close(px: [u8; 4], want: [u8; 3], tol: u8) -> bool {
+    px[..3].iter().zip(want).all(|(a, b)| a.abs_diff(b) <= tol)
+}
+
+fn at(img: &RgbaImage, x: f32, y: f32) -> [u8; 4] {
+    img.pixel(x.round() as u32, y.round() as u32)
+}
+
+const POLE: [u8; 3] = [202, 152, 101];
+const AXLE: [u8; 3] = [129, 132, 203];
+const WHITE: [u8; 3] = [255, 255, 255];
+const BLACK: [u8; 3] = [0, 0, 0];
+
+fn cartpole_frame(r: &mut Renderer, x: f64, theta: f64) -> RgbaImage {
+    let mut env = envs::make("cartpole").unwrap();
+    env.reset(Some(0));
+    let mut obs = vec![0.0; 4];
+    env.set_state_into(&[x, 0.0, theta, 0.0], &mut obs).unwrap();
+    r.render(&env.scene()).unwrap()
+}
+
+#[test]
+fn cartpole_pixels_match_gymnasium_geometry() {
+    let Some(mut r) = renderer() else { return };
+    for (x, theta) in [(0.5, 0.2), (-1.2, -0.15), (0.0, 0.0)] {
+        let img = cartpole_frame(&mut r, x, theta);
+        // pygame puts integer screen coordinates at pixel centres, and flips y: screen (x, y)
+        // is image (x + 0.5, 399.5 - y)
+        let cart_x = 300.0 + 125.0 * x as f32 + 0.5;
+        let (pivot_x, pivot_y) = (cart_x, 399.5 - 107.5);
+        // along the pole's axis, from just above the axle to just below its tip
+        let (s, c) = (theta as f32).sin_cos();
+        for d in (12..=112).step_by(4) {
+            let d = d as f32;
+            let p = at(&img, pivot_x + d * s, pivot_y - d * c);
+            assert!(close(p, POLE, 3), "x={x} theta={theta}: pole pixel at distance {d} is {p:?}");
+        }
+        // beyond the tip (125 px less half the width) and beside the pole: background
+        let (u, n) = ([s, -c], [c, s]);
+        for (along, across) in [(132.0, 0.0), (60.0, -20.0), (60.0, 20.0)] {
+            let (dx, dy) = (along * u[0] + across * n[0], along * u[1] + across * n[1]);
+            let p = at(&img, pivot_x + dx, pivot_y + dy);
+            assert!(close(p, WHITE, 3), "x={x} theta={theta}: background near the pole at {dx},{dy} is {p:?}");
+        }
+        assert!(close(at(&img, pivot_x, pivot_y), AXLE, 3), "axle at the pivot");
+        // the cart: 25 px either side of its centre, rows 285..315 from the top
+        for dx in [-22.0, -15.0, 15.0, 22.0] {
+            let p = at(&img, cart_x + dx, 310.0);
+            assert!(close(p, BLACK, 3), "x={x}: cart pixel at {dx} is {p:?}");
+        }
+        for dx in [-29.0, 29.0] {
+            let p = at(&img, cart_x + dx, 310.0);
+            assert!(close(p, WHITE, 3), "x={x}: beside the cart at {dx} is {p:?}");
+        }
+        // background far away from everything (the overlay is off: no text in a bare scene)
+        for (px, py) in [(40.0, 40.0), (560.0, 40.0), (40.0, 380.0), (560.0, 380.0)] {
+            assert!(close(at(&img, px, py), WHITE, 0), "corner {px},{py}");
+        }
+    }
+}
+
+/// Gymnasium's own frame of the same state, drawn by pygame: the same picture up to the
+/// anti-aliased edges.
+#[test]
+fn cartpole_frame_matches_gymnasiums() {
+    let Some(mut r) = renderer() else { return };
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/gym_render_CartPole-v1.json");
+    let fx: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let state: Vec<f64> = serde_json::from_value(fx["state"].clone()).unwrap();
+    let (w, h) = (fx["width"].as_u64().unwrap() as u32, fx["height"].as_u64().unwrap() as u32);
+    let theirs = png_rgb(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/gym_render_CartPole-v1.png"));
+    assert_eq!(theirs.len(), (3 * w * h) as usize);
+    let img = cartpole_frame(&mut r, state[0], state[2]);
+    let mut differ = 0;
+    for y in 0..h {
+        for x in 0..w {
+            let p = img.pixel(x, y);
+            let i = 3 * (y * w + x) as usize;
+            if (0..3).any(|k| p[k].abs_diff(theirs[i + k]) > 48) {
+                differ += 1;
+            }
+        }
+    }
+    let share = differ as f64 / (w * h) as f64;
+    eprintln!("pixels differing from Gymnasium's frame by more than 48 in a channel: {differ} ({:.3}%)", 100.0 * share);
+    assert!(share < 0.005, "{differ} pixels differ");
+}
+
+fn png_rgb(path: &str) -> Vec<u8> {
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    buf.truncate(info.buffer_size());
+    buf
+}
