@@ -514,14 +514,14 @@ fn pipeline(
     let mut stage = 0;
     let s = magnets::pipeline::run(env, &cfg, seed, &dir, |line| {
         stage += 1;
-        eprintln!("[{stage}/7] {line}");
+        eprintln!("[{stage}/8] {line}");
     })?;
     for skipped in &s.stages_not_built {
         eprintln!("skipped: {skipped} (not built yet)");
     }
     println!("{}", magnets::pipeline::summary_markdown(&s));
     eprintln!(
-        "run directory: {} (summary.json, summary.md, original.json, modified.json, magnets.json, export/)",
+        "run directory: {} (summary.json, summary.md, original.json, modified.json, magnets.json, export/, frames/, episode.gif, *.png)",
         dir.display()
     );
     Ok(())
@@ -560,6 +560,9 @@ fn distill(
         println!("{:<8} {:>12.4e} {:>12.4e} {:>8.4}", f.neuron, f.train_mse, f.val_mse, f.val_r2);
     }
     println!("action agreement with the modified policy on held-out states: {:.4}", d.agreement);
+    let fit = dir.join("distill_fit.png");
+    magnets::render::heatmap::distill_fit(&fit, id, &d.fits).with_context(|| format!("writing {}", fit.display()))?;
+    println!("fit plot: {}", fit.display());
     println!("MAGNets policy: {} ({} parameters)", path.display(), policy.num_params());
     Ok(())
 }
@@ -605,6 +608,11 @@ fn verify_grid(
     let report = magnets::verify::grid::verify_policy(&policy, g, method, &|| bar.inc(1));
     bar.finish_and_clear();
     report.save(out).with_context(|| format!("writing {}", out.display()))?;
+    let png = out.with_extension("png");
+    let names = envs::make(id)?.spec().observation_names.clone();
+    magnets::render::heatmap::verify_heatmap(&png, &report, &policy.action_space, &names)
+        .with_context(|| format!("writing {}", png.display()))?;
+    eprintln!("heatmap: {}", png.display());
     println!(
         "{id}: {} hypercubes in {:.2} s, {} with every range exact; {}",
         g.len(),

@@ -71,8 +71,25 @@ pub struct Summary {
     pub verify_exact_cubes_original: usize,
     /// What the export stage wrote and measured.
     pub export: ExportSummary,
+    /// The rendered evaluation episode of the MAGNets policy.
+    pub render: RenderSummary,
+    /// PNG plots of the run (run-directory-relative).
+    pub plots: Vec<String>,
     /// Later stages and whether they ran.
     pub stages_not_built: Vec<String>,
+}
+
+/// The render stage: the MAGNets policy's first evaluation episode as frames and a GIF.
+#[derive(Clone, Debug, Serialize)]
+pub struct RenderSummary {
+    /// Why nothing was rendered (no graphics adapter), if so.
+    pub skipped: Option<String>,
+    /// The adapter wgpu used, e.g. llvmpipe.
+    pub adapter: Option<String>,
+    pub frames_dir: String,
+    pub frames: usize,
+    pub gif: Option<String>,
+    pub episode_return: Option<f64>,
 }
 
 /// The export stage: where the files are, the rounded program's return, the edge profile.
@@ -115,6 +132,8 @@ pub enum PipelineError {
     Policy(#[from] crate::policy::PolicyError),
     #[error(transparent)]
     Export(#[from] crate::export::ExportError),
+    #[error("render: {0}")]
+    Render(String),
     #[error("{path}: {cause}")]
     Io { path: String, cause: std::io::Error },
 }
@@ -362,6 +381,33 @@ pub fn run(
         export.dir, export.decimals, export.return_magnets_rounded.mean
     ));
 
+    let t = Instant::now();
+    let spec = crate::envs::make(id)?.spec().clone();
+    let mut plots = vec!["reward_curve.png".to_string()];
+    for (name, report, policy) in
+        [("verify_magnets.png", &v_mag, &magnets), ("verify_original.png", &v_orig, &original.policy)]
+    {
+        let p = dir.join(name);
+        crate::render::heatmap::verify_heatmap(&p, report, &policy.action_space, &spec.observation_names)
+            .map_err(io(&p))?;
+        plots.push(name.to_string());
+    }
+    let fit = dir.join("distill_fit.png");
+    crate::render::heatmap::distill_fit(&fit, id, &d.fits).map_err(io(&fit))?;
+    plots.push("distill_fit.png".to_string());
+    let render = render_stage(id, dir, &magnets)?;
+    wall.insert("render".to_string(), t.elapsed().as_secs_f64());
+    match &render.skipped {
+        Some(why) => log(&format!("render skipped: {why}; plots {}", plots.join(", "))),
+        None => log(&format!(
+            "render: {} frames of the MAGNets policy's first evaluation episode into {}/ and {}; plots {}",
+            render.frames,
+            render.frames_dir,
+            render.gif.as_deref().unwrap_or("-"),
+            plots.join(", ")
+        )),
+    }
+
     let summary = Summary {
         env: id.to_string(),
         seed,
@@ -391,7 +437,9 @@ pub fn run(
         verify_exact_cubes_magnets: v_mag.exact_cubes,
         verify_exact_cubes_original: v_orig.exact_cubes,
         export,
-        stages_not_built: ["verify (bayesopt)", "render"].iter().map(|s| s.to_string()).collect(),
+        render,
+        plots,
+        stages_not_built: ["verify (bayesopt)"].iter().map(|s| s.to_string()).collect(),
     };
     let json_path = dir.join("summary.json");
     write_atomic(&json_path, serde_json::to_string_pretty(&summary).expect("summary serializes").as_bytes())
@@ -399,6 +447,69 @@ pub fn run(
     let md_path = dir.join("summary.md");
     write_atomic(&md_path, summary_markdown(&summary).as_bytes()).map_err(io(&md_path))?;
     Ok(summary)
+}
+
+/// Most frames the pipeline renders of one episode.
+pub const RENDER_MAX_FRAMES: usize = 1000;
+
+/// Render the MAGNets policy's first evaluation episode into `frames/` and `episode.gif`;
+/// without a graphics adapter, say why and go on.
+fn render_stage(id: &str, dir: &Path, magnets: &PolicyFile) -> Result<RenderSummary, PipelineError> {
+    use crate::render::episode::{render_episode, render_fps, Actor, Recorder};
+    let frames_dir = dir.join("frames");
+    let none = |why: String| RenderSummary {
+        skipped: Some(why),
+        adapter: None,
+        frames_dir: "frames".into(),
+        frames: 0,
+        gif: None,
+        episode_return: None,
+    };
+    let mut renderer = match crate::render::gpu::Renderer::new(600, 400) {
+        Ok(r) => r,
+        Err(e) => return Ok(none(e.to_string())),
+    };
+    if frames_dir.exists() {
+        std::fs::remove_dir_all(&frames_dir).map_err(io(&frames_dir))?;
+    }
+    let mut env = crate::envs::make(id)?;
+    let mut rec = Recorder::new(&frames_dir, 600, 400, render_fps(id), true).map_err(render_err)?;
+    let bar = indicatif::ProgressBar::new(env.spec().max_episode_steps.unwrap_or(1000) as u64 + 1);
+    bar.set_style(indicatif::ProgressStyle::with_template("render {bar:30} {pos}/{len} frames").expect("template"));
+    let r = render_episode(
+        &mut renderer,
+        env.as_mut(),
+        &Actor::Policy(magnets),
+        EVAL_SEED,
+        RENDER_MAX_FRAMES,
+        &mut rec,
+        |n| bar.set_position(n as u64),
+    )
+    .map_err(render_err)?;
+    bar.finish_and_clear();
+    let frames = rec.files.len();
+    let gif = rec.finish().map_err(render_err)?;
+    // the gif sits beside the frames' folder, as `episode.gif` in the run directory
+    let gif = match gif {
+        Some(g) => {
+            let dest = dir.join("episode.gif");
+            std::fs::rename(&g, &dest).map_err(io(&dest))?;
+            Some("episode.gif".to_string())
+        }
+        None => None,
+    };
+    Ok(RenderSummary {
+        skipped: None,
+        adapter: Some(renderer.adapter.clone()),
+        frames_dir: "frames".into(),
+        frames,
+        gif,
+        episode_return: Some(r.episode_return),
+    })
+}
+
+fn render_err(e: crate::render::episode::EpisodeError) -> PipelineError {
+    PipelineError::Render(e.to_string())
 }
 
 /// Export both policies in every format, the rounded MAGNets programs, and the AVR profiles.
@@ -547,6 +658,20 @@ pub fn summary_markdown(s: &Summary) -> String {
     for (k, v) in &s.wall_s {
         md += &format!("| {k} | {v:.1} |\n");
     }
+    match &s.render.skipped {
+        Some(why) => md += &format!("\nRender skipped: {why}.\n"),
+        None => {
+            md += &format!(
+                "\nRendered the MAGNets policy's first evaluation episode ({} frames, return {:.2}) on {}: {}/frame_0000.png ..., {}.\n",
+                s.render.frames,
+                s.render.episode_return.unwrap_or(f64::NAN),
+                s.render.adapter.as_deref().unwrap_or("?"),
+                s.render.frames_dir,
+                s.render.gif.as_deref().unwrap_or("-")
+            )
+        }
+    }
+    md += &format!("Plots: {}.\n", s.plots.join(", "));
     md += &format!("\nNot built yet (skipped): {}.\n", s.stages_not_built.join(", "));
     md
 }

@@ -105,7 +105,7 @@ fn cartpole_frame_matches_gymnasiums() {
     }
     let share = differ as f64 / (w * h) as f64;
     eprintln!("pixels differing from Gymnasium's frame by more than 48 in a channel: {differ} ({:.3}%)", 100.0 * share);
-    assert!(share < 0.005, "{differ} pixels differ");
+    assert!(share < 0.003, "{differ} pixels differ");
 }
 
 fn png_rgb(path: &str) -> Vec<u8> {

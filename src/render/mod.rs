@@ -3,6 +3,7 @@
 
 pub mod episode;
 pub mod gpu;
+pub mod heatmap;
 pub mod plots;
 pub mod png_file;
 pub mod scene;

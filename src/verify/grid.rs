@@ -26,7 +26,8 @@ impl GridAxis {
     pub fn cells(&self) -> usize {
         (((self.max - self.min) / self.step) - 1e-9).ceil().max(1.0) as usize
     }
-    fn cell(&self, k: usize) -> (f64, f64) {
+    /// The interval of cell `k`.
+    pub fn cell(&self, k: usize) -> (f64, f64) {
         let lo = self.min + k as f64 * self.step;
         (lo, (lo + self.step).min(self.max))
     }

@@ -1,0 +1,268 @@
+//! Heatmaps of a verified grid, like the paper's Figures 3–7: one panel per cell of the outer
+//! dimensions (3, 4, ...: columns from dims 3, 5, ..., rows from dims 4, 6, ...), each panel a
+//! heatmap over dims 1 and 2. Discrete actions: the colour is the cube's action set.
+//! Continuous: the lower and the upper bound of the first action mean, side by side.
+
+use super::png_file::write_rgb;
+use crate::envs::Space;
+use crate::verify::grid::GridReport;
+use plotters::prelude::*;
+use std::path::Path;
+
+const CELL: u32 = 20;
+const GAP: u32 = 14;
+const TITLE_H: u32 = 40;
+/// One line per outer dimension above each panel.
+const PANEL_LINE_H: u32 = 11;
+const LEGEND_W: u32 = 190;
+
+/// Colours of single actions; sets of several actions get the mean of theirs, darkened.
+const ACTION_COLORS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+];
+
+fn set_color(actions: &[usize]) -> RGBColor {
+    match actions {
+        [] => RGBColor(200, 200, 200),
+        [a] => ACTION_COLORS[a % ACTION_COLORS.len()],
+        many => {
+            let n = many.len() as u32;
+            let sum = many
+                .iter()
+                .map(|a| ACTION_COLORS[a % ACTION_COLORS.len()])
+                .fold((0u32, 0u32, 0u32), |s, c| (s.0 + c.0 as u32, s.1 + c.1 as u32, s.2 + c.2 as u32));
+            RGBColor((sum.0 / n * 3 / 5) as u8, (sum.1 / n * 3 / 5) as u8, (sum.2 / n * 3 / 5) as u8)
+        }
+    }
+}
+
+/// A blue-to-yellow ramp for `t` in [0, 1].
+fn ramp(t: f64) -> RGBColor {
+    let t = t.clamp(0.0, 1.0);
+    let stops =
+        [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    let x = t * (stops.len() - 1) as f64;
+    let i = (x.floor() as usize).min(stops.len() - 2);
+    let f = x - i as f64;
+    let (a, b) = (stops[i], stops[i + 1]);
+    RGBColor((a.0 + f * (b.0 - a.0)) as u8, (a.1 + f * (b.1 - a.1)) as u8, (a.2 + f * (b.2 - a.2)) as u8)
+}
+
+/// Mixed-radix position of `dims` (first fastest) of cell `k` per axis.
+fn radix(ks: &[usize], sizes: &[usize], dims: &[usize]) -> usize {
+    dims.iter().rev().fold(0, |acc, &d| acc * sizes[d] + ks[d])
+}
+
+/// Write the heatmap of `report` to `path`; `names` label the dimensions.
+pub fn verify_heatmap(path: &Path, report: &GridReport, space: &Space, names: &[String]) -> std::io::Result<()> {
+    super::plots::register_font();
+    let sizes: Vec<usize> = report.grid.axes.iter().map(|a| a.cells()).collect();
+    let nd = sizes.len();
+    let inner_x = sizes[0];
+    let inner_y = if nd > 1 { sizes[1] } else { 1 };
+    let col_dims: Vec<usize> = (2..nd).step_by(2).collect();
+    let row_dims: Vec<usize> = (3..nd).step_by(2).collect();
+    let cols: usize = col_dims.iter().map(|d| sizes[*d]).product();
+    let rows: usize = row_dims.iter().map(|d| sizes[*d]).product();
+    let panel_title_h = PANEL_LINE_H * (nd.saturating_sub(2)) as u32 + 3;
+    let panel_w = inner_x as u32 * CELL;
+    let panel_h = inner_y as u32 * CELL + panel_title_h;
+    let continuous = matches!(space, Space::Box(_));
+    let halves = if continuous { 2 } else { 1 };
+    let half_w = cols as u32 * (panel_w + GAP) + GAP;
+    let width = halves * half_w + LEGEND_W;
+    let height = TITLE_H + rows as u32 * (panel_h + GAP) + GAP + 40;
+    let (lo_all, hi_all) = report
+        .cubes
+        .iter()
+        .filter_map(|c| c.ranges.first())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r.min), b.max(r.max)));
+    let span = (hi_all - lo_all).max(1e-12);
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        let font = |size: f64| (super::plots::FONT, size).into_font().color(&BLACK);
+        let what = if continuous { "bounds of action mean 0" } else { "action set per hypercube" };
+        let title = format!(
+            "{} {:?} policy: {what} ({} hypercubes, {})",
+            report.env,
+            report.policy_kind,
+            report.cubes.len(),
+            report.method
+        );
+        root.draw_text(&title, &font(15.0), (GAP as i32, 8)).map_err(std::io::Error::other)?;
+        let name = |d: usize| names.get(d).cloned().unwrap_or_else(|| format!("x{d}"));
+        let mut inner = format!("in each panel: x = {}", name(0));
+        if nd > 1 {
+            inner += &format!(", y = {} (up)", name(1));
+        }
+        root.draw_text(&inner, &font(12.0), (GAP as i32, 24)).map_err(std::io::Error::other)?;
+        for c in &report.cubes {
+            let ks: Vec<usize> = {
+                let mut i = c.index;
+                sizes
+                    .iter()
+                    .map(|n| {
+                        let k = i % n;
+                        i /= n;
+                        k
+                    })
+                    .collect()
+            };
+            let (col, row) = (radix(&ks, &sizes, &col_dims), radix(&ks, &sizes, &row_dims));
+            let ky = if nd > 1 { ks[1] } else { 0 };
+            for half in 0..halves {
+                let px = (half * half_w + GAP + col as u32 * (panel_w + GAP) + ks[0] as u32 * CELL) as i32;
+                let py = (TITLE_H
+                    + GAP
+                    + (rows - 1 - row) as u32 * (panel_h + GAP)
+                    + panel_title_h
+                    + (inner_y - 1 - ky) as u32 * CELL) as i32;
+                let color = if continuous {
+                    let r = &c.ranges[0];
+                    ramp(((if half == 0 { r.min } else { r.max }) - lo_all) / span)
+                } else {
+                    set_color(&c.actions)
+                };
+                root.draw(&Rectangle::new([(px, py), (px + CELL as i32 - 1, py + CELL as i32 - 1)], color.filled()))
+                    .map_err(std::io::Error::other)?;
+            }
+        }
+        // panel titles: the outer dimensions' intervals
+        for row in 0..rows {
+            for col in 0..cols {
+                let mut parts = Vec::new();
+                let (mut cr, mut rr) = (col, row);
+                for &d in &col_dims {
+                    let a = &report.grid.axes[d];
+                    let k = cr % sizes[d];
+                    cr /= sizes[d];
+                    let (lo, hi) = a.cell(k);
+                    parts.push(format!("{} [{lo:.2}, {hi:.2}]", name(d)));
+                }
+                for &d in &row_dims {
+                    let a = &report.grid.axes[d];
+                    let k = rr % sizes[d];
+                    rr /= sizes[d];
+                    let (lo, hi) = a.cell(k);
+                    parts.push(format!("{} [{lo:.2}, {hi:.2}]", name(d)));
+                }
+                for half in 0..halves {
+                    let px = (half * half_w + GAP + col as u32 * (panel_w + GAP)) as i32;
+                    let py = (TITLE_H + GAP + (rows - 1 - row) as u32 * (panel_h + GAP)) as i32;
+                    for (k, part) in parts.iter().enumerate() {
+                        root.draw_text(part, &font(10.0), (px, py + (k as u32 * PANEL_LINE_H) as i32))
+                            .map_err(std::io::Error::other)?;
+                    }
+                }
+            }
+        }
+        let lx = (halves * half_w + 4) as i32;
+        let mut ly = (TITLE_H + GAP) as i32;
+        if continuous {
+            for (k, label) in ["lower bound (left)", "upper bound (right)"].iter().enumerate() {
+                root.draw_text(label, &font(12.0), (lx, ly + 16 * k as i32)).map_err(std::io::Error::other)?;
+            }
+            ly += 40;
+            for s in 0..=10 {
+                let t = s as f64 / 10.0;
+                let y = ly + (10 - s) * 14;
+                root.draw(&Rectangle::new([(lx, y), (lx + 20, y + 13)], ramp(t).filled()))
+                    .map_err(std::io::Error::other)?;
+                root.draw_text(&format!("{:.3}", lo_all + t * span), &font(11.0), (lx + 26, y))
+                    .map_err(std::io::Error::other)?;
+            }
+        } else {
+            let mut sets: Vec<Vec<usize>> = report.cubes.iter().map(|c| c.actions.clone()).collect();
+            sets.sort();
+            sets.dedup();
+            for s in sets {
+                let n = report.cubes.iter().filter(|c| c.actions == s).count();
+                root.draw(&Rectangle::new([(lx, ly), (lx + 16, ly + 16)], set_color(&s).filled()))
+                    .map_err(std::io::Error::other)?;
+                root.draw_text(&format!("{s:?}: {n} cubes"), &font(12.0), (lx + 22, ly + 2))
+                    .map_err(std::io::Error::other)?;
+                ly += 22;
+            }
+        }
+        let foot = format!(
+            "panels: columns by {}, rows by {} (up)",
+            if col_dims.is_empty() {
+                "-".into()
+            } else {
+                col_dims.iter().map(|d| name(*d)).collect::<Vec<_>>().join(", ")
+            },
+            if row_dims.is_empty() {
+                "-".into()
+            } else {
+                row_dims.iter().map(|d| name(*d)).collect::<Vec<_>>().join(", ")
+            }
+        );
+        root.draw_text(&foot, &font(12.0), (GAP as i32, height as i32 - 24)).map_err(std::io::Error::other)?;
+        root.present().map_err(std::io::Error::other)?;
+    }
+    write_rgb(path, width, height, &buf)
+}
+
+/// A bar chart of the distillation fit: train and validation MSE per MAGNet.
+pub fn distill_fit(path: &Path, env: &str, fits: &[crate::magnets::NeuronFit]) -> std::io::Result<()> {
+    super::plots::register_font();
+    let (width, height) = (640u32, 400u32);
+    let max = fits.iter().map(|f| f.train_mse.max(f.val_mse)).fold(0.0f64, f64::max).max(1e-12) * 1.15;
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("{env}: distillation fit per MAGNet"), (super::plots::FONT, 18))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..fits.len() as f64, 0.0..max)
+            .map_err(std::io::Error::other)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_label_formatter(&|_| String::new())
+            .x_desc("one pair of bars per MAGNet (the Layer-M neuron it imitates above)")
+            .y_desc("MSE")
+            .label_style((super::plots::FONT, 12))
+            .draw()
+            .map_err(std::io::Error::other)?;
+        let bar = |i: usize, off: f64, v: f64, c: RGBColor| {
+            Rectangle::new([(i as f64 + off, 0.0), (i as f64 + off + 0.35, v)], c.filled())
+        };
+        chart
+            .draw_series(fits.iter().enumerate().map(|(i, f)| bar(i, 0.12, f.train_mse, RGBColor(31, 119, 180))))
+            .map_err(std::io::Error::other)?
+            .label("train MSE")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], RGBColor(31, 119, 180).filled()));
+        chart
+            .draw_series(fits.iter().enumerate().map(|(i, f)| bar(i, 0.52, f.val_mse, RGBColor(255, 127, 14))))
+            .map_err(std::io::Error::other)?
+            .label("validation MSE")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], RGBColor(255, 127, 14).filled()));
+        chart
+            .draw_series(fits.iter().enumerate().map(|(i, f)| {
+                Text::new(
+                    format!("neuron {} (R² {:.3})", f.neuron, f.val_r2),
+                    (i as f64 + 0.12, f.train_mse.max(f.val_mse) + max * 0.06),
+                    (super::plots::FONT, 12),
+                )
+            }))
+            .map_err(std::io::Error::other)?;
+        chart
+            .configure_series_labels()
+            .label_font((super::plots::FONT, 12))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(std::io::Error::other)?;
+        root.present().map_err(std::io::Error::other)?;
+    }
+    write_rgb(path, width, height, &buf)
+}
