@@ -126,3 +126,21 @@ learning_rate = 3
     assert!(err.contains("bad.toml") && err.contains("learning_rate"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn render_without_an_adapter_says_what_to_install() {
+    // WGPU_BACKEND=metal leaves no backend on Linux: the same answer as a machine without EGL
+    let dir = std::env::temp_dir().join(format!("magnets-noadapter-{}", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_magnets"))
+        .args(["render", "cartpole", "--frames", "2", "--out"])
+        .arg(&dir)
+        .env("WGPU_BACKEND", "metal")
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(err.contains("no graphics adapter") && err.contains("apt-get install libegl1"), "{err}");
+    assert!(!dir.join("frame_0000.png").exists());
+}

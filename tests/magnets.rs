@@ -135,6 +135,29 @@ fn pipeline_on_a_tiny_budget_writes_a_complete_summary() {
     assert_eq!(report["cubes"].as_array().unwrap().len(), 1024);
     assert_eq!(s["seed"], 3);
     assert_eq!(s["bytes_magnets"].as_u64().unwrap(), 4 * s["params_magnets"].as_u64().unwrap());
+    assert!(s["export"]["avr_magnets"].is_object(), "AVR profile or the line that says why not");
+    assert_eq!(s["export"]["vnnlib_files"], 2048);
+    if s["render"]["skipped"].is_null() {
+        assert!(run.join("frames/frame_0000.png").exists() && run.join("episode.gif").exists());
+        assert_eq!(s["render"]["frames"].as_u64(), std::fs::read_dir(run.join("frames")).ok().map(|d| d.count() as u64));
+    }
+    for f in [
+        "export/policy.py",
+        "export/policy.c",
+        "export/policy.h",
+        "export/policy.rs",
+        "export/policy.onnx",
+        "export/policy.nnet",
+        "export/vnnlib/instances.csv",
+        "export/original/policy.c",
+        "export/rounded/policy.py",
+        "verify_magnets.png",
+        "verify_original.png",
+        "distill_fit.png",
+        "reward_curve.png",
+    ] {
+        assert!(run.join(f).exists(), "{f} missing");
+    }
     for f in ["original.json", "modified.json", "magnets.json", "summary.md", "config.toml"] {
         assert!(run.join(f).exists(), "{f} missing");
     }

@@ -57,13 +57,16 @@ fn color(c: Rgba) -> Color32 {
 }
 
 impl Renderer {
-    /// A renderer of `width` x `height` images on the first adapter wgpu finds (GL or Vulkan).
+    /// A renderer of `width` x `height` images on the first adapter wgpu finds (GL or Vulkan,
+/// or the backends named by `WGPU_BACKEND`).
     pub fn new(width: u32, height: u32) -> Result<Self, RenderError> {
         if !(16..=4096).contains(&width) || !(16..=4096).contains(&height) {
             return Err(RenderError::Size(width, height));
         }
+        // WGPU_BACKEND (e.g. `gl`, `vulkan`) narrows the choice, as in every wgpu program
+        let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::GL | wgpu::Backends::VULKAN);
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-            backends: wgpu::Backends::GL | wgpu::Backends::VULKAN,
+            backends,
             ..wgpu::InstanceDescriptor::new_without_display_handle()
         });
         let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
