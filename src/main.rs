@@ -60,7 +60,8 @@ enum Command {
     Eval {
         /// Env id or alias.
         env: String,
-        /// Policy JSON file (from train, distill or pipeline).
+        /// Policy JSON file (from train, distill or pipeline), or `heuristic` (the env's
+        /// hand-written controller; for LunarLander, Gymnasium's).
         #[arg(long)]
         policy: PathBuf,
         /// Number of episodes.
@@ -434,8 +435,13 @@ fn eval(env: &str, policy: &Path, episodes: usize, seed: u64, json: bool) -> Res
     if episodes == 0 {
         bail!("--episodes must be at least 1");
     }
-    let (policy, id) = load_policy_for(env, policy)?;
-    let r = magnets::policy::evaluate(&policy, id, episodes, seed)?;
+    let r = if policy == Path::new("heuristic") {
+        magnets::policy::evaluate_heuristic(env, episodes, seed)?
+    } else {
+        let (policy, id) = load_policy_for(env, policy)?;
+        magnets::policy::evaluate(&policy, id, episodes, seed)?
+    };
+    let id = envs::resolve_id(env)?.id;
     if json {
         println!(
             "{}",

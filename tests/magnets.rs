@@ -139,7 +139,10 @@ fn pipeline_on_a_tiny_budget_writes_a_complete_summary() {
     assert_eq!(s["export"]["vnnlib_files"], 2048);
     if s["render"]["skipped"].is_null() {
         assert!(run.join("frames/frame_0000.png").exists() && run.join("episode.gif").exists());
-        assert_eq!(s["render"]["frames"].as_u64(), std::fs::read_dir(run.join("frames")).ok().map(|d| d.count() as u64));
+        assert_eq!(
+            s["render"]["frames"].as_u64(),
+            std::fs::read_dir(run.join("frames")).ok().map(|d| d.count() as u64)
+        );
     }
     for f in [
         "export/policy.py",

@@ -6,6 +6,7 @@
 
 mod acrobot;
 mod cartpole;
+pub mod lunar_lander;
 mod mountain_car;
 mod mountain_car_continuous;
 mod pendulum;
@@ -17,6 +18,7 @@ mod vec_env;
 
 pub use acrobot::Acrobot;
 pub use cartpole::CartPole;
+pub use lunar_lander::{LunarLander, LunarLanderOptions};
 pub use mountain_car::MountainCar;
 pub use mountain_car_continuous::MountainCarContinuous;
 pub use pendulum::Pendulum;

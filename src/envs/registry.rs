@@ -1,6 +1,9 @@
 //! The registry: Gymnasium ids and short aliases mapped to constructors.
 
-use super::{Acrobot, CartPole, Env, EnvError, MountainCar, MountainCarContinuous, Pendulum, TimeLimited};
+use super::{
+    Acrobot, CartPole, Env, EnvError, LunarLander, LunarLanderOptions, MountainCar, MountainCarContinuous, Pendulum,
+    TimeLimited,
+};
 
 /// One registered env.
 pub struct EnvEntry {
@@ -32,6 +35,16 @@ static ENTRIES: &[EnvEntry] = &[
     },
     EnvEntry { id: "Acrobot-v1", alias: "acrobot", make: || boxed(Acrobot::new()) },
     EnvEntry { id: "Pendulum-v1", alias: "pendulum", make: || boxed(Pendulum::new()) },
+    EnvEntry {
+        id: "LunarLander-v3",
+        alias: "lunarlander",
+        make: || boxed(LunarLander::new(LunarLanderOptions::default())),
+    },
+    EnvEntry {
+        id: "LunarLanderContinuous-v3",
+        alias: "lunarlander-continuous",
+        make: || boxed(LunarLander::new(LunarLanderOptions { continuous: true, ..Default::default() })),
+    },
 ];
 
 /// Every registered env, in a stable order.

@@ -55,3 +55,30 @@ pub fn evaluate(policy: &PolicyFile, env_id: &str, episodes: usize, seed: u64) -
     let (returns, lengths) = per_episode.into_iter().unzip();
     Ok(EvalResult::from_episodes(returns, lengths))
 }
+
+/// `evaluate` for the env's hand-written controller (`heuristic::heuristic_action`).
+pub fn evaluate_heuristic(env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
+    let per_episode: Vec<(f64, u32)> = (0..episodes)
+        .into_par_iter()
+        .map(|e| {
+            let mut env = make(env_id)?;
+            let id = env.spec().id.clone();
+            let mut cont = vec![0.0f32; env.spec().action_space.num_outputs()];
+            let mut obs = env.reset(Some(seed + e as u64));
+            let (mut ret, mut len) = (0.0, 0u32);
+            loop {
+                let step = match super::heuristic::heuristic_action(&id, &obs, &mut cont) {
+                    Some(a) => env.step_into(Action::Discrete(a), &mut obs)?,
+                    None => env.step_into(Action::Continuous(&cont), &mut obs)?,
+                };
+                ret += step.reward;
+                len += 1;
+                if step.terminated || step.truncated {
+                    return Ok((ret, len));
+                }
+            }
+        })
+        .collect::<Result<_, EnvError>>()?;
+    let (returns, lengths) = per_episode.into_iter().unzip();
+    Ok(EvalResult::from_episodes(returns, lengths))
+}

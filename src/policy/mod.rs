@@ -3,8 +3,9 @@
 //! predict, verification and export read these; nothing here knows about training.
 
 mod eval;
+pub mod heuristic;
 
-pub use eval::{evaluate, EvalResult};
+pub use eval::{evaluate, evaluate_heuristic, EvalResult};
 
 use crate::atomic_file::write_atomic;
 use crate::envs::{EnvSpec, Space};

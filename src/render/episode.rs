@@ -48,27 +48,6 @@ pub fn render_fps(env_id: &str) -> u32 {
     }
 }
 
-/// A simple controller per env, for looking at an env without a trained policy: CartPole
-/// pushes towards where the pole falls, the mountain cars push along their velocity (pumping
-/// energy), Acrobot torques along the first joint's velocity, Pendulum damps and lifts.
-pub fn heuristic_action(env_id: &str, obs: &[f32], out: &mut [f32]) -> Option<i64> {
-    match env_id {
-        "CartPole-v1" => Some((obs[2] + 0.5 * obs[3] > 0.0) as i64),
-        "MountainCar-v0" => Some(if obs[1] < 0.0 { 0 } else { 2 }),
-        "MountainCarContinuous-v0" => {
-            out[0] = if obs[1] < 0.0 { -1.0 } else { 1.0 };
-            None
-        }
-        "Acrobot-v1" => Some(if obs[4] < 0.0 { 0 } else { 2 }),
-        "Pendulum-v1" => {
-            let theta = obs[1].atan2(obs[0]);
-            out[0] = (-(8.0 * theta + 2.0 * obs[2])).clamp(-2.0, 2.0);
-            None
-        }
-        _ => Some(0),
-    }
-}
-
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EpisodeError + '_ {
     move |cause| EpisodeError::Io { path: path.display().to_string(), cause }
 }
@@ -189,7 +168,7 @@ pub fn render_episode(
                 }
                 Action::Continuous(&cont)
             }
-            (Actor::Heuristic, _) => match heuristic_action(&spec.id, &obs, &mut cont) {
+            (Actor::Heuristic, _) => match crate::policy::heuristic::heuristic_action(&spec.id, &obs, &mut cont) {
                 Some(a) => Action::Discrete(a),
                 None => Action::Continuous(&cont),
             },

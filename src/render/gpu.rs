@@ -58,7 +58,7 @@ fn color(c: Rgba) -> Color32 {
 
 impl Renderer {
     /// A renderer of `width` x `height` images on the first adapter wgpu finds (GL or Vulkan,
-/// or the backends named by `WGPU_BACKEND`).
+    /// or the backends named by `WGPU_BACKEND`).
     pub fn new(width: u32, height: u32) -> Result<Self, RenderError> {
         if !(16..=4096).contains(&width) || !(16..=4096).contains(&height) {
             return Err(RenderError::Size(width, height));

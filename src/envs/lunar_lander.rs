@@ -1,0 +1,607 @@
+//! LunarLander-v3 (discrete) and LunarLanderContinuous-v3, ported from Gymnasium 1.x
+//! `lunar_lander.py` onto rapier2d instead of Box2D.
+//!
+//! The world, terrain, bodies, joints, engines, observation and reward are Gymnasium's, with
+//! their constants. Where rapier differs from Box2D, this file does what Box2D does:
+//! - *At rest*: Box2D puts an island to sleep after 0.5 s with every body below 0.01 m/s and
+//!   2°/s, and Gymnasium ends the episode (+100) when the lander sleeps. rapier's own sleeping
+//!   is off here; the same rule runs on the lander and its legs (`SleepClock`).
+//! - *Contacts*: Box2D's contact listener flags a leg (or the hull: game over) when a manifold
+//!   starts touching; here a leg or the hull is in contact while a manifold point with the
+//!   ground lies within Box2D's polygon skin (0.01 m). Polygons get that skin too.
+//! - *Friction mixing*: Box2D mixes `sqrt(f1 f2)`, rapier averages; legs get the friction that
+//!   makes the average equal Box2D's mix with the ground (0.1 ground, 0.2 legs: 0.1414).
+//! - *Joints*: rapier's impulse joints build no motor row on an axis that also has a limit,
+//!   so the legs hang on multibody (reduced-coordinate) revolute joints, which take both; the
+//!   motor is a force-based velocity motor (gain `MOTOR_GAIN`) capped at Box2D's 40 N·m.
+//!   Forces on multibody links go through `add_force*` (impulses on links are not kept), so
+//!   every per-step push is a force for one step, cleared after it, as Box2D does.
+//! - *Solver*: Box2D runs 180 velocity and 60 position iterations per step; rapier's soft
+//!   solver runs `SOLVER_ITERATIONS` substeps.
+//! - The exhaust particles are left out of the physics (they never touch the lander); the
+//!   scene draws flames instead. The angle is unwrapped as Box2D's is (no ±π jump).
+
+use super::{names, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
+use crate::render::scene::{pygame_view, Rgba, Scene, Shape};
+use rand::{RngExt, SeedableRng};
+use rapier2d::prelude::*;
+
+const FPS: f64 = 50.0;
+const SCALE: f32 = 30.0;
+const MAIN_ENGINE_POWER: f64 = 13.0;
+const SIDE_ENGINE_POWER: f64 = 0.6;
+const INITIAL_RANDOM: f64 = 1000.0;
+const LANDER_POLY: [(f32, f32); 6] =
+    [(-14.0, 17.0), (-17.0, 0.0), (-17.0, -10.0), (17.0, -10.0), (17.0, 0.0), (14.0, 17.0)];
+const LEG_AWAY: f32 = 20.0;
+const LEG_DOWN: f32 = 18.0;
+const LEG_W: f32 = 2.0;
+const LEG_H: f32 = 8.0;
+const LEG_SPRING_TORQUE: f32 = 40.0;
+const SIDE_ENGINE_HEIGHT: f64 = 14.0;
+const SIDE_ENGINE_AWAY: f64 = 12.0;
+const MAIN_ENGINE_Y_LOCATION: f64 = 4.0;
+const VIEWPORT_W: f32 = 600.0;
+const VIEWPORT_H: f32 = 400.0;
+const W: f32 = VIEWPORT_W / SCALE;
+const H: f32 = VIEWPORT_H / SCALE;
+const CHUNKS: usize = 11;
+
+/// Box2D's sleep rule: `b2_timeToSleep`, `b2_linearSleepTolerance`, `b2_angularSleepTolerance`.
+const TIME_TO_SLEEP: f32 = 0.5;
+const LINEAR_SLEEP_TOL: f32 = 0.01;
+const ANGULAR_SLEEP_TOL: f32 = 2.0 / 180.0 * std::f32::consts::PI;
+/// Box2D's polygon skin (`b2_polygonRadius` = 2 linear slops).
+const SKIN: f32 = 0.01;
+/// rapier substeps per step (Box2D: 180 velocity and 60 position iterations).
+const SOLVER_ITERATIONS: usize = 16;
+/// Gain of the leg motors' velocity term. Box2D's motor row is rigid up to its torque cap;
+/// rapier's multibody motor with a much larger gain jitters on the ground and never rests,
+/// with a smaller one the legs give way. 150 with 16 substeps reproduces Gymnasium's heuristic
+/// statistics (tests/lunar_lander.rs).
+const MOTOR_GAIN: f32 = 150.0;
+
+const GROUND_GROUP: Group = Group::GROUP_1;
+const LANDER_GROUP: Group = Group::GROUP_5;
+const LEG_GROUP: Group = Group::GROUP_6;
+
+/// Options of Gymnasium's constructor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LunarLanderOptions {
+    pub continuous: bool,
+    /// In (−12, 0).
+    pub gravity: f32,
+    pub enable_wind: bool,
+    pub wind_power: f64,
+    pub turbulence_power: f64,
+}
+
+impl Default for LunarLanderOptions {
+    fn default() -> Self {
+        LunarLanderOptions {
+            continuous: false,
+            gravity: -10.0,
+            enable_wind: false,
+            wind_power: 15.0,
+            turbulence_power: 1.5,
+        }
+    }
+}
+
+impl LunarLanderOptions {
+    /// Gymnasium's checks: gravity strictly between −12 and 0 (wind powers are only warned about there).
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.gravity > -12.0 && self.gravity < 0.0) {
+            return Err(format!("gravity must be between -12 and 0, got {}", self.gravity));
+        }
+        if !(self.wind_power.is_finite() && self.turbulence_power.is_finite()) {
+            return Err("wind_power and turbulence_power must be finite".into());
+        }
+        Ok(())
+    }
+}
+
+/// Time each body has been below Box2D's sleep tolerances.
+#[derive(Clone, Copy, Debug, Default)]
+struct SleepClock {
+    t: [f32; 3],
+}
+
+/// The physics of one episode.
+struct World {
+    w: PhysicsWorld,
+    lander: RigidBodyHandle,
+    legs: [RigidBodyHandle; 2],
+    hull_collider: ColliderHandle,
+    leg_colliders: [ColliderHandle; 2],
+}
+
+/// LunarLander on rapier2d.
+pub struct LunarLander {
+    opts: LunarLanderOptions,
+    world: Option<World>,
+    /// Terrain: the smoothed heights at the chunk borders, and the helipad.
+    smooth_y: [f32; CHUNKS],
+    helipad_y: f32,
+    /// The stream of engine dispersions, seeded at reset from the env's RNG.
+    rng: EnvRng,
+    wind_idx: i64,
+    torque_idx: i64,
+    game_over: bool,
+    leg_contact: [bool; 2],
+    awake: bool,
+    sleep: SleepClock,
+    angle: f64,
+    prev_shaping: Option<f64>,
+    /// Engine powers of the last step (for the flames of the scene).
+    last_main: f64,
+    last_side: f64,
+    last_dir: f64,
+    obs: [f64; 8],
+}
+
+fn chunk_x(i: usize) -> f32 {
+    W / (CHUNKS - 1) as f32 * i as f32
+}
+
+impl LunarLander {
+    /// A lander with Gymnasium's options (call reset before use).
+    pub fn new(opts: LunarLanderOptions) -> Self {
+        LunarLander {
+            opts,
+            world: None,
+            smooth_y: [H / 4.0; CHUNKS],
+            helipad_y: H / 4.0,
+            rng: EnvRng::seed_from_u64(0),
+            wind_idx: 0,
+            torque_idx: 0,
+            game_over: false,
+            leg_contact: [false; 2],
+            awake: true,
+            sleep: SleepClock::default(),
+            angle: 0.0,
+            prev_shaping: None,
+            last_main: 0.0,
+            last_side: 0.0,
+            last_dir: 0.0,
+            obs: [0.0; 8],
+        }
+    }
+
+    /// The options it was made with.
+    pub fn options(&self) -> LunarLanderOptions {
+        self.opts
+    }
+
+    /// The world of the current terrain; bodies at Gymnasium's start poses at rest, or at
+    /// `init` (x, y, angle, vx, vy, angular velocity of hull, left leg, right leg).
+    fn build_world(&mut self, init: Option<[[f32; 6]; 3]>) {
+        let mut w = PhysicsWorld::new();
+        w.gravity = Vector::new(0.0, self.opts.gravity);
+        w.integration_parameters.dt = (1.0 / FPS) as f32;
+        w.integration_parameters.num_solver_iterations = SOLVER_ITERATIONS;
+        let ground_groups = InteractionGroups::new(GROUND_GROUP, Group::ALL, InteractionTestMode::And);
+        let moon = w.bodies.insert(RigidBodyBuilder::fixed());
+        let edge = |a: Vector, b: Vector| {
+            ColliderBuilder::segment(a, b).friction(0.1).restitution(0.0).density(0.0).collision_groups(ground_groups)
+        };
+        w.colliders.insert_with_parent(edge(Vector::new(0.0, 0.0), Vector::new(W, 0.0)), moon, &mut w.bodies);
+        for i in 0..CHUNKS - 1 {
+            let (p1, p2) =
+                (Vector::new(chunk_x(i), self.smooth_y[i]), Vector::new(chunk_x(i + 1), self.smooth_y[i + 1]));
+            w.colliders.insert_with_parent(edge(p1, p2), moon, &mut w.bodies);
+        }
+        let (x0, y0) = (VIEWPORT_W / SCALE / 2.0, VIEWPORT_H / SCALE);
+        let start = |k: usize, x: f32, y: f32, a: f32| -> RigidBodyBuilder {
+            let b = RigidBodyBuilder::dynamic().can_sleep(false);
+            match init {
+                Some(s) => b
+                    .translation(Vector::new(s[k][0], s[k][1]))
+                    .rotation(s[k][2])
+                    .linvel(Vector::new(s[k][3], s[k][4]))
+                    .angvel(s[k][5]),
+                None => b.translation(Vector::new(x, y)).rotation(a),
+            }
+        };
+        let lander = w.bodies.insert(start(0, x0, y0, 0.0));
+        let hull: Vec<Vector> = LANDER_POLY.iter().map(|(x, y)| Vector::new(x / SCALE, y / SCALE)).collect();
+        let hull_collider = w.colliders.insert_with_parent(
+            ColliderBuilder::convex_hull(&hull)
+                .expect("the lander polygon is convex")
+                .density(5.0)
+                .friction(0.1)
+                .restitution(0.0)
+                .contact_skin(SKIN)
+                .collision_groups(InteractionGroups::new(LANDER_GROUP, GROUND_GROUP, InteractionTestMode::And)),
+            lander,
+            &mut w.bodies,
+        );
+        let mut legs = [lander; 2];
+        let mut leg_colliders = [hull_collider; 2];
+        for (k, i) in [-1.0f32, 1.0].into_iter().enumerate() {
+            let leg = w.bodies.insert(start(k + 1, x0 - i * LEG_AWAY / SCALE, y0, i * 0.05));
+            // Box2D mixes friction as sqrt(0.2 * 0.1); rapier averages with the ground's 0.1
+            let leg_friction = 2.0 * (0.2f32 * 0.1).sqrt() - 0.1;
+            leg_colliders[k] = w.colliders.insert_with_parent(
+                ColliderBuilder::cuboid(LEG_W / SCALE, LEG_H / SCALE)
+                    .density(1.0)
+                    .friction(leg_friction)
+                    .restitution(0.0)
+                    .contact_skin(SKIN)
+                    .collision_groups(InteractionGroups::new(LEG_GROUP, GROUND_GROUP, InteractionTestMode::And)),
+                leg,
+                &mut w.bodies,
+            );
+            let (lo, hi) = if i < 0.0 { (0.9 - 0.5, 0.9) } else { (-0.9, -0.9 + 0.5) };
+            let joint = RevoluteJointBuilder::new()
+                .local_anchor1(Vector::ZERO)
+                .local_anchor2(Vector::new(i * LEG_AWAY / SCALE, LEG_DOWN / SCALE))
+                .limits([lo, hi])
+                .motor_model(MotorModel::ForceBased)
+                .motor_velocity(0.3 * i, MOTOR_GAIN)
+                .motor_max_force(LEG_SPRING_TORQUE);
+            w.multibody_joints.insert(lander, leg, joint, true).expect("the lander and its legs form a tree");
+            legs[k] = leg;
+        }
+        if let Some(s) = init {
+            // a multibody moves its links from its own generalized velocities: the root's
+            // (vx, vy, angular velocity), then each hinge's rate
+            if let Some(link) = w.multibody_joints.rigid_body_link(lander).copied() {
+                if let Some(mb) = w.multibody_joints.get_multibody_mut(link.multibody) {
+                    let mut v = mb.generalized_velocity_mut();
+                    if v.len() == 5 {
+                        v[0] = s[0][3];
+                        v[1] = s[0][4];
+                        v[2] = s[0][5];
+                        v[3] = s[1][5] - s[0][5];
+                        v[4] = s[2][5] - s[0][5];
+                    }
+                    mb.forward_kinematics(&w.bodies, true);
+                    mb.update_rigid_bodies(&mut w.bodies, false);
+                }
+            }
+        }
+        self.world = Some(World { w, lander, legs, hull_collider, leg_colliders });
+    }
+
+    fn touching(w: &PhysicsWorld, c: ColliderHandle) -> bool {
+        w.narrow_phase
+            .contact_pairs_with(c)
+            .any(|p| p.manifolds().iter().any(|m| m.points.iter().any(|pt| pt.dist < 2.0 * SKIN)))
+    }
+
+    /// Apply the action's engines, step the world, update contacts, sleep and the observation;
+    /// returns (reward, terminated).
+    fn advance(&mut self, main: f64, lateral: f64, discrete: Option<i64>) -> (f64, bool) {
+        let dt = (1.0 / FPS) as f32;
+        let world = self.world.as_mut().expect("reset before step");
+        let w = &mut world.w;
+        if self.opts.enable_wind && !(self.leg_contact[0] || self.leg_contact[1]) {
+            let wave = |i: i64| ((0.02 * i as f64).sin() + (std::f64::consts::PI * 0.01 * i as f64).sin()).tanh();
+            let wind = wave(self.wind_idx) * self.opts.wind_power;
+            self.wind_idx += 1;
+            let torque = wave(self.torque_idx) * self.opts.turbulence_power;
+            self.torque_idx += 1;
+            let body = &mut w.bodies[world.lander];
+            body.add_force(Vector::new(wind as f32, 0.0), true);
+            body.add_torque(torque as f32, true);
+        }
+        let body = &w.bodies[world.lander];
+        let pos = body.translation();
+        let a = body.rotation().angle() as f64;
+        let tip = (a.sin(), a.cos());
+        let side = (-tip.1, tip.0);
+        let disp = [self.rng.random_range(-1.0..1.0) / SCALE as f64, self.rng.random_range(-1.0..1.0) / SCALE as f64];
+        let mut m_power = 0.0;
+        let fire_main = match discrete {
+            Some(d) => d == 2,
+            None => main > 0.0,
+        };
+        if fire_main {
+            m_power = if discrete.is_some() { 1.0 } else { (main.clamp(0.0, 1.0) + 1.0) * 0.5 };
+            let ox = tip.0 * (MAIN_ENGINE_Y_LOCATION / SCALE as f64 + 2.0 * disp[0]) + side.0 * disp[1];
+            let oy = -tip.1 * (MAIN_ENGINE_Y_LOCATION / SCALE as f64 + 2.0 * disp[0]) - side.1 * disp[1];
+            let at = Vector::new((pos.x as f64 + ox) as f32, (pos.y as f64 + oy) as f32);
+            let imp =
+                Vector::new((-ox * MAIN_ENGINE_POWER * m_power) as f32, (-oy * MAIN_ENGINE_POWER * m_power) as f32);
+            w.bodies[world.lander].add_force_at_point(imp / dt, at, true);
+        }
+        let mut s_power = 0.0;
+        let mut direction = 0.0;
+        let fire_side = match discrete {
+            Some(d) => d == 1 || d == 3,
+            None => lateral.abs() > 0.5,
+        };
+        if fire_side {
+            (direction, s_power) = match discrete {
+                Some(d) => ((d - 2) as f64, 1.0),
+                None => (lateral.signum(), lateral.abs().clamp(0.5, 1.0)),
+            };
+            let ox = tip.0 * disp[0] + side.0 * (3.0 * disp[1] + direction * SIDE_ENGINE_AWAY / SCALE as f64);
+            let oy = -tip.1 * disp[0] - side.1 * (3.0 * disp[1] + direction * SIDE_ENGINE_AWAY / SCALE as f64);
+            let at = Vector::new(
+                (pos.x as f64 + ox - tip.0 * 17.0 / SCALE as f64) as f32,
+                (pos.y as f64 + oy + tip.1 * SIDE_ENGINE_HEIGHT / SCALE as f64) as f32,
+            );
+            let imp =
+                Vector::new((-ox * SIDE_ENGINE_POWER * s_power) as f32, (-oy * SIDE_ENGINE_POWER * s_power) as f32);
+            w.bodies[world.lander].add_force_at_point(imp / dt, at, true);
+        }
+        (self.last_main, self.last_side, self.last_dir) = (m_power, s_power, direction);
+        w.step();
+        // Box2D clears forces after every step; so do we (they are per-step impulses / dt)
+        w.bodies[world.lander].reset_forces(false);
+        w.bodies[world.lander].reset_torques(false);
+
+        if Self::touching(w, world.hull_collider) {
+            self.game_over = true;
+        }
+        for k in 0..2 {
+            self.leg_contact[k] = Self::touching(w, world.leg_colliders[k]);
+        }
+        // Box2D's island sleep: every body of the island below the tolerances for 0.5 s
+        let mut min_sleep = f32::MAX;
+        for (k, h) in [world.lander, world.legs[0], world.legs[1]].into_iter().enumerate() {
+            let b = &w.bodies[h];
+            let v = b.linvel();
+            if v.length_squared() > LINEAR_SLEEP_TOL * LINEAR_SLEEP_TOL
+                || b.angvel() * b.angvel() > ANGULAR_SLEEP_TOL * ANGULAR_SLEEP_TOL
+            {
+                self.sleep.t[k] = 0.0;
+            } else {
+                self.sleep.t[k] += dt;
+            }
+            min_sleep = min_sleep.min(self.sleep.t[k]);
+        }
+        if min_sleep >= TIME_TO_SLEEP {
+            self.awake = false;
+        }
+
+        let b = &w.bodies[world.lander];
+        let new_angle = b.rotation().angle() as f64;
+        let mut delta = new_angle - self.angle.rem_euclid(std::f64::consts::TAU);
+        delta = (delta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        self.angle += delta;
+        let (p, v) = (b.translation(), b.linvel());
+        let (w2, h2) = ((VIEWPORT_W / SCALE / 2.0) as f64, (VIEWPORT_H / SCALE / 2.0) as f64);
+        self.obs = [
+            (p.x as f64 - w2) / w2,
+            (p.y as f64 - (self.helipad_y as f64 + (LEG_DOWN / SCALE) as f64)) / h2,
+            v.x as f64 * w2 / FPS,
+            v.y as f64 * h2 / FPS,
+            self.angle,
+            20.0 * b.angvel() as f64 / FPS,
+            self.leg_contact[0] as u8 as f64,
+            self.leg_contact[1] as u8 as f64,
+        ];
+        let s = &self.obs;
+        let shaping = -100.0 * (s[0] * s[0] + s[1] * s[1]).sqrt()
+            - 100.0 * (s[2] * s[2] + s[3] * s[3]).sqrt()
+            - 100.0 * s[4].abs()
+            + 10.0 * s[6]
+            + 10.0 * s[7];
+        let mut reward = match self.prev_shaping {
+            Some(prev) => shaping - prev,
+            None => 0.0,
+        };
+        self.prev_shaping = Some(shaping);
+        reward -= m_power * 0.30;
+        reward -= s_power * 0.03;
+        let mut terminated = false;
+        if self.game_over || s[0].abs() >= 1.0 {
+            terminated = true;
+            reward = -100.0;
+        }
+        if !self.awake {
+            terminated = true;
+            reward = 100.0;
+        }
+        (reward, terminated)
+    }
+}
+
+impl Dynamics for LunarLander {
+    const STATE_LAYOUT: &'static str = "x, y, angle, vx, vy, angular velocity of the hull, then of the left leg, then of the right leg (18, body frame origins, m, rad, m/s, rad/s); the 11 smoothed terrain heights; wind_idx, torque_idx";
+    const STATE_DIM: usize = 18 + CHUNKS + 2;
+
+    fn spec(&self) -> EnvSpec {
+        let low = [-2.5f32, -2.5, -10.0, -10.0, -2.0 * std::f32::consts::PI, -10.0, -0.0, -0.0];
+        let high = [2.5f32, 2.5, 10.0, 10.0, 2.0 * std::f32::consts::PI, 10.0, 1.0, 1.0];
+        EnvSpec {
+            id: if self.opts.continuous { "LunarLanderContinuous-v3" } else { "LunarLander-v3" }.into(),
+            observation_space: BoxSpace::new(low.to_vec(), high.to_vec()),
+            action_space: if self.opts.continuous {
+                Space::Box(BoxSpace::new(vec![-1.0, -1.0], vec![1.0, 1.0]))
+            } else {
+                Space::Discrete(4)
+            },
+            observation_names: names(&[
+                "x",
+                "y",
+                "vx",
+                "vy",
+                "angle",
+                "angular_velocity",
+                "left_leg_contact",
+                "right_leg_contact",
+            ]),
+            max_episode_steps: Some(1000),
+            reward_threshold: Some(200.0),
+        }
+    }
+
+    fn reset(&mut self, rng: &mut EnvRng) {
+        let mut height = [0.0f32; CHUNKS + 1];
+        for h in height.iter_mut() {
+            *h = rng.random_range(0.0..H / 2.0);
+        }
+        self.helipad_y = H / 4.0;
+        for k in CHUNKS / 2 - 2..=CHUNKS / 2 + 2 {
+            height[k] = self.helipad_y;
+        }
+        for i in 0..CHUNKS {
+            // Python's height[-1] at i = 0: the last entry
+            let prev = if i == 0 { height[CHUNKS] } else { height[i - 1] };
+            self.smooth_y[i] = 0.33 * (prev + height[i] + height[i + 1]);
+        }
+        self.build_world(None);
+        let fx = rng.random_range(-INITIAL_RANDOM..INITIAL_RANDOM);
+        let fy = rng.random_range(-INITIAL_RANDOM..INITIAL_RANDOM);
+        let world = self.world.as_mut().expect("built");
+        world.w.bodies[world.lander].add_force(Vector::new(fx as f32, fy as f32), true);
+        if self.opts.enable_wind {
+            self.wind_idx = rng.random_range(-9999..9999);
+            self.torque_idx = rng.random_range(-9999..9999);
+        }
+        self.rng = EnvRng::seed_from_u64(rng.random());
+        self.game_over = false;
+        self.leg_contact = [false; 2];
+        self.awake = true;
+        self.sleep = SleepClock::default();
+        self.angle = 0.0;
+        self.prev_shaping = None;
+        // Gymnasium's reset ends with one no-op step, whose observation it returns
+        self.advance(0.0, 0.0, if self.opts.continuous { None } else { Some(0) });
+    }
+
+    fn step(&mut self, action: Action<'_>) -> (f64, bool) {
+        match action {
+            Action::Discrete(a) => self.advance(0.0, 0.0, Some(a)),
+            Action::Continuous(v) => {
+                let c = |x: f32| (x as f64).clamp(-1.0, 1.0);
+                self.advance(c(v[0]), c(v[1]), None)
+            }
+        }
+    }
+
+    fn observe(&self, obs: &mut [f32]) {
+        for (o, s) in obs.iter_mut().zip(&self.obs) {
+            *o = *s as f32;
+        }
+    }
+
+    fn state(&self) -> Vec<f64> {
+        let mut s = Vec::with_capacity(Self::STATE_DIM);
+        if let Some(world) = &self.world {
+            for h in [world.lander, world.legs[0], world.legs[1]] {
+                let b = &world.w.bodies[h];
+                let (p, v) = (b.translation(), b.linvel());
+                let angle = if h == world.lander { self.angle } else { b.rotation().angle() as f64 };
+                s.extend([p.x as f64, p.y as f64, angle, v.x as f64, v.y as f64, b.angvel() as f64]);
+            }
+        } else {
+            s.extend([0.0; 18]);
+        }
+        s.extend(self.smooth_y.iter().map(|v| *v as f64));
+        s.extend([self.wind_idx as f64, self.torque_idx as f64]);
+        s
+    }
+
+    fn set_state(&mut self, state: &[f64]) {
+        for (i, v) in self.smooth_y.iter_mut().enumerate() {
+            *v = state[18 + i] as f32;
+        }
+        let mut init = [[0.0f32; 6]; 3];
+        for (k, body) in init.iter_mut().enumerate() {
+            for (j, v) in body.iter_mut().enumerate() {
+                *v = state[6 * k + j] as f32;
+            }
+        }
+        self.build_world(Some(init));
+        self.wind_idx = state[29] as i64;
+        self.torque_idx = state[30] as i64;
+        self.angle = state[2];
+        self.game_over = false;
+        self.awake = true;
+        self.sleep = SleepClock::default();
+        self.prev_shaping = None;
+        // refresh contacts and the observation without moving anything: a zero-length step
+        let world = self.world.as_mut().expect("built");
+        world.w.integration_parameters.dt = 0.0;
+        world.w.step();
+        world.w.integration_parameters.dt = (1.0 / FPS) as f32;
+        let touching = |c| Self::touching(&world.w, c);
+        self.leg_contact = [touching(world.leg_colliders[0]), touching(world.leg_colliders[1])];
+        let b = &world.w.bodies[world.lander];
+        let (p, v) = (b.translation(), b.linvel());
+        let (w2, h2) = ((VIEWPORT_W / SCALE / 2.0) as f64, (VIEWPORT_H / SCALE / 2.0) as f64);
+        self.obs = [
+            (p.x as f64 - w2) / w2,
+            (p.y as f64 - (self.helipad_y as f64 + (LEG_DOWN / SCALE) as f64)) / h2,
+            v.x as f64 * w2 / FPS,
+            v.y as f64 * h2 / FPS,
+            self.angle,
+            20.0 * b.angvel() as f64 / FPS,
+            self.leg_contact[0] as u8 as f64,
+            self.leg_contact[1] as u8 as f64,
+        ];
+    }
+
+    fn scene(&self) -> Scene {
+        let mut sc = Scene::new(pygame_view(VIEWPORT_W, VIEWPORT_H), Rgba::WHITE);
+        let px = |x: f32, y: f32| [x * SCALE, y * SCALE];
+        for i in 0..CHUNKS - 1 {
+            let (x1, x2) = (chunk_x(i), chunk_x(i + 1));
+            sc.push(Shape::Polygon {
+                points: vec![px(x1, self.smooth_y[i]), px(x2, self.smooth_y[i + 1]), px(x2, H), px(x1, H)],
+                fill: Rgba::BLACK,
+            });
+        }
+        let Some(world) = &self.world else { return sc };
+        let body_poly = |h: RigidBodyHandle, local: &[Vector]| -> Vec<[f32; 2]> {
+            let b = &world.w.bodies[h];
+            let (t, a) = (b.translation(), b.rotation().angle());
+            let (s, c) = a.sin_cos();
+            local.iter().map(|v| px(t.x + v.x * c - v.y * s, t.y + v.x * s + v.y * c)).collect()
+        };
+        let fill = Rgba::rgb(128, 102, 230);
+        let outline = Rgba::rgb(77, 77, 128);
+        // flames where the engines fired, below the hull
+        let b = &world.w.bodies[world.lander];
+        let (t, a) = (b.translation(), b.rotation().angle());
+        let (s, c) = a.sin_cos();
+        let local = |x: f32, y: f32| px(t.x + x * c - y * s, t.y + x * s + y * c);
+        if self.last_main > 0.0 {
+            let len = (10.0 + 12.0 * self.last_main as f32) / SCALE;
+            sc.push(Shape::Polygon {
+                points: vec![
+                    local(-6.0 / SCALE, -10.0 / SCALE),
+                    local(6.0 / SCALE, -10.0 / SCALE),
+                    local(0.0, -10.0 / SCALE - len),
+                ],
+                fill: Rgba::rgb(255, 140, 40),
+            });
+        }
+        if self.last_side > 0.0 {
+            let d = -self.last_dir as f32;
+            let len = (6.0 + 6.0 * self.last_side as f32) / SCALE;
+            let (x, y) = (d * 17.0 / SCALE, SIDE_ENGINE_HEIGHT as f32 / SCALE - 6.0 / SCALE);
+            sc.push(Shape::Polygon {
+                points: vec![local(x, y + 3.0 / SCALE), local(x, y - 3.0 / SCALE), local(x + d * len, y)],
+                fill: Rgba::rgb(255, 140, 40),
+            });
+        }
+        let hull: Vec<Vector> = LANDER_POLY.iter().map(|(x, y)| Vector::new(x / SCALE, y / SCALE)).collect();
+        let (lw, lh) = (LEG_W / SCALE, LEG_H / SCALE);
+        let leg: Vec<Vector> =
+            vec![Vector::new(-lw, -lh), Vector::new(lw, -lh), Vector::new(lw, lh), Vector::new(-lw, lh)];
+        for (h, shape) in [(world.lander, &hull), (world.legs[0], &leg), (world.legs[1], &leg)] {
+            let pts = body_poly(h, shape);
+            let mut ring = pts.clone();
+            ring.push(pts[0]);
+            sc.push(Shape::Polygon { points: pts, fill });
+            sc.push(Shape::Line { points: ring, width: 1.0, color: outline });
+        }
+        for x in [chunk_x(CHUNKS / 2 - 1), chunk_x(CHUNKS / 2 + 1)] {
+            let x = x * SCALE;
+            let y1 = self.helipad_y * SCALE;
+            let y2 = y1 + 50.0;
+            sc.push(Shape::Line { points: vec![[x, y1], [x, y2]], width: 1.0, color: Rgba::WHITE });
+            sc.push(Shape::Polygon {
+                points: vec![[x, y2], [x, y2 - 10.0], [x + 25.0, y2 - 5.0]],
+                fill: Rgba::rgb(204, 204, 0),
+            });
+        }
+        sc
+    }
+}

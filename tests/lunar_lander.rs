@@ -1,0 +1,175 @@
+//! LunarLander on rapier2d against Gymnasium's Box2D LunarLander: Gymnasium's heuristic
+//! controller over seeds 0-499 on both (the reference numbers come from
+//! `tests/fixtures/make_lunar_fixtures.py`), and the env's contract: reset determinism,
+//! observations inside the space, crash and out-of-bounds termination, leg contacts, the
+//! continuous dead-band, wind.
+
+use magnets::envs::{self, Action, Env, LunarLander, LunarLanderOptions, TimeLimited};
+use magnets::policy::evaluate_heuristic;
+use serde_json::Value;
+
+fn fixture() -> Value {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/gym_lunar_heuristic.json");
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn compare(id: &str, key: &str) {
+    let gym = &fixture()[key];
+    let r = evaluate_heuristic(id, 500, 0).unwrap();
+    let share = r.returns.iter().filter(|x| **x >= 200.0).count() as f64 / r.returns.len() as f64;
+    let (g_mean, g_share, g_len) = (
+        gym["mean_return"].as_f64().unwrap(),
+        gym["share_ge_200"].as_f64().unwrap(),
+        gym["mean_length"].as_f64().unwrap(),
+    );
+    eprintln!(
+        "{id}: ours mean {:.2} (>=200: {:.3}, length {:.1}); Gymnasium/Box2D mean {g_mean:.2} (>=200: {g_share:.3}, length {g_len:.1})",
+        r.mean, share, r.mean_length
+    );
+    assert!((r.mean - g_mean).abs() <= 15.0, "{id}: mean return {} vs Gymnasium's {g_mean}", r.mean);
+    assert!((share - g_share).abs() <= 0.10, "{id}: share >= 200 {share} vs Gymnasium's {g_share}");
+    assert!((r.mean_length / g_len - 1.0).abs() <= 0.15, "{id}: mean length {} vs Gymnasium's {g_len}", r.mean_length);
+}
+
+#[test]
+fn heuristic_discrete_matches_gymnasium_over_500_seeds() {
+    compare("LunarLander-v3", "discrete_heuristic");
+}
+
+#[test]
+fn heuristic_continuous_matches_gymnasium_over_500_seeds() {
+    compare("LunarLanderContinuous-v3", "continuous_heuristic");
+}
+
+fn rollout(env: &mut dyn Env, seed: u64, actions: &dyn Fn(usize) -> Vec<f32>, steps: usize) -> Vec<Vec<f32>> {
+    let mut out = vec![env.reset(Some(seed))];
+    for t in 0..steps {
+        let a = actions(t);
+        let step =
+            if a.len() == 1 { env.step(Action::Discrete(a[0] as i64)) } else { env.step(Action::Continuous(&a)) };
+        let step = step.unwrap();
+        out.push(step.obs);
+        if step.terminated || step.truncated {
+            break;
+        }
+    }
+    out
+}
+
+#[test]
+fn reset_is_deterministic_per_seed_and_observations_stay_in_the_space() {
+    let mut e = envs::make("lunarlander").unwrap();
+    let space = e.spec().observation_space.clone();
+    let acts = |t: usize| vec![(t % 4) as f32];
+    let a = rollout(e.as_mut(), 7, &acts, 300);
+    let b = rollout(e.as_mut(), 7, &acts, 300);
+    assert_eq!(a, b, "same seed, same episode");
+    let c = rollout(e.as_mut(), 8, &acts, 300);
+    assert_ne!(a[0], c[0], "another seed, another start");
+    // Gymnasium's Box2D env stays inside its declared space on every step of this policy (0
+    // of 18,575 steps over seeds 0-199; its largest |angular velocity| observation is 6.5).
+    // Ours leaves it on a few hard impacts, where rapier's multibody legs spin the hull
+    // harder (or a tumbling hull turns past 2π): allow 1 in 1000, and print them.
+    let (mut outside, mut total) = (0, 0);
+    for seed in 0..200 {
+        let obs = rollout(e.as_mut(), seed, &|t| vec![((t * 7 + seed as usize) % 4) as f32], 1000);
+        for o in &obs {
+            total += 1;
+            if !space.contains(o) {
+                outside += 1;
+                eprintln!("seed {seed}: outside the space: {o:?}");
+            }
+        }
+    }
+    eprintln!("observations outside the declared space: {outside} of {total}");
+    assert!(outside * 1000 <= total, "{outside} of {total} observations outside the space");
+}
+
+#[test]
+fn a_free_fall_crashes_and_flying_off_the_side_ends_the_episode() {
+    let mut e = envs::make("lunarlander").unwrap();
+    // no engine: the hull hits the moon
+    e.reset(Some(1));
+    let mut last = None;
+    for _ in 0..1000 {
+        let s = e.step(Action::Discrete(0)).unwrap();
+        if s.terminated {
+            last = Some(s);
+            break;
+        }
+    }
+    let s = last.expect("a free fall ends");
+    assert_eq!(s.reward, -100.0);
+    // side engine only: it drifts out of the viewport, |x| >= 1
+    e.reset(Some(2));
+    for _ in 0..1000 {
+        let s = e.step(Action::Discrete(1)).unwrap();
+        if s.terminated {
+            assert_eq!(s.reward, -100.0);
+            assert!(s.obs[0].abs() >= 1.0 || s.obs[1] < 0.5, "ended at {:?}", s.obs);
+            return;
+        }
+    }
+    panic!("firing one side engine never ended the episode");
+}
+
+#[test]
+fn legs_touch_down_before_the_hull_in_a_heuristic_landing() {
+    let mut e = envs::make("lunarlander").unwrap();
+    let mut obs = e.reset(Some(0));
+    let mut out = [0.0f32; 2];
+    let mut seen = [false; 2];
+    for _ in 0..1000 {
+        let a = magnets::policy::heuristic::heuristic_action("LunarLander-v3", &obs, &mut out).unwrap();
+        let s = e.step(Action::Discrete(a)).unwrap();
+        obs = s.obs;
+        for k in 0..2 {
+            assert!(obs[6 + k] == 0.0 || obs[6 + k] == 1.0);
+            seen[k] |= obs[6 + k] == 1.0;
+        }
+        if s.terminated || s.truncated {
+            assert_eq!(s.reward, 100.0, "the heuristic lands seed 0 and comes to rest");
+            break;
+        }
+    }
+    assert_eq!(seen, [true, true], "both legs reported ground contact");
+    // high above the ground, no contact
+    let fresh = e.reset(Some(0));
+    assert_eq!(&fresh[6..], &[0.0, 0.0]);
+}
+
+#[test]
+fn continuous_side_engines_are_dead_below_half_throttle() {
+    let mut e = envs::make("lunarlander-continuous").unwrap();
+    let quiet = rollout(e.as_mut(), 4, &|_| vec![-1.0, 0.0], 40);
+    let deadband = rollout(e.as_mut(), 4, &|t| vec![-1.0, if t % 2 == 0 { 0.49 } else { -0.49 }], 40);
+    assert_eq!(quiet, deadband, "|lateral| < 0.5 fires nothing");
+    let fired = rollout(e.as_mut(), 4, &|_| vec![-1.0, 0.6], 40);
+    assert_ne!(quiet[10], fired[10], "|lateral| > 0.5 fires a side engine");
+    // main engine only above 0: -0.5 and -1 are the same (off)
+    let off = rollout(e.as_mut(), 4, &|_| vec![-0.5, 0.0], 40);
+    assert_eq!(quiet, off);
+}
+
+#[test]
+fn wind_changes_the_flight_and_no_wind_does_not() {
+    // wind enabled with zero power draws the same random numbers as real wind, so the only
+    // difference between the two is the wind itself
+    let make = |power: f64| {
+        TimeLimited::new(LunarLander::new(LunarLanderOptions {
+            enable_wind: true,
+            wind_power: power,
+            turbulence_power: power / 10.0,
+            ..Default::default()
+        }))
+    };
+    let (mut calm, mut windy, mut calm2) = (make(0.0), make(15.0), make(0.0));
+    let a = rollout(&mut calm, 5, &|_| vec![0.0], 60);
+    let b = rollout(&mut windy, 5, &|_| vec![0.0], 60);
+    let c = rollout(&mut calm2, 5, &|_| vec![0.0], 60);
+    assert_eq!(a, c);
+    let drift = (a[50][0] - b[50][0]).abs() + (a[50][4] - b[50][4]).abs();
+    assert!(drift > 1e-3, "wind moved the lander by {drift}");
+    assert!(LunarLanderOptions { gravity: -12.5, ..Default::default() }.validate().is_err());
+    assert!(LunarLanderOptions { gravity: 0.0, ..Default::default() }.validate().is_err());
+}
