@@ -117,3 +117,32 @@ fn png_rgb(path: &str) -> Vec<u8> {
     buf.truncate(info.buffer_size());
     buf
 }
+
+/// LunarLander after a reset: the hull's colour at its centre, black sky above the terrain,
+/// the white moon below it, the yellow flags beside the helipad — positions from Gymnasium's
+/// drawing (30 px per metre, pygame's pixel centres, y flipped) and the env's own state.
+#[test]
+fn lunar_lander_pixels_match_gymnasium_geometry() {
+    let Some(mut r) = renderer() else { return };
+    let mut env = envs::make("lunarlander").unwrap();
+    env.reset(Some(3));
+    let s = env.state();
+    let img = r.render(&env.scene()).unwrap();
+    let px = |x: f64, y: f64| at(&img, (x * 30.0 + 0.5) as f32, (399.5 - y * 30.0) as f32);
+    let (hx, hy, angle) = (s[0], s[1], s[2]);
+    // a point 5 px above the hull's origin, inside the hull polygon whatever its small tilt
+    let (dx, dy) = (-(5.0 / 30.0) * angle.sin(), (5.0 / 30.0) * angle.cos());
+    assert!(close(px(hx + dx, hy + dy), [128, 102, 230], 3), "hull colour, got {:?}", px(hx + dx, hy + dy));
+    // terrain: chunk borders every 2 m at the smoothed heights (state entries 18..29)
+    let heights = &s[18..29];
+    for i in [1usize, 3, 7, 9] {
+        let (x, h) = (2.0 * i as f64, heights[i]);
+        assert!(close(px(x + 0.05, h + 0.6), BLACK, 3), "sky above chunk {i}");
+        assert!(close(px(x + 0.05, h - 0.6), WHITE, 3), "moon below chunk {i}");
+    }
+    // the flags: yellow triangles 40..50 px above the helipad at x = 8 m and x = 12 m
+    for fx in [8.0, 12.0] {
+        let p = px(fx + 5.0 / 30.0, heights[5] + 45.0 / 30.0);
+        assert!(close(p, [204, 204, 0], 3), "flag at {fx} m, got {p:?}");
+    }
+}

@@ -540,8 +540,10 @@ impl Dynamics for LunarLander {
     fn scene(&self) -> Scene {
         let mut sc = Scene::new(pygame_view(VIEWPORT_W, VIEWPORT_H), Rgba::WHITE);
         let px = |x: f32, y: f32| [x * SCALE, y * SCALE];
+        // each chunk's sky reaches half a pixel into its neighbours: no seams between them
+        let seam = 0.5 / SCALE;
         for i in 0..CHUNKS - 1 {
-            let (x1, x2) = (chunk_x(i), chunk_x(i + 1));
+            let (x1, x2) = (chunk_x(i) - seam, chunk_x(i + 1) + seam);
             sc.push(Shape::Polygon {
                 points: vec![px(x1, self.smooth_y[i]), px(x2, self.smooth_y[i + 1]), px(x2, H), px(x1, H)],
                 fill: Rgba::BLACK,

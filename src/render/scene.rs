@@ -47,8 +47,16 @@ impl Scene {
         self.shapes.push(s);
     }
     /// Add a text overlay in the top-left corner, one line per entry.
+    /// The text sits on a translucent white box, so it reads on dark scenes too (LunarLander's sky).
     pub fn overlay(&mut self, lines: &[String]) {
         let [x0, _, _, y1] = self.view;
+        // about one world unit per pixel in the envs' pygame-sized views; 14 px monospace text
+        let w = 12.0 + 8.5 * lines.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f32;
+        let h = 8.0 + 17.0 * lines.len() as f32;
+        self.shapes.push(Shape::Polygon {
+            points: vec![[x0, y1], [x0 + w, y1], [x0 + w, y1 - h], [x0, y1 - h]],
+            fill: Rgba(255, 255, 255, 200),
+        });
         self.shapes.push(Shape::Text { pos: [x0, y1], text: lines.join("\n"), size: 14.0, color: Rgba::BLACK });
     }
     /// Pixels per world unit in a `width` x `height` image: the view fits, aspect kept.
