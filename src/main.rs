@@ -85,7 +85,14 @@ enum Command {
     /// {"outputs": [{"min", "max", "argmin", "argmax", "exact"}]}).
     Verify {
         /// Env id or alias: verify --policy over the env's grid (assets/<env>.toml or --grid).
+        /// Or `merge`: join the shard reports FILES... into --out.
         env: Option<String>,
+        /// With `merge`: the shard reports to join.
+        files: Vec<PathBuf>,
+        /// Verify only slice K of N equal slices of the grid (0 <= K < N), e.g. one task of a
+        /// Slurm array (--array=0-(N-1)); join the reports with `verify merge`.
+        #[arg(long)]
+        shard: Option<String>,
         /// Policy JSON file (grid mode).
         #[arg(long)]
         policy: Option<PathBuf>,
@@ -294,17 +301,25 @@ fn run(cli: Cli) -> Result<()> {
         Command::Pipeline { env, seed, out, layer_m, magnet_size, config } => {
             pipeline(&env, seed, out, layer_m, magnet_size, config)
         }
-        Command::Verify { env, policy, grid, out, net, bx, method, samples, max_boxes } => match (env, net) {
-            (Some(env), None) => {
-                let policy = policy.ok_or_else(|| anyhow::anyhow!("verify <ENV> needs --policy FILE"))?;
-                verify_grid(&env, &policy, grid, &out, &method, samples, max_boxes)
+        Command::Verify { env, files, shard, policy, grid, out, net, bx, method, samples, max_boxes } => {
+            match (env, net) {
+                (Some(m), None) if m == "merge" => verify_merge(&files, &out),
+                (Some(env), None) => {
+                    if !files.is_empty() {
+                        bail!("verify <ENV> takes no further file arguments (did you mean `verify merge FILES...`?)");
+                    }
+                    let policy = policy.ok_or_else(|| anyhow::anyhow!("verify <ENV> needs --policy FILE"))?;
+                    verify_grid(&env, &policy, grid, &out, &method, samples, max_boxes, shard.as_deref())
+                }
+                (None, Some(net)) => {
+                    let bx = bx.ok_or_else(|| anyhow::anyhow!("verify --net needs --box \"lo:hi,...\""))?;
+                    verify(&net, &bx, &method, samples, max_boxes.unwrap_or(200_000))
+                }
+                _ => bail!(
+                    "verify takes either <ENV> --policy FILE (a grid) or --net FILE --box \"lo:hi,...\" (one box)"
+                ),
             }
-            (None, Some(net)) => {
-                let bx = bx.ok_or_else(|| anyhow::anyhow!("verify --net needs --box \"lo:hi,...\""))?;
-                verify(&net, &bx, &method, samples, max_boxes.unwrap_or(200_000))
-            }
-            _ => bail!("verify takes either <ENV> --policy FILE (a grid) or --net FILE --box \"lo:hi,...\" (one box)"),
-        },
+        }
         Command::Export { policy, format, out, decimals, verify, grid, episodes, c_tables } => {
             export(&policy, &format, &out, decimals, verify.as_deref(), grid.as_deref(), episodes, c_tables)
         }
@@ -597,6 +612,7 @@ fn parse_method(method: &str, samples: usize, max_boxes: usize) -> Result<magnet
     })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn verify_grid(
     env: &str,
     policy: &Path,
@@ -605,23 +621,32 @@ fn verify_grid(
     method: &str,
     samples: usize,
     max_boxes: Option<usize>,
+    shard: Option<&str>,
 ) -> Result<()> {
     let (policy, id) = load_policy_for(env, policy)?;
     let cfg = magnets::config::RunConfig::load(env, grid.as_deref())?;
     let method = parse_method(method, samples, max_boxes.unwrap_or(cfg.verify.max_boxes))?;
     let g = &cfg.verify.grid;
-    let bar = indicatif::ProgressBar::new(g.len() as u64);
-    let report = magnets::verify::grid::verify_policy(&policy, g, method, &|| bar.inc(1));
+    let shard =
+        shard.map(|s| magnets::verify::grid::Shard::parse(s, g.len())).transpose().map_err(anyhow::Error::msg)?;
+    let todo = shard.map_or(g.len(), |s| s.end - s.start);
+    let bar = indicatif::ProgressBar::new(todo as u64);
+    let report = magnets::verify::grid::verify_policy_shard(&policy, g, shard, method, &|| bar.inc(1));
     bar.finish_and_clear();
     report.save(out).with_context(|| format!("writing {}", out.display()))?;
-    let png = out.with_extension("png");
-    let names = envs::make(id)?.spec().observation_names.clone();
-    magnets::render::heatmap::verify_heatmap(&png, &report, &policy.action_space, &names)
-        .with_context(|| format!("writing {}", png.display()))?;
-    eprintln!("heatmap: {}", png.display());
+    if shard.is_none() {
+        let png = out.with_extension("png");
+        let names = envs::make(id)?.spec().observation_names.clone();
+        magnets::render::heatmap::verify_heatmap(&png, &report, &policy.action_space, &names)
+            .with_context(|| format!("writing {}", png.display()))?;
+        eprintln!("heatmap: {}", png.display());
+    }
+    let what = match shard {
+        Some(s) => format!("shard {}/{} (cubes {}..{} of {})", s.k, s.n, s.start, s.end, g.len()),
+        None => format!("{} hypercubes", g.len()),
+    };
     println!(
-        "{id}: {} hypercubes in {:.2} s, {} with every range exact; {}",
-        g.len(),
+        "{id}: {what} in {:.2} s, {} with every range exact; {}",
         report.seconds,
         report.exact_cubes,
         out.display()
@@ -819,5 +844,35 @@ fn render(
     if let Some(g) = gif_path {
         println!("gif: {}", g.display());
     }
+    Ok(())
+}
+
+fn verify_merge(files: &[PathBuf], out: &Path) -> Result<()> {
+    if files.is_empty() {
+        bail!("verify merge needs the shard reports: magnets verify merge verify-0.json verify-1.json ... --out verify.json");
+    }
+    let parts = files
+        .iter()
+        .map(|f| magnets::verify::grid::GridReport::load(f))
+        .collect::<Result<Vec<_>, String>>()
+        .map_err(anyhow::Error::msg)?;
+    let report = magnets::verify::grid::merge(parts).map_err(anyhow::Error::msg)?;
+    report.save(out).with_context(|| format!("writing {}", out.display()))?;
+    if let Ok(e) = envs::make(&report.env) {
+        let png = out.with_extension("png");
+        let space = e.spec().action_space.clone();
+        magnets::render::heatmap::verify_heatmap(&png, &report, &space, &e.spec().observation_names)
+            .with_context(|| format!("writing {}", png.display()))?;
+        eprintln!("heatmap: {}", png.display());
+    }
+    println!(
+        "{}: {} reports merged into {} hypercubes ({:.2} s of verification in all, {} with every range exact); {}",
+        report.env,
+        files.len(),
+        report.cubes.len(),
+        report.seconds,
+        report.exact_cubes,
+        out.display()
+    );
     Ok(())
 }

@@ -144,3 +144,62 @@ fn render_without_an_adapter_says_what_to_install() {
     assert!(err.contains("no graphics adapter") && err.contains("apt-get install libegl1"), "{err}");
     assert!(!dir.join("frame_0000.png").exists());
 }
+
+#[test]
+fn verify_shards_merge_into_the_whole_grid() {
+    let dir = std::env::temp_dir().join(format!("magnets-shards-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // a CartPole policy from the IR: one linear layer is enough for the bookkeeping
+    let policy = dir.join("p.json");
+    std::fs::write(
+        &policy,
+        r#"{"env":"CartPole-v1","kind":"original","action_space":{"type":"discrete","n":2},
+            "net":{"relu":{"layers":[{"w":[[1,2,3,4],[-1,0.5,-3,2]],"b":[0,0.1],"relu":false}]}}}"#,
+    )
+    .unwrap();
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_magnets"))
+            .args(args)
+            .current_dir(&dir)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        (out.status.success(), String::from_utf8_lossy(&out.stderr).to_string())
+    };
+    let p = policy.to_str().unwrap();
+    assert!(
+        run(&["verify", "cartpole", "--policy", p, "--method", "random", "--samples", "50", "--out", "all.json"]).0
+    );
+    for k in 0..3 {
+        let (ok, err) = run(&[
+            "verify",
+            "cartpole",
+            "--policy",
+            p,
+            "--method",
+            "random",
+            "--samples",
+            "50",
+            "--shard",
+            &format!("{k}/3"),
+            "--out",
+            &format!("s{k}.json"),
+        ]);
+        assert!(ok, "{err}");
+    }
+    let (ok, err) = run(&["verify", "merge", "s0.json", "s1.json", "s2.json", "--out", "merged.json"]);
+    assert!(ok, "{err}");
+    let read = |f: &str| -> Value { serde_json::from_str(&std::fs::read_to_string(dir.join(f)).unwrap()).unwrap() };
+    let (all, merged) = (read("all.json"), read("merged.json"));
+    assert_eq!(all["cubes"], merged["cubes"], "shards + merge = one run");
+    assert_eq!(merged["cubes"].as_array().unwrap().len(), 1024);
+    // a missing shard and a doubled one are errors that say so
+    let (ok, err) = run(&["verify", "merge", "s0.json", "s2.json", "--out", "bad.json"]);
+    assert!(!ok && err.contains("in no report"), "{err}");
+    let (ok, err) = run(&["verify", "merge", "s0.json", "s0.json", "s1.json", "s2.json", "--out", "bad.json"]);
+    assert!(!ok && err.contains("more than one report"), "{err}");
+    let (ok, err) = run(&["verify", "cartpole", "--policy", p, "--shard", "3/3"]);
+    assert!(!ok && err.contains("0 <= K < N"), "{err}");
+    assert!(!dir.join("bad.json").exists());
+}

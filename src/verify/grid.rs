@@ -127,7 +127,81 @@ pub struct GridReport {
     pub seconds: f64,
     /// Cubes where every output's range is exact.
     pub exact_cubes: usize,
+    /// Which slice of the grid this report holds (`--shard K/N`); none for a whole grid.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<Shard>,
     pub cubes: Vec<CubeResult>,
+}
+
+/// Slice `k` (0-based) of `n` equal slices of a grid's cubes, for spreading one grid over a
+/// batch scheduler's array job (e.g. Slurm `--array=0-(N-1)`, then `verify merge`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub k: usize,
+    pub n: usize,
+    /// The cubes `[start, end)` of the grid in this slice.
+    pub start: usize,
+    pub end: usize,
+}
+
+impl Shard {
+    /// Parse `"K/N"` (0 <= K < N) for a grid of `len` cubes.
+    pub fn parse(text: &str, len: usize) -> Result<Shard, String> {
+        let bad = || format!("--shard '{text}': expected K/N with 0 <= K < N, e.g. 0/4");
+        let (k, n) = text.split_once('/').ok_or_else(bad)?;
+        let (k, n): (usize, usize) = (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
+        if n == 0 || k >= n {
+            return Err(bad());
+        }
+        Ok(Shard { k, n, start: k * len / n, end: (k + 1) * len / n })
+    }
+}
+
+/// Join shard reports of one grid into the whole report: same env, policy kind, method and
+/// grid, and every cube exactly once.
+pub fn merge(mut parts: Vec<GridReport>) -> Result<GridReport, String> {
+    let first = parts.first().ok_or("verify merge needs at least one report")?.clone();
+    for (i, p) in parts.iter().enumerate() {
+        if p.env != first.env || p.policy_kind != first.policy_kind || p.method != first.method || p.grid != first.grid
+        {
+            return Err(format!(
+                "report {} is of {} {:?} ({}) on another grid or method than report 0 ({} {:?}, {})",
+                i + 1,
+                p.env,
+                p.policy_kind,
+                p.method,
+                first.env,
+                first.policy_kind,
+                first.method
+            ));
+        }
+    }
+    let len = first.grid.len();
+    let mut seen = vec![false; len];
+    let mut cubes = Vec::with_capacity(len);
+    for p in parts.iter_mut() {
+        for c in p.cubes.drain(..) {
+            if c.index >= len {
+                return Err(format!("cube {} is outside the grid of {len} cubes", c.index));
+            }
+            if std::mem::replace(&mut seen[c.index], true) {
+                return Err(format!("cube {} is in more than one report", c.index));
+            }
+            cubes.push(c);
+        }
+    }
+    if let Some(missing) = seen.iter().position(|s| !s) {
+        let count = seen.iter().filter(|s| !**s).count();
+        return Err(format!("{count} cubes are in no report (the first: cube {missing}); is a shard missing?"));
+    }
+    cubes.sort_by_key(|c| c.index);
+    Ok(GridReport {
+        seconds: parts.iter().map(|p| p.seconds).sum(),
+        exact_cubes: cubes.iter().filter(|c| c.ranges.iter().all(|r| r.exact)).count(),
+        shard: None,
+        cubes,
+        ..first
+    })
 }
 
 /// Verify a policy on the whole grid and time it.
@@ -137,9 +211,21 @@ pub fn verify_policy(
     method: Method,
     progress: &(dyn Fn() + Sync),
 ) -> GridReport {
+    verify_policy_shard(policy, grid, None, method, progress)
+}
+
+/// Verify a policy on one shard of the grid (all of it for `None`) and time it.
+pub fn verify_policy_shard(
+    policy: &crate::policy::PolicyFile,
+    grid: &Grid,
+    shard: Option<Shard>,
+    method: Method,
+    progress: &(dyn Fn() + Sync),
+) -> GridReport {
     let net = policy.relu_net();
     let t = std::time::Instant::now();
-    let cubes = verify_grid(&net, &policy.action_space, grid, 0..grid.len(), method, progress);
+    let range = shard.map_or(0..grid.len(), |s| s.start..s.end);
+    let cubes = verify_grid(&net, &policy.action_space, grid, range, method, progress);
     let seconds = t.elapsed().as_secs_f64();
     GridReport {
         env: policy.env.clone(),
@@ -153,6 +239,7 @@ pub fn verify_policy(
         grid: grid.clone(),
         seconds,
         exact_cubes: cubes.iter().filter(|c| c.ranges.iter().all(|r| r.exact)).count(),
+        shard,
         cubes,
     }
 }
