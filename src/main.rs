@@ -657,7 +657,18 @@ fn verify_grid(
         for c in cubes {
             hist[c.actions.len()] += 1;
         }
-        println!("cubes by number of possible actions: {:?}", &hist[1..]);
+        println!("cubes by number of possible actions (the paper's overlap rule): {:?}", &hist[1..]);
+        if cubes.iter().any(|c| !c.argmax_actions.is_empty()) {
+            let mut exact = vec![0usize; n + 1];
+            for c in cubes {
+                exact[c.argmax_actions.len()] += 1;
+            }
+            let shown = cubes.iter().filter(|c| c.argmax_exact).count();
+            println!(
+                "cubes by number of actions that are the argmax somewhere (exact): {:?}; {shown} cubes fully shown by witnesses",
+                &exact[1..]
+            );
+        }
     }
     Ok(())
 }

@@ -139,3 +139,30 @@ fn grids_enumerate_hypercubes_and_action_sets_follow_the_overlap_rule() {
     assert_eq!(action_set(&[r(0.0, 1.0), r(0.5, 2.0), r(-1.0, 0.4)]), vec![0, 1]);
     assert_eq!(action_set(&[r(3.0, 4.0), r(0.0, 1.0)]), vec![0]);
 }
+
+/// The exact argmax set on the reference networks with several outputs: every action that
+/// dense sampling sees as the argmax is in it (it never misses one), and it lies inside the
+/// paper's overlap set (it is never looser).
+#[test]
+fn argmax_sets_contain_every_sampled_argmax_and_sit_inside_the_overlap_set() {
+    use magnets::verify::grid::{action_set, argmax_set};
+    let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(21);
+    let opts = ExactOptions { max_boxes: 20_000, ..Default::default() };
+    let (mut checked, mut tighter) = (0, 0);
+    for (k, (net, bx, _)) in cases().iter().enumerate().filter(|(_, (n, _, _))| n.out_dim() >= 2).take(60) {
+        let (set, _shown) = argmax_set(net, bx, &opts);
+        let ranges: Vec<_> = (0..net.out_dim()).map(|j| exact_range(net, bx, j, &opts)).collect();
+        let overlap = action_set(&ranges);
+        assert!(set.iter().all(|a| overlap.contains(a)), "case {k}: {set:?} not inside {overlap:?}");
+        tighter += (set.len() < overlap.len()) as usize;
+        for _ in 0..3000 {
+            let x: Vec<f64> = bx.iter().map(|(lo, hi)| lo + (hi - lo) * rng.random::<f64>()).collect();
+            let y = eval_f64(net, &x);
+            let best = (0..y.len()).max_by(|a, b| y[*a].total_cmp(&y[*b])).unwrap();
+            assert!(set.contains(&best), "case {k}: action {best} is the argmax at {x:?} but not in {set:?}");
+        }
+        checked += 1;
+    }
+    assert!(checked >= 30, "only {checked} multi-output cases");
+    eprintln!("{checked} boxes: the exact argmax set is smaller than the overlap set in {tighter}");
+}

@@ -78,6 +78,48 @@ pub struct CubeResult {
     /// Discrete: the paper's rule — the action with the largest max, plus every action whose
     /// range overlaps that action's range. Continuous: empty (the ranges are the means').
     pub actions: Vec<usize>,
+    /// Discrete, exact method: the actions that are the argmax somewhere in the cube, decided
+    /// on `f_a − f_b` over the cube (a subset of `actions`; never misses one that is).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub argmax_actions: Vec<usize>,
+    /// Whether every action of `argmax_actions` was shown by a witness state where it is the
+    /// argmax (else some are kept only because they could not be excluded).
+    #[serde(default)]
+    pub argmax_exact: bool,
+}
+
+/// The actions that are the (weak) argmax of `net` somewhere in `bx`: `a` is out when some
+/// `f_a − f_b` is negative over the whole box (a sound bound); it is in, shown, when a witness
+/// state makes it the argmax; otherwise it stays in, unshown (the second value is then false).
+pub fn argmax_set(net: &ReluNet, bx: &InputBox, opts: &ExactOptions) -> (Vec<usize>, bool) {
+    let n = net.out_dim();
+    let f = super::bounds::NetF64::from_net(net);
+    let is_argmax = |x: &[f64], a: usize| {
+        let y = f.eval_all(x);
+        y.iter().all(|v| y[a] >= *v)
+    };
+    let (mut set, mut all_shown) = (Vec::new(), true);
+    for a in 0..n {
+        let (mut excluded, mut shown) = (false, false);
+        for b in (0..n).filter(|b| *b != a) {
+            let mut c = vec![0.0; n];
+            c[a] = 1.0;
+            c[b] = -1.0;
+            let (ub, best, arg, _) = super::exact::maximize(net, &c, bx, opts);
+            if ub < 0.0 {
+                excluded = true;
+                break;
+            }
+            if best >= 0.0 && !arg.is_empty() && is_argmax(&arg, a) {
+                shown = true;
+            }
+        }
+        if !excluded {
+            set.push(a);
+            all_shown &= shown;
+        }
+    }
+    (set, all_shown)
 }
 
 /// How ranges are computed.
@@ -110,9 +152,14 @@ pub fn verify_grid(
                 Method::Random { samples } => random_ranges(net, &bx, samples, i as u64),
                 Method::Exact(opts) => (0..net.out_dim()).map(|j| exact_range(net, &bx, j, &opts)).collect(),
             };
-            let actions = if matches!(space, Space::Discrete(_)) { action_set(&ranges) } else { Vec::new() };
+            let discrete = matches!(space, Space::Discrete(_));
+            let actions = if discrete { action_set(&ranges) } else { Vec::new() };
+            let (argmax_actions, argmax_exact) = match method {
+                Method::Exact(opts) if discrete => argmax_set(net, &bx, &opts),
+                _ => (Vec::new(), false),
+            };
             progress();
-            CubeResult { index: i, bounds: bx, ranges, actions }
+            CubeResult { index: i, bounds: bx, ranges, actions, argmax_actions, argmax_exact }
         })
         .collect()
 }
