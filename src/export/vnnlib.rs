@@ -4,8 +4,8 @@
 //! Each file states the *negation* of what our verification claims, as VNN-LIB expects: a
 //! solver answering `unsat` confirms the claim.
 //! - Discrete, cube c, action a: "some state of c makes a the argmax" (`Y_a >= Y_b` for every
-//!   other b). Where our report excluded a from the cube's action set, we claim `unsat`;
-//!   elsewhere the property is written with claim `unknown` (the overlap rule is conservative).
+//!   other b). Where our report excluded a from the cube's action set (its exact argmax set
+//!   when it has one, else the overlap rule), we claim `unsat`; elsewhere `unknown`.
 //! - Continuous, cube c, output k: "some state of c puts Y_k outside the range we reported",
 //!   widened by a margin for float32 solvers; we claim `unsat`.
 //!
@@ -102,7 +102,11 @@ pub fn write(p: &Properties, dir: &Path) -> Result<VnnlibSummary, String> {
         match p.space {
             Space::Discrete(n) => {
                 for a in 0..*n {
-                    let excluded = result.is_some_and(|r| !r.actions.contains(&a));
+                    // the exact argmax set when the report has one (tighter), else the overlap rule
+                    let excluded = result.is_some_and(|r| {
+                        let set = if r.argmax_actions.is_empty() { &r.actions } else { &r.argmax_actions };
+                        !set.contains(&a)
+                    });
                     let claim = if excluded { "unsat" } else { "unknown" };
                     let mut s = String::new();
                     let what = format!(
