@@ -264,6 +264,24 @@ impl LunarLander {
         self.world = Some(World { w, lander, legs, hull_collider, leg_colliders });
     }
 
+    /// Gymnasium's observation from the hull, the unwrapped angle and the leg contacts.
+    fn update_obs(&mut self) {
+        let world = self.world.as_ref().expect("built");
+        let b = &world.w.bodies[world.lander];
+        let (p, v) = (b.translation(), b.linvel());
+        let (w2, h2) = ((VIEWPORT_W / SCALE / 2.0) as f64, (VIEWPORT_H / SCALE / 2.0) as f64);
+        self.obs = [
+            (p.x as f64 - w2) / w2,
+            (p.y as f64 - (self.helipad_y as f64 + (LEG_DOWN / SCALE) as f64)) / h2,
+            v.x as f64 * w2 / FPS,
+            v.y as f64 * h2 / FPS,
+            self.angle,
+            20.0 * b.angvel() as f64 / FPS,
+            self.leg_contact[0] as u8 as f64,
+            self.leg_contact[1] as u8 as f64,
+        ];
+    }
+
     fn touching(w: &PhysicsWorld, c: ColliderHandle) -> bool {
         w.narrow_phase
             .contact_pairs_with(c)
@@ -357,23 +375,11 @@ impl LunarLander {
             self.awake = false;
         }
 
-        let b = &w.bodies[world.lander];
-        let new_angle = b.rotation().angle() as f64;
+        let new_angle = w.bodies[world.lander].rotation().angle() as f64;
         let mut delta = new_angle - self.angle.rem_euclid(std::f64::consts::TAU);
         delta = (delta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
         self.angle += delta;
-        let (p, v) = (b.translation(), b.linvel());
-        let (w2, h2) = ((VIEWPORT_W / SCALE / 2.0) as f64, (VIEWPORT_H / SCALE / 2.0) as f64);
-        self.obs = [
-            (p.x as f64 - w2) / w2,
-            (p.y as f64 - (self.helipad_y as f64 + (LEG_DOWN / SCALE) as f64)) / h2,
-            v.x as f64 * w2 / FPS,
-            v.y as f64 * h2 / FPS,
-            self.angle,
-            20.0 * b.angvel() as f64 / FPS,
-            self.leg_contact[0] as u8 as f64,
-            self.leg_contact[1] as u8 as f64,
-        ];
+        self.update_obs();
         let s = &self.obs;
         let shaping = -100.0 * (s[0] * s[0] + s[1] * s[1]).sqrt()
             - 100.0 * (s[2] * s[2] + s[3] * s[3]).sqrt()
@@ -522,19 +528,7 @@ impl Dynamics for LunarLander {
         world.w.integration_parameters.dt = (1.0 / FPS) as f32;
         let touching = |c| Self::touching(&world.w, c);
         self.leg_contact = [touching(world.leg_colliders[0]), touching(world.leg_colliders[1])];
-        let b = &world.w.bodies[world.lander];
-        let (p, v) = (b.translation(), b.linvel());
-        let (w2, h2) = ((VIEWPORT_W / SCALE / 2.0) as f64, (VIEWPORT_H / SCALE / 2.0) as f64);
-        self.obs = [
-            (p.x as f64 - w2) / w2,
-            (p.y as f64 - (self.helipad_y as f64 + (LEG_DOWN / SCALE) as f64)) / h2,
-            v.x as f64 * w2 / FPS,
-            v.y as f64 * h2 / FPS,
-            self.angle,
-            20.0 * b.angvel() as f64 / FPS,
-            self.leg_contact[0] as u8 as f64,
-            self.leg_contact[1] as u8 as f64,
-        ];
+        self.update_obs();
     }
 
     fn scene(&self) -> Scene {

@@ -29,45 +29,28 @@ impl EvalResult {
     }
 }
 
-/// Run `episodes` episodes with deterministic actions; episode `e` starts from `reset(seed + e)`.
-/// Episodes run in parallel; the result does not depend on the thread count.
-pub fn evaluate(policy: &PolicyFile, env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
+/// Run `episodes` episodes in parallel, episode `e` from `reset(seed + e)`, with actions from
+/// `act(obs, continuous_buffer)`: `Some(index)` or `None` for the vector it wrote. The result
+/// does not depend on the thread count.
+fn run_episodes<A>(
+    env_id: &str,
+    episodes: usize,
+    seed: u64,
+    make_actor: impl Fn() -> A + Sync,
+) -> Result<EvalResult, EnvError>
+where
+    A: FnMut(&[f32], &mut [f32]) -> Option<i64>,
+{
     let per_episode: Vec<(f64, u32)> = (0..episodes)
         .into_par_iter()
         .map(|e| {
             let mut env = make(env_id)?;
-            let mut runner = policy.runner();
-            let mut obs = env.reset(Some(seed + e as u64));
-            let (mut ret, mut len) = (0.0, 0u32);
-            loop {
-                let step = match runner.act(&obs) {
-                    ActionOut::Discrete(a) => env.step_into(Action::Discrete(a as i64), &mut obs)?,
-                    ActionOut::Continuous(a) => env.step_into(Action::Continuous(a), &mut obs)?,
-                };
-                ret += step.reward;
-                len += 1;
-                if step.terminated || step.truncated {
-                    return Ok((ret, len));
-                }
-            }
-        })
-        .collect::<Result<_, EnvError>>()?;
-    let (returns, lengths) = per_episode.into_iter().unzip();
-    Ok(EvalResult::from_episodes(returns, lengths))
-}
-
-/// `evaluate` for the env's hand-written controller (`heuristic::heuristic_action`).
-pub fn evaluate_heuristic(env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
-    let per_episode: Vec<(f64, u32)> = (0..episodes)
-        .into_par_iter()
-        .map(|e| {
-            let mut env = make(env_id)?;
-            let id = env.spec().id.clone();
+            let mut act = make_actor();
             let mut cont = vec![0.0f32; env.spec().action_space.num_outputs()];
             let mut obs = env.reset(Some(seed + e as u64));
             let (mut ret, mut len) = (0.0, 0u32);
             loop {
-                let step = match super::heuristic::heuristic_action(&id, &obs, &mut cont) {
+                let step = match act(&obs, &mut cont) {
                     Some(a) => env.step_into(Action::Discrete(a), &mut obs)?,
                     None => env.step_into(Action::Continuous(&cont), &mut obs)?,
                 };
@@ -81,4 +64,28 @@ pub fn evaluate_heuristic(env_id: &str, episodes: usize, seed: u64) -> Result<Ev
         .collect::<Result<_, EnvError>>()?;
     let (returns, lengths) = per_episode.into_iter().unzip();
     Ok(EvalResult::from_episodes(returns, lengths))
+}
+
+/// Run `episodes` episodes with deterministic actions; episode `e` starts from `reset(seed + e)`.
+/// Episodes run in parallel; the result does not depend on the thread count.
+pub fn evaluate(policy: &PolicyFile, env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
+    run_episodes(env_id, episodes, seed, || {
+        let mut runner = policy.runner();
+        move |obs: &[f32], cont: &mut [f32]| match runner.act(obs) {
+            ActionOut::Discrete(a) => Some(a as i64),
+            ActionOut::Continuous(a) => {
+                cont.copy_from_slice(a);
+                None
+            }
+        }
+    })
+}
+
+/// `evaluate` for the env's hand-written controller (`heuristic::heuristic_action`).
+pub fn evaluate_heuristic(env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
+    let id = make(env_id)?.spec().id.clone();
+    run_episodes(env_id, episodes, seed, || {
+        let id = id.clone();
+        move |obs: &[f32], cont: &mut [f32]| super::heuristic::heuristic_action(&id, obs, cont)
+    })
 }
