@@ -42,8 +42,8 @@ pub struct EpisodeRender {
 /// Gymnasium's frame rate of an env (its `metadata["render_fps"]`).
 pub fn render_fps(env_id: &str) -> u32 {
     match env_id {
-        "CartPole-v1" => 50,
-        "Pendulum-v1" | "Acrobot-v1" => 15,
+        "CartPole-v1" | "LunarLander-v3" | "LunarLanderContinuous-v3" => 50,
+        "Acrobot-v1" => 15,
         _ => 30,
     }
 }

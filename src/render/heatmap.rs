@@ -76,7 +76,8 @@ pub fn verify_heatmap(path: &Path, report: &GridReport, space: &Space, names: &[
     let halves = if continuous { 2 } else { 1 };
     let half_w = cols as u32 * (panel_w + GAP) + GAP;
     let width = halves * half_w + LEGEND_W;
-    let height = TITLE_H + rows as u32 * (panel_h + GAP) + GAP + 40;
+    let legend_h = if continuous { 40 + 11 * 14 + 20 } else { 8 * 22 };
+    let height = TITLE_H + (rows as u32 * (panel_h + GAP) + GAP).max(legend_h) + 40;
     let (lo_all, hi_all) = report
         .cubes
         .iter()
