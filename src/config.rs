@@ -64,6 +64,8 @@ fn default_text(alias: &str) -> Option<&'static str> {
         "mountaincar-continuous" => include_str!("../assets/mountaincar-continuous.toml"),
         "acrobot" => include_str!("../assets/acrobot.toml"),
         "pendulum" => include_str!("../assets/pendulum.toml"),
+        "lunarlander" => include_str!("../assets/lunarlander.toml"),
+        "lunarlander-continuous" => include_str!("../assets/lunarlander-continuous.toml"),
         _ => return None,
     })
 }

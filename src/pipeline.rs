@@ -349,9 +349,23 @@ pub fn run(
     let t = Instant::now();
     let grid = &cfg.verify.grid;
     let method = Method::Exact(ExactOptions { max_boxes: cfg.verify.max_boxes, ..ExactOptions::default() });
-    let v_mag = verify_policy(&magnets, grid, method, &|| {});
+    let bar = |what: &str| {
+        let b = indicatif::ProgressBar::new(grid.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(&format!(
+                "verify {what} {{bar:30}} {{pos}}/{{len}} hypercubes {{elapsed}}"
+            ))
+            .expect("template"),
+        );
+        b
+    };
+    let b = bar("MAGNets");
+    let v_mag = verify_policy(&magnets, grid, method, &|| b.inc(1));
+    b.finish_and_clear();
     v_mag.save(&dir.join("verify_magnets.json")).map_err(io(&dir.join("verify_magnets.json")))?;
-    let v_orig = verify_policy(&original.policy, grid, method, &|| {});
+    let b = bar("original");
+    let v_orig = verify_policy(&original.policy, grid, method, &|| b.inc(1));
+    b.finish_and_clear();
     v_orig.save(&dir.join("verify_original.json")).map_err(io(&dir.join("verify_original.json")))?;
     wall.insert("verify".to_string(), t.elapsed().as_secs_f64());
     log(&format!(
