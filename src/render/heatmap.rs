@@ -70,12 +70,13 @@ pub fn verify_heatmap(path: &Path, report: &GridReport, space: &Space, names: &[
     let cols: usize = col_dims.iter().map(|d| sizes[*d]).product();
     let rows: usize = row_dims.iter().map(|d| sizes[*d]).product();
     let panel_title_h = PANEL_LINE_H * (nd.saturating_sub(2)) as u32 + 3;
-    let panel_w = inner_x as u32 * CELL;
+    // wide enough for the panel titles (one line per outer dimension) however few the cells
+    let panel_w = (inner_x as u32 * CELL).max(if nd > 2 { 170 } else { 0 });
     let panel_h = inner_y as u32 * CELL + panel_title_h;
     let continuous = matches!(space, Space::Box(_));
     let halves = if continuous { 2 } else { 1 };
     let half_w = cols as u32 * (panel_w + GAP) + GAP;
-    let width = halves * half_w + LEGEND_W;
+    let width = (halves * half_w + LEGEND_W).max(760);
     let legend_h = if continuous { 40 + 11 * 14 + 20 } else { 8 * 22 };
     let height = TITLE_H + (rows as u32 * (panel_h + GAP) + GAP).max(legend_h) + 40;
     let (lo_all, hi_all) = report
