@@ -407,7 +407,7 @@ impl LunarLander {
 }
 
 impl Dynamics for LunarLander {
-    const STATE_LAYOUT: &'static str = "x, y, angle, vx, vy, angular velocity of the hull, then of the left leg, then of the right leg (18, body frame origins, m, rad, m/s, rad/s); the 11 smoothed terrain heights; wind_idx, torque_idx";
+    const STATE_LAYOUT: &'static str = "x, y, angle, vx, vy, angular velocity of the hull, then of Gymnasium's legs[0] (which hangs on the +x side), then of legs[1] (18, body frame origins, m, rad, m/s, rad/s); the 11 smoothed terrain heights; wind_idx, torque_idx";
     const STATE_DIM: usize = 18 + CHUNKS + 2;
 
     fn spec(&self) -> EnvSpec {
@@ -428,8 +428,8 @@ impl Dynamics for LunarLander {
                 "vy",
                 "angle",
                 "angular_velocity",
-                "left_leg_contact",
-                "right_leg_contact",
+                "leg1_contact",
+                "leg2_contact",
             ]),
             max_episode_steps: Some(1000),
             reward_threshold: Some(200.0),
