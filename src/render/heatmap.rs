@@ -1,6 +1,7 @@
 //! Heatmaps of a verified grid, like the paper's Figures 3–7: one panel per cell of the outer
 //! dimensions (3, 4, ...: columns from dims 3, 5, ..., rows from dims 4, 6, ...), each panel a
-//! heatmap over dims 1 and 2. Discrete actions: the colour is the cube's action set.
+//! heatmap over dims 1 and 2. Discrete actions: the colour is the cube's action set (the exact
+//! argmax set when the report has one, else the paper's overlap rule).
 //! Continuous: the lower and the upper bound of the first action mean, side by side.
 
 use super::png_file::write_rgb;
@@ -53,6 +54,15 @@ fn ramp(t: f64) -> RGBColor {
     RGBColor((a.0 + f * (b.0 - a.0)) as u8, (a.1 + f * (b.1 - a.1)) as u8, (a.2 + f * (b.2 - a.2)) as u8)
 }
 
+/// The set a cell shows: the exact argmax set when the report has one, else the overlap rule's.
+fn shown_set(c: &crate::verify::grid::CubeResult) -> &[usize] {
+    if c.argmax_actions.is_empty() {
+        &c.actions
+    } else {
+        &c.argmax_actions
+    }
+}
+
 /// Mixed-radix position of `dims` (first fastest) of cell `k` per axis.
 fn radix(ks: &[usize], sizes: &[usize], dims: &[usize]) -> usize {
     dims.iter().rev().fold(0, |acc, &d| acc * sizes[d] + ks[d])
@@ -89,7 +99,12 @@ pub fn verify_heatmap(path: &Path, report: &GridReport, space: &Space, names: &[
     {
         let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
         let font = |size: f64| (super::plots::FONT, size).into_font().color(&BLACK);
-        let what = if continuous { "bounds of action mean 0" } else { "action set per hypercube" };
+        let exact_sets = report.cubes.iter().all(|c| !c.argmax_actions.is_empty());
+        let what = match (continuous, exact_sets) {
+            (true, _) => "bounds of action mean 0",
+            (false, true) => "actions that are the argmax somewhere in each hypercube",
+            (false, false) => "action set per hypercube (overlap rule)",
+        };
         let title = format!(
             "{} {:?} policy: {what} ({} hypercubes, {})",
             report.env,
@@ -129,7 +144,7 @@ pub fn verify_heatmap(path: &Path, report: &GridReport, space: &Space, names: &[
                     let r = &c.ranges[0];
                     ramp(((if half == 0 { r.min } else { r.max }) - lo_all) / span)
                 } else {
-                    set_color(&c.actions)
+                    set_color(shown_set(c))
                 };
                 root.draw(&Rectangle::new([(px, py), (px + CELL as i32 - 1, py + CELL as i32 - 1)], color.filled()))
                     .map_err(std::io::Error::other)?;
@@ -180,11 +195,11 @@ pub fn verify_heatmap(path: &Path, report: &GridReport, space: &Space, names: &[
                     .map_err(std::io::Error::other)?;
             }
         } else {
-            let mut sets: Vec<Vec<usize>> = report.cubes.iter().map(|c| c.actions.clone()).collect();
+            let mut sets: Vec<Vec<usize>> = report.cubes.iter().map(|c| shown_set(c).to_vec()).collect();
             sets.sort();
             sets.dedup();
             for s in sets {
-                let n = report.cubes.iter().filter(|c| c.actions == s).count();
+                let n = report.cubes.iter().filter(|c| shown_set(c) == s.as_slice()).count();
                 root.draw(&Rectangle::new([(lx, ly), (lx + 16, ly + 16)], set_color(&s).filled()))
                     .map_err(std::io::Error::other)?;
                 root.draw_text(&format!("{s:?}: {n} cubes"), &font(12.0), (lx + 22, ly + 2))
