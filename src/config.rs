@@ -16,6 +16,11 @@ pub struct RunConfig {
     pub verify: VerifyConfig,
     #[serde(default)]
     pub export: ExportConfig,
+    /// Env options (`[env]`), as Gymnasium's `make` takes them, e.g. LunarLander's
+    /// `enable_wind = true`, `gravity = -5.0`; they become part of the env id
+    /// (`LunarLander-v3:enable_wind=true,gravity=-5`, see `RunConfig::env_id`).
+    #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
+    pub env: toml::Table,
 }
 
 /// Export settings (`[export]`).
@@ -83,6 +88,29 @@ fn merge(base: &mut toml::Table, over: toml::Table) {
 }
 
 impl RunConfig {
+    /// `env` with the `[env]` options appended (`Id:key=value,...`); `env` itself may carry
+    /// options already, which the table's override.
+    pub fn env_id(&self, env: &str) -> String {
+        if self.env.is_empty() {
+            return env.to_string();
+        }
+        let (base, given) = env.split_once(':').unwrap_or((env, ""));
+        let mut pairs: Vec<(String, String)> = given
+            .split(',')
+            .filter_map(|p| p.split_once('=').map(|(k, v)| (k.trim().to_string(), v.trim().to_string())))
+            .filter(|(k, _)| !self.env.contains_key(k))
+            .collect();
+        for (k, v) in &self.env {
+            let v = match v {
+                toml::Value::String(s) => s.clone(),
+                other => other.to_string(),
+            };
+            pairs.push((k.clone(), v));
+        }
+        let opts: Vec<String> = pairs.into_iter().map(|(k, v)| format!("{k}={v}")).collect();
+        format!("{base}:{}", opts.join(","))
+    }
+
     /// The defaults of `env`, with `overrides` (a TOML file) applied on top.
     pub fn load(env: &str, overrides: Option<&Path>) -> Result<Self, ConfigError> {
         let entry = resolve_id(env)?;

@@ -424,7 +424,7 @@ fn train(
             cfg.ppo.total_steps = s;
         }
     }
-    let run = magnets::ppo::train_to_dir(env, &cfg, seed, &dir, true, resume)?;
+    let run = magnets::ppo::train_to_dir(&cfg.env_id(env), &cfg, seed, &dir, true, resume)?;
     let last = run.metrics.last();
     eprintln!(
         "trained {} ({}) for {} steps in {:.1} s: last mean return {:.2}",
@@ -439,11 +439,13 @@ fn train(
     Ok(())
 }
 
-fn load_policy_for(env: &str, path: &Path) -> Result<(PolicyFile, &'static str)> {
-    let entry = envs::resolve_id(env)?;
+/// A policy file checked against `env` (an id or alias, with options if any); returns the
+/// env's full id.
+fn load_policy_for(env: &str, path: &Path) -> Result<(PolicyFile, String)> {
+    let spec = envs::make(env)?.spec().clone();
     let policy = PolicyFile::load(path)?;
-    policy.check_env(entry.make().spec(), &path.display().to_string())?;
-    Ok((policy, entry.id))
+    policy.check_env(&spec, &path.display().to_string())?;
+    Ok((policy, spec.id))
 }
 
 fn eval(env: &str, policy: &Path, episodes: usize, seed: u64, json: bool) -> Result<()> {
@@ -454,9 +456,9 @@ fn eval(env: &str, policy: &Path, episodes: usize, seed: u64, json: bool) -> Res
         magnets::policy::evaluate_heuristic(env, episodes, seed)?
     } else {
         let (policy, id) = load_policy_for(env, policy)?;
-        magnets::policy::evaluate(&policy, id, episodes, seed)?
+        magnets::policy::evaluate(&policy, &id, episodes, seed)?
     };
-    let id = envs::resolve_id(env)?.id;
+    let id = envs::make(env)?.spec().id.clone();
     if json {
         println!(
             "{}",
@@ -525,7 +527,7 @@ fn pipeline(
         }
         let dir = out.unwrap_or_else(|| PathBuf::from(format!("runs/{}-s{seed}-sweep", entry.alias)));
         eprintln!("sweep {} (seed {seed}): Layer-M {ms:?} x MAGNets {ks:?} into {}", entry.id, dir.display());
-        let s = magnets::pipeline::sweep(env, &cfg, seed, &dir, &ms, &ks, |line| eprintln!("{line}"))?;
+        let s = magnets::pipeline::sweep(&cfg.env_id(env), &cfg, seed, &dir, &ms, &ks, |line| eprintln!("{line}"))?;
         println!("{}", magnets::pipeline::sweep_markdown(&s));
         eprintln!("sweep table: {} and sweep.json", dir.join("sweep.md").display());
         return Ok(());
@@ -533,7 +535,7 @@ fn pipeline(
     let dir = out.unwrap_or_else(|| magnets::pipeline::default_dir(entry.alias, seed));
     eprintln!("pipeline {} (seed {seed}) into {}", entry.id, dir.display());
     let mut stage = 0;
-    let s = magnets::pipeline::run(env, &cfg, seed, &dir, |line| {
+    let s = magnets::pipeline::run(&cfg.env_id(env), &cfg, seed, &dir, |line| {
         stage += 1;
         eprintln!("[{stage}/8] {line}");
     })?;
@@ -565,7 +567,7 @@ fn distill(
     let m = &cfg.magnets;
     let dir = out.unwrap_or_else(|| PathBuf::from(format!("runs/distill-{}-s{seed}", entry.alias)));
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let ds = magnets::magnets::collect(&modified, id, m.episodes_deterministic, m.episodes_stochastic, seed)?;
+    let ds = magnets::magnets::collect(&modified, &id, m.episodes_deterministic, m.episodes_stochastic, seed)?;
     eprintln!("dataset: {} states; dead Layer-M neurons {:?}", ds.len(), ds.dead_neurons());
     let bar = indicatif::ProgressBar::new(m.epochs as u64);
     let d = magnets::magnets::distill(&modified, &ds, m, seed, |_, loss| {
@@ -582,7 +584,7 @@ fn distill(
     }
     println!("action agreement with the modified policy on held-out states: {:.4}", d.agreement);
     let fit = dir.join("distill_fit.png");
-    magnets::render::heatmap::distill_fit(&fit, id, &d.fits).with_context(|| format!("writing {}", fit.display()))?;
+    magnets::render::heatmap::distill_fit(&fit, &id, &d.fits).with_context(|| format!("writing {}", fit.display()))?;
     println!("fit plot: {}", fit.display());
     println!("MAGNets policy: {} ({} parameters)", path.display(), policy.num_params());
     Ok(())
@@ -636,7 +638,7 @@ fn verify_grid(
     report.save(out).with_context(|| format!("writing {}", out.display()))?;
     if shard.is_none() {
         let png = out.with_extension("png");
-        let names = envs::make(id)?.spec().observation_names.clone();
+        let names = envs::make(&id)?.spec().observation_names.clone();
         magnets::render::heatmap::verify_heatmap(&png, &report, &policy.action_space, &names)
             .with_context(|| format!("writing {}", png.display()))?;
         eprintln!("heatmap: {}", png.display());

@@ -221,7 +221,8 @@ pub fn sweep(
     sizes: &[usize],
     mut log: impl FnMut(&str),
 ) -> Result<Sweep, PipelineError> {
-    let id = resolve_id(env)?.id;
+    let full_id = crate::envs::make(env)?.spec().id.clone();
+    let id = full_id.as_str();
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let original = train_stage(id, cfg, 0, seed, &dir.join("train-original"))?;
     let r_orig = evaluate(&original.policy, id, EVAL_EPISODES, EVAL_SEED)?;
@@ -289,8 +290,10 @@ pub fn run(
     dir: &Path,
     mut log: impl FnMut(&str),
 ) -> Result<Summary, PipelineError> {
-    let entry = resolve_id(env)?;
-    let id = entry.id;
+    resolve_id(env)?;
+    // the env's own id: Gymnasium's plus any options (`LunarLander-v3:enable_wind=true`)
+    let full_id = crate::envs::make(env)?.spec().id.clone();
+    let id = full_id.as_str();
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let cfg_path = dir.join("config.toml");
     write_atomic(&cfg_path, cfg.to_toml().as_bytes()).map_err(io(&cfg_path))?;

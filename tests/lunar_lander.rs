@@ -173,3 +173,31 @@ fn wind_changes_the_flight_and_no_wind_does_not() {
     assert!(LunarLanderOptions { gravity: -12.5, ..Default::default() }.validate().is_err());
     assert!(LunarLanderOptions { gravity: 0.0, ..Default::default() }.validate().is_err());
 }
+
+#[test]
+fn options_are_set_from_the_id_or_the_config_and_named_by_the_spec() {
+    let e = envs::make("lunarlander:enable_wind=true,gravity=-5").unwrap();
+    let id = e.spec().id.clone();
+    assert_eq!(id, "LunarLander-v3:gravity=-5,enable_wind=true");
+    // the spec's id rebuilds the same env (a policy file records it)
+    assert_eq!(envs::make(&id).unwrap().spec().id, id);
+    assert_eq!(envs::make("LunarLander-v3:continuous=true").unwrap().spec().id, "LunarLanderContinuous-v3");
+    for (bad, what) in [
+        ("lunarlander:gravity=-20", "gravity must be between -12 and 0"),
+        ("lunarlander:wind=3", "unknown option 'wind'"),
+        ("lunarlander:enable_wind=yes", "not true or false"),
+        ("cartpole:gravity=-5", "takes no options"),
+    ] {
+        let err = envs::make(bad).err().expect(bad).to_string();
+        assert!(err.contains(what), "{bad}: {err}");
+    }
+    // `[env]` in a run config appends the options to the id
+    let dir = std::env::temp_dir().join(format!("magnets-lloptions-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("wind.toml");
+    std::fs::write(&f, "[env]\nenable_wind = true\nwind_power = 10.0\n").unwrap();
+    let cfg = magnets::config::RunConfig::load("lunarlander", Some(&f)).unwrap();
+    let id = cfg.env_id("lunarlander");
+    assert_eq!(envs::make(&id).unwrap().spec().id, "LunarLander-v3:enable_wind=true,wind_power=10");
+    let _ = std::fs::remove_dir_all(&dir);
+}

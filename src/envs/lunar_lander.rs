@@ -173,6 +173,32 @@ impl LunarLander {
         self.opts
     }
 
+    /// `LunarLander-v3` or `LunarLanderContinuous-v3`, followed by the options that differ from
+    /// Gymnasium's defaults (`:enable_wind=true,gravity=-5`), which `envs::make` reads back.
+    pub fn id(&self) -> String {
+        let d = LunarLanderOptions::default();
+        let o = self.opts;
+        let mut parts = Vec::new();
+        if o.gravity != d.gravity {
+            parts.push(format!("gravity={}", o.gravity));
+        }
+        if o.enable_wind {
+            parts.push("enable_wind=true".to_string());
+        }
+        if o.wind_power != d.wind_power {
+            parts.push(format!("wind_power={}", o.wind_power));
+        }
+        if o.turbulence_power != d.turbulence_power {
+            parts.push(format!("turbulence_power={}", o.turbulence_power));
+        }
+        let base = if o.continuous { "LunarLanderContinuous-v3" } else { "LunarLander-v3" };
+        if parts.is_empty() {
+            base.to_string()
+        } else {
+            format!("{base}:{}", parts.join(","))
+        }
+    }
+
     /// The world of the current terrain; bodies at Gymnasium's start poses at rest, or at
     /// `init` (x, y, angle, vx, vy, angular velocity of hull, left leg, right leg).
     fn build_world(&mut self, init: Option<[[f32; 6]; 3]>) {
@@ -414,7 +440,7 @@ impl Dynamics for LunarLander {
         let low = [-2.5f32, -2.5, -10.0, -10.0, -2.0 * std::f32::consts::PI, -10.0, -0.0, -0.0];
         let high = [2.5f32, 2.5, 10.0, 10.0, 2.0 * std::f32::consts::PI, 10.0, 1.0, 1.0];
         EnvSpec {
-            id: if self.opts.continuous { "LunarLanderContinuous-v3" } else { "LunarLander-v3" }.into(),
+            id: self.id(),
             observation_space: BoxSpace::new(low.to_vec(), high.to_vec()),
             action_space: if self.opts.continuous {
                 Space::Box(BoxSpace::new(vec![-1.0, -1.0], vec![1.0, 1.0]))

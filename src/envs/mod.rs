@@ -89,6 +89,8 @@ pub struct Step {
 pub enum EnvError {
     #[error("unknown env '{id}'; known envs: {known}")]
     UnknownEnv { id: String, known: String },
+    #[error("{env}: bad env option: {msg}")]
+    BadOption { env: String, msg: String },
     #[error("{env}: step called before reset; call reset first")]
     NotReset { env: String },
     #[error("{env}: the episode is over (terminated or truncated); call reset before stepping again")]

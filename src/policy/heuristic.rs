@@ -6,7 +6,8 @@
 
 /// The heuristic's action for `obs`: a discrete index, or a continuous vector written to `out`.
 pub fn heuristic_action(env_id: &str, obs: &[f32], out: &mut [f32]) -> Option<i64> {
-    match env_id {
+    // options after ':' (wind, gravity) do not change the controller
+    match env_id.split(':').next().unwrap_or(env_id) {
         "CartPole-v1" => Some((obs[2] + 0.5 * obs[3] > 0.0) as i64),
         "MountainCar-v0" => Some(if obs[1] < 0.0 { 0 } else { 2 }),
         "MountainCarContinuous-v0" => {

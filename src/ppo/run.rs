@@ -103,7 +103,7 @@ pub fn train_to_dir(
     let csv_path = dir.join("metrics.csv");
     let mut trainer = if resume {
         let c = Checkpoint::load(&ckpt_path)?;
-        if crate::envs::resolve_id(env)?.id != c.env {
+        if crate::envs::make(env)?.spec().id != c.env {
             return Err(PpoError::Config(format!("{} is a checkpoint of {}, not {env}", ckpt_path.display(), c.env)));
         }
         truncate_metrics(&csv_path, c.updates)?;

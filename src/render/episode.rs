@@ -41,7 +41,7 @@ pub struct EpisodeRender {
 
 /// Gymnasium's frame rate of an env (its `metadata["render_fps"]`).
 pub fn render_fps(env_id: &str) -> u32 {
-    match env_id {
+    match env_id.split(':').next().unwrap_or(env_id) {
         "CartPole-v1" | "LunarLander-v3" | "LunarLanderContinuous-v3" => 50,
         "Acrobot-v1" => 15,
         _ => 30,
