@@ -102,7 +102,7 @@ enum Command {
         /// Output file of grid mode.
         #[arg(long, default_value = "verify.json")]
         out: PathBuf,
-        /// Network file for one box: NNet (.nnet), a policy JSON, or a network JSON.
+        /// Network file for one box: NNet (.nnet), ONNX (.onnx), a policy JSON, or a network JSON.
         #[arg(long)]
         net: Option<PathBuf>,
         /// The box, "lo:hi,lo:hi,..." (one pair per input).
@@ -175,7 +175,7 @@ enum Command {
     /// Build a policy's C program for an Arduino Uno (ATmega328P) with avr-gcc and time one
     /// decision on simavr: cycles, flash and RAM bytes (writes DIR/profile.json).
     Profile {
-        /// Policy JSON file.
+        /// Policy JSON file, or a bare network (.nnet, .onnx or network JSON) as for export.
         #[arg(long)]
         policy: PathBuf,
         /// Working and output directory.
@@ -590,18 +590,48 @@ fn distill(
     Ok(())
 }
 
-/// A network from an NNet file, a policy file or a bare network JSON.
-fn load_any_net(path: &Path) -> Result<magnets::nn::ReluNet> {
-    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("nnet")) {
-        return Ok(magnets::nn::nnet::read(path)?.net);
+/// What a network file holds: a policy file, or a bare network with the input domain its
+/// format declares (NNet's min/max; unbounded otherwise).
+enum NetFile {
+    Policy(PolicyFile),
+    Net(magnets::nn::ReluNet, magnets::envs::BoxSpace),
+}
+
+fn has_ext(path: &Path, ext: &str) -> bool {
+    path.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext))
+}
+
+/// Read an NNet (.nnet), ONNX (.onnx, as `export` writes it), policy JSON or network JSON file.
+fn read_net_file(path: &Path) -> Result<NetFile> {
+    let unbounded = |n: usize| magnets::envs::BoxSpace::new(vec![f32::NEG_INFINITY; n], vec![f32::INFINITY; n]);
+    if has_ext(path, "nnet") {
+        let n = magnets::nn::nnet::read(path)?;
+        return Ok(NetFile::Net(n.net, magnets::envs::BoxSpace::new(n.input_min, n.input_max)));
+    }
+    if has_ext(path, "onnx") {
+        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+        let net = magnets::export::onnx::read(&bytes, &path.display().to_string())?;
+        let n = net.in_dim();
+        return Ok(NetFile::Net(net, unbounded(n)));
     }
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     if let Ok(p) = serde_json::from_str::<PolicyFile>(&text) {
         p.validate(&path.display().to_string())?;
-        return Ok(p.relu_net());
+        return Ok(NetFile::Policy(p));
     }
-    serde_json::from_str::<magnets::nn::ReluNet>(&text)
-        .with_context(|| format!("{}: neither an NNet file, a policy file nor a network JSON", path.display()))
+    let net = serde_json::from_str::<magnets::nn::ReluNet>(&text).with_context(|| {
+        format!("{}: neither an NNet or ONNX file, a policy file nor a network JSON", path.display())
+    })?;
+    let n = net.in_dim();
+    Ok(NetFile::Net(net, unbounded(n)))
+}
+
+/// A network from any file `read_net_file` reads (a policy's network, MAGNets flattened).
+fn load_any_net(path: &Path) -> Result<magnets::nn::ReluNet> {
+    Ok(match read_net_file(path)? {
+        NetFile::Policy(p) => p.relu_net(),
+        NetFile::Net(n, _) => n,
+    })
 }
 
 fn parse_method(method: &str, samples: usize, max_boxes: usize) -> Result<magnets::verify::grid::Method> {
@@ -693,25 +723,13 @@ fn verify(net: &Path, bx: &str, method: &str, samples: usize, max_boxes: usize) 
 
 /// A policy file, or a bare network wrapped as a discrete policy over inputs x0, x1, ...
 fn load_export_policy(path: &Path) -> Result<(PolicyFile, Vec<String>, magnets::envs::BoxSpace)> {
-    let text_policy = std::fs::read_to_string(path).ok().and_then(|t| serde_json::from_str::<PolicyFile>(&t).ok());
-    if let Some(p) = text_policy {
-        p.validate(&path.display().to_string())?;
-        let spec = envs::make(&p.env)?.spec().clone();
-        p.check_env(&spec, &path.display().to_string())?;
-        return Ok((p, spec.observation_names, spec.observation_space));
-    }
-    let (net, space) = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("onnx")) {
-        let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-        let net = magnets::export::onnx::read(&bytes, &path.display().to_string())?;
-        let n = net.in_dim();
-        (net, magnets::envs::BoxSpace::new(vec![f32::NEG_INFINITY; n], vec![f32::INFINITY; n]))
-    } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("nnet")) {
-        let n = magnets::nn::nnet::read(path)?;
-        (n.net, magnets::envs::BoxSpace::new(n.input_min, n.input_max))
-    } else {
-        let net = load_any_net(path)?;
-        let n = net.in_dim();
-        (net, magnets::envs::BoxSpace::new(vec![f32::NEG_INFINITY; n], vec![f32::INFINITY; n]))
+    let (net, space) = match read_net_file(path)? {
+        NetFile::Policy(p) => {
+            let spec = envs::make(&p.env)?.spec().clone();
+            p.check_env(&spec, &path.display().to_string())?;
+            return Ok((p, spec.observation_names, spec.observation_space));
+        }
+        NetFile::Net(net, space) => (net, space),
     };
     let name = path.file_stem().and_then(|s| s.to_str()).unwrap_or("network").to_string();
     let policy = PolicyFile {
@@ -750,12 +768,14 @@ fn export(
     };
     let input =
         ExportInput { policy: &policy, names, observation_space, grid, report: report.as_ref(), decimals, c_tables };
-    let written = export(&input, &formats, out)?;
-    let program = magnets::export::program_of(&input);
-    println!("{}", program.title);
-    println!("{} multiplications per decision; written:", program.num_multiplies());
-    for w in &written {
+    let done = export(&input, &formats, out)?;
+    println!("{}", done.program.title);
+    println!("{} multiplications per decision; written:", done.program.num_multiplies());
+    for w in &done.files {
         println!("  {}", w.display());
+    }
+    if let Some(v) = &done.vnnlib {
+        println!("VNN-LIB: {} properties, {} claimed unsat (expected.csv)", v.files, v.claimed_unsat);
     }
     if let (Some(d), true) = (decimals, is_env) {
         if episodes == 0 {
@@ -827,7 +847,8 @@ fn render(
         _ => Actor::Heuristic,
     };
     let mut renderer = magnets::render::gpu::Renderer::new(width, height)?;
-    let mut rec = Recorder::new(out, width, height, render_fps(&id), gif)?;
+    let gif_path = out.join("episode.gif");
+    let mut rec = Recorder::new(out, width, height, render_fps(&id), gif.then_some(gif_path.as_path()))?;
     let bar = indicatif::ProgressBar::new(frames as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("render {bar:30} {pos}/{len} frames").expect("template"));
     let mut lines = Vec::new();

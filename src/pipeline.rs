@@ -490,7 +490,8 @@ fn render_stage(id: &str, dir: &Path, magnets: &PolicyFile) -> Result<RenderSumm
         std::fs::remove_dir_all(&frames_dir).map_err(io(&frames_dir))?;
     }
     let mut env = crate::envs::make(id)?;
-    let mut rec = Recorder::new(&frames_dir, 600, 400, render_fps(id), true).map_err(render_err)?;
+    let gif_path = dir.join("episode.gif");
+    let mut rec = Recorder::new(&frames_dir, 600, 400, render_fps(id), Some(&gif_path)).map_err(render_err)?;
     let bar = indicatif::ProgressBar::new(env.spec().max_episode_steps.unwrap_or(1000) as u64 + 1);
     bar.set_style(indicatif::ProgressStyle::with_template("render {bar:30} {pos}/{len} frames").expect("template"));
     let r = render_episode(
@@ -505,16 +506,7 @@ fn render_stage(id: &str, dir: &Path, magnets: &PolicyFile) -> Result<RenderSumm
     .map_err(render_err)?;
     bar.finish_and_clear();
     let frames = rec.files.len();
-    let gif = rec.finish().map_err(render_err)?;
-    // the gif sits beside the frames' folder, as `episode.gif` in the run directory
-    let gif = match gif {
-        Some(g) => {
-            let dest = dir.join("episode.gif");
-            std::fs::rename(&g, &dest).map_err(io(&dest))?;
-            Some("episode.gif".to_string())
-        }
-        None => None,
-    };
+    let gif = rec.finish().map_err(render_err)?.map(|_| "episode.gif".to_string());
     Ok(RenderSummary {
         skipped: None,
         adapter: Some(renderer.adapter.clone()),
@@ -539,7 +531,7 @@ fn export_stage(
     v_mag: &crate::verify::grid::GridReport,
     v_orig: &crate::verify::grid::GridReport,
 ) -> Result<ExportSummary, PipelineError> {
-    use crate::export::{export, profile_avr, program_of, ExportInput, Format};
+    use crate::export::{export, profile_avr, ExportInput, Format};
     let spec = crate::envs::make(id)?.spec().clone();
     let input = |policy, report| ExportInput {
         policy,
@@ -552,14 +544,14 @@ fn export_stage(
     };
     let (mag_in, orig_in) = (input(magnets, v_mag), input(original, v_orig));
     let (d_mag, d_orig, d_round) = ("export", "export/original", "export/rounded");
-    export(&mag_in, &Format::ALL, &dir.join(d_mag))?;
-    export(&orig_in, &Format::ALL, &dir.join(d_orig))?;
+    let mag_out = export(&mag_in, &Format::ALL, &dir.join(d_mag))?;
+    let orig_out = export(&orig_in, &Format::ALL, &dir.join(d_orig))?;
     let d = cfg.export.decimals;
     let rounded_in = ExportInput { decimals: Some(d), ..input(magnets, v_mag) };
     export(&rounded_in, &[Format::Python, Format::C, Format::Rust], &dir.join(d_round))?;
     let rounded = crate::export::program::round_policy(magnets, d);
     let r_round = evaluate(&rounded, id, EVAL_EPISODES, EVAL_SEED)?;
-    let expected = std::fs::read_to_string(dir.join(d_mag).join("vnnlib/expected.csv")).unwrap_or_default();
+    let vnn = mag_out.vnnlib.clone().expect("every format includes VNN-LIB");
     let skipped =
         || crate::export::avr::ProfileOutcome::Skipped("AVR profile off ([export] avr_profile = false)".into());
     let (avr_m, avr_o, avr_t) = if cfg.export.avr_profile {
@@ -578,10 +570,10 @@ fn export_stage(
         dir_rounded: d_round.into(),
         decimals: d,
         return_magnets_rounded: (&r_round).into(),
-        multiplies_magnets: program_of(&mag_in).num_multiplies(),
-        multiplies_original: program_of(&orig_in).num_multiplies(),
-        vnnlib_files: expected.lines().skip(1).count(),
-        vnnlib_claimed_unsat: expected.lines().filter(|l| l.ends_with(",unsat")).count(),
+        multiplies_magnets: mag_out.program.num_multiplies(),
+        multiplies_original: orig_out.program.num_multiplies(),
+        vnnlib_files: vnn.files,
+        vnnlib_claimed_unsat: vnn.claimed_unsat,
         avr_magnets: avr_m,
         avr_original: avr_o,
         avr_original_tables: avr_t,

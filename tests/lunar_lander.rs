@@ -100,17 +100,25 @@ fn a_free_fall_crashes_and_flying_off_the_side_ends_the_episode() {
     }
     let s = last.expect("a free fall ends");
     assert_eq!(s.reward, -100.0);
-    // side engine only: it drifts out of the viewport, |x| >= 1
+    // high up near the right edge, flying right: the next steps leave the viewport, |x| >= 1
     e.reset(Some(2));
-    for _ in 0..1000 {
-        let s = e.step(Action::Discrete(1)).unwrap();
+    let mut state = e.state();
+    let mut obs = vec![0.0; 8];
+    for (k, dx) in [(0usize, 0.0), (6, 0.667), (12, -0.667)] {
+        state[k] = 19.8 + dx; // hull and legs (x of each body)
+        state[k + 1] = 10.0;
+        state[k + 3] = 5.0; // vx, m/s
+    }
+    e.set_state_into(&state, &mut obs).unwrap();
+    for _ in 0..10 {
+        let s = e.step(Action::Discrete(0)).unwrap();
         if s.terminated {
             assert_eq!(s.reward, -100.0);
-            assert!(s.obs[0].abs() >= 1.0 || s.obs[1] < 0.5, "ended at {:?}", s.obs);
+            assert!(s.obs[0] >= 1.0, "ended inside the viewport at {:?}", s.obs);
             return;
         }
     }
-    panic!("firing one side engine never ended the episode");
+    panic!("flying off the right edge never ended the episode");
 }
 
 #[test]

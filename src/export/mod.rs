@@ -73,22 +73,67 @@ pub struct ExportInput<'a> {
     pub c_tables: bool,
 }
 
-/// The straight-line program of the input (rounded if asked).
-pub fn program_of(input: &ExportInput) -> Program {
-    let mut p = match input.decimals {
-        Some(d) => program::from_policy(&program::round_policy(input.policy, d), &input.names),
-        None => program::from_policy(input.policy, &input.names),
-    };
+/// The policy the programs (python, c, rust) are written from: rounded if asked.
+pub fn program_policy<'a>(input: &ExportInput<'a>) -> std::borrow::Cow<'a, PolicyFile> {
+    match input.decimals {
+        Some(d) => std::borrow::Cow::Owned(program::round_policy(input.policy, d)),
+        None => std::borrow::Cow::Borrowed(input.policy),
+    }
+}
+
+/// The straight-line program of `policy` (the input's `program_policy`).
+fn program_from(input: &ExportInput, policy: &PolicyFile) -> Program {
+    let mut p = program::from_policy(policy, &input.names);
     if let Some(d) = input.decimals {
         p.notes.push(format!("constants rounded to {d} decimals (the outputs differ from the trained policy's)"));
     }
     p
 }
 
-/// Write `formats` into `dir`; returns the paths written.
-pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Vec<PathBuf>, ExportError> {
+/// The straight-line program of the input (rounded if asked).
+pub fn program_of(input: &ExportInput) -> Program {
+    program_from(input, &program_policy(input))
+}
+
+/// What an export wrote.
+#[derive(Clone, Debug)]
+pub struct Exported {
+    /// Files and folders written.
+    pub files: Vec<PathBuf>,
+    /// The program the python, c and rust files print.
+    pub program: Program,
+    /// Counts of the VNN-LIB properties, when written.
+    pub vnnlib: Option<vnnlib::VnnlibSummary>,
+}
+
+/// The grid of the VNN-LIB properties, checked against the report whose claims they state.
+fn vnnlib_grid<'a>(input: &'a ExportInput) -> Result<&'a Grid, ExportError> {
+    let grid =
+        input.grid.as_ref().or(input.report.map(|r| &r.grid)).ok_or_else(|| {
+            ExportError::Invalid("VNN-LIB properties need a grid (the env's, or a verify.json)".into())
+        })?;
+    if let Some(r) = input.report {
+        if r.grid != *grid {
+            return Err(ExportError::Invalid("the verify.json was made on another grid".into()));
+        }
+        if r.env != input.policy.env || r.policy_kind != input.policy.kind {
+            return Err(ExportError::Invalid(format!(
+                "the verify.json is of the {} {:?} policy, not this {} {:?} one",
+                r.env, r.policy_kind, input.policy.env, input.policy.kind
+            )));
+        }
+    } else if matches!(input.policy.action_space, Space::Box(_)) {
+        return Err(ExportError::Invalid("continuous properties state the reported ranges: give a verify.json".into()));
+    }
+    Ok(grid)
+}
+
+/// Write `formats` into `dir`. Bad inputs are found before anything is written.
+pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Exported, ExportError> {
+    let vnn_grid = if formats.contains(&Format::Vnnlib) { Some(vnnlib_grid(input)?) } else { None };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let program = program_of(input);
+    let policy = program_policy(input);
+    let program = program_from(input, &policy);
     let mut written = Vec::new();
     let mut put = |name: &str, bytes: &[u8]| -> Result<(), ExportError> {
         let path = dir.join(name);
@@ -98,16 +143,13 @@ pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Vec
     };
     let net = input.policy.relu_net();
     let mut put_dir = None;
+    let mut vnn_summary = None;
     for f in formats {
         match f {
             Format::Python => put("policy.py", python::write(&program).as_bytes())?,
             Format::C => {
-                let (h, c) = if input.c_tables {
-                    let exact = input.decimals.map(|d| program::round_policy(input.policy, d));
-                    c::write_tables(&program, &exact.as_ref().unwrap_or(input.policy).relu_net())
-                } else {
-                    c::write(&program)
-                };
+                let (h, c) =
+                    if input.c_tables { c::write_tables(&program, &policy.relu_net()) } else { c::write(&program) };
                 put("policy.h", h.as_bytes())?;
                 put("policy.c", c.as_bytes())?;
             }
@@ -122,20 +164,7 @@ pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Vec
                 put("policy.nnet", crate::nn::nnet::to_string(&net, &lo, &hi).as_bytes())?;
             }
             Format::Vnnlib => {
-                let grid = input.grid.as_ref().or(input.report.map(|r| &r.grid)).ok_or_else(|| {
-                    ExportError::Invalid("VNN-LIB properties need a grid (the env's, or a verify.json)".into())
-                })?;
-                if let Some(r) = input.report {
-                    if r.grid != *grid {
-                        return Err(ExportError::Invalid("the verify.json was made on another grid".into()));
-                    }
-                    if r.env != input.policy.env || r.policy_kind != input.policy.kind {
-                        return Err(ExportError::Invalid(format!(
-                            "the verify.json is of the {} {:?} policy, not this {} {:?} one",
-                            r.env, r.policy_kind, input.policy.env, input.policy.kind
-                        )));
-                    }
-                }
+                let grid = vnn_grid.expect("checked above");
                 let title = format!("{} (policy.onnx)", program.title);
                 let props = vnnlib::Properties {
                     title: &title,
@@ -145,13 +174,13 @@ pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Vec
                     report: input.report,
                 };
                 let vdir = dir.join("vnnlib");
-                vnnlib::write(&props, &vdir).map_err(ExportError::Invalid)?;
+                vnn_summary = Some(vnnlib::write(&props, &vdir).map_err(ExportError::Invalid)?);
                 put_dir = Some(vdir);
             }
         }
     }
     written.extend(put_dir);
-    Ok(written)
+    Ok(Exported { files: written, program, vnnlib: vnn_summary })
 }
 
 fn outputs_doc(space: &Space) -> &'static str {
@@ -198,10 +227,7 @@ pub fn reference_outputs(policy: &PolicyFile, states: &[Vec<f32>]) -> Vec<(Vec<f
         .iter()
         .map(|s| {
             let out = runner.outputs(s).to_vec();
-            let act = match runner.act(s) {
-                crate::policy::ActionOut::Discrete(a) => Some(a),
-                crate::policy::ActionOut::Continuous(_) => None,
-            };
+            let act = matches!(policy.action_space, Space::Discrete(_)).then(|| crate::policy::argmax(&out));
             (out, act)
         })
         .collect()
@@ -216,11 +242,10 @@ pub fn profile_avr(input: &ExportInput, dir: &Path, seed: u64) -> Result<avr::Pr
     if let Err(line) = avr::tools_present() {
         return Ok(avr::ProfileOutcome::Skipped(line));
     }
-    export(input, &[Format::C], dir)?;
+    let exported = export(input, &[Format::C], dir)?;
     let states = sample_states(&input.observation_space, PROFILE_STATES, seed);
-    let rounded = input.decimals.map(|d| program::round_policy(input.policy, d));
-    let reference = reference_outputs(rounded.as_ref().unwrap_or(input.policy), &states);
-    let outcome = avr::profile(&program_of(input), dir, &states, &reference).map_err(ExportError::Invalid)?;
+    let reference = reference_outputs(&program_policy(input), &states);
+    let outcome = avr::profile(&exported.program, dir, &states, &reference).map_err(ExportError::Invalid)?;
     let path = dir.join("profile.json");
     write_atomic(&path, serde_json::to_string_pretty(&outcome).expect("profile serializes").as_bytes())
         .map_err(io(&path))?;

@@ -32,7 +32,7 @@ pub fn heuristic_action(env_id: &str, obs: &[f32], out: &mut [f32]) -> Option<i6
 /// Gymnasium's `heuristic(env, s)` for LunarLander, in f64 as numpy computes it. With `out`,
 /// the continuous action (main, lateral) clipped to [-1, 1] is written there.
 pub fn lunar_lander(obs: &[f32], out: Option<&mut [f32]>) -> i64 {
-    let s: Vec<f64> = obs.iter().map(|v| *v as f64).collect();
+    let s: [f64; 8] = std::array::from_fn(|i| obs[i] as f64);
     let angle_targ = (s[0] * 0.5 + s[2] * 1.0).clamp(-0.4, 0.4);
     let hover_targ = 0.55 * s[0].abs();
     let mut angle_todo = (angle_targ - s[4]) * 0.5 - s[5] * 1.0;

@@ -60,27 +60,30 @@ fn describe_action(a: Action<'_>) -> String {
 }
 
 /// Writes frames as `dir/frame_0000.png`, `frame_0001.png`, ... (numbered across episodes) and,
-/// if asked, appends them to `dir/episode.gif` (written beside it, renamed by `finish`).
+/// if asked, appends them to an animated GIF (written beside it, renamed by `finish`).
 pub struct Recorder {
     dir: PathBuf,
-    gif: Option<gif::Encoder<std::io::BufWriter<std::fs::File>>>,
+    /// The GIF's encoder and its final path (written to `<path>.partial` until `finish`).
+    gif: Option<(gif::Encoder<std::io::BufWriter<std::fs::File>>, PathBuf)>,
     delay_cs: u16,
     pub files: Vec<PathBuf>,
 }
 
 impl Recorder {
-    /// A recorder into `dir` of `width` x `height` frames at `fps` (the GIF's frame rate).
-    pub fn new(dir: &Path, width: u32, height: u32, fps: u32, gif: bool) -> Result<Self, EpisodeError> {
+    /// A recorder of `width` x `height` frames into `dir`, and into the GIF at `gif` (played at
+    /// `fps`) if given.
+    pub fn new(dir: &Path, width: u32, height: u32, fps: u32, gif: Option<&Path>) -> Result<Self, EpisodeError> {
         std::fs::create_dir_all(dir).map_err(io(dir))?;
-        let gif = if gif {
-            let tmp = dir.join("episode.gif.partial");
-            let f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
-            let mut e = gif::Encoder::new(std::io::BufWriter::new(f), width as u16, height as u16, &[])
-                .map_err(|e| gif_err(dir, e))?;
-            e.set_repeat(gif::Repeat::Infinite).map_err(|e| gif_err(dir, e))?;
-            Some(e)
-        } else {
-            None
+        let gif = match gif {
+            Some(path) => {
+                let tmp = partial(path);
+                let f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+                let mut e = gif::Encoder::new(std::io::BufWriter::new(f), width as u16, height as u16, &[])
+                    .map_err(|e| gif_err(path, e))?;
+                e.set_repeat(gif::Repeat::Infinite).map_err(|e| gif_err(path, e))?;
+                Some((e, path.to_path_buf()))
+            }
+            None => None,
         };
         Ok(Recorder {
             dir: dir.to_path_buf(),
@@ -95,29 +98,35 @@ impl Recorder {
         let path = self.dir.join(format!("frame_{:04}.png", self.files.len()));
         super::png_file::write_rgba(&path, img.width, img.height, &img.pixels).map_err(io(&path))?;
         self.files.push(path);
-        if let Some(e) = self.gif.as_mut() {
+        if let Some((e, gif_path)) = self.gif.as_mut() {
             let mut px = img.pixels.clone();
             let mut f = gif::Frame::from_rgba_speed(img.width as u16, img.height as u16, &mut px, 30);
             f.delay = self.delay_cs;
-            e.write_frame(&f).map_err(|e| gif_err(&self.dir, e))?;
+            e.write_frame(&f).map_err(|e| gif_err(gif_path, e))?;
         }
         Ok(())
     }
 
     /// Close the GIF; returns its path.
     pub fn finish(self) -> Result<Option<PathBuf>, EpisodeError> {
-        let Some(e) = self.gif else { return Ok(None) };
-        let mut bw = e.into_inner().map_err(|e| gif_err(&self.dir, e))?;
-        std::io::Write::flush(&mut bw).map_err(io(&self.dir))?;
+        let Some((e, path)) = self.gif else { return Ok(None) };
+        let tmp = partial(&path);
+        let mut bw = e.into_inner().map_err(|e| gif_err(&path, e))?;
+        std::io::Write::flush(&mut bw).map_err(io(&tmp))?;
         drop(bw);
-        let (tmp, path) = (self.dir.join("episode.gif.partial"), self.dir.join("episode.gif"));
         std::fs::rename(&tmp, &path).map_err(io(&path))?;
         Ok(Some(path))
     }
 }
 
-fn gif_err(dir: &Path, e: impl std::fmt::Display) -> EpisodeError {
-    EpisodeError::Gif { path: dir.join("episode.gif").display().to_string(), cause: e.to_string() }
+fn partial(path: &Path) -> PathBuf {
+    let mut p = path.as_os_str().to_owned();
+    p.push(".partial");
+    PathBuf::from(p)
+}
+
+fn gif_err(path: &Path, e: impl std::fmt::Display) -> EpisodeError {
+    EpisodeError::Gif { path: path.display().to_string(), cause: e.to_string() }
 }
 
 /// Render one episode from `reset(seed)` into `rec`, until it ends or `rec` holds `max_frames`
