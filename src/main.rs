@@ -55,6 +55,19 @@ enum Command {
         /// one; so does every 30 s of training). --steps may raise the budget.
         #[arg(long)]
         resume: bool,
+        /// Evaluate the deterministic policy every N env steps (eval.csv; the time it takes is
+        /// left out of the training wall time).
+        #[arg(long, value_name = "N")]
+        eval_every: Option<u64>,
+        /// Episodes per periodic evaluation.
+        #[arg(long, default_value_t = 100, requires = "eval_every")]
+        eval_episodes: usize,
+        /// Mean return that counts as solved (default: the env's reward threshold).
+        #[arg(long, requires = "eval_every", allow_hyphen_values = true)]
+        target: Option<f64>,
+        /// Stop at the first periodic evaluation that reaches the target.
+        #[arg(long, requires = "eval_every")]
+        stop_when_solved: bool,
     },
     /// Evaluate a policy file with deterministic actions.
     Eval {
@@ -293,8 +306,26 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench { command: BenchCommand::Envs { env, num_envs, seconds, json } } => {
             bench_envs(env, num_envs, seconds, json)
         }
-        Command::Train { env, seed, steps, layer_m, config, out, resume } => {
-            train(&env, seed, steps, layer_m, config, out, resume)
+        Command::Train {
+            env,
+            seed,
+            steps,
+            layer_m,
+            config,
+            out,
+            resume,
+            eval_every,
+            eval_episodes,
+            target,
+            stop_when_solved,
+        } => {
+            let periodic = eval_every.map(|every| magnets::ppo::PeriodicEval {
+                every,
+                episodes: eval_episodes,
+                target,
+                stop_when_solved,
+            });
+            train(&env, seed, steps, layer_m, config, out, resume, periodic.as_ref())
         }
         Command::Eval { env, policy, episodes, seed, json } => eval(&env, &policy, episodes, seed, json),
         Command::Predict { policy } => predict(&policy),
@@ -400,6 +431,7 @@ fn train(
     config: Option<PathBuf>,
     out: Option<PathBuf>,
     resume: bool,
+    periodic: Option<&magnets::ppo::PeriodicEval>,
 ) -> Result<()> {
     let entry = envs::resolve_id(env)?;
     let mut cfg = magnets::config::RunConfig::load(env, config.as_deref())?;
@@ -424,7 +456,7 @@ fn train(
             cfg.ppo.total_steps = s;
         }
     }
-    let run = magnets::ppo::train_to_dir(&cfg.env_id(env), &cfg, seed, &dir, true, resume)?;
+    let run = magnets::ppo::train_to_dir(&cfg.env_id(env), &cfg, seed, &dir, true, resume, periodic)?;
     let last = run.metrics.last();
     eprintln!(
         "trained {} ({}) for {} steps in {:.1} s: last mean return {:.2}",
@@ -436,6 +468,19 @@ fn train(
     );
     eprintln!("policy: {}", run.policy_path.display());
     eprintln!("metrics: {}", dir.join("metrics.csv").display());
+    if periodic.is_some() {
+        eprintln!("evaluations: {} ({} rows)", dir.join("eval.csv").display(), run.evals.len());
+        match &run.solved {
+            Some(s) => eprintln!(
+                "solved: mean {:.2} over {} episodes at {} steps, {:.1} s of training",
+                s.mean,
+                periodic.map_or(0, |p| p.episodes),
+                s.steps,
+                s.wall_s
+            ),
+            None => eprintln!("not solved: no periodic evaluation reached the target"),
+        }
+    }
     Ok(())
 }
 

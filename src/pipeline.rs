@@ -167,7 +167,7 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> PipelineError + '_ {
 fn train_stage(id: &str, cfg: &RunConfig, layer_m: usize, seed: u64, dir: &Path) -> Result<TrainedRun, PipelineError> {
     let mut c = cfg.clone();
     c.ppo.layer_m = layer_m;
-    Ok(train_to_dir(id, &c, seed, dir, true, false)?)
+    Ok(train_to_dir(id, &c, seed, dir, true, false, None)?)
 }
 
 /// Distil `modified` on `ds` with a progress bar; returns the distillation and its policy file.

@@ -4,8 +4,8 @@
 use burn::tensor::{Device, Tensor, TensorData};
 use magnets::envs::env_rng;
 use magnets::ppo::gae::gae;
-use magnets::ppo::loss::{categorical_logp, clipped_surrogate, gaussian_logp};
-use magnets::ppo::model::{to_vec, Actor};
+use magnets::ppo::loss::{categorical_logp, clipped_surrogate, gaussian_logp, sde_logp};
+use magnets::ppo::model::{critic, to_vec, Actor, CriticNet};
 use magnets::ppo::{PpoConfig, Trainer};
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
@@ -70,6 +70,66 @@ fn log_probabilities_match_hand_computed_values() {
     assert!(close(to_vec(ent)[0] as f64, 2f64.ln() + 0.5f64.ln() + 2.0 * (0.5 + h), 1e-5));
 }
 
+/// gSDE with latent (1, 2) and noise std (0.5, 1.0) for one action: the action's variance is
+/// 1 * 0.25 + 4 * 1 + 1e-6 = 4.250001 (SB3's epsilon), whatever the log-std row order.
+#[test]
+fn sde_log_probabilities_match_a_hand_computed_gaussian() {
+    let d = Device::flex();
+    let t2 = |v: Vec<f32>, r: usize, c: usize| Tensor::<2>::from_data(TensorData::new(v, [r, c]), &d);
+    let (logp, ent) = sde_logp(
+        t2(vec![0.0, 3.0], 2, 1),
+        t2(vec![1.0, 2.0, 0.0, 0.0], 2, 2),
+        t1(&[0.5f32.ln(), 0.0], &d),
+        t2(vec![1.0, 3.0], 2, 1),
+    );
+    let h = 0.5 * (2.0 * std::f64::consts::PI).ln();
+    let var = 4.250001f64;
+    let lp = to_vec(logp);
+    assert!(close(lp[0] as f64, -0.5 / var - 0.5 * var.ln() - h, 1e-5), "{}", lp[0]);
+    // a zero latent leaves only the epsilon: the action at its mean is very likely
+    assert!(close(lp[1] as f64, -0.5 * 1e-6f64.ln() - h, 1e-3), "{}", lp[1]);
+    let want_ent = ((0.5 * var.ln() + 0.5 + h) + (0.5 * 1e-6f64.ln() + 0.5 + h)) / 2.0;
+    assert!(close(to_vec(ent)[0] as f64, want_ent, 1e-4));
+    // two actions: log-std is [L x A] row-major
+    let (logp, _) = sde_logp(
+        t2(vec![0.0, 0.0], 1, 2),
+        t2(vec![1.0, 2.0], 1, 2),
+        t1(&[0.0, 2.0f32.ln(), 0.0, 0.5f32.ln()], &d),
+        t2(vec![1.0, 1.0], 1, 2),
+    );
+    // action 0: var 1 + 4 = 5; action 1: var 4 + 4 * 0.25 = 5
+    let want = 2.0 * (-0.5 / 5.000001 - 0.5 * 5.000001f64.ln() - h);
+    assert!(close(to_vec(logp)[0] as f64, want, 1e-5));
+}
+
+#[test]
+fn gsde_on_discrete_actions_is_refused_naming_the_key() {
+    let mut c = short_config("minibatch");
+    c.use_sde = true;
+    let e = Trainer::new("acrobot", &c, 0).err().expect("refused").to_string();
+    assert!(e.contains("ppo.use_sde") && e.contains("discrete"), "{e}");
+    let bad = toml::from_str::<PpoConfig>("critic_activation = \"sigmoid\"\n").err().expect("refused");
+    assert!(bad.to_string().contains("sigmoid"), "{bad}");
+}
+
+#[test]
+fn a_tanh_critic_in_the_ir_matches_burn() {
+    let d = Device::flex();
+    let mut rng = env_rng(5, 0);
+    let c = critic(3, &[16, 16], true, &mut rng, &d);
+    let states: Vec<f32> = (0..30).map(|i| ((i * 29 % 13) as f32 - 6.0) * 0.4).collect();
+    let burn_out = to_vec(c.forward(Tensor::from_data(TensorData::new(states.clone(), [10, 3]), &d)));
+    let mut ir = CriticNet::new(c.to_ir(None), true);
+    let mut relu_ir = CriticNet::new(c.to_ir(None), false);
+    let mut differs = false;
+    for s in 0..10 {
+        let v = ir.value(&states[s * 3..s * 3 + 3]);
+        assert!((v - burn_out[s]).abs() <= 1e-5, "state {s}: {v} vs {}", burn_out[s]);
+        differs |= (relu_ir.value(&states[s * 3..s * 3 + 3]) - v).abs() > 1e-3;
+    }
+    assert!(differs, "the tanh is applied (a linear reading gives other values)");
+}
+
 #[test]
 fn ir_conversion_matches_burn_with_and_without_normalization() {
     let d = Device::flex();
@@ -101,8 +161,14 @@ fn ir_conversion_matches_burn_with_and_without_normalization() {
 }
 
 fn short_config(style: &str) -> PpoConfig {
+    let extra = if style == "sde" {
+        "use_sde = true\nsde_sample_freq = 16\nlog_std_init = -1.0\ncritic_activation = \"tanh\"\n"
+    } else {
+        ""
+    };
+    let style = if style == "sde" { "minibatch" } else { style };
     let text = format!(
-        r#"style = "{style}"
+        r#"{extra}style = "{style}"
 total_steps = 2048
 n_envs = 4
 n_steps = 128
@@ -144,7 +210,8 @@ fn run_with_threads(env: &str, style: &str, threads: usize, seed: u64) -> (Vec<S
 
 #[test]
 fn same_seed_gives_identical_metrics_and_weights_for_one_and_two_threads() {
-    for (env, style) in [("acrobot", "minibatch"), ("pendulum", "spinup")] {
+    // pendulum-sde: gSDE noise and a tanh critic
+    for (env, style) in [("acrobot", "minibatch"), ("pendulum", "spinup"), ("pendulum", "sde")] {
         let one = run_with_threads(env, style, 1, 7);
         let two = run_with_threads(env, style, 2, 7);
         assert_eq!(one.0, two.0, "{env}: metrics differ");

@@ -29,6 +29,15 @@ pub enum ObsNormalization {
     Bounds,
 }
 
+/// Hidden-layer activation of a network trained by PPO.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Activation {
+    #[default]
+    Relu,
+    Tanh,
+}
+
 /// Every PPO hyper-parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -40,8 +49,14 @@ pub struct PpoConfig {
     pub n_envs: usize,
     /// Steps per env per rollout (`n_envs * n_steps` steps per update).
     pub n_steps: usize,
-    /// Hidden layer sizes of the actor and the critic (ReLU).
+    /// Hidden layer sizes of the actor and the critic.
     pub hidden: Vec<usize>,
+    /// Hidden activation of the critic. The actor's is always ReLU: the actor becomes the
+    /// policy file, which verification and the exported programs read as a ReLU network; the
+    /// critic stays inside training. A tanh critic is what lets PPO solve MountainCar-v0 here
+    /// (a ReLU critic never finds the goal, in SB3 as in ours).
+    #[serde(default)]
+    pub critic_activation: Activation,
     /// Layer-M size (0: none). Set it to train the "modified" policy.
     #[serde(default)]
     pub layer_m: usize,
@@ -79,9 +94,20 @@ pub struct PpoConfig {
     /// VecNormalize reward normalization, clipped at ±10). Returns reported stay raw.
     #[serde(default)]
     pub normalize_reward: bool,
-    /// Initial log-std of a Gaussian policy.
+    /// Initial log-std of a Gaussian policy (with `use_sde`: of every entry of the noise
+    /// matrix).
     #[serde(default)]
     pub log_std_init: f64,
+    /// Generalized state-dependent exploration (gSDE, Raffin et al. 2022; SB3's `use_sde`), for
+    /// Box action spaces: the exploration noise is `latent(s) · Θ`, with `latent` the actor's
+    /// last hidden layer (Layer-M when there is one) and `Θ ~ N(0, σ²)` a matrix per env, drawn
+    /// again every `sde_sample_freq` steps and at the start of every rollout. The noise is
+    /// smooth in the state and holds over many steps: what MountainCarContinuous needs.
+    #[serde(default)]
+    pub use_sde: bool,
+    /// Steps between fresh noise matrices with `use_sde` (0: once per rollout).
+    #[serde(default)]
+    pub sde_sample_freq: usize,
 }
 
 fn default_epochs() -> usize {
@@ -95,6 +121,11 @@ fn default_iters() -> usize {
 }
 
 impl PpoConfig {
+    /// Whether the critic's hidden layers are tanh.
+    pub fn critic_tanh(&self) -> bool {
+        self.critic_activation == Activation::Tanh
+    }
+
     /// Env steps collected per update.
     pub fn steps_per_update(&self) -> usize {
         self.n_envs * self.n_steps

@@ -26,6 +26,26 @@ pub fn gaussian_logp(means: Tensor<2>, log_std: Tensor<1>, actions: Tensor<2>) -
     (logp, entropy)
 }
 
+/// gSDE: log-probabilities of actions `[B, A]` when the noise is `latent · Θ` with
+/// `Θ[j, a] ~ N(0, exp(log_std[j, a])²)`: per state a diagonal Gaussian around the means with
+/// variance `Σ_j latent_j² σ_ja² + 1e-6` (SB3's `StateDependentNoiseDistribution`, `full_std`);
+/// `latent` is `[B, L]` (no gradient flows into it), `log_std` flat `[L * A]`, row-major. Also
+/// the mean entropy over the batch.
+pub fn sde_logp(means: Tensor<2>, latent: Tensor<2>, log_std: Tensor<1>, actions: Tensor<2>) -> (Tensor<1>, Tensor<1>) {
+    let [_, a] = means.dims();
+    let l = latent.dims()[1];
+    let var_theta = log_std.reshape([l, a]).mul_scalar(2.0).exp();
+    let var = latent.detach().powi_scalar(2).matmul(var_theta).add_scalar(SDE_EPS);
+    let log_sd = var.clone().log().mul_scalar(0.5);
+    let per_dim = (actions - means).powi_scalar(2).div(var).mul_scalar(-0.5) - log_sd.clone() - HALF_LN_2PI;
+    let logp = per_dim.sum_dim(1).squeeze_dim::<1>(1);
+    let entropy = log_sd.add_scalar(0.5 + HALF_LN_2PI).sum_dim(1).mean();
+    (logp, entropy)
+}
+
+/// Variance floor of the gSDE distribution (SB3's epsilon).
+pub const SDE_EPS: f32 = 1e-6;
+
 /// The clipped surrogate loss `-mean(min(r A, clip(r, 1-c, 1+c) A))` with `r = exp(logp - old)`;
 /// also returns the approximate KL `mean((r - 1) - ln r)` and the fraction of clipped ratios.
 pub fn clipped_surrogate(

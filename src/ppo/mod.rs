@@ -13,7 +13,7 @@ pub mod run;
 pub mod trainer;
 
 pub use config::{ObsNormalization, PpoConfig, UpdateStyle};
-pub use run::{train_to_dir, TrainedRun};
+pub use run::{train_to_dir, PeriodicEval, PeriodicEvalRow, TrainedRun};
 pub use trainer::{Trainer, UpdateMetrics};
 
 /// What can go wrong in training.

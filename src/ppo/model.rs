@@ -7,13 +7,17 @@ use crate::envs::EnvRng;
 use crate::nn::{Dense, ReluNet};
 use burn::module::{Module, Param, ParamId};
 use burn::nn::Linear;
-use burn::tensor::activation::relu;
+use burn::tensor::activation::{relu, tanh};
 use burn::tensor::{Device, Tensor, TensorData};
 
-/// A ReLU MLP: ReLU after every layer but the last.
+/// An MLP: ReLU (or tanh, with `tanh`) after every layer but the last.
 #[derive(Module, Debug)]
 pub struct Mlp {
     pub layers: Vec<Linear>,
+    /// Hidden activation tanh instead of ReLU (the critic's option; an actor stays ReLU, as
+    /// verification and the exported programs need).
+    #[module(skip)]
+    pub tanh: bool,
 }
 
 fn linear_from_rows(w: &[Vec<f32>], b: &[f32], device: &Device) -> Linear {
@@ -47,12 +51,15 @@ impl Mlp {
                 linear_from_rows(&w, &vec![0.0; sizes[k + 1]], device)
             })
             .collect();
-        Mlp { layers }
+        Mlp { layers, tanh: false }
     }
 
     /// The same network from the IR (all hidden layers must be ReLU, the last linear).
     pub fn from_ir(net: &ReluNet, device: &Device) -> Self {
-        Mlp { layers: net.layers().iter().map(|d| linear_from_rows(&d.rows(), d.biases(), device)).collect() }
+        Mlp {
+            layers: net.layers().iter().map(|d| linear_from_rows(&d.rows(), d.biases(), device)).collect(),
+            tanh: false,
+        }
     }
 
     /// `from_ir` with given parameter ids (weight, bias per layer), so that a saved optimizer
@@ -79,10 +86,22 @@ impl Mlp {
         for (k, layer) in self.layers.iter().enumerate() {
             x = layer.forward(x);
             if k + 1 < n {
-                x = relu(x);
+                x = if self.tanh { tanh(x) } else { relu(x) };
             }
         }
         x
+    }
+
+    /// Forward pass that also returns the input of the last layer (the latent features gSDE
+    /// draws its noise from): `(latent [B, L], outputs [B, out])`.
+    pub fn forward_latent(&self, mut x: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
+        let (last, body) = self.layers.split_last().expect("at least one layer");
+        for layer in body {
+            x = layer.forward(x);
+            x = if self.tanh { tanh(x) } else { relu(x) };
+        }
+        let out = last.forward(x.clone());
+        (x, out)
     }
 
     /// The network in the IR. With `norm = Some((mean, std))` the input normalization
@@ -109,7 +128,9 @@ impl Mlp {
                     }
                 }
                 let rows32 = rows.iter().map(|r| r.iter().map(|v| *v as f32).collect()).collect();
-                Dense::new(rows32, bias.iter().map(|v| *v as f32).collect(), k + 1 < n).expect("valid layer")
+                // a tanh network's hidden layers are stored linear; `forward_tanh` adds the tanh
+                let relu = k + 1 < n && !self.tanh;
+                Dense::new(rows32, bias.iter().map(|v| *v as f32).collect(), relu).expect("valid layer")
             })
             .collect();
         ReluNet::new(layers).expect("valid network")
@@ -119,7 +140,17 @@ impl Mlp {
 /// Initial bias of the Layer-M units.
 pub const LAYER_M_BIAS_INIT: f32 = 0.5;
 
-/// The policy network: an MLP to logits or means, and a log-std for Gaussian policies.
+/// How a Gaussian actor explores.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GaussianNoise {
+    /// A state-independent log-std per action dimension, starting at the value.
+    Diagonal(f64),
+    /// gSDE: a log-std per (latent unit, action dimension), starting at the value.
+    StateDependent(f64),
+}
+
+/// The policy network: an MLP to logits or means, and a log-std for Gaussian policies
+/// (`[A]`, or `[L * A]` row-major for gSDE).
 #[derive(Module, Debug)]
 pub struct Actor {
     pub mlp: Mlp,
@@ -133,7 +164,7 @@ impl Actor {
         hidden: &[usize],
         layer_m: usize,
         outputs: usize,
-        gaussian: Option<f64>,
+        gaussian: Option<GaussianNoise>,
         rng: &mut EnvRng,
         device: &Device,
     ) -> Self {
@@ -143,8 +174,13 @@ impl Actor {
             sizes.push(layer_m);
         }
         sizes.push(outputs);
-        let log_std = gaussian.map(|init| {
-            Param::from_tensor(Tensor::<1>::from_data(TensorData::new(vec![init as f32; outputs], [outputs]), device))
+        let latent = sizes[sizes.len() - 2];
+        let log_std = gaussian.map(|noise| {
+            let (init, n) = match noise {
+                GaussianNoise::Diagonal(v) => (v, outputs),
+                GaussianNoise::StateDependent(v) => (v, latent * outputs),
+            };
+            Param::from_tensor(Tensor::<1>::from_data(TensorData::new(vec![init as f32; n], [n]), device))
         });
         let mut mlp = Mlp::new(&sizes, 0.01, rng, device);
         if layer_m > 0 {
@@ -158,10 +194,56 @@ impl Actor {
     }
 }
 
-/// The value network: an MLP to one output.
-pub fn critic(obs_dim: usize, hidden: &[usize], rng: &mut EnvRng, device: &Device) -> Mlp {
+/// The value network: an MLP to one output, ReLU or tanh hidden layers.
+pub fn critic(obs_dim: usize, hidden: &[usize], tanh: bool, rng: &mut EnvRng, device: &Device) -> Mlp {
     let mut sizes = vec![obs_dim];
     sizes.extend_from_slice(hidden);
     sizes.push(1);
-    Mlp::new(&sizes, 1.0, rng, device)
+    let mut mlp = Mlp::new(&sizes, 1.0, rng, device);
+    mlp.tanh = tanh;
+    mlp
+}
+
+/// Plain-Rust inference of a critic in the IR (`Mlp::to_ir`; a tanh critic's hidden layers are
+/// stored linear and the tanh is applied here); allocation-free.
+pub struct CriticNet {
+    net: ReluNet,
+    tanh: bool,
+    a: Vec<f32>,
+    b: Vec<f32>,
+}
+
+impl CriticNet {
+    pub fn new(net: ReluNet, tanh: bool) -> Self {
+        let w = net.max_width();
+        CriticNet { net, tanh, a: vec![0.0; w], b: vec![0.0; w] }
+    }
+
+    /// The value of `x` (one output).
+    pub fn value(&mut self, x: &[f32]) -> f32 {
+        let layers = self.net.layers();
+        let n = layers.len();
+        let mut out = [0.0f32];
+        if n == 1 {
+            layers[0].forward(x, &mut out);
+            return out[0];
+        }
+        let tanh = self.tanh;
+        let act = |y: &mut [f32]| {
+            if tanh {
+                y.iter_mut().for_each(|v| *v = v.tanh());
+            }
+        };
+        let (mut cur, mut next) = (&mut self.a, &mut self.b);
+        layers[0].forward(x, cur);
+        act(&mut cur[..layers[0].out_dim()]);
+        for layer in &layers[1..n - 1] {
+            layer.forward(&cur[..layer.in_dim()], next);
+            act(&mut next[..layer.out_dim()]);
+            std::mem::swap(&mut cur, &mut next);
+        }
+        let last = &layers[n - 1];
+        last.forward(&cur[..last.in_dim()], &mut out);
+        out[0]
+    }
 }

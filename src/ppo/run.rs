@@ -15,8 +15,42 @@ pub struct TrainedRun {
     pub policy_path: PathBuf,
     pub metrics: Vec<UpdateMetrics>,
     pub steps: u64,
+    /// Training wall seconds (periodic evaluations not counted).
     pub wall_s: f64,
+    /// Periodic evaluations, in order.
+    pub evals: Vec<PeriodicEvalRow>,
+    /// The first periodic evaluation at or above the target, if one was.
+    pub solved: Option<PeriodicEvalRow>,
 }
+
+/// Evaluate the deterministic policy every `every` steps during training (`--eval-every`).
+#[derive(Clone, Debug)]
+pub struct PeriodicEval {
+    pub every: u64,
+    pub episodes: usize,
+    /// The mean return that counts as solved (the env's threshold by default).
+    pub target: Option<f64>,
+    /// End training at the first evaluation that reaches `target`.
+    pub stop_when_solved: bool,
+}
+
+/// One row of `eval.csv`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PeriodicEvalRow {
+    pub steps: u64,
+    /// Training wall seconds at this point, evaluation time excluded.
+    pub wall_s: f64,
+    pub mean: f64,
+    pub std: f64,
+    pub mean_length: f64,
+}
+
+/// Column names of `eval.csv`.
+pub const EVAL_HEADER: &str = "steps,wall_s,mean,std,mean_length";
+
+/// Seed of the first periodic evaluation episode (episode e resets with this + e), the same as
+/// `magnets eval`'s default, so a periodic row and `eval --policy` agree.
+pub const PERIODIC_EVAL_SEED: u64 = 0;
 
 /// Column names of `metrics.csv`, one row per update.
 pub const METRICS_HEADER: &str =
@@ -97,7 +131,13 @@ pub fn train_to_dir(
     dir: &Path,
     show_progress: bool,
     resume: bool,
+    periodic: Option<&PeriodicEval>,
 ) -> Result<TrainedRun, PpoError> {
+    if let Some(p) = periodic {
+        if p.every == 0 || p.episodes == 0 {
+            return Err(PpoError::Config("--eval-every and --eval-episodes must be at least 1".into()));
+        }
+    }
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let ckpt_path = dir.join(CHECKPOINT_FILE);
     let csv_path = dir.join("metrics.csv");
@@ -126,12 +166,57 @@ pub fn train_to_dir(
     bar.set_position(trainer.steps().min(total));
     let mut metrics = Vec::new();
     let mut last_ckpt = trainer.wall_s();
+    let eval_path = dir.join("eval.csv");
+    let mut evals = Vec::new();
+    let mut solved = None;
+    let mut next_eval = u64::MAX;
+    let target = periodic.and_then(|p| p.target.or(trainer.spec().reward_threshold));
+    if let Some(p) = periodic {
+        if p.stop_when_solved && target.is_none() {
+            return Err(PpoError::Config(format!(
+                "{} has no reward threshold: give the target return (--target)",
+                trainer.spec().id
+            )));
+        }
+        if !resume || !eval_path.exists() {
+            std::fs::write(&eval_path, format!("{EVAL_HEADER}\n")).map_err(io_err(&eval_path))?;
+        }
+        next_eval = (trainer.steps() / p.every + 1) * p.every;
+    }
     while !trainer.done() {
         let m = trainer.update()?;
         writeln!(csv, "{}", csv_row(&m)).map_err(io_err(&csv_path))?;
         bar.set_position(m.steps.min(total));
         bar.set_message(format!("return {:.1} (len {:.0}, {} episodes)", m.mean_return, m.mean_length, m.episodes));
         metrics.push(m);
+        if let (Some(p), true) = (periodic, trainer.steps() >= next_eval) {
+            next_eval = (trainer.steps() / p.every + 1) * p.every;
+            let clock = std::time::Instant::now();
+            let r = crate::policy::evaluate(&trainer.policy(), &trainer.spec().id, p.episodes, PERIODIC_EVAL_SEED)?;
+            trainer.exclude_from_clock(clock.elapsed().as_secs_f64());
+            let row = PeriodicEvalRow {
+                steps: trainer.steps(),
+                wall_s: trainer.wall_s(),
+                mean: r.mean,
+                std: r.std,
+                mean_length: r.mean_length,
+            };
+            let line = format!("{},{:.3},{},{},{}\n", row.steps, row.wall_s, row.mean, row.std, row.mean_length);
+            let mut f = std::fs::OpenOptions::new().append(true).open(&eval_path).map_err(io_err(&eval_path))?;
+            f.write_all(line.as_bytes()).map_err(io_err(&eval_path))?;
+            bar.println(format!(
+                "eval at {} steps ({:.1} s): {:.2} ± {:.2} over {} episodes",
+                row.steps, row.wall_s, row.mean, row.std, p.episodes
+            ));
+            let reached = target.is_some_and(|t| row.mean >= t);
+            evals.push(row.clone());
+            if reached && solved.is_none() {
+                solved = Some(row);
+                if p.stop_when_solved {
+                    break;
+                }
+            }
+        }
         let stop = STOP.load(Ordering::SeqCst);
         if stop || trainer.wall_s() - last_ckpt >= CHECKPOINT_EVERY_S {
             csv.flush().map_err(io_err(&csv_path))?;
@@ -152,5 +237,5 @@ pub fn train_to_dir(
     let policy = trainer.policy();
     let policy_path = dir.join("policy.json");
     policy.save(&policy_path).map_err(|e| PpoError::Policy(e.to_string()))?;
-    Ok(TrainedRun { policy, policy_path, steps: trainer.steps(), wall_s: trainer.wall_s(), metrics })
+    Ok(TrainedRun { policy, policy_path, steps: trainer.steps(), wall_s: trainer.wall_s(), metrics, evals, solved })
 }

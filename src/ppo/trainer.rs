@@ -4,8 +4,8 @@
 use super::checkpoint::{Checkpoint, CHECKPOINT_FORMAT};
 use super::config::{ObsNormalization, PpoConfig, UpdateStyle};
 use super::gae::gae;
-use super::loss::{categorical_logp, clipped_surrogate, gaussian_logp, value_loss};
-use super::model::{critic, to_vec, Actor, Mlp};
+use super::loss::{categorical_logp, clipped_surrogate, gaussian_logp, sde_logp, value_loss, SDE_EPS};
+use super::model::{critic, to_vec, Actor, CriticNet, GaussianNoise, Mlp};
 use super::normalizer::RunningMeanStd;
 use super::PpoError;
 use crate::envs::{env_rng, ActionBatch, EnvRng, EnvSpec, Space, VecEnv};
@@ -82,6 +82,8 @@ pub struct Trainer {
     started: Instant,
     /// Wall seconds of earlier sessions of a resumed run.
     wall_offset: f64,
+    /// gSDE noise matrices, one `[L × A]` per env (empty without `use_sde`).
+    sde_theta: Vec<f32>,
 }
 
 impl Trainer {
@@ -94,9 +96,19 @@ impl Trainer {
         let mut rng = env_rng(seed, 0xACE);
         let od = spec.obs_dim();
         let outputs = spec.action_space.num_outputs();
-        let gaussian = matches!(spec.action_space, Space::Box(_)).then_some(cfg.log_std_init);
+        let gaussian = matches!(spec.action_space, Space::Box(_)).then_some(if cfg.use_sde {
+            GaussianNoise::StateDependent(cfg.log_std_init)
+        } else {
+            GaussianNoise::Diagonal(cfg.log_std_init)
+        });
+        if cfg.use_sde && gaussian.is_none() {
+            return Err(PpoError::Config(format!(
+                "ppo.use_sde needs a Box action space; {} has discrete actions",
+                spec.id
+            )));
+        }
         let actor = Actor::new(od, &cfg.hidden, cfg.layer_m, outputs, gaussian, &mut rng, &device);
-        let critic = critic(od, &cfg.hidden, &mut rng, &device);
+        let critic = critic(od, &cfg.hidden, cfg.critic_tanh(), &mut rng, &device);
         let adam = AdamConfig::new().with_epsilon(1e-5);
         venv.reset(seed);
         let n = cfg.steps_per_update();
@@ -148,6 +160,7 @@ impl Trainer {
             seed,
             started: Instant::now(),
             wall_offset: 0.0,
+            sde_theta: Vec::new(),
         })
     }
 
@@ -196,6 +209,7 @@ impl Trainer {
             t.actor.log_std = Some(p);
         }
         t.critic = Mlp::from_ir_with_ids(&c.critic, &c.critic_ids, &t.device);
+        t.critic.tanh = cfg.critic_tanh();
         let adam = AdamConfig::new().with_epsilon(1e-5);
         let load = |bytes: Vec<u8>| {
             adam.init()
@@ -218,6 +232,11 @@ impl Trainer {
     /// Wall seconds of training so far (across resumed sessions).
     pub fn wall_s(&self) -> f64 {
         self.wall_offset + self.started.elapsed().as_secs_f64()
+    }
+
+    /// Leave `seconds` (spent on something else, e.g. a periodic evaluation) out of `wall_s`.
+    pub fn exclude_from_clock(&mut self, seconds: f64) {
+        self.wall_offset -= seconds;
     }
 
     /// Updates done so far.
@@ -248,9 +267,40 @@ impl Trainer {
             action_space: self.spec.action_space.clone(),
             layer_m: (self.cfg.layer_m > 0).then_some(self.cfg.layer_m),
             net: PolicyNet::Relu(net),
-            log_std: self.actor.log_std.as_ref().map(|p| to_vec(p.val())),
+            log_std: self.actor.log_std.as_ref().map(|p| {
+                let ls = to_vec(p.val());
+                if self.cfg.use_sde {
+                    self.sde_effective_log_std(&ls)
+                } else {
+                    ls
+                }
+            }),
             live_neurons: None,
         }
+    }
+
+    /// gSDE's noise as a state-independent log-std per action dimension, for the policy file
+    /// (whose stochastic use, e.g. the MAGNets dataset's stochastic episodes, draws diagonal
+    /// Gaussian noise): `ln sqrt(mean over the last rollout's states of Σ_j latent_j² σ_ja²)`.
+    fn sde_effective_log_std(&self, log_std: &[f32]) -> Vec<f32> {
+        let actor = self.actor.mlp.to_ir(None);
+        let (body, head) = actor.split_last().expect("the actor has hidden layers");
+        let (l, ad, od) = (head.in_dim(), head.out_dim(), self.spec.obs_dim());
+        let mut ws = body.workspace();
+        let mut latent = vec![0.0f32; l];
+        let mut var = vec![0.0f64; ad];
+        let rows = self.buf.obs.len() / od;
+        for o in self.buf.obs.chunks_exact(od) {
+            body.forward(o, &mut ws, &mut latent);
+            for (d, v) in var.iter_mut().enumerate() {
+                *v += latent
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &z)| (z as f64).powi(2) * (2.0 * log_std[j * ad + d] as f64).exp())
+                    .sum::<f64>();
+            }
+        }
+        var.iter().map(|v| (0.5 * (v / rows.max(1) as f64 + SDE_EPS as f64).ln()) as f32).collect()
     }
 
     /// Collect one rollout and update the policy and value networks.
@@ -282,10 +332,16 @@ impl Trainer {
         let (n_envs, steps) = (self.cfg.n_envs, self.cfg.n_steps);
         let od = self.spec.obs_dim();
         let actor = self.actor.mlp.to_ir(None);
-        let critic = self.critic.to_ir(None);
-        let (mut wa, mut wc) = (actor.workspace(), critic.workspace());
+        let mut critic = CriticNet::new(self.critic.to_ir(None), self.critic.tanh);
+        let mut wa = actor.workspace();
         let mut out = vec![0.0f32; actor.out_dim()];
-        let mut v = [0.0f32];
+        // gSDE: the actor as body (to the latent) and head, and the noise matrices
+        let mut sde = self.cfg.use_sde.then(|| {
+            let (body, head) = actor.split_last().expect("the actor has hidden layers");
+            let ws = body.workspace();
+            let latent = vec![0.0f32; head.in_dim()];
+            (body, head, ws, latent)
+        });
         let std = self.norm.as_ref().map(|n| n.std());
         let log_std: Option<Vec<f32>> = self.actor.log_std.as_ref().map(|p| to_vec(p.val()));
         let mut obs_n = vec![0.0f32; od];
@@ -296,6 +352,17 @@ impl Trainer {
         };
         let b = &mut self.buf;
         for t in 0..steps {
+            if let (Some((_, head, _, _)), Some(ls)) = (&sde, &log_std) {
+                let freq = self.cfg.sde_sample_freq;
+                if t == 0 || (freq > 0 && t % freq == 0) {
+                    let n = head.in_dim() * head.out_dim();
+                    self.sde_theta.resize(n_envs * n, 0.0);
+                    for (j, th) in self.sde_theta.iter_mut().enumerate() {
+                        let eps: f64 = rand_distr::Distribution::sample(&rand_distr::StandardNormal, &mut self.rng);
+                        *th = ((ls[j % n] as f64).exp() * eps) as f32;
+                    }
+                }
+            }
             for i in 0..n_envs {
                 let k = t * n_envs + i;
                 let raw = &self.venv.obs()[i * od..(i + 1) * od];
@@ -303,10 +370,26 @@ impl Trainer {
                 let o = &mut b.obs[k * od..(k + 1) * od];
                 o.copy_from_slice(raw);
                 normalize(o);
-                actor.forward(o, &mut wa, &mut out);
-                critic.forward(o, &mut wc, &mut v);
-                b.values[k] = v[0];
+                match &mut sde {
+                    Some((body, head, ws, latent)) => {
+                        body.forward(o, ws, latent);
+                        head.forward(latent, &mut out);
+                    }
+                    None => actor.forward(o, &mut wa, &mut out),
+                }
+                b.values[k] = critic.value(o);
                 match &self.spec.action_space {
+                    Space::Box(bx) if sde.is_some() => {
+                        let (_, _, _, latent) = sde.as_ref().expect("checked");
+                        let ls = log_std.as_ref().expect("Gaussian actor has log_std");
+                        let (ad, l) = (bx.dim(), latent.len());
+                        let theta = &self.sde_theta[i * l * ad..(i + 1) * l * ad];
+                        let a = &mut b.actions[k * ad..(k + 1) * ad];
+                        b.logp[k] = sde_sample(&out, latent, theta, ls, a);
+                        for d in 0..ad {
+                            self.env_actions_c[i * ad + d] = a[d].clamp(bx.low[d], bx.high[d]);
+                        }
+                    }
                     Space::Discrete(_) => {
                         let (a, logp) = sample_categorical(&out, &mut self.rng);
                         b.actions[k] = a as f32;
@@ -350,8 +433,7 @@ impl Trainer {
                 if te || tr {
                     obs_n.copy_from_slice(&self.venv.final_obs()[i * od..(i + 1) * od]);
                     normalize(&mut obs_n);
-                    critic.forward(&obs_n, &mut wc, &mut v);
-                    b.next_values[k] = v[0];
+                    b.next_values[k] = critic.value(&obs_n);
                     if self.recent.len() == 100 {
                         self.recent.pop_front();
                     }
@@ -375,8 +457,7 @@ impl Trainer {
                 } else {
                     obs_n.copy_from_slice(&self.venv.obs()[i * od..(i + 1) * od]);
                     normalize(&mut obs_n);
-                    critic.forward(&obs_n, &mut wc, &mut v);
-                    v[0]
+                    critic.value(&obs_n)
                 };
             }
         }
@@ -446,10 +527,13 @@ impl Trainer {
     /// One policy gradient step on `batch`, unless the approximate KL already passed the
     /// early-stop bound; returns (loss, kl, entropy, clip fraction, stepped).
     fn pi_step(&mut self, batch: &Batch, lr: f64, clip: f32, check_kl: bool) -> (f64, f64, f64, f64, bool) {
-        let outputs = self.actor.mlp.forward(batch.obs.clone());
         let (logp, entropy) = match &self.actor.log_std {
-            None => categorical_logp(outputs, batch.actions.clone()),
-            Some(ls) => gaussian_logp(outputs, ls.val(), batch.actions.clone()),
+            None => categorical_logp(self.actor.mlp.forward(batch.obs.clone()), batch.actions.clone()),
+            Some(ls) if self.cfg.use_sde => {
+                let (latent, means) = self.actor.mlp.forward_latent(batch.obs.clone());
+                sde_logp(means, latent, ls.val(), batch.actions.clone())
+            }
+            Some(ls) => gaussian_logp(self.actor.mlp.forward(batch.obs.clone()), ls.val(), batch.actions.clone()),
         };
         let (surrogate, kl, clip_frac) = clipped_surrogate(logp, batch.old_logp.clone(), batch.adv.clone(), clip);
         let kl_v = scalar(kl);
@@ -536,6 +620,27 @@ impl Trainer {
         }
         m
     }
+}
+
+/// gSDE: `action = mean + latent · Θ` into `out`; returns its log-probability under the
+/// per-state Gaussian of `sde_logp` (variance `Σ_j latent_j² σ_ja² + 1e-6`). `theta` and
+/// `log_std` are `[L × A]` row-major.
+fn sde_sample(mean: &[f32], latent: &[f32], theta: &[f32], log_std: &[f32], out: &mut [f32]) -> f32 {
+    let ad = mean.len();
+    let mut logp = 0.0f64;
+    for d in 0..ad {
+        let (mut noise, mut var) = (0.0f64, SDE_EPS as f64);
+        for (j, &z) in latent.iter().enumerate() {
+            let z = z as f64;
+            noise += z * theta[j * ad + d] as f64;
+            var += z * z * (2.0 * log_std[j * ad + d] as f64).exp();
+        }
+        out[d] = (mean[d] as f64 + noise) as f32;
+        // the sample is read back as f32, as `sde_logp` will see it
+        let dev = out[d] as f64 - mean[d] as f64;
+        logp += -0.5 * dev * dev / var - 0.5 * var.ln() - 0.5 * (2.0 * std::f64::consts::PI).ln();
+    }
+    logp as f32
 }
 
 struct Batch {
