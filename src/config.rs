@@ -48,6 +48,9 @@ pub struct VerifyConfig {
     /// Boxes the exact method bounds per extreme of each cube before it settles for a sound,
     /// not exact, range.
     pub max_boxes: usize,
+    /// The `bayesopt` method's settings (`[verify.bayesopt]`: budget, initial, kernel, candidates).
+    #[serde(default)]
+    pub bayesopt: crate::verify::bayesopt::BayesOptOptions,
 }
 
 /// A config that cannot be used.

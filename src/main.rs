@@ -121,12 +121,20 @@ enum Command {
         /// The box, "lo:hi,lo:hi,..." (one pair per input).
         #[arg(long = "box", allow_hyphen_values = true)]
         bx: Option<String>,
-        /// random (sampled, a lower estimate) or exact (sound bounds, closed by branch and bound).
+        /// random (uniform samples, a lower estimate), bayesopt (Gaussian-process Bayesian
+        /// optimization, a lower estimate) or exact (sound bounds, closed by branch and bound).
         #[arg(long, default_value = "exact")]
         method: String,
         /// Samples of the random method.
         #[arg(long, default_value_t = 10_000)]
         samples: usize,
+        /// Evaluations per extreme of the bayesopt method (default: the env's
+        /// verify.bayesopt.budget, 50 for one box).
+        #[arg(long)]
+        budget: Option<usize>,
+        /// Kernel of the bayesopt method: matern52 or rbf.
+        #[arg(long)]
+        kernel: Option<String>,
         /// Boxes the exact method may bound per extreme (default: 200000 for one box, the
         /// env's verify.max_boxes per cube on a grid).
         #[arg(long)]
@@ -283,6 +291,26 @@ enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// How often random sampling and BayesOpt find the true max (and min) of a network over a
+    /// box on the same budget, against exact extremes (default: the big-M MILP cases of
+    /// tests/fixtures/verify_milp.json).
+    Search {
+        /// Reference cases: {"cases": [{"net", "box", "outputs": [{"min", "max"}]}]}.
+        #[arg(long, default_value = "tests/fixtures/verify_milp.json")]
+        cases: PathBuf,
+        /// Evaluations per extreme, one comparison per budget.
+        #[arg(long, value_delimiter = ',', default_value = "25,50,100")]
+        budget: Vec<usize>,
+        /// BayesOpt kernel: matern52 or rbf.
+        #[arg(long, default_value = "matern52")]
+        kernel: String,
+        /// A found value counts when within tol * max(1, |true|) of the true extreme.
+        #[arg(long, default_value_t = 1e-3)]
+        tol: f64,
+        /// Print one JSON line per budget instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn main() {
@@ -302,6 +330,9 @@ fn run(cli: Cli) -> Result<()> {
             let stdin = std::io::stdin().lock();
             let stdout = BufWriter::new(std::io::stdout().lock());
             serve(e.as_mut(), stdin, stdout).context("env serve: I/O error")
+        }
+        Command::Bench { command: BenchCommand::Search { cases, budget, kernel, tol, json } } => {
+            bench_search(&cases, &budget, &kernel, tol, json)
         }
         Command::Bench { command: BenchCommand::Envs { env, num_envs, seconds, json } } => {
             bench_envs(env, num_envs, seconds, json)
@@ -332,7 +363,22 @@ fn run(cli: Cli) -> Result<()> {
         Command::Pipeline { env, seed, out, layer_m, magnet_size, config } => {
             pipeline(&env, seed, out, layer_m, magnet_size, config)
         }
-        Command::Verify { env, files, shard, policy, grid, out, net, bx, method, samples, max_boxes } => {
+        Command::Verify {
+            env,
+            files,
+            shard,
+            policy,
+            grid,
+            out,
+            net,
+            bx,
+            method,
+            samples,
+            budget,
+            kernel,
+            max_boxes,
+        } => {
+            let search = SearchArgs { samples, budget, kernel };
             match (env, net) {
                 (Some(m), None) if m == "merge" => verify_merge(&files, &out),
                 (Some(env), None) => {
@@ -340,11 +386,11 @@ fn run(cli: Cli) -> Result<()> {
                         bail!("verify <ENV> takes no further file arguments (did you mean `verify merge FILES...`?)");
                     }
                     let policy = policy.ok_or_else(|| anyhow::anyhow!("verify <ENV> needs --policy FILE"))?;
-                    verify_grid(&env, &policy, grid, &out, &method, samples, max_boxes, shard.as_deref())
+                    verify_grid(&env, &policy, grid, &out, &method, &search, max_boxes, shard.as_deref())
                 }
                 (None, Some(net)) => {
                     let bx = bx.ok_or_else(|| anyhow::anyhow!("verify --net needs --box \"lo:hi,...\""))?;
-                    verify(&net, &bx, &method, samples, max_boxes.unwrap_or(200_000))
+                    verify(&net, &bx, &method, &search, max_boxes.unwrap_or(200_000))
                 }
                 _ => bail!(
                     "verify takes either <ENV> --policy FILE (a grid) or --net FILE --box \"lo:hi,...\" (one box)"
@@ -679,13 +725,86 @@ fn load_any_net(path: &Path) -> Result<magnets::nn::ReluNet> {
     })
 }
 
-fn parse_method(method: &str, samples: usize, max_boxes: usize) -> Result<magnets::verify::grid::Method> {
+fn bench_search(cases: &Path, budgets: &[usize], kernel: &str, tol: f64, json: bool) -> Result<()> {
+    use magnets::verify::search_compare::{compare, ReferenceFile};
+    let text = std::fs::read_to_string(cases).with_context(|| format!("reading {}", cases.display()))?;
+    let file: ReferenceFile =
+        serde_json::from_str(&text).with_context(|| format!("{}: not a reference-case file", cases.display()))?;
+    if file.cases.is_empty() || budgets.is_empty() || budgets.contains(&0) {
+        bail!("bench search needs at least one case and budgets of at least 1");
+    }
+    let opts = magnets::verify::bayesopt::BayesOptOptions {
+        kernel: kernel.parse().map_err(|e: String| anyhow::anyhow!("--kernel: {e}"))?,
+        ..Default::default()
+    };
+    let bar = indicatif::ProgressBar::new_spinner();
+    bar.set_message(format!("{} cases, budgets {budgets:?}", file.cases.len()));
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let rows = compare(&file.cases, budgets, &opts, tol);
+    bar.finish_and_clear();
+    if json {
+        for r in &rows {
+            println!("{}", serde_json::to_string(r)?);
+        }
+        return Ok(());
+    }
+    println!(
+        "{} cases from {}; a hit is within {tol:e} x max(1, |true|) of the exact extreme",
+        file.cases.len(),
+        cases.display()
+    );
+    println!("| budget | extremes | random hits | BayesOpt hits | random mean gap | BayesOpt mean gap | random s | BayesOpt s |");
+    println!("|---|---|---|---|---|---|---|---|");
+    for r in &rows {
+        let pct = |h: usize| 100.0 * h as f64 / r.extremes as f64;
+        println!(
+            "| {} | {} | {} ({:.1} %) | {} ({:.1} %) | {:.2e} | {:.2e} | {:.2} | {:.2} |",
+            r.budget,
+            r.extremes,
+            r.random_hits,
+            pct(r.random_hits),
+            r.bayesopt_hits,
+            pct(r.bayesopt_hits),
+            r.random_mean_gap,
+            r.bayesopt_mean_gap,
+            r.random_s,
+            r.bayesopt_s
+        );
+    }
+    Ok(())
+}
+
+/// The sampling methods' command-line settings.
+struct SearchArgs {
+    samples: usize,
+    budget: Option<usize>,
+    kernel: Option<String>,
+}
+
+fn parse_method(
+    method: &str,
+    search: &SearchArgs,
+    bayesopt: magnets::verify::bayesopt::BayesOptOptions,
+    max_boxes: usize,
+) -> Result<magnets::verify::grid::Method> {
     Ok(match method {
-        "random" => magnets::verify::grid::Method::Random { samples },
+        "random" => magnets::verify::grid::Method::Random { samples: search.samples },
+        "bayesopt" => {
+            let mut o = bayesopt;
+            if let Some(b) = search.budget {
+                o.budget = b;
+                o.initial = o.initial.min(b);
+            }
+            if let Some(k) = &search.kernel {
+                o.kernel = k.parse().map_err(|e: String| anyhow::anyhow!("--kernel: {e}"))?;
+            }
+            o.validate().map_err(anyhow::Error::msg)?;
+            magnets::verify::grid::Method::BayesOpt(o)
+        }
         "exact" => {
             magnets::verify::grid::Method::Exact(magnets::verify::ExactOptions { max_boxes, ..Default::default() })
         }
-        other => bail!("unknown --method '{other}': use random or exact (bayesopt is not built yet)"),
+        other => bail!("unknown --method '{other}': use random, bayesopt or exact"),
     })
 }
 
@@ -696,13 +815,13 @@ fn verify_grid(
     grid: Option<PathBuf>,
     out: &Path,
     method: &str,
-    samples: usize,
+    search: &SearchArgs,
     max_boxes: Option<usize>,
     shard: Option<&str>,
 ) -> Result<()> {
     let (policy, id) = load_policy_for(env, policy)?;
     let cfg = magnets::config::RunConfig::load(env, grid.as_deref())?;
-    let method = parse_method(method, samples, max_boxes.unwrap_or(cfg.verify.max_boxes))?;
+    let method = parse_method(method, search, cfg.verify.bayesopt, max_boxes.unwrap_or(cfg.verify.max_boxes))?;
     let g = &cfg.verify.grid;
     let shard =
         shard.map(|s| magnets::verify::grid::Shard::parse(s, g.len())).transpose().map_err(anyhow::Error::msg)?;
@@ -750,14 +869,16 @@ fn verify_grid(
     Ok(())
 }
 
-fn verify(net: &Path, bx: &str, method: &str, samples: usize, max_boxes: usize) -> Result<()> {
+fn verify(net: &Path, bx: &str, method: &str, search: &SearchArgs, max_boxes: usize) -> Result<()> {
     let net = load_any_net(net)?;
     let bx = magnets::verify::parse_box(bx).map_err(anyhow::Error::msg)?;
     if bx.len() != net.in_dim() {
         bail!("--box has {} dimensions, the network reads {} inputs", bx.len(), net.in_dim());
     }
-    let ranges: Vec<magnets::verify::Range> = match parse_method(method, samples, max_boxes)? {
+    let method = parse_method(method, search, Default::default(), max_boxes)?;
+    let ranges: Vec<magnets::verify::Range> = match method {
         magnets::verify::grid::Method::Random { samples } => magnets::verify::random_ranges(&net, &bx, samples, 0),
+        magnets::verify::grid::Method::BayesOpt(o) => magnets::verify::bayesopt::bayesopt_ranges(&net, &bx, &o, 0),
         magnets::verify::grid::Method::Exact(opts) => {
             (0..net.out_dim()).map(|j| magnets::verify::exact_range(&net, &bx, j, &opts)).collect()
         }

@@ -2,6 +2,7 @@
 //! and soundness under dense sampling.
 
 use magnets::nn::ReluNet;
+use magnets::verify::bayesopt::{bayesopt_ranges, BayesOptOptions};
 use magnets::verify::{eval_f64, exact_range, random_ranges, ExactOptions, InputBox};
 use rand::{RngExt, SeedableRng};
 use serde_json::Value;
@@ -45,6 +46,8 @@ fn exact_ranges_agree_with_the_milp_reference_and_contain_sampled_ranges() {
     let mut open_by_dim = std::collections::BTreeMap::new();
     for (k, (net, bx, want)) in cases.iter().enumerate() {
         let sampled = random_ranges(net, bx, 500, k as u64);
+        let searched =
+            bayesopt_ranges(net, bx, &BayesOptOptions { budget: 20, ..BayesOptOptions::default() }, k as u64);
         for (j, (wmin, wmax)) in want.iter().enumerate() {
             let r = exact_range(net, bx, j, &opts);
             // sound: never narrower than the truth
@@ -67,8 +70,14 @@ fn exact_ranges_agree_with_the_milp_reference_and_contain_sampled_ranges() {
                 );
             }
             assert!(r.argmax.iter().zip(bx).all(|(x, (lo, hi))| x >= lo && x <= hi));
-            // sampling never finds more than the exact range
+            // sampling and BayesOpt never find more than the exact range, and what they report
+            // they saw: the value at their witness
             assert!(sampled[j].max <= r.max && sampled[j].min >= r.min, "case {k} output {j}: samples outside");
+            let b = &searched[j];
+            assert!(b.max <= r.max && b.min >= r.min, "case {k} output {j}: bayesopt [{}, {}] outside", b.min, b.max);
+            assert_eq!(eval_f64(net, &b.argmax)[j], b.max, "case {k} output {j}: bayesopt's argmax");
+            assert_eq!(eval_f64(net, &b.argmin)[j], b.min, "case {k} output {j}: bayesopt's argmin");
+            assert!(b.argmax.iter().chain(&b.argmin).zip(bx.iter().chain(bx)).all(|(x, (lo, hi))| x >= lo && x <= hi));
             outputs += 1;
         }
     }

@@ -126,6 +126,7 @@ pub fn argmax_set(net: &ReluNet, bx: &InputBox, opts: &ExactOptions) -> (Vec<usi
 #[derive(Clone, Copy, Debug)]
 pub enum Method {
     Random { samples: usize },
+    BayesOpt(super::bayesopt::BayesOptOptions),
     Exact(ExactOptions),
 }
 
@@ -150,6 +151,7 @@ pub fn verify_grid(
             let bx = grid.cube(i);
             let ranges = match method {
                 Method::Random { samples } => random_ranges(net, &bx, samples, i as u64),
+                Method::BayesOpt(opts) => super::bayesopt::bayesopt_ranges(net, &bx, &opts, i as u64),
                 Method::Exact(opts) => (0..net.out_dim()).map(|j| exact_range(net, &bx, j, &opts)).collect(),
             };
             let discrete = matches!(space, Space::Discrete(_));
@@ -279,6 +281,10 @@ pub fn verify_policy_shard(
         policy_kind: policy.kind,
         method: match method {
             Method::Random { samples } => format!("random ({samples} samples)"),
+            Method::BayesOpt(o) => format!(
+                "bayesopt ({} evaluations per extreme, {} initial, {:?} kernel, {} candidates)",
+                o.budget, o.initial, o.kernel, o.candidates
+            ),
             Method::Exact(o) => {
                 format!("exact (tol {:e} + {:e} rel, {} boxes per extreme)", o.abs_tol, o.rel_tol, o.max_boxes)
             }

@@ -1,11 +1,13 @@
-//! Verification: ranges of a `ReluNet`'s outputs over boxes of the state space — a sampled
-//! lower estimate (`random`), and a sound and complete one (`exact`: linear bound propagation
+//! Verification: ranges of a `ReluNet`'s outputs over boxes of the state space — sampled
+//! lower estimates (`random`, and `bayesopt`: Gaussian-process Bayesian optimization), and a sound and complete one (`exact`: linear bound propagation
 //! closed by branch and bound against concrete witnesses). Independent of any training code.
 
+pub mod bayesopt;
 pub mod bounds;
 pub mod exact;
 pub mod grid;
 pub mod input_box;
+pub mod search_compare;
 
 pub use exact::{exact_range, ExactOptions};
 pub use input_box::{parse_box, InputBox};
@@ -40,7 +42,7 @@ pub fn random_ranges(net: &ReluNet, bx: &InputBox, samples: usize, seed: u64) ->
         .map(|_| Range { min: f64::INFINITY, max: f64::NEG_INFINITY, argmin: vec![], argmax: vec![], exact: false })
         .collect();
     for _ in 0..samples.max(1) {
-        let x: Vec<f64> = bx.iter().map(|(lo, hi)| lo + (hi - lo) * rng.random::<f64>()).collect();
+        let x: Vec<f64> = bx.iter().map(|(lo, hi)| (lo + (hi - lo) * rng.random::<f64>()).clamp(*lo, *hi)).collect();
         let y = f.eval_all(&x);
         for (r, v) in out.iter_mut().zip(y) {
             if v < r.min {
