@@ -135,6 +135,9 @@ enum Command {
         /// Kernel of the bayesopt method: matern52 or rbf.
         #[arg(long)]
         kernel: Option<String>,
+        /// Exact method: input splitting only (no ReLU splitting by linear programs).
+        #[arg(long)]
+        no_relu_split: bool,
         /// Boxes the exact method may bound per extreme (default: 200000 for one box, the
         /// env's verify.max_boxes per cube on a grid).
         #[arg(long)]
@@ -376,9 +379,10 @@ fn run(cli: Cli) -> Result<()> {
             samples,
             budget,
             kernel,
+            no_relu_split,
             max_boxes,
         } => {
-            let search = SearchArgs { samples, budget, kernel };
+            let search = SearchArgs { samples, budget, kernel, relu_split: !no_relu_split };
             match (env, net) {
                 (Some(m), None) if m == "merge" => verify_merge(&files, &out),
                 (Some(env), None) => {
@@ -779,6 +783,7 @@ struct SearchArgs {
     samples: usize,
     budget: Option<usize>,
     kernel: Option<String>,
+    relu_split: bool,
 }
 
 fn parse_method(
@@ -801,9 +806,11 @@ fn parse_method(
             o.validate().map_err(anyhow::Error::msg)?;
             magnets::verify::grid::Method::BayesOpt(o)
         }
-        "exact" => {
-            magnets::verify::grid::Method::Exact(magnets::verify::ExactOptions { max_boxes, ..Default::default() })
-        }
+        "exact" => magnets::verify::grid::Method::Exact(magnets::verify::ExactOptions {
+            max_boxes,
+            relu_split: search.relu_split,
+            ..Default::default()
+        }),
         other => bail!("unknown --method '{other}': use random, bayesopt or exact"),
     })
 }

@@ -92,16 +92,21 @@ impl Mlp {
         x
     }
 
-    /// Forward pass that also returns the input of the last layer (the latent features gSDE
-    /// draws its noise from): `(latent [B, L], outputs [B, out])`.
-    pub fn forward_latent(&self, mut x: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
-        let (last, body) = self.layers.split_last().expect("at least one layer");
-        for layer in body {
+    /// Forward pass that also returns the output of the first `n_feat` layers (the latent
+    /// features gSDE draws its noise from): `(latent [B, L], outputs [B, out])`.
+    pub fn forward_latent(&self, mut x: Tensor<2>, n_feat: usize) -> (Tensor<2>, Tensor<2>) {
+        let n = self.layers.len();
+        let mut latent = None;
+        for (k, layer) in self.layers.iter().enumerate() {
             x = layer.forward(x);
-            x = if self.tanh { tanh(x) } else { relu(x) };
+            if k + 1 < n {
+                x = if self.tanh { tanh(x) } else { relu(x) };
+            }
+            if k + 1 == n_feat {
+                latent = Some(x.clone());
+            }
         }
-        let out = last.forward(x.clone());
-        (x, out)
+        (latent.expect("n_feat is within the network"), x)
     }
 
     /// The network in the IR. With `norm = Some((mean, std))` the input normalization
@@ -145,7 +150,7 @@ pub const LAYER_M_BIAS_INIT: f32 = 0.5;
 pub enum GaussianNoise {
     /// A state-independent log-std per action dimension, starting at the value.
     Diagonal(f64),
-    /// gSDE: a log-std per (latent unit, action dimension), starting at the value.
+    /// gSDE: a log-std per (unit of the head's input, action dimension), starting at the value.
     StateDependent(f64),
 }
 
@@ -174,6 +179,9 @@ impl Actor {
             sizes.push(layer_m);
         }
         sizes.push(outputs);
+        // gSDE's features: the head's input (Layer-M when there is one, as SB3 takes the latent
+        // the action head reads; drawing the noise from the last hidden layer instead made
+        // the modified MountainCarContinuous policy fail on seeds 0-2)
         let latent = sizes[sizes.len() - 2];
         let log_std = gaussian.map(|noise| {
             let (init, n) = match noise {

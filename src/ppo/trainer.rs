@@ -9,6 +9,7 @@ use super::model::{critic, to_vec, Actor, CriticNet, GaussianNoise, Mlp};
 use super::normalizer::RunningMeanStd;
 use super::PpoError;
 use crate::envs::{env_rng, ActionBatch, EnvRng, EnvSpec, Space, VecEnv};
+use crate::nn::ReluNet;
 use crate::policy::{sample_categorical, sample_gaussian, PolicyFile, PolicyKind, PolicyNet};
 use burn::module::ParamId;
 use burn::optim::{AdamConfig, GradientsParams};
@@ -279,13 +280,20 @@ impl Trainer {
         }
     }
 
+    /// The actor in the IR cut before its head: (the features gSDE draws its noise from,
+    /// the head).
+    fn sde_split(&self) -> (ReluNet, ReluNet) {
+        let layers = self.actor.mlp.to_ir(None).layers().to_vec();
+        let (feat, rest) = layers.split_at(layers.len() - 1);
+        (ReluNet::new(feat.to_vec()).expect("valid layers"), ReluNet::new(rest.to_vec()).expect("valid layers"))
+    }
+
     /// gSDE's noise as a state-independent log-std per action dimension, for the policy file
     /// (whose stochastic use, e.g. the MAGNets dataset's stochastic episodes, draws diagonal
     /// Gaussian noise): `ln sqrt(mean over the last rollout's states of Σ_j latent_j² σ_ja²)`.
     fn sde_effective_log_std(&self, log_std: &[f32]) -> Vec<f32> {
-        let actor = self.actor.mlp.to_ir(None);
-        let (body, head) = actor.split_last().expect("the actor has hidden layers");
-        let (l, ad, od) = (head.in_dim(), head.out_dim(), self.spec.obs_dim());
+        let (body, head) = self.sde_split();
+        let (l, ad, od) = (body.out_dim(), head.out_dim(), self.spec.obs_dim());
         let mut ws = body.workspace();
         let mut latent = vec![0.0f32; l];
         let mut var = vec![0.0f64; ad];
@@ -337,9 +345,9 @@ impl Trainer {
         let mut out = vec![0.0f32; actor.out_dim()];
         // gSDE: the actor as body (to the latent) and head, and the noise matrices
         let mut sde = self.cfg.use_sde.then(|| {
-            let (body, head) = actor.split_last().expect("the actor has hidden layers");
-            let ws = body.workspace();
-            let latent = vec![0.0f32; head.in_dim()];
+            let (body, head) = self.sde_split();
+            let ws = (body.workspace(), head.workspace());
+            let latent = vec![0.0f32; body.out_dim()];
             (body, head, ws, latent)
         });
         let std = self.norm.as_ref().map(|n| n.std());
@@ -371,9 +379,9 @@ impl Trainer {
                 o.copy_from_slice(raw);
                 normalize(o);
                 match &mut sde {
-                    Some((body, head, ws, latent)) => {
-                        body.forward(o, ws, latent);
-                        head.forward(latent, &mut out);
+                    Some((body, head, (wb, wh), latent)) => {
+                        body.forward(o, wb, latent);
+                        head.forward(latent, wh, &mut out);
                     }
                     None => actor.forward(o, &mut wa, &mut out),
                 }
@@ -530,7 +538,7 @@ impl Trainer {
         let (logp, entropy) = match &self.actor.log_std {
             None => categorical_logp(self.actor.mlp.forward(batch.obs.clone()), batch.actions.clone()),
             Some(ls) if self.cfg.use_sde => {
-                let (latent, means) = self.actor.mlp.forward_latent(batch.obs.clone());
+                let (latent, means) = self.actor.mlp.forward_latent(batch.obs.clone(), self.actor.mlp.layers.len() - 1);
                 sde_logp(means, latent, ls.val(), batch.actions.clone())
             }
             Some(ls) => gaussian_logp(self.actor.mlp.forward(batch.obs.clone()), ls.val(), batch.actions.clone()),

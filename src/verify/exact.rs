@@ -1,7 +1,10 @@
-//! Exact ranges by branch and bound over input splits: sound upper bounds from linear bound
-//! propagation, lower bounds from concrete witnesses, until the gap is within tolerance.
+//! Exact ranges by branch and bound: sound upper bounds from linear bound propagation, lower
+//! bounds from concrete witnesses, until the gap is within tolerance. Boxes split on inputs
+//! until at most `MAX_UNSTABLE` ReLUs are unstable in them; such a box is closed by ReLU
+//! splitting (one linear program per activation pattern, `patterns.rs`).
 
-use super::bounds::{backward_upper, pre_bounds, NetF64};
+use super::bounds::{backward_upper, pre_bounds, NetF64, PreBounds};
+use super::patterns::{max_by_patterns, unstable, MAX_UNSTABLE};
 use super::{InputBox, Range};
 use crate::nn::ReluNet;
 use std::collections::BinaryHeap;
@@ -13,11 +16,14 @@ pub struct ExactOptions {
     pub rel_tol: f64,
     /// Boxes to bound before giving up on closing the gap (the result is then sound, not exact).
     pub max_boxes: usize,
+    /// Close boxes with at most `MAX_UNSTABLE` unstable ReLUs by ReLU splitting (LPs); off:
+    /// input splitting only.
+    pub relu_split: bool,
 }
 
 impl Default for ExactOptions {
     fn default() -> Self {
-        ExactOptions { abs_tol: 1e-6, rel_tol: 1e-6, max_boxes: 200_000 }
+        ExactOptions { abs_tol: 1e-6, rel_tol: 1e-6, max_boxes: 200_000, relu_split: true }
     }
 }
 
@@ -26,10 +32,18 @@ fn margin(v: f64) -> f64 {
     1e-12 * (1.0 + v.abs())
 }
 
+/// Outward margin for a linear program's optimum (the simplex works to ~1e-9).
+fn lp_margin(v: f64) -> f64 {
+    1e-8 * (1.0 + v.abs())
+}
+
 struct Node {
     ub: f64,
     bx: InputBox,
     coef: Vec<f64>,
+    /// The box's pre-activation bounds while few enough ReLUs are unstable for ReLU splitting
+    /// to close it (done when the box comes to the top of the heap).
+    pre: Option<PreBounds>,
 }
 impl PartialEq for Node {
     fn eq(&self, o: &Self) -> bool {
@@ -52,10 +66,15 @@ impl Ord for Node {
 pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) -> (f64, f64, Vec<f64>, bool) {
     let obj = NetF64::with_objective(net, c);
     let last = obj.layers.len() - 1;
-    let bound = |b: &InputBox| -> (f64, Vec<f64>) {
+    let bound = |b: &InputBox| -> (f64, Vec<f64>, PreBounds) {
         let pre = pre_bounds(&obj, b);
         let (ub, coef) = backward_upper(&obj, last, &[1.0], 1, &pre, b);
-        (ub[0].min(pre.hi[last][0]), coef)
+        (ub[0].min(pre.hi[last][0]), coef, pre)
+    };
+    // ReLU splitting to the end, where few ReLUs are unstable: the exact maximum over the box
+    // (and a point attaining it), so the box closes
+    let by_patterns = |b: &InputBox, pre: &PreBounds| -> Option<(f64, Vec<f64>)> {
+        max_by_patterns(&obj, pre, b, &unstable(&obj, pre)).map(|(v, x)| (v + lp_margin(v), x))
     };
     let mut best = f64::NEG_INFINITY;
     let mut arg = Vec::new();
@@ -70,14 +89,15 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
     let corner = |b: &InputBox, coef: &[f64]| {
         b.iter().zip(coef).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>()
     };
-    let (ub0, coef0) = bound(bx);
+    let few_unstable = |pre: PreBounds| (opts.relu_split && unstable(&obj, &pre).len() <= MAX_UNSTABLE).then_some(pre);
+    let (ub0, coef0, pre0) = bound(bx);
     try_point(center(bx), &mut best, &mut arg);
     try_point(corner(bx, &coef0), &mut best, &mut arg);
-    let mut heap = BinaryHeap::new();
-    heap.push(Node { ub: ub0, bx: bx.clone(), coef: coef0 });
-    let mut pruned_ub = f64::NEG_INFINITY;
-    let mut boxes = 1usize;
     let tol = |best: f64| opts.abs_tol + opts.rel_tol * best.abs();
+    let mut heap = BinaryHeap::new();
+    let mut pruned_ub = f64::NEG_INFINITY;
+    heap.push(Node { ub: ub0, bx: bx.clone(), coef: coef0, pre: few_unstable(pre0) });
+    let mut boxes = 1usize;
     while let Some(top) = heap.peek() {
         let global = top.ub.max(pruned_ub);
         if global - best <= tol(best) {
@@ -86,7 +106,19 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
         if boxes >= opts.max_boxes {
             return (global + margin(global), best, arg, false);
         }
-        let node = heap.pop().expect("peeked");
+        let mut node = heap.pop().expect("peeked");
+        if let Some(pre) = node.pre.take() {
+            if let Some((v, x)) = by_patterns(&node.bx, &pre) {
+                try_point(x, &mut best, &mut arg);
+                node.ub = node.ub.min(v);
+                if node.ub - best <= tol(best) {
+                    pruned_ub = pruned_ub.max(node.ub);
+                } else {
+                    heap.push(node);
+                }
+                continue;
+            }
+        }
         // split where the bound's linear part varies most over the box
         let d = (0..node.bx.len())
             .max_by(|&a, &b| {
@@ -99,14 +131,14 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
         for half in [(node.bx[d].0, mid), (mid, node.bx[d].1)] {
             let mut child = node.bx.clone();
             child[d] = half;
-            let (ub, coef) = bound(&child);
+            let (ub, coef, pre) = bound(&child);
             boxes += 1;
             try_point(center(&child), &mut best, &mut arg);
             try_point(corner(&child, &coef), &mut best, &mut arg);
             if ub - best <= tol(best) {
                 pruned_ub = pruned_ub.max(ub);
             } else {
-                heap.push(Node { ub, bx: child, coef });
+                heap.push(Node { ub, bx: child, coef, pre: few_unstable(pre) });
             }
         }
     }

@@ -286,7 +286,13 @@ pub fn verify_policy_shard(
                 o.budget, o.initial, o.kernel, o.candidates
             ),
             Method::Exact(o) => {
-                format!("exact (tol {:e} + {:e} rel, {} boxes per extreme)", o.abs_tol, o.rel_tol, o.max_boxes)
+                format!(
+                    "exact (tol {:e} + {:e} rel, {} boxes per extreme, {})",
+                    o.abs_tol,
+                    o.rel_tol,
+                    o.max_boxes,
+                    if o.relu_split { "ReLU splitting" } else { "input splitting only" }
+                )
             }
         },
         grid: grid.clone(),
