@@ -34,9 +34,9 @@ fn tol(v: f64) -> f64 {
 }
 
 /// Every range is sound (never narrower than the MILP's); every range flagged exact agrees
-/// with the MILP within tolerance. Input splitting alone does not close every gap within the
-/// box budget (measured: 380 of 421 outputs close with 20,000 boxes); the others come back
-/// sound but flagged not exact. Closing them needs ReLU splitting (not built yet).
+/// with the MILP within tolerance. With 20,000 boxes per extreme, input splitting alone closed
+/// 380 of 421 outputs; with ReLU splitting of boxes with at most 10 unstable ReLUs, 416 (the
+/// other 5 come back sound but flagged not exact).
 #[test]
 fn exact_ranges_agree_with_the_milp_reference_and_contain_sampled_ranges() {
     let cases = cases();
@@ -82,8 +82,8 @@ fn exact_ranges_agree_with_the_milp_reference_and_contain_sampled_ranges() {
         }
     }
     eprintln!("{} cases, {outputs} outputs: all sound, {closed} exact and equal to the MILP; not closed by input dimension: {open_by_dim:?}", cases.len());
-    // a regression guard on completeness, below today's 90%
-    assert!(closed * 100 >= outputs * 85, "only {closed} of {outputs} ranges closed");
+    // a regression guard on completeness, below today's 98.8%
+    assert!(closed * 100 >= outputs * 97, "only {closed} of {outputs} ranges closed");
 }
 
 #[test]
