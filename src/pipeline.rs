@@ -75,7 +75,9 @@ pub struct Summary {
     pub render: RenderSummary,
     /// PNG plots of the run (run-directory-relative).
     pub plots: Vec<String>,
-    /// Later stages and whether they ran.
+    /// Stages of the method the pipeline does not run because they are not built (empty now;
+    /// kept so that scripts reading it keep working). BayesOpt ranges are
+    /// `magnets verify --method bayesopt`, compared with random in `magnets bench search`.
     pub stages_not_built: Vec<String>,
 }
 
@@ -456,7 +458,7 @@ pub fn run(
         export,
         render,
         plots,
-        stages_not_built: ["verify (bayesopt)"].iter().map(|s| s.to_string()).collect(),
+        stages_not_built: Vec::new(),
     };
     let json_path = dir.join("summary.json");
     write_atomic(&json_path, serde_json::to_string_pretty(&summary).expect("summary serializes").as_bytes())
@@ -681,7 +683,9 @@ pub fn summary_markdown(s: &Summary) -> String {
         }
     }
     md += &format!("Plots: {}.\n", s.plots.join(", "));
-    md += &format!("\nNot built yet (skipped): {}.\n", s.stages_not_built.join(", "));
+    if !s.stages_not_built.is_empty() {
+        md += &format!("\nNot built yet (skipped): {}.\n", s.stages_not_built.join(", "));
+    }
     md
 }
 

@@ -203,3 +203,29 @@ fn verify_shards_merge_into_the_whole_grid() {
     assert!(!ok && err.contains("0 <= K < N"), "{err}");
     assert!(!dir.join("bad.json").exists());
 }
+
+/// `train --eval-every` evaluates the policy as `magnets eval` does (same episodes, same
+/// seeds), writes eval.csv, and `--stop-when-solved` ends training at the first row at the
+/// threshold; without a threshold it asks for --target.
+#[test]
+fn train_evaluates_periodically_and_stops_when_solved() {
+    let dir = std::env::temp_dir().join(format!("magnets-evalevery-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let out = magnets(&["train", "cartpole", "--eval-every", "2048", "--stop-when-solved", "--out", d], "");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = std::fs::read_to_string(dir.join("eval.csv")).unwrap();
+    let rows: Vec<Vec<f64>> =
+        text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    assert!(text.starts_with("steps,wall_s,mean,std,mean_length\n") && !rows.is_empty());
+    let last = rows.last().unwrap();
+    assert!(last[2] >= 475.0 && rows[..rows.len() - 1].iter().all(|r| r[2] < 475.0), "{rows:?}");
+    assert!(rows.windows(2).all(|w| w[1][0] >= w[0][0] + 2048.0), "one row per 2048 steps: {rows:?}");
+    let eval = magnets(&["eval", "cartpole", "--policy", dir.join("policy.json").to_str().unwrap(), "--json"], "");
+    let e: Value = serde_json::from_slice(&eval.stdout).unwrap();
+    assert!((e["mean"].as_f64().unwrap() - last[2]).abs() < 1e-9, "eval {} vs eval.csv {}", e["mean"], last[2]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("solved: mean"));
+    let bad = magnets(&["train", "pendulum", "--eval-every", "1000", "--stop-when-solved", "--out", d], "");
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--target"), "{}", String::from_utf8_lossy(&bad.stderr));
+    std::fs::remove_dir_all(&dir).ok();
+}

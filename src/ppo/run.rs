@@ -133,9 +133,19 @@ pub fn train_to_dir(
     resume: bool,
     periodic: Option<&PeriodicEval>,
 ) -> Result<TrainedRun, PpoError> {
+    let mut target = None;
     if let Some(p) = periodic {
         if p.every == 0 || p.episodes == 0 {
             return Err(PpoError::Config("--eval-every and --eval-episodes must be at least 1".into()));
+        }
+        // checked before anything is written
+        let spec = crate::envs::make(env)?.spec().clone();
+        target = p.target.or(spec.reward_threshold);
+        if p.stop_when_solved && target.is_none() {
+            return Err(PpoError::Config(format!(
+                "{} has no reward threshold: give the target return (--target)",
+                spec.id
+            )));
         }
     }
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
@@ -170,14 +180,7 @@ pub fn train_to_dir(
     let mut evals = Vec::new();
     let mut solved = None;
     let mut next_eval = u64::MAX;
-    let target = periodic.and_then(|p| p.target.or(trainer.spec().reward_threshold));
     if let Some(p) = periodic {
-        if p.stop_when_solved && target.is_none() {
-            return Err(PpoError::Config(format!(
-                "{} has no reward threshold: give the target return (--target)",
-                trainer.spec().id
-            )));
-        }
         if !resume || !eval_path.exists() {
             std::fs::write(&eval_path, format!("{EVAL_HEADER}\n")).map_err(io_err(&eval_path))?;
         }
