@@ -517,6 +517,12 @@ fn train(
         last.map_or(f64::NAN, |m| m.mean_return)
     );
     eprintln!("policy: {}", run.policy_path.display());
+    if let Some((steps, mean)) = run.selected {
+        eprintln!(
+            "  the best of the selection evaluations: step {steps} (mean {mean:.2} over {} episodes); the last policy is policy_last.json",
+            cfg.ppo.select_episodes
+        );
+    }
     eprintln!("metrics: {}", dir.join("metrics.csv").display());
     if periodic.is_some() {
         eprintln!("evaluations: {} ({} rows)", dir.join("eval.csv").display(), run.evals.len());

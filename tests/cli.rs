@@ -229,3 +229,32 @@ fn train_evaluates_periodically_and_stops_when_solved() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--target"), "{}", String::from_utf8_lossy(&bad.stderr));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// With `select_every`, the saved policy is the best of the selection evaluations (episodes of
+/// their own seeds, from 1,000,000): evaluating policy.json there gives the recorded score, and
+/// the last policy (policy_last.json) scores no better.
+#[test]
+fn train_keeps_the_best_policy_of_the_selection_evaluations() {
+    let dir = std::env::temp_dir().join(format!("magnets-select-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("select.toml");
+    std::fs::write(&cfg, "[ppo]\nselect_every = 2048\nselect_episodes = 5\n").unwrap();
+    let run = dir.join("run");
+    let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
+    let out = magnets(&["train", "cartpole", "--steps", "12288", "--config", c, "--out", d], "");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let ckpt: Value = serde_json::from_str(&std::fs::read_to_string(run.join("checkpoint.json")).unwrap()).unwrap();
+    let best = ckpt["selected"]["mean"].as_f64().expect("a selected policy");
+    assert_eq!(ckpt["selected"]["steps"].as_u64().unwrap() % 2048, 0);
+    let score = |file: &str| -> f64 {
+        let p = run.join(file);
+        let e = magnets(
+            &["eval", "cartpole", "--policy", p.to_str().unwrap(), "--episodes", "5", "--seed", "1000000", "--json"],
+            "",
+        );
+        serde_json::from_slice::<Value>(&e.stdout).unwrap()["mean"].as_f64().unwrap()
+    };
+    assert!((score("policy.json") - best).abs() < 1e-9, "policy.json is the selected policy");
+    assert!(score("policy_last.json") <= best);
+    std::fs::remove_dir_all(&dir).ok();
+}

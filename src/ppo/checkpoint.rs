@@ -43,6 +43,18 @@ pub struct Checkpoint {
     pub pi_opt: Vec<u8>,
     pub v_opt: Vec<u8>,
     pub wall_s: f64,
+    /// The best policy of the selection evaluations so far (`select_every`).
+    #[serde(default)]
+    pub selected: Option<SelectedPolicy>,
+}
+
+/// The policy a selection evaluation scored best, and when.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SelectedPolicy {
+    pub steps: u64,
+    /// Its mean deterministic return over the selection episodes.
+    pub mean: f64,
+    pub policy: crate::policy::PolicyFile,
 }
 
 /// What is wrong with a checkpoint file.

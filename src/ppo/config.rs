@@ -108,6 +108,22 @@ pub struct PpoConfig {
     /// Steps between fresh noise matrices with `use_sde` (0: once per rollout).
     #[serde(default)]
     pub sde_sample_freq: usize,
+    /// Model selection: every this many steps (0: never), evaluate the deterministic policy on
+    /// `select_episodes` episodes of their own seeds (from `SELECTION_SEED`, apart from the
+    /// seeds `magnets eval` reports on) and keep the best; the saved policy is then the best
+    /// one (the last is saved as `policy_last.json`). For envs whose PPO can find a good
+    /// policy and lose it again (MountainCarContinuous).
+    #[serde(default)]
+    pub select_every: u64,
+    #[serde(default = "default_select_episodes")]
+    pub select_episodes: usize,
+}
+
+/// First reset seed of the selection evaluations (episode e resets with this + e).
+pub const SELECTION_SEED: u64 = 1_000_000;
+
+fn default_select_episodes() -> usize {
+    10
 }
 
 fn default_epochs() -> usize {
@@ -152,6 +168,9 @@ impl PpoConfig {
         }
         if self.hidden.is_empty() || self.hidden.contains(&0) {
             return Err(format!("ppo.hidden must list positive layer sizes, got {:?}", self.hidden));
+        }
+        if self.select_every > 0 && self.select_episodes == 0 {
+            return Err("ppo.select_episodes must be at least 1 when ppo.select_every is set".into());
         }
         if self.style == UpdateStyle::Minibatch && (self.batch_size == 0 || self.n_epochs == 0) {
             return Err("ppo.batch_size and ppo.n_epochs must be at least 1".into());

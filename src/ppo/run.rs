@@ -1,6 +1,7 @@
 //! Training into a directory: progress bar, metrics CSV, resolved config, final policy.
 
-use super::checkpoint::Checkpoint;
+use super::checkpoint::{Checkpoint, SelectedPolicy};
+use super::config::SELECTION_SEED;
 use super::{PpoError, Trainer, UpdateMetrics};
 use crate::atomic_file::write_atomic;
 use crate::config::RunConfig;
@@ -21,6 +22,9 @@ pub struct TrainedRun {
     pub evals: Vec<PeriodicEvalRow>,
     /// The first periodic evaluation at or above the target, if one was.
     pub solved: Option<PeriodicEvalRow>,
+    /// With `select_every`: the step and selection mean of the policy saved (`None` when the
+    /// last policy was saved).
+    pub selected: Option<(u64, f64)>,
 }
 
 /// Evaluate the deterministic policy every `every` steps during training (`--eval-every`).
@@ -151,8 +155,10 @@ pub fn train_to_dir(
     std::fs::create_dir_all(dir).map_err(io_err(dir))?;
     let ckpt_path = dir.join(CHECKPOINT_FILE);
     let csv_path = dir.join("metrics.csv");
+    let mut selected: Option<SelectedPolicy> = None;
     let mut trainer = if resume {
-        let c = Checkpoint::load(&ckpt_path)?;
+        let mut c = Checkpoint::load(&ckpt_path)?;
+        selected = c.selected.take();
         if crate::envs::make(env)?.spec().id != c.env {
             return Err(PpoError::Config(format!("{} is a checkpoint of {}, not {env}", ckpt_path.display(), c.env)));
         }
@@ -180,6 +186,8 @@ pub fn train_to_dir(
     let mut evals = Vec::new();
     let mut solved = None;
     let mut next_eval = u64::MAX;
+    let select_every = trainer.cfg().select_every;
+    let mut next_select = if select_every > 0 { (trainer.steps() / select_every + 1) * select_every } else { u64::MAX };
     if let Some(p) = periodic {
         if !resume || !eval_path.exists() {
             std::fs::write(&eval_path, format!("{EVAL_HEADER}\n")).map_err(io_err(&eval_path))?;
@@ -220,10 +228,21 @@ pub fn train_to_dir(
                 }
             }
         }
+        if trainer.steps() >= next_select {
+            next_select = (trainer.steps() / select_every + 1) * select_every;
+            let clock = std::time::Instant::now();
+            let policy = trainer.policy();
+            let r =
+                crate::policy::evaluate(&policy, &trainer.spec().id, trainer.cfg().select_episodes, SELECTION_SEED)?;
+            trainer.exclude_from_clock(clock.elapsed().as_secs_f64());
+            if selected.as_ref().is_none_or(|s| r.mean > s.mean) {
+                selected = Some(SelectedPolicy { steps: trainer.steps(), mean: r.mean, policy });
+            }
+        }
         let stop = STOP.load(Ordering::SeqCst);
         if stop || trainer.wall_s() - last_ckpt >= CHECKPOINT_EVERY_S {
             csv.flush().map_err(io_err(&csv_path))?;
-            trainer.checkpoint().save(&ckpt_path)?;
+            Checkpoint { selected: selected.clone(), ..trainer.checkpoint() }.save(&ckpt_path)?;
             last_ckpt = trainer.wall_s();
         }
         if stop {
@@ -233,12 +252,29 @@ pub fn train_to_dir(
     }
     bar.finish_and_clear();
     csv.flush().map_err(io_err(&csv_path))?;
-    trainer.checkpoint().save(&ckpt_path)?;
+    Checkpoint { selected: selected.clone(), ..trainer.checkpoint() }.save(&ckpt_path)?;
     let curve = dir.join("reward_curve.png");
     let points = read_return_curve(&csv_path)?;
     crate::render::plots::reward_curve(&curve, &trainer.spec().id, &[("PPO", points)]).map_err(io_err(&curve))?;
-    let policy = trainer.policy();
+    let last = trainer.policy();
     let policy_path = dir.join("policy.json");
+    let (policy, chosen) = match selected {
+        Some(s) => {
+            let last_path = dir.join("policy_last.json");
+            last.save(&last_path).map_err(|e| PpoError::Policy(e.to_string()))?;
+            (s.policy, Some((s.steps, s.mean)))
+        }
+        None => (last, None),
+    };
     policy.save(&policy_path).map_err(|e| PpoError::Policy(e.to_string()))?;
-    Ok(TrainedRun { policy, policy_path, steps: trainer.steps(), wall_s: trainer.wall_s(), metrics, evals, solved })
+    Ok(TrainedRun {
+        policy,
+        policy_path,
+        steps: trainer.steps(),
+        wall_s: trainer.wall_s(),
+        metrics,
+        evals,
+        solved,
+        selected: chosen,
+    })
 }

@@ -188,6 +188,7 @@ impl Trainer {
             pi_opt: self.pi_opt.into_bytes().expect("optimizer state serializes").to_vec(),
             v_opt: self.v_opt.into_bytes().expect("optimizer state serializes").to_vec(),
             wall_s: self.wall_s(),
+            selected: None,
         }
     }
 
@@ -252,6 +253,10 @@ impl Trainer {
     /// Whether the step budget is spent.
     pub fn done(&self) -> bool {
         self.steps >= self.cfg.total_steps
+    }
+    /// The settings.
+    pub fn cfg(&self) -> &PpoConfig {
+        &self.cfg
     }
     /// The env's spec.
     pub fn spec(&self) -> &EnvSpec {
