@@ -189,7 +189,18 @@ pub fn train_to_dir(
     let select_every = trainer.cfg().select_every;
     let mut next_select = if select_every > 0 { (trainer.steps() / select_every + 1) * select_every } else { u64::MAX };
     if let Some(p) = periodic {
-        if !resume || !eval_path.exists() {
+        if resume && eval_path.exists() {
+            // rows an interrupted session wrote after its checkpoint go; training redoes them
+            let text = std::fs::read_to_string(&eval_path).map_err(io_err(&eval_path))?;
+            let mut kept = format!("{EVAL_HEADER}\n");
+            for line in text.lines().skip(1) {
+                if line.split(',').next().and_then(|v| v.parse::<u64>().ok()).is_some_and(|s| s <= trainer.steps()) {
+                    kept.push_str(line);
+                    kept.push('\n');
+                }
+            }
+            write_atomic(&eval_path, kept.as_bytes()).map_err(io_err(&eval_path))?;
+        } else {
             std::fs::write(&eval_path, format!("{EVAL_HEADER}\n")).map_err(io_err(&eval_path))?;
         }
         next_eval = (trainer.steps() / p.every + 1) * p.every;
