@@ -6,7 +6,7 @@
 //! Without a graphics adapter these tests say so and pass, unless MAGNETS_REQUIRE_RENDER=1
 //! (CI sets it: llvmpipe is there), where they fail.
 
-use magnets::envs::{self, Env};
+use magnets::envs;
 use magnets::render::gpu::{RenderError, Renderer, RgbaImage};
 
 fn renderer() -> Option<Renderer> {

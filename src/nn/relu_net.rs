@@ -10,6 +10,8 @@ use std::path::Path;
 #[serde(try_from = "ReluNetJson", into = "ReluNetJson")]
 pub struct ReluNet {
     layers: Vec<Dense>,
+    /// Widest layer output (cached: inference checks the workspace against it every call).
+    width: usize,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -55,7 +57,8 @@ impl ReluNet {
                 )));
             }
         }
-        Ok(ReluNet { layers })
+        let width = layers.iter().map(Dense::out_dim).max().expect("non-empty");
+        Ok(ReluNet { layers, width })
     }
 
     /// The layers, input first.
@@ -72,7 +75,7 @@ impl ReluNet {
     }
     /// Widest layer output.
     pub fn max_width(&self) -> usize {
-        self.layers.iter().map(Dense::out_dim).max().expect("non-empty")
+        self.width
     }
     /// Number of parameters.
     pub fn num_params(&self) -> usize {
@@ -89,7 +92,7 @@ impl ReluNet {
     pub fn forward(&self, x: &[f32], ws: &mut Workspace, out: &mut [f32]) {
         assert_eq!(x.len(), self.in_dim(), "input length");
         assert_eq!(out.len(), self.out_dim(), "output length");
-        ws.ensure(self.max_width());
+        ws.ensure(self.width);
         let n = self.layers.len();
         if n == 1 {
             self.layers[0].forward(x, out);
@@ -112,7 +115,7 @@ impl ReluNet {
         if body.is_empty() {
             return None;
         }
-        Some((ReluNet { layers: body.to_vec() }, head.clone()))
+        Some((ReluNet::new(body.to_vec()).expect("a prefix of a valid network"), head.clone()))
     }
 
     /// Evaluate on `x`, allocating (for tests and one-off use).
