@@ -50,19 +50,23 @@ ZOO = {
 
 
 def evaluate(model, env_id, episodes, obs_norm):
-    env = gym.make(env_id)
-    total = []
-    for ep in range(episodes):
-        obs, _ = env.reset(seed=10_000 + ep)
-        done, ret = False, 0.0
-        while not done:
-            o = obs_norm.normalize_obs(obs) if obs_norm is not None else obs
-            action, _ = model.predict(o, deterministic=True)
-            obs, r, te, tr, _ = env.step(int(action) if np.ndim(action) == 0 else action)
-            ret += r
-            done = te or tr
-        total.append(ret)
-    return float(np.mean(total))
+    """Mean return of `episodes` deterministic episodes, run side by side (one batched predict
+    per step, so that evaluating costs little next to training)."""
+    envs = [gym.make(env_id) for _ in range(episodes)]
+    obs = np.stack([e.reset(seed=10_000 + i)[0] for i, e in enumerate(envs)])
+    returns = np.zeros(episodes)
+    alive = np.ones(episodes, dtype=bool)
+    while alive.any():
+        o = obs_norm.normalize_obs(obs) if obs_norm is not None else obs
+        actions, _ = model.predict(o, deterministic=True)
+        for i in np.flatnonzero(alive):
+            a = int(actions[i]) if np.ndim(actions[i]) == 0 else actions[i]
+            ob, r, te, tr, _ = envs[i].step(a)
+            obs[i] = ob
+            returns[i] += r
+            if te or tr:
+                alive[i] = False
+    return float(returns.mean())
 
 
 class TimedEval(BaseCallback):
