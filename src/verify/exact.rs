@@ -32,6 +32,9 @@ fn margin(v: f64) -> f64 {
     1e-12 * (1.0 + v.abs())
 }
 
+/// Boxes bounded (per extreme) before boxes start to be closed by ReLU splitting.
+const RELU_SPLIT_AFTER: usize = 64;
+
 /// Outward margin for a linear program's optimum (the simplex works to ~1e-9).
 fn lp_margin(v: f64) -> f64 {
     1e-8 * (1.0 + v.abs())
@@ -107,7 +110,9 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
             return (global + margin(global), best, arg, false);
         }
         let mut node = heap.pop().expect("peeked");
-        if let Some(pre) = node.pre.take() {
+        // ReLU splitting pays only where input splitting stalls: easy extremes close within a
+        // few boxes without a single LP
+        if let Some(pre) = node.pre.take().filter(|_| boxes >= RELU_SPLIT_AFTER) {
             if let Some((v, x)) = by_patterns(&node.bx, &pre) {
                 try_point(x, &mut best, &mut arg);
                 node.ub = node.ub.min(v);
