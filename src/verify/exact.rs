@@ -77,7 +77,7 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
     // ReLU splitting to the end, where few ReLUs are unstable: the exact maximum over the box
     // (and a point attaining it), so the box closes
     let by_patterns = |b: &InputBox, pre: &PreBounds| -> Option<(f64, Vec<f64>)> {
-        max_by_patterns(&obj, pre, b, &unstable(&obj, pre)).map(|(v, x)| (v + lp_margin(v), x))
+        max_by_patterns(&obj, pre, b).map(|(v, x)| (v + lp_margin(v), x))
     };
     let mut best = f64::NEG_INFINITY;
     let mut arg = Vec::new();

@@ -30,18 +30,12 @@ pub fn unstable(net: &NetF64, pre: &PreBounds) -> Vec<(usize, usize)> {
 }
 
 /// The maximum of `net`'s single output over `bx` and a point attaining it, by one LP per
-/// activation pattern of the unstable ReLUs `unst` (from `pre`, valid over `bx`). Patterns are
+/// activation pattern of the ReLUs `pre` leaves unstable over `bx`. Patterns are
 /// enumerated layer by layer, each layer's partial pattern checked for feasibility by an LP
 /// before the next layer's ReLUs are split, so only the activation regions that exist in the box
 /// are visited (polynomially many in the input dimension, not 2^n). `None` when an LP fails
 /// for a reason other than infeasibility.
-pub fn max_by_patterns(
-    net: &NetF64,
-    pre: &PreBounds,
-    bx: &InputBox,
-    unst: &[(usize, usize)],
-) -> Option<(f64, Vec<f64>)> {
-    let _ = unst;
+pub fn max_by_patterns(net: &NetF64, pre: &PreBounds, bx: &InputBox) -> Option<(f64, Vec<f64>)> {
     let d = bx.len();
     let identity: Vec<f64> = (0..d * d).map(|i| if i / d == i % d { 1.0 } else { 0.0 }).collect();
     let mut best = None;
