@@ -40,7 +40,7 @@ impl std::str::FromStr for Kernel {
 
 /// Settings of one BayesOpt search.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct BayesOptOptions {
     /// Evaluations per extreme (per output: `budget` for the max and `budget` for the min).
     pub budget: usize,
