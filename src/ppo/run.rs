@@ -125,6 +125,19 @@ pub fn read_return_curve(path: &Path) -> Result<Vec<(f64, f64)>, PpoError> {
         .collect())
 }
 
+/// Evaluate `policy` deterministically, leaving the time it takes out of the trainer's clock.
+fn evaluate_off_the_clock(
+    trainer: &mut Trainer,
+    policy: &PolicyFile,
+    episodes: usize,
+    seed: u64,
+) -> Result<crate::policy::EvalResult, PpoError> {
+    let clock = std::time::Instant::now();
+    let r = crate::policy::evaluate(policy, &trainer.spec().id, episodes, seed)?;
+    trainer.exclude_from_clock(clock.elapsed().as_secs_f64());
+    Ok(r)
+}
+
 /// Train `env` with `cfg` and `seed`; write `config.toml`, `metrics.csv`, `checkpoint.json`
 /// (every 30 s, on Ctrl-C and at the end) and `policy.json` into `dir`. With `resume`, continue
 /// from `dir/checkpoint.json` (then `cfg` only contributes `total_steps`).
@@ -213,9 +226,8 @@ pub fn train_to_dir(
         metrics.push(m);
         if let (Some(p), true) = (periodic, trainer.steps() >= next_eval) {
             next_eval = (trainer.steps() / p.every + 1) * p.every;
-            let clock = std::time::Instant::now();
-            let r = crate::policy::evaluate(&trainer.policy(), &trainer.spec().id, p.episodes, PERIODIC_EVAL_SEED)?;
-            trainer.exclude_from_clock(clock.elapsed().as_secs_f64());
+            let policy = trainer.policy();
+            let r = evaluate_off_the_clock(&mut trainer, &policy, p.episodes, PERIODIC_EVAL_SEED)?;
             let row = PeriodicEvalRow {
                 steps: trainer.steps(),
                 wall_s: trainer.wall_s(),
@@ -241,11 +253,9 @@ pub fn train_to_dir(
         }
         if trainer.steps() >= next_select {
             next_select = (trainer.steps() / select_every + 1) * select_every;
-            let clock = std::time::Instant::now();
             let policy = trainer.policy();
-            let r =
-                crate::policy::evaluate(&policy, &trainer.spec().id, trainer.cfg().select_episodes, SELECTION_SEED)?;
-            trainer.exclude_from_clock(clock.elapsed().as_secs_f64());
+            let episodes = trainer.cfg().select_episodes;
+            let r = evaluate_off_the_clock(&mut trainer, &policy, episodes, SELECTION_SEED)?;
             if selected.as_ref().is_none_or(|s| r.mean > s.mean) {
                 selected = Some(SelectedPolicy { steps: trainer.steps(), mean: r.mean, policy });
             }

@@ -4,10 +4,9 @@
 
 use super::bayesopt::{maximize, BayesOptOptions};
 use super::bounds::NetF64;
-use super::InputBox;
+use super::{random_ranges, InputBox};
 use crate::envs::env_rng;
 use crate::nn::ReluNet;
-use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -60,61 +59,51 @@ pub fn compare(cases: &[ReferenceCase], budgets: &[usize], opts: &BayesOptOption
         .iter()
         .map(|&budget| {
             let o = BayesOptOptions { budget, initial: opts.initial.min(budget), ..*opts };
-            // (case, output, sign): maximize sign * f_j
-            let jobs: Vec<(usize, usize, f64)> = cases
+            // (case, output, sign, true max of sign * f_j)
+            let jobs: Vec<(usize, usize, f64, f64)> = cases
                 .iter()
                 .enumerate()
-                .flat_map(|(k, c)| (0..c.outputs.len()).flat_map(move |j| [(k, j, 1.0), (k, j, -1.0)]))
+                .flat_map(|(k, c)| {
+                    c.outputs.iter().enumerate().flat_map(move |(j, r)| [(k, j, 1.0, r.max), (k, j, -1.0, -r.min)])
+                })
                 .collect();
+            // the largest value of sign * f_j each method finds, and the seconds it took
             let run = |bayes: bool| -> (Vec<f64>, f64) {
                 let t = Instant::now();
-                let gaps: Vec<f64> = jobs
+                let found: Vec<f64> = jobs
                     .par_iter()
-                    .map(|&(k, j, sign)| {
+                    .map(|&(k, j, sign, _)| {
                         let c = &cases[k];
-                        let f = NetF64::from_net(&c.net);
-                        let g = |x: &[f64]| sign * f.eval_all(x)[j];
                         let bx: InputBox = c.bx.clone();
                         let seed = (k * 64 + j * 2 + (sign > 0.0) as usize) as u64;
-                        let found = if bayes {
-                            maximize(g, &bx, &o, &mut env_rng(seed, 0xB1)).0
+                        if bayes {
+                            let f = NetF64::from_net(&c.net);
+                            maximize(|x: &[f64]| sign * f.eval_all(x)[j], &bx, &o, &mut env_rng(seed, 0xB1)).0
                         } else {
-                            let mut rng = env_rng(seed, 0xB2);
-                            (0..budget)
-                                .map(|_| {
-                                    let x: Vec<f64> =
-                                        bx.iter().map(|(lo, hi)| lo + (hi - lo) * rng.random::<f64>()).collect();
-                                    g(&x)
-                                })
-                                .fold(f64::NEG_INFINITY, f64::max)
-                        };
-                        let r = c.outputs[j];
-                        let truth = if sign > 0.0 { r.max } else { -r.min };
-                        truth - found
+                            // `budget` uniform samples for this extreme
+                            let r = &random_ranges(&c.net, &bx, budget, seed)[j];
+                            if sign > 0.0 {
+                                r.max
+                            } else {
+                                -r.min
+                            }
+                        }
                     })
                     .collect();
-                (gaps, t.elapsed().as_secs_f64())
+                (found, t.elapsed().as_secs_f64())
             };
-            let (rg, rs) = run(false);
-            let (bg, bs) = run(true);
-            let count = |g: &[f64]| {
-                g.iter()
-                    .zip(&jobs)
-                    .filter(|(gap, &(k, j, sign))| {
-                        let r = cases[k].outputs[j];
-                        let truth = if sign > 0.0 { r.max } else { -r.min };
-                        hit(truth - **gap, truth, tol)
-                    })
-                    .count()
-            };
-            let mean = |g: &[f64]| g.iter().sum::<f64>() / g.len().max(1) as f64;
+            let (rf, rs) = run(false);
+            let (bf, bs) = run(true);
+            let hits = |f: &[f64]| f.iter().zip(&jobs).filter(|(v, job)| hit(**v, job.3, tol)).count();
+            let mean_gap =
+                |f: &[f64]| f.iter().zip(&jobs).map(|(v, job)| job.3 - v).sum::<f64>() / f.len().max(1) as f64;
             SearchComparison {
                 budget,
                 extremes: jobs.len(),
-                random_hits: count(&rg),
-                bayesopt_hits: count(&bg),
-                random_mean_gap: mean(&rg),
-                bayesopt_mean_gap: mean(&bg),
+                random_hits: hits(&rf),
+                bayesopt_hits: hits(&bf),
+                random_mean_gap: mean_gap(&rf),
+                bayesopt_mean_gap: mean_gap(&bf),
                 random_s: rs,
                 bayesopt_s: bs,
             }
