@@ -1,7 +1,7 @@
 //! `magnets bench envs`: a quick steps-per-second check with random actions and autoreset.
 //! (The careful measurements are the criterion benchmarks in `benches/`.)
 
-use crate::envs::{env_rng, make, resolve_id, Action, ActionBatch, EnvError, Space, VecEnv};
+use crate::envs::{env_rng, make, Action, ActionBatch, EnvError, Space, VecEnv};
 use rand::RngExt;
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -103,7 +103,7 @@ pub fn vec_env(id: &str, num_envs: usize, seconds: f64) -> Result<EnvThroughput,
     })?;
     let rate = (rounds * num_envs) as f64 / start.elapsed().as_secs_f64();
     Ok(EnvThroughput {
-        env: resolve_id(id)?.id.to_string(),
+        env: venv.spec().id.clone(),
         num_envs,
         threads: rayon::current_num_threads(),
         steps_per_s: rate,

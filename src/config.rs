@@ -74,8 +74,26 @@ fn default_text(alias: &str) -> Option<&'static str> {
         "pendulum" => include_str!("../assets/pendulum.toml"),
         "lunarlander" => include_str!("../assets/lunarlander.toml"),
         "lunarlander-continuous" => include_str!("../assets/lunarlander-continuous.toml"),
+        "inverted-pendulum" => include_str!("../assets/inverted-pendulum.toml"),
+        "hopper" => include_str!("../assets/hopper.toml"),
+        "halfcheetah" => include_str!("../assets/halfcheetah.toml"),
+        "ant" => include_str!("../assets/ant.toml"),
+        "gym" => include_str!("../assets/gym.toml"),
         _ => return None,
     })
+}
+
+/// `Id:key=value,..` split into the id and the options. A bridged `gym:<Id>` keeps its prefix
+/// (and Gymnasium's `module:Id` form its colon): options are the text after the last `:` that
+/// holds a `=`.
+fn split_env_options(env: &str) -> (&str, &str) {
+    if env.get(..4).is_some_and(|p| p.eq_ignore_ascii_case("gym:")) {
+        return match env.rsplit_once(':') {
+            Some((base, opts)) if base.len() > 4 && opts.contains('=') => (base, opts),
+            _ => (env, ""),
+        };
+    }
+    env.split_once(':').unwrap_or((env, ""))
 }
 
 /// Overlay `over` onto `base`, table by table.
@@ -97,7 +115,7 @@ impl RunConfig {
         if self.env.is_empty() {
             return env.to_string();
         }
-        let (base, given) = env.split_once(':').unwrap_or((env, ""));
+        let (base, given) = split_env_options(env);
         let mut pairs: Vec<(String, String)> = given
             .split(',')
             .filter_map(|p| p.split_once('=').map(|(k, v)| (k.trim().to_string(), v.trim().to_string())))
@@ -137,11 +155,14 @@ impl RunConfig {
         })?;
         cfg.ppo.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
         cfg.magnets.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
-        let dims = entry.make().spec().obs_dim();
-        cfg.verify
-            .grid
-            .validate(dims)
-            .map_err(|msg| ConfigError::Invalid { path: source, msg: format!("verify.{msg}") })?;
+        // an env without a default grid (a generic `gym:<Id>`) gets one from the user's config
+        if !cfg.verify.grid.axes.is_empty() {
+            let dims = crate::envs::make(env)?.spec().obs_dim();
+            cfg.verify
+                .grid
+                .validate(dims)
+                .map_err(|msg| ConfigError::Invalid { path: source, msg: format!("verify.{msg}") })?;
+        }
         Ok(cfg)
     }
 

@@ -22,6 +22,14 @@ struct Cli {
 enum Command {
     /// List every env with its spaces, time limit and reward threshold.
     Envs,
+    /// Serve one Gymnasium env to a parent magnets process over stdin/stdout (internal: each
+    /// bridged env runs in a worker of its own).
+    #[cfg(feature = "mujoco")]
+    #[command(hide = true)]
+    GymWorker {
+        /// The env request, JSON.
+        request: String,
+    },
     /// Drive one env from outside.
     Env {
         #[command(subcommand)]
@@ -328,6 +336,12 @@ fn main() {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Envs => list_envs(),
+        #[cfg(feature = "mujoco")]
+        Command::GymWorker { request } => {
+            let stdin = std::io::stdin().lock();
+            let stdout = BufWriter::new(std::io::stdout().lock());
+            envs::gym::serve_worker(&request, stdin, stdout).context("gym-worker: I/O error")
+        }
         Command::Env { command: EnvCommand::Serve { env } } => {
             let mut e = envs::make(&env)?;
             let stdin = std::io::stdin().lock();
@@ -418,7 +432,14 @@ fn list_envs() -> Result<()> {
     let mut out = std::io::stdout().lock();
     writeln!(out, "{:<26} {:<24} {:<14} {:>6} {:>9}  observation", "id", "alias", "action", "steps", "threshold")?;
     for entry in envs::registered() {
-        let e = entry.make();
+        let e = match envs::make(entry.id) {
+            Ok(e) => e,
+            Err(err) if entry.is_bridged() => {
+                writeln!(out, "{:<26} {:<24} bridged from Gymnasium: {err}", entry.id, entry.alias)?;
+                continue;
+            }
+            Err(err) => return Err(err.into()),
+        };
         let s = e.spec();
         let threshold = s.reward_threshold.map_or("-".to_string(), |t| t.to_string());
         let steps = s.max_episode_steps.map_or("-".to_string(), |t| t.to_string());
@@ -444,8 +465,8 @@ fn bench_envs(env: Option<String>, num_envs: usize, seconds: f64, json: bool) ->
         bail!("--seconds must be a positive number, got {seconds}");
     }
     let ids: Vec<String> = match env {
-        Some(e) => vec![envs::resolve_id(&e)?.id.to_string()],
-        None => envs::registered().iter().map(|e| e.id.to_string()).collect(),
+        Some(e) => vec![envs::make(&e)?.spec().id.clone()],
+        None => envs::registered().iter().filter(|e| !e.is_bridged()).map(|e| e.id.to_string()).collect(),
     };
     let bar = indicatif::ProgressBar::new(2 * ids.len() as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} {msg}").expect("template"));

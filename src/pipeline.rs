@@ -136,6 +136,8 @@ pub enum PipelineError {
     Export(#[from] crate::export::ExportError),
     #[error("render: {0}")]
     Render(String),
+    #[error("{0}")]
+    Config(String),
     #[error("{path}: {cause}")]
     Io { path: String, cause: std::io::Error },
 }
@@ -293,6 +295,11 @@ pub fn run(
     mut log: impl FnMut(&str),
 ) -> Result<Summary, PipelineError> {
     resolve_id(env)?;
+    if cfg.verify.grid.axes.is_empty() {
+        return Err(PipelineError::Config(format!(
+            "{env} has no default verification grid; give one as [verify.grid] in --config FILE"
+        )));
+    }
     // the env's own id: Gymnasium's plus any options (`LunarLander-v3:enable_wind=true`)
     let full_id = crate::envs::make(env)?.spec().id.clone();
     let id = full_id.as_str();
@@ -484,6 +491,9 @@ fn render_stage(id: &str, dir: &Path, magnets: &PolicyFile) -> Result<RenderSumm
         gif: None,
         episode_return: None,
     };
+    if !crate::envs::make(id)?.has_scene() {
+        return Ok(none(format!("{id} is bridged from Gymnasium and has no native drawing")));
+    }
     let mut renderer = match crate::render::gpu::Renderer::new(600, 400) {
         Ok(r) => r,
         Err(e) => return Ok(none(e.to_string())),

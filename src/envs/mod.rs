@@ -7,6 +7,8 @@
 mod acrobot;
 mod cartpole;
 pub mod lunar_lander;
+#[cfg(feature = "mujoco")]
+pub mod gym;
 mod mountain_car;
 mod mountain_car_continuous;
 mod pendulum;
@@ -22,19 +24,19 @@ pub use lunar_lander::{LunarLander, LunarLanderOptions};
 pub use mountain_car::MountainCar;
 pub use mountain_car_continuous::MountainCarContinuous;
 pub use pendulum::Pendulum;
-pub use registry::{make, registered, resolve_id, EnvEntry};
+pub use registry::{make, make_group, make_native, registered, resolve_id, EnvEntry};
 pub use space::{BoxSpace, Space};
 pub use time_limit::{Dynamics, TimeLimited};
 pub use vec_env::{ActionBatch, VecEnv};
 
 use rand::SeedableRng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The RNG every env owns; a named algorithm so that streams are stable across rand releases.
 pub type EnvRng = rand::rngs::Xoshiro256PlusPlus;
 
 /// Static description of an env, as Gymnasium's `EnvSpec` plus its spaces.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EnvSpec {
     pub id: String,
     pub observation_space: BoxSpace,
@@ -107,6 +109,8 @@ pub enum EnvError {
     StateDim { env: String, got: usize, expected: usize, layout: &'static str },
     #[error("{env}: state value {value} at index {index} is not finite")]
     StateNotFinite { env: String, index: usize, value: f64 },
+    #[error("{env}: {msg}")]
+    Bridge { env: String, msg: String },
     #[error("batch of {got} actions for {expected} envs")]
     BatchSize { got: usize, expected: usize },
 }
@@ -129,6 +133,16 @@ pub trait Env: Send {
     /// Set the internal state and start a new episode (the step counter restarts); writes the observation.
     fn set_state_into(&mut self, state: &[f64], obs: &mut [f32]) -> Result<(), EnvError>;
 
+    /// Whether `scene` draws the env (false for bridged Gymnasium envs, which have no native drawing).
+    fn has_scene(&self) -> bool {
+        true
+    }
+    /// Split-phase stepping, for an env that runs in another process (a bridged Gymnasium env
+    /// in a worker); `None` for envs that step in this one.
+    fn pipelined(&mut self) -> Option<&mut dyn Pipelined> {
+        None
+    }
+
     /// `reset_into` returning an owned observation.
     fn reset(&mut self, seed: Option<u64>) -> Vec<f32> {
         let mut obs = vec![0.0; self.spec().obs_dim()];
@@ -147,6 +161,24 @@ pub trait Env: Send {
         self.set_state_into(state, &mut obs)?;
         Ok(obs)
     }
+}
+
+/// Split-phase stepping: `VecEnv` queues every env's request and sends them all before it waits for any answer,
+/// so that envs running in worker processes step at the same time. Each `send_*` must be
+/// followed by its `recv_*` before the next request.
+pub trait Pipelined {
+    /// Queue a step request with autoreset (the action is checked here, as `step_into` checks it).
+    fn send_step(&mut self, action: Action<'_>) -> Result<(), EnvError>;
+    /// Wait for the step's answer. `obs` gets the next observation; where the step ended the
+    /// episode, the env has been reset already (continuing its seed stream): `obs` then gets
+    /// the new episode's first observation and `final_obs` the finished one's last.
+    fn recv_step(&mut self, obs: &mut [f32], final_obs: &mut [f32]) -> Result<StepOutcome, EnvError>;
+    /// Queue a reset request.
+    fn send_reset(&mut self, seed: Option<u64>);
+    /// Send what is queued (receiving sends it too; flushing every env first lets them all work).
+    fn flush(&mut self);
+    /// Wait for the reset's answer, writing the first observation into `obs`.
+    fn recv_reset(&mut self, obs: &mut [f32]);
 }
 
 /// The RNG of env number `index` of a run seeded with `seed`: independent streams per index.

@@ -9,17 +9,18 @@ use super::{
 pub struct EnvEntry {
     /// Gymnasium id, e.g. `CartPole-v1`.
     pub id: &'static str,
-    /// Short alias, e.g. `cartpole`.
+    /// Short alias, e.g. `cartpole`; also the name of its defaults, `assets/<alias>.toml`.
     pub alias: &'static str,
-    make: fn() -> Box<dyn Env>,
+    /// Native constructor; `None` for envs bridged from Python's Gymnasium (the `mujoco` feature).
+    make: Option<fn() -> Box<dyn Env>>,
     /// Constructor with options (`key=value` pairs), for envs that take any.
     make_with: Option<fn(&[(String, String)]) -> Result<Box<dyn Env>, String>>,
 }
 
 impl EnvEntry {
-    /// A fresh env of this entry.
-    pub fn make(&self) -> Box<dyn Env> {
-        (self.make)()
+    /// Whether the env runs in Python's Gymnasium through the `mujoco` feature's bridge.
+    pub fn is_bridged(&self) -> bool {
+        self.make.is_none()
     }
 }
 
@@ -64,29 +65,48 @@ fn boxed<D: super::Dynamics>(d: D) -> Box<dyn Env> {
 }
 
 static ENTRIES: &[EnvEntry] = &[
-    EnvEntry { id: "CartPole-v1", alias: "cartpole", make: || boxed(CartPole::new()), make_with: None },
-    EnvEntry { id: "MountainCar-v0", alias: "mountaincar", make: || boxed(MountainCar::new()), make_with: None },
+    EnvEntry { id: "CartPole-v1", alias: "cartpole", make: Some(|| boxed(CartPole::new())), make_with: None },
+    EnvEntry { id: "MountainCar-v0", alias: "mountaincar", make: Some(|| boxed(MountainCar::new())), make_with: None },
     EnvEntry {
         id: "MountainCarContinuous-v0",
         alias: "mountaincar-continuous",
-        make: || boxed(MountainCarContinuous::new()),
+        make: Some(|| boxed(MountainCarContinuous::new())),
         make_with: None,
     },
-    EnvEntry { id: "Acrobot-v1", alias: "acrobot", make: || boxed(Acrobot::new()), make_with: None },
-    EnvEntry { id: "Pendulum-v1", alias: "pendulum", make: || boxed(Pendulum::new()), make_with: None },
+    EnvEntry { id: "Acrobot-v1", alias: "acrobot", make: Some(|| boxed(Acrobot::new())), make_with: None },
+    EnvEntry { id: "Pendulum-v1", alias: "pendulum", make: Some(|| boxed(Pendulum::new())), make_with: None },
     EnvEntry {
         id: "LunarLander-v3",
         alias: "lunarlander",
-        make: || boxed(LunarLander::new(LunarLanderOptions::default())),
+        make: Some(|| boxed(LunarLander::new(LunarLanderOptions::default()))),
         make_with: Some(|o| lunar_lander_with(false, o)),
     },
     EnvEntry {
         id: "LunarLanderContinuous-v3",
         alias: "lunarlander-continuous",
-        make: || boxed(LunarLander::new(LunarLanderOptions { continuous: true, ..Default::default() })),
+        make: Some(|| boxed(LunarLander::new(LunarLanderOptions { continuous: true, ..Default::default() }))),
         make_with: Some(|o| lunar_lander_with(true, o)),
     },
+    // MuJoCo tasks, run by Python's gymnasium through the `mujoco` feature
+    EnvEntry { id: "InvertedPendulum-v5", alias: "inverted-pendulum", make: None, make_with: None },
+    EnvEntry { id: "Hopper-v5", alias: "hopper", make: None, make_with: None },
+    EnvEntry { id: "HalfCheetah-v5", alias: "halfcheetah", make: None, make_with: None },
+    EnvEntry { id: "Ant-v5", alias: "ant", make: None, make_with: None },
 ];
+
+/// The entry `gym:<Id>` ids resolve to when `<Id>` is not registered: defaults in `assets/gym.toml`.
+static GYM_ENTRY: EnvEntry = EnvEntry { id: "gym", alias: "gym", make: None, make_with: None };
+
+/// Why a bridged env cannot be made in this build.
+#[cfg(not(feature = "mujoco"))]
+fn bridge_missing(id: &str) -> EnvError {
+    EnvError::Bridge {
+        env: id.to_string(),
+        msg: "Gymnasium envs are bridged from Python only in a build with the `mujoco` feature: \
+              cargo run --release --features mujoco -- ... (and pip install \"gymnasium[mujoco]\")"
+            .to_string(),
+    }
+}
 
 /// Every registered env, in a stable order.
 pub fn registered() -> &'static [EnvEntry] {
@@ -94,28 +114,84 @@ pub fn registered() -> &'static [EnvEntry] {
 }
 
 /// The entry for a Gymnasium id or alias (case-insensitive); options after `:` are ignored here.
+/// A `gym:<Id>` id resolves to `<Id>`'s entry where it has one (so that it shares its defaults),
+/// else to the generic `gym` entry.
 pub fn resolve_id(id: &str) -> Result<&'static EnvEntry, EnvError> {
+    #[cfg(feature = "mujoco")]
+    if super::gym::has_prefix(id) {
+        let request = super::gym::GymRequest::from_prefixed(id).map_err(|msg| EnvError::BadOption { env: id.to_string(), msg })?;
+        return Ok(find(&request.gym_id).unwrap_or(&GYM_ENTRY));
+    }
+    #[cfg(not(feature = "mujoco"))]
+    if id.get(..4).is_some_and(|p| p.eq_ignore_ascii_case("gym:")) {
+        return Err(bridge_missing(id));
+    }
     let id = id.split_once(':').map_or(id, |(b, _)| b);
-    ENTRIES.iter().find(|e| e.id.eq_ignore_ascii_case(id) || e.alias.eq_ignore_ascii_case(id)).ok_or_else(|| {
-        EnvError::UnknownEnv {
-            id: id.to_string(),
-            known: ENTRIES.iter().map(|e| format!("{} ({})", e.alias, e.id)).collect::<Vec<_>>().join(", "),
-        }
+    find(id).ok_or_else(|| EnvError::UnknownEnv {
+        id: id.to_string(),
+        known: ENTRIES.iter().map(|e| format!("{} ({})", e.alias, e.id)).collect::<Vec<_>>().join(", ")
+            + ", gym:<GymnasiumId> (with --features mujoco)",
     })
+}
+
+fn find(id: &str) -> Option<&'static EnvEntry> {
+    ENTRIES.iter().find(|e| e.id.eq_ignore_ascii_case(id) || e.alias.eq_ignore_ascii_case(id))
 }
 
 /// A fresh env for a Gymnasium id or alias, with options as Gymnasium's `make` takes them:
 /// `LunarLander-v3:enable_wind=true,gravity=-5`. The env's `spec().id` names its options, so a
 /// policy trained on it records them and `make(policy.env)` rebuilds the same env.
+/// With the `mujoco` feature, `gym:<Id>[:key=value,..]` and the MuJoCo aliases are bridged
+/// envs run by Python's gymnasium.
 pub fn make(id: &str) -> Result<Box<dyn Env>, EnvError> {
+    #[cfg(feature = "mujoco")]
+    if super::gym::has_prefix(id) {
+        let request = super::gym::GymRequest::from_prefixed(id).map_err(|msg| EnvError::BadOption { env: id.to_string(), msg })?;
+        return super::gym::make(&request);
+    }
     let entry = resolve_id(id)?;
     let (_, opts) = split_options(id).map_err(|msg| EnvError::BadOption { env: entry.id.to_string(), msg })?;
+    let Some(native) = entry.make else {
+        #[cfg(feature = "mujoco")]
+        return super::gym::make(&super::gym::GymRequest::from_entry(entry.id, &opts));
+        #[cfg(not(feature = "mujoco"))]
+        return Err(bridge_missing(entry.id));
+    };
     if opts.is_empty() {
-        return Ok(entry.make());
+        return Ok(native());
     }
     let make_with = entry.make_with.ok_or_else(|| EnvError::BadOption {
         env: entry.id.to_string(),
         msg: format!("{} takes no options", entry.id),
     })?;
     make_with(&opts).map_err(|msg| EnvError::BadOption { env: entry.id.to_string(), msg })
+}
+
+/// A native env only (never bridged): `make` without the Python side.
+pub fn make_native(id: &str) -> Result<Box<dyn Env>, EnvError> {
+    let entry = resolve_id(id)?;
+    if entry.is_bridged() {
+        return Err(EnvError::UnknownEnv { id: id.to_string(), known: "native envs only".to_string() });
+    }
+    make(id)
+}
+
+/// `n` envs of `id` for a `VecEnv`: `make` `n` times, except that bridged Gymnasium envs run
+/// in worker processes, one per core, so that their Pythons step in parallel (in this process
+/// when `MAGNETS_GYM_IN_PROCESS=1`).
+pub fn make_group(id: &str, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
+    #[cfg(feature = "mujoco")]
+    {
+        use super::gym::{has_prefix, make_workers, GymRequest};
+        let bad = |msg| EnvError::BadOption { env: id.to_string(), msg };
+        if has_prefix(id) {
+            return make_workers(&GymRequest::from_prefixed(id).map_err(bad)?, n);
+        }
+        let entry = resolve_id(id)?;
+        if entry.is_bridged() {
+            let (_, opts) = split_options(id).map_err(bad)?;
+            return make_workers(&GymRequest::from_entry(entry.id, &opts), n);
+        }
+    }
+    (0..n).map(|_| make(id)).collect()
 }

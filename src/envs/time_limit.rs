@@ -32,20 +32,53 @@ enum Phase {
     Over,
 }
 
+/// Where an env is in its episode, and the checks every `step` makes: reset first, no step
+/// after the episode ended, an action of the action space. Shared by every `Env` so that their
+/// errors read the same.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct EpisodeGuard {
+    phase: Phase,
+}
+
+impl EpisodeGuard {
+    /// Before the first reset.
+    pub(crate) fn new() -> Self {
+        EpisodeGuard { phase: Phase::NotReset }
+    }
+    /// An episode started (reset or set_state).
+    pub(crate) fn started(&mut self) {
+        self.phase = Phase::Running;
+    }
+    /// Whether `action` may be stepped now.
+    pub(crate) fn check_step(&self, spec: &EnvSpec, action: Action<'_>) -> Result<(), EnvError> {
+        match self.phase {
+            Phase::Running => check_action(spec, action),
+            Phase::NotReset => Err(EnvError::NotReset { env: spec.id.clone() }),
+            Phase::Over => Err(EnvError::EpisodeOver { env: spec.id.clone() }),
+        }
+    }
+    /// A step happened; `ended` when it terminated or truncated the episode.
+    pub(crate) fn stepped(&mut self, ended: bool) {
+        if ended {
+            self.phase = Phase::Over;
+        }
+    }
+}
+
 /// An env made of its dynamics plus Gymnasium's time limit and the checks every env shares.
 pub struct TimeLimited<D: Dynamics> {
     dynamics: D,
     spec: EnvSpec,
     rng: EnvRng,
     elapsed: u32,
-    phase: Phase,
+    guard: EpisodeGuard,
 }
 
 impl<D: Dynamics> TimeLimited<D> {
     /// Wrap `dynamics`; its RNG starts as `env_rng(0, 0)` until a seeded reset.
     pub fn new(dynamics: D) -> Self {
         let spec = dynamics.spec();
-        TimeLimited { dynamics, spec, rng: env_rng(0, 0), elapsed: 0, phase: Phase::NotReset }
+        TimeLimited { dynamics, spec, rng: env_rng(0, 0), elapsed: 0, guard: EpisodeGuard::new() }
     }
     /// The wrapped dynamics.
     pub fn dynamics(&self) -> &D {
@@ -97,24 +130,17 @@ impl<D: Dynamics> Env for TimeLimited<D> {
         }
         self.dynamics.reset(&mut self.rng);
         self.elapsed = 0;
-        self.phase = Phase::Running;
+        self.guard.started();
         self.dynamics.observe(obs);
     }
 
     #[inline]
     fn step_into(&mut self, action: Action<'_>, obs: &mut [f32]) -> Result<StepOutcome, EnvError> {
-        match self.phase {
-            Phase::Running => {}
-            Phase::NotReset => return Err(EnvError::NotReset { env: self.spec.id.clone() }),
-            Phase::Over => return Err(EnvError::EpisodeOver { env: self.spec.id.clone() }),
-        }
-        check_action(&self.spec, action)?;
+        self.guard.check_step(&self.spec, action)?;
         let (reward, terminated) = self.dynamics.step(action);
         self.elapsed += 1;
         let truncated = self.spec.max_episode_steps.is_some_and(|m| self.elapsed >= m);
-        if terminated || truncated {
-            self.phase = Phase::Over;
-        }
+        self.guard.stepped(terminated || truncated);
         self.dynamics.observe(obs);
         Ok(StepOutcome { reward, terminated, truncated })
     }
@@ -145,7 +171,7 @@ impl<D: Dynamics> Env for TimeLimited<D> {
         }
         self.dynamics.set_state(state);
         self.elapsed = 0;
-        self.phase = Phase::Running;
+        self.guard.started();
         self.dynamics.observe(obs);
         Ok(())
     }

@@ -11,7 +11,7 @@
 //! `rayon::scope` or `ThreadPool::install`) so the calling thread is a worker itself.
 
 use super::time_limit::check_action;
-use super::{make, mix_seed, Action, Env, EnvError, EnvSpec, Space};
+use super::{make, make_group, mix_seed, Action, Env, EnvError, EnvSpec, Space};
 use rayon::prelude::*;
 
 /// Fewest envs one rayon task steps (a CartPole step is ~40 ns, a rayon task ~1 µs).
@@ -34,18 +34,21 @@ pub struct VecEnv {
     terminated: Vec<bool>,
     truncated: Vec<bool>,
     is_reset: bool,
+    /// The envs run in worker processes: step them split-phase from this thread.
+    pipelined: bool,
 }
 
 impl VecEnv {
-    /// `n` envs of the registered id or alias `id`.
+    /// `n` envs of the registered id or alias `id` (bridged Gymnasium envs in worker processes
+    /// when `n > 1`).
     pub fn new(id: &str, n: usize) -> Result<Self, EnvError> {
-        let envs = (0..n).map(|_| make(id)).collect::<Result<Vec<_>, _>>()?;
-        Ok(Self::from_envs(envs))
+        Ok(Self::from_envs(if n > 1 { make_group(id, n)? } else { vec![make(id)?] }))
     }
 
     /// A VecEnv over given envs; all must share one spec. Panics on an empty list or mixed specs.
-    pub fn from_envs(envs: Vec<Box<dyn Env>>) -> Self {
+    pub fn from_envs(mut envs: Vec<Box<dyn Env>>) -> Self {
         assert!(!envs.is_empty(), "VecEnv needs at least one env");
+        let pipelined = envs.iter_mut().all(|e| e.pipelined().is_some());
         let spec = envs[0].spec().clone();
         assert!(envs.iter().all(|e| *e.spec() == spec), "VecEnv envs must share one spec");
         let n = envs.len();
@@ -59,6 +62,7 @@ impl VecEnv {
             terminated: vec![false; n],
             truncated: vec![false; n],
             is_reset: false,
+            pipelined,
         }
     }
 
@@ -103,14 +107,24 @@ impl VecEnv {
     /// Reset every env; env `i` is seeded from `(seed, i)`.
     pub fn reset(&mut self, seed: u64) {
         let od = self.spec.obs_dim();
-        let chunk = self.chunk_len();
-        self.envs.par_chunks_mut(chunk).zip(self.obs.par_chunks_mut(chunk * od)).enumerate().for_each(
-            |(c, (envs, obs))| {
-                for (j, (env, o)) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).enumerate() {
-                    env.reset_into(Some(mix_seed(seed, (c * chunk + j) as u64)), o);
-                }
-            },
-        );
+        if self.pipelined {
+            for (i, env) in self.envs.iter_mut().enumerate() {
+                env.pipelined().expect("pipelined").send_reset(Some(mix_seed(seed, i as u64)));
+            }
+            self.envs.iter_mut().for_each(|e| e.pipelined().expect("pipelined").flush());
+            for (env, o) in self.envs.iter_mut().zip(self.obs.chunks_exact_mut(od)) {
+                env.pipelined().expect("pipelined").recv_reset(o);
+            }
+        } else {
+            let chunk = self.chunk_len();
+            self.envs.par_chunks_mut(chunk).zip(self.obs.par_chunks_mut(chunk * od)).enumerate().for_each(
+                |(c, (envs, obs))| {
+                    for (j, (env, o)) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).enumerate() {
+                        env.reset_into(Some(mix_seed(seed, (c * chunk + j) as u64)), o);
+                    }
+                },
+            );
+        }
         self.rewards.fill(0.0);
         self.terminated.fill(false);
         self.truncated.fill(false);
@@ -150,6 +164,9 @@ impl VecEnv {
             Space::Discrete(_) => 1,
             Space::Box(b) => b.dim(),
         };
+        if self.pipelined {
+            return self.step_pipelined(actions, od, ad);
+        }
         let chunk = self.chunk_len();
         self.envs
             .par_chunks_mut(chunk)
@@ -178,5 +195,35 @@ impl VecEnv {
                 }
                 Ok(())
             })
+    }
+
+    /// `step` for envs in worker processes: every action is sent before any answer is awaited,
+    /// so the workers step at the same time; the workers reset finished episodes themselves.
+    fn step_pipelined(&mut self, actions: ActionBatch<'_>, od: usize, ad: usize) -> Result<(), EnvError> {
+        for (i, env) in self.envs.iter_mut().enumerate() {
+            let action = match actions {
+                ActionBatch::Discrete(a) => Action::Discrete(a[i]),
+                ActionBatch::Continuous(a) => Action::Continuous(&a[i * ad..(i + 1) * ad]),
+            };
+            env.pipelined().expect("pipelined").send_step(action)?;
+        }
+        self.envs.iter_mut().for_each(|e| e.pipelined().expect("pipelined").flush());
+        // every answer is read, even after a failed step, so that no worker is left out of step
+        let mut first_error = None;
+        for (i, env) in self.envs.iter_mut().enumerate() {
+            let (o, f) = (&mut self.obs[i * od..(i + 1) * od], &mut self.final_obs[i * od..(i + 1) * od]);
+            match env.pipelined().expect("pipelined").recv_step(o, f) {
+                Ok(out) => {
+                    self.rewards[i] = out.reward;
+                    self.terminated[i] = out.terminated;
+                    self.truncated[i] = out.truncated;
+                }
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                    (self.terminated[i], self.truncated[i]) = (false, false);
+                }
+            }
+        }
+        first_error.map_or(Ok(()), Err)
     }
 }

@@ -1,0 +1,130 @@
+//! Gymnasium envs bridged from Python (the `mujoco` feature): `gym:<GymnasiumId>` for any env
+//! Gymnasium can make, and the aliases `inverted-pendulum`, `hopper`, `halfcheetah`, `ant`.
+//!
+//! [`PyGymEnv`] drives `gymnasium.make(id)` in this process through pyo3; `envs::make` gives
+//! one of these. A Python env holds the GIL for all of its step, so envs sharing one
+//! interpreter step one at a time; a `VecEnv` of bridged envs therefore gets [`RemoteEnv`]s:
+//! the same `PyGymEnv`, each in a worker process of its own (`magnets gym-worker`, this
+//! program started again) driven over a pipe, so that N Pythons step in parallel.
+
+mod python;
+mod remote;
+mod worker;
+
+pub use python::PyGymEnv;
+pub use remote::RemoteEnv;
+pub use worker::serve_worker;
+
+use super::{Env, EnvError};
+
+/// What to install when the Python side is missing.
+pub fn install_hint() -> &'static str {
+    "pip install \"gymnasium[mujoco]\""
+}
+
+/// A parsed bridged-env id: the Gymnasium id, `make` keyword arguments, and the id our spec
+/// reports (which `envs::make` turns back into the same env).
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct GymRequest {
+    pub gym_id: String,
+    pub kwargs: Vec<(String, String)>,
+    pub spec_id: String,
+}
+
+/// The prefix of ids bridged as they are.
+pub const PREFIX: &str = "gym:";
+
+/// Whether `id` names a bridged env by the `gym:` prefix (case-insensitive).
+pub fn has_prefix(id: &str) -> bool {
+    id.len() >= PREFIX.len() && id[..PREFIX.len()].eq_ignore_ascii_case(PREFIX)
+}
+
+/// Split `key=value,key=value` into pairs.
+fn parse_kwargs(text: &str) -> Result<Vec<(String, String)>, String> {
+    text.split(',')
+        .filter(|p| !p.trim().is_empty())
+        .map(|p| {
+            let (k, v) = p.split_once('=').ok_or_else(|| format!("'{p}' is not key=value"))?;
+            Ok((k.trim().to_string(), v.trim().to_string()))
+        })
+        .collect()
+}
+
+impl GymRequest {
+    /// `gym:<Id>` or `gym:<Id>:key=value,...` (Gymnasium's own `module:Id` form stays part of the
+    /// id: options are the text after the last `:` only when it holds a `=`).
+    pub fn from_prefixed(id: &str) -> Result<Self, String> {
+        let rest = &id[PREFIX.len()..];
+        let (gym_id, kwargs) = match rest.rsplit_once(':') {
+            Some((base, opts)) if opts.contains('=') => (base, parse_kwargs(opts)?),
+            _ => (rest, Vec::new()),
+        };
+        if gym_id.trim().is_empty() {
+            return Err(format!("'{id}' names no Gymnasium id; write gym:<Id>, e.g. gym:Hopper-v5"));
+        }
+        Ok(GymRequest { gym_id: gym_id.to_string(), kwargs, spec_id: format!("{PREFIX}{rest}") })
+    }
+
+    /// A registered alias's Gymnasium id with the options written after it (`Hopper-v5:key=value`).
+    pub fn from_entry(gym_id: &str, options: &[(String, String)]) -> Self {
+        let spec_id = if options.is_empty() {
+            gym_id.to_string()
+        } else {
+            let opts: Vec<String> = options.iter().map(|(k, v)| format!("{k}={v}")).collect();
+            format!("{gym_id}:{}", opts.join(","))
+        };
+        GymRequest { gym_id: gym_id.to_string(), kwargs: options.to_vec(), spec_id }
+    }
+}
+
+/// Set to 1 to run every bridged env in this process, `VecEnv`s included (to measure what the
+/// GIL costs them).
+pub const IN_PROCESS_VAR: &str = "MAGNETS_GYM_IN_PROCESS";
+
+/// A bridged env in this process: the quickest way to step one env (a round trip to a worker
+/// costs more than a small MuJoCo step when the two sit on different cores).
+pub fn make(request: &GymRequest) -> Result<Box<dyn Env>, EnvError> {
+    make_in_process(request)
+}
+
+/// `n` bridged envs for a `VecEnv`: in worker processes, one per core (`RemoteEnv::group`),
+/// unless `MAGNETS_GYM_IN_PROCESS=1`.
+pub fn make_workers(request: &GymRequest, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
+    if std::env::var(IN_PROCESS_VAR).is_ok_and(|v| v == "1") {
+        return (0..n).map(|_| make_in_process(request)).collect();
+    }
+    Ok(RemoteEnv::group(request, n)?.into_iter().map(|e| Box::new(e) as Box<dyn Env>).collect())
+}
+
+/// A bridged env in this process (what a worker runs; envs made this way share one GIL).
+pub fn make_in_process(request: &GymRequest) -> Result<Box<dyn Env>, EnvError> {
+    let env = PyGymEnv::new(request).map_err(|msg| EnvError::Bridge { env: request.spec_id.clone(), msg })?;
+    Ok(Box::new(env))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn prefixed_ids_split_into_id_and_kwargs() {
+        let r = GymRequest::from_prefixed("gym:Hopper-v5:terminate_when_unhealthy=False, frame_skip=4").unwrap();
+        assert_eq!(r.gym_id, "Hopper-v5");
+        assert_eq!(
+            r.kwargs,
+            vec![
+                ("terminate_when_unhealthy".to_string(), "False".to_string()),
+                ("frame_skip".to_string(), "4".to_string())
+            ]
+        );
+        assert_eq!(r.spec_id, "gym:Hopper-v5:terminate_when_unhealthy=False, frame_skip=4");
+        // Gymnasium's module:Id form keeps its colon
+        let m = GymRequest::from_prefixed("gym:my_pkg:MyEnv-v0").unwrap();
+        assert_eq!((m.gym_id.as_str(), m.kwargs.len()), ("my_pkg:MyEnv-v0", 0));
+        assert!(GymRequest::from_prefixed("gym:").is_err());
+        assert!(GymRequest::from_prefixed("gym:Hopper-v5:a=1,b").is_err());
+        assert!(has_prefix("GYM:CartPole-v1") && !has_prefix("gy"));
+        let e = GymRequest::from_entry("Ant-v5", &[("ctrl_cost_weight".to_string(), "0.1".to_string())]);
+        assert_eq!(e.spec_id, "Ant-v5:ctrl_cost_weight=0.1");
+    }
+}

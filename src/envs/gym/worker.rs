@@ -1,0 +1,200 @@
+//! The worker side of [`super::RemoteEnv`]s: `count` in-process Gymnasium envs of one id served
+//! over a binary protocol on stdin/stdout (`magnets gym-worker REQUEST`).
+//!
+//! The worker first writes one JSON line, `{"spec": .., "state_layout": ".."}` or
+//! `{"error": ".."}`; then it answers requests, in order, until its input ends. Every request is
+//! an op byte, the u32 index of the env it is for, and the op's bytes. Replies are written out
+//! when no further request is waiting, so that a batch of requests gets one batch of replies.
+//! Numbers are little-endian.
+//!
+//! | request | bytes after op and index | reply after status 0 |
+//! |---|---|---|
+//! | `r` reset | u8 has_seed, u64 seed | obs |
+//! | `d` discrete step | u8 autoreset, i64 action | obs, f64 reward, u8 terminated, u8 truncated[, obs] |
+//! | `c` continuous step | u8 autoreset, u32 n, n × f32 | as `d` |
+//! | `g` get state | | u32 n, n × f64 |
+//! | `s` set state | u32 n, n × f64 | obs |
+//!
+//! `obs` is `obs_dim` f32s. A step with autoreset that ends its episode resets the env at once
+//! (continuing its seed stream) and appends the new episode's first observation, which saves
+//! the round trip a separate reset would cost. Status 1 is followed by u32 length and a UTF-8
+//! error message.
+
+use super::{GymRequest, PyGymEnv};
+use crate::envs::{Action, Env, EnvSpec};
+use serde::{Deserialize, Serialize};
+use std::io::{self, BufReader, Read, Write};
+
+pub(super) const RESET: u8 = b'r';
+pub(super) const STEP_DISCRETE: u8 = b'd';
+pub(super) const STEP_CONTINUOUS: u8 = b'c';
+pub(super) const GET_STATE: u8 = b'g';
+pub(super) const SET_STATE: u8 = b's';
+pub(super) const OK: u8 = 0;
+pub(super) const FAILED: u8 = 1;
+
+/// What a worker is started with: the env, and how many of it to host.
+#[derive(Serialize, Deserialize)]
+pub(super) struct WorkerRequest {
+    pub env: GymRequest,
+    pub count: usize,
+}
+
+/// The worker's first line.
+#[derive(Serialize, Deserialize)]
+#[serde(untagged)]
+pub(super) enum Hello {
+    Ready { spec: EnvSpec, state_layout: String },
+    Failed { error: String },
+}
+
+pub(super) fn read_u8(r: &mut impl Read) -> io::Result<u8> {
+    let mut b = [0u8; 1];
+    r.read_exact(&mut b)?;
+    Ok(b[0])
+}
+pub(super) fn read_u32(r: &mut impl Read) -> io::Result<u32> {
+    let mut b = [0u8; 4];
+    r.read_exact(&mut b)?;
+    Ok(u32::from_le_bytes(b))
+}
+pub(super) fn read_u64(r: &mut impl Read) -> io::Result<u64> {
+    let mut b = [0u8; 8];
+    r.read_exact(&mut b)?;
+    Ok(u64::from_le_bytes(b))
+}
+pub(super) fn read_f32(r: &mut impl Read) -> io::Result<f32> {
+    let mut b = [0u8; 4];
+    r.read_exact(&mut b)?;
+    Ok(f32::from_le_bytes(b))
+}
+pub(super) fn read_f64(r: &mut impl Read) -> io::Result<f64> {
+    Ok(f64::from_bits(read_u64(r)?))
+}
+pub(super) fn read_message(r: &mut impl Read) -> io::Result<String> {
+    let n = read_u32(r)? as usize;
+    let mut b = vec![0u8; n];
+    r.read_exact(&mut b)?;
+    Ok(String::from_utf8_lossy(&b).into_owned())
+}
+pub(super) fn write_message(w: &mut impl Write, msg: &str) -> io::Result<()> {
+    w.write_all(&[FAILED])?;
+    w.write_all(&(msg.len() as u32).to_le_bytes())?;
+    w.write_all(msg.as_bytes())
+}
+
+/// Run `f`, turning a panic (the Env trait's way to fail in `reset` and `state`) into its message.
+fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| {
+        p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default()
+    })
+}
+
+/// Serve the envs that `request` (JSON of a [`WorkerRequest`]) names until `input` ends.
+pub fn serve_worker(request: &str, input: impl Read, mut output: impl Write) -> io::Result<()> {
+    // its own buffer, whose emptiness says that no request is waiting
+    let mut input = BufReader::with_capacity(1 << 16, input);
+    let made = serde_json::from_str::<WorkerRequest>(request)
+        .map_err(|e| format!("bad worker request {request}: {e}"))
+        .and_then(|r| (0..r.count.max(1)).map(|_| PyGymEnv::new(&r.env)).collect::<Result<Vec<_>, _>>());
+    let mut envs = match made {
+        Ok(envs) => {
+            let hello = Hello::Ready { spec: envs[0].spec().clone(), state_layout: envs[0].state_layout().to_string() };
+            serde_json::to_writer(&mut output, &hello)?;
+            output.write_all(b"\n")?;
+            output.flush()?;
+            envs
+        }
+        Err(error) => {
+            serde_json::to_writer(&mut output, &Hello::Failed { error })?;
+            output.write_all(b"\n")?;
+            return output.flush();
+        }
+    };
+    // a quiet panic: the message goes back to the parent, which reports it
+    std::panic::set_hook(Box::new(|_| {}));
+    let od = envs[0].spec().obs_dim();
+    let mut obs = vec![0f32; od];
+    let mut action = Vec::new();
+    let mut state = Vec::new();
+    let write_obs = |w: &mut dyn Write, obs: &[f32]| -> io::Result<()> {
+        w.write_all(&[OK])?;
+        obs.iter().try_for_each(|x| w.write_all(&x.to_le_bytes()))
+    };
+    loop {
+        let op = match read_u8(&mut input) {
+            Ok(op) => op,
+            Err(e) if e.kind() == io::ErrorKind::UnexpectedEof => return Ok(()),
+            Err(e) => return Err(e),
+        };
+        let index = read_u32(&mut input)? as usize;
+        let n_envs = envs.len();
+        let env = envs.get_mut(index).ok_or_else(|| {
+            io::Error::new(io::ErrorKind::InvalidData, format!("env index {index} of a worker with {n_envs}"))
+        })?;
+        match op {
+            RESET => {
+                let has_seed = read_u8(&mut input)? != 0;
+                let seed = read_u64(&mut input)?;
+                match caught(|| env.reset_into(has_seed.then_some(seed), &mut obs)) {
+                    Ok(()) => write_obs(&mut output, &obs)?,
+                    Err(msg) => write_message(&mut output, &msg)?,
+                }
+            }
+            STEP_DISCRETE | STEP_CONTINUOUS => {
+                let autoreset = read_u8(&mut input)? != 0;
+                let result = if op == STEP_DISCRETE {
+                    let a = read_u64(&mut input)? as i64;
+                    env.step_into(Action::Discrete(a), &mut obs)
+                } else {
+                    let n = read_u32(&mut input)? as usize;
+                    action.clear();
+                    for _ in 0..n {
+                        action.push(read_f32(&mut input)?);
+                    }
+                    env.step_into(Action::Continuous(&action), &mut obs)
+                };
+                match result {
+                    Ok(out) => {
+                        write_obs(&mut output, &obs)?;
+                        output.write_all(&out.reward.to_le_bytes())?;
+                        output.write_all(&[out.terminated as u8, out.truncated as u8])?;
+                        if autoreset && (out.terminated || out.truncated) {
+                            // a failed reset cannot be answered in this reply; the env then stays
+                            // over and the parent's next step reports the episode as over
+                            if caught(|| env.reset_into(None, &mut obs)).is_err() {
+                                return Err(io::Error::other("reset after an episode's end failed"));
+                            }
+                            obs.iter().try_for_each(|x| output.write_all(&x.to_le_bytes()))?;
+                        }
+                    }
+                    Err(e) => write_message(&mut output, &e.to_string())?,
+                }
+            }
+            GET_STATE => match caught(|| env.state()) {
+                Ok(s) => {
+                    output.write_all(&[OK])?;
+                    output.write_all(&(s.len() as u32).to_le_bytes())?;
+                    s.iter().try_for_each(|x| output.write_all(&x.to_le_bytes()))?;
+                }
+                Err(msg) => write_message(&mut output, &msg)?,
+            },
+            SET_STATE => {
+                let n = read_u32(&mut input)? as usize;
+                state.clear();
+                for _ in 0..n {
+                    state.push(read_f64(&mut input)?);
+                }
+                match env.set_state_into(&state, &mut obs) {
+                    Ok(()) => write_obs(&mut output, &obs)?,
+                    Err(e) => write_message(&mut output, &e.to_string())?,
+                }
+            }
+            other => return Err(io::Error::new(io::ErrorKind::InvalidData, format!("unknown worker request {other}"))),
+        }
+        // answer a batch at once: write out only when no further request is waiting
+        if input.buffer().is_empty() {
+            output.flush()?;
+        }
+    }
+}

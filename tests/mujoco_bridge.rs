@@ -1,0 +1,166 @@
+//! The Gymnasium bridge (`--features mujoco`; needs `pip install "gymnasium[mujoco]"`):
+//! a bridged `gym:CartPole-v1` against our native CartPole from the same states and actions,
+//! the worker protocol against the in-process env, MuJoCo specs and states, and the errors.
+#![cfg(feature = "mujoco")]
+
+use magnets::envs::{self, Action, ActionBatch, Env, EnvError, VecEnv};
+
+/// A balancing controller with a twist, so that episodes run long and both actions occur.
+fn cartpole_action(obs: &[f32], t: usize) -> i64 {
+    let push_right = obs[2] + 0.3 * obs[3] > 0.0;
+    (push_right ^ (t % 7 == 3)) as i64
+}
+
+/// Step both envs from their current (equal) state until the episode ends or `max` steps,
+/// comparing everything they return.
+fn run_side_by_side(native: &mut dyn Env, bridged: &mut dyn Env, mut obs: Vec<f32>, max: usize) -> usize {
+    let (mut o_n, mut o_b) = (obs.clone(), obs.clone());
+    for t in 0..max {
+        let a = cartpole_action(&obs, t);
+        let s_n = native.step_into(Action::Discrete(a), &mut o_n).unwrap();
+        let s_b = bridged.step_into(Action::Discrete(a), &mut o_b).unwrap();
+        assert_eq!(o_n, o_b, "observation after step {t}");
+        assert_eq!(s_n, s_b, "reward and flags after step {t}");
+        assert_eq!(native.state(), bridged.state(), "state after step {t}");
+        obs.clone_from(&o_n);
+        if s_n.terminated || s_n.truncated {
+            return t + 1;
+        }
+    }
+    max
+}
+
+#[test]
+fn bridged_cartpole_follows_native_cartpole_from_the_same_states_and_actions() {
+    let mut native = envs::make("cartpole").unwrap();
+    let mut bridged = envs::make("gym:CartPole-v1").unwrap();
+    assert_eq!(bridged.spec().id, "gym:CartPole-v1");
+    assert_eq!(bridged.spec().observation_space, native.spec().observation_space);
+    assert_eq!(bridged.spec().action_space, native.spec().action_space);
+    assert_eq!(bridged.spec().max_episode_steps, Some(500));
+    assert_eq!(bridged.spec().observation_names, native.spec().observation_names);
+    bridged.reset(Some(0));
+    native.reset(Some(0));
+    let starts: [[f64; 4]; 4] =
+        [[0.01, -0.02, 0.03, 0.04], [0.0, 0.0, 0.0, 0.0], [-1.2, 0.5, -0.15, 0.9], [2.0, 1.5, 0.1, -1.0]];
+    let mut lengths = Vec::new();
+    for s in starts {
+        let o_n = native.set_state(&s).unwrap();
+        let o_b = bridged.set_state(&s).unwrap();
+        assert_eq!(o_n, o_b, "observation of state {s:?}");
+        lengths.push(run_side_by_side(native.as_mut(), bridged.as_mut(), o_n, 600));
+    }
+    // some episodes fall, and one balances until the 500-step time limit truncates it in both
+    assert!(lengths.contains(&500), "{lengths:?}");
+    assert!(lengths.iter().any(|&l| l < 500), "{lengths:?}");
+    // after the end, both refuse another step alike
+    let e_n = native.step(Action::Discrete(0)).unwrap_err();
+    let e_b = bridged.step(Action::Discrete(0)).unwrap_err();
+    assert!(matches!(e_n, EnvError::EpisodeOver { .. }) && matches!(e_b, EnvError::EpisodeOver { .. }));
+    assert!(matches!(bridged.set_state(&[0.0; 3]), Err(EnvError::StateDim { expected: 4, .. })));
+}
+
+#[test]
+fn workers_step_exactly_like_envs_in_this_process() {
+    // 5 envs over the worker processes (shared, split-phase, autoreset in the worker) against
+    // 5 in-process envs stepped one by one with the same seeds and actions
+    let n = 5;
+    let mut venv = VecEnv::new("gym:CartPole-v1", n).unwrap();
+    let mut local: Vec<Box<dyn Env>> = (0..n).map(|_| envs::make("gym:CartPole-v1").unwrap()).collect();
+    venv.reset(7);
+    let od = 4;
+    let mut obs: Vec<Vec<f32>> = local
+        .iter_mut()
+        .enumerate()
+        .map(|(i, e)| e.reset(Some(envs::mix_seed(7, i as u64))))
+        .collect();
+    for i in 0..n {
+        assert_eq!(&venv.obs()[i * od..(i + 1) * od], obs[i].as_slice(), "reset of env {i}");
+    }
+    let mut ended = 0;
+    for t in 0..300 {
+        let actions: Vec<i64> = (0..n).map(|i| ((t * 3 + i * 5) % 4 == 0) as i64).collect();
+        venv.step(ActionBatch::Discrete(&actions)).unwrap();
+        for i in 0..n {
+            let s = local[i].step(Action::Discrete(actions[i])).unwrap();
+            assert_eq!(venv.rewards()[i], s.reward);
+            assert_eq!((venv.terminated()[i], venv.truncated()[i]), (s.terminated, s.truncated), "env {i} step {t}");
+            if s.terminated || s.truncated {
+                ended += 1;
+                assert_eq!(&venv.final_obs()[i * od..(i + 1) * od], s.obs.as_slice());
+                obs[i] = local[i].reset(None);
+            } else {
+                obs[i] = s.obs;
+            }
+            assert_eq!(&venv.obs()[i * od..(i + 1) * od], obs[i].as_slice(), "env {i} step {t}");
+        }
+    }
+    assert!(ended > 10, "episodes ended: {ended}");
+    // a bad batch is refused before any worker steps
+    assert!(matches!(venv.step(ActionBatch::Discrete(&[0, 1, 2, 0, 0])), Err(EnvError::ActionOutOfRange { .. })));
+}
+
+#[test]
+fn inverted_pendulum_has_gymnasiums_spec_and_a_settable_mujoco_state() {
+    let mut env = envs::make("inverted-pendulum").unwrap();
+    let spec = env.spec().clone();
+    assert_eq!(spec.id, "InvertedPendulum-v5");
+    assert_eq!(spec.obs_dim(), 4);
+    assert_eq!(spec.action_space, envs::Space::Box(envs::BoxSpace::new(vec![-3.0], vec![3.0])));
+    assert_eq!((spec.max_episode_steps, spec.reward_threshold), (Some(1000), Some(950.0)));
+    assert!(!env.has_scene());
+    env.reset(Some(0));
+    // the state is qpos (cart, hinge) then qvel; the observation is the same four numbers
+    let state = [0.3, -0.05, 0.2, 0.1];
+    let obs = env.set_state(&state).unwrap();
+    assert_eq!(obs, state.iter().map(|&x| x as f32).collect::<Vec<_>>());
+    assert_eq!(env.state(), state.to_vec());
+    // pushing right accelerates the cart right; a pole past 0.2 rad terminates (reward 1 per step)
+    let s = env.step(Action::Continuous(&[3.0])).unwrap();
+    assert!(s.obs[2] > 0.2, "{:?}", s.obs);
+    assert_eq!(s.reward, 1.0);
+    env.set_state(&[0.0, 0.25, 0.0, 0.0]).unwrap();
+    assert!(env.step(Action::Continuous(&[0.0])).unwrap().terminated);
+    assert!(matches!(env.step(Action::Continuous(&[0.0])), Err(EnvError::EpisodeOver { .. })));
+    env.reset(None);
+    assert!(matches!(env.step(Action::Discrete(1)), Err(EnvError::ActionKind { .. })));
+    assert!(matches!(env.set_state(&[0.0; 3]), Err(EnvError::StateDim { expected: 4, .. })));
+}
+
+#[test]
+fn unknown_ids_and_bad_options_get_one_clear_line() {
+    for make in [|id: &str| envs::make(id).map(|_| ()), |id: &str| VecEnv::new(id, 2).map(|_| ())] {
+        let msg = make("gym:NoSuchEnv-v0").unwrap_err().to_string();
+        assert!(msg.contains("unknown Gymnasium id 'NoSuchEnv-v0'"), "{msg}");
+        assert!(!msg.contains('\n'), "{msg}");
+        let msg = make("gym:CartPole-v1:no_such_option=3").unwrap_err().to_string();
+        assert!(msg.contains("no_such_option"), "{msg}");
+    }
+    // Gymnasium's own options reach gymnasium.make
+    let e = envs::make("gym:CartPole-v1:max_episode_steps=20").unwrap();
+    assert_eq!(e.spec().max_episode_steps, Some(20));
+}
+
+#[test]
+fn a_python_without_gymnasium_is_told_what_to_install() {
+    // a `gymnasium` package that fails to import, ahead of the real one on PYTHONPATH
+    let dir = std::env::temp_dir().join(format!("magnets-no-gym-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("gymnasium")).unwrap();
+    std::fs::write(
+        dir.join("gymnasium/__init__.py"),
+        "raise ModuleNotFoundError(\"No module named 'gymnasium'\", name='gymnasium')\n",
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_magnets"))
+        .args(["train", "inverted-pendulum", "--steps", "1000", "--out"])
+        .arg(dir.join("run"))
+        .env("PYTHONPATH", &dir)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("pip install \"gymnasium[mujoco]\""), "{err}");
+    assert!(err.contains("has no gymnasium"), "{err}");
+}
