@@ -12,8 +12,8 @@ const STEPS: usize = 10_000;
 fn single_env(c: &mut Criterion) {
     let mut g = c.benchmark_group("env_step");
     g.throughput(Throughput::Elements(STEPS as u64));
-    for entry in registered() {
-        let mut env = entry.make();
+    for entry in registered().iter().filter(|e| !e.is_bridged()) {
+        let mut env = entry.make().unwrap();
         let spec = env.spec().clone();
         let mut rng = env_rng(0, 1);
         let (discrete, continuous): (Vec<i64>, Vec<f32>) = match &spec.action_space {

@@ -98,9 +98,9 @@ fn time_limit_truncates_at_max_episode_steps_and_set_state_restarts_the_count() 
 
 #[test]
 fn reset_is_deterministic_per_seed() {
-    for e in registered() {
-        let mut a = e.make();
-        let mut b = e.make();
+    for e in registered().iter().filter(|e| !e.is_bridged()) {
+        let mut a = e.make().unwrap();
+        let mut b = e.make().unwrap();
         let first = a.reset(Some(7));
         assert_eq!(first, b.reset(Some(7)), "{}", e.id);
         assert_ne!(first, b.reset(Some(8)), "{}", e.id);
@@ -109,7 +109,7 @@ fn reset_is_deterministic_per_seed() {
         b.reset(Some(11));
         let (na, nb) = (a.reset(None), b.reset(None));
         assert_eq!(na, nb, "{}", e.id);
-        let mut c = e.make();
+        let mut c = e.make().unwrap();
         assert_ne!(na, c.reset(Some(11)), "{}: reset(None) must not repeat the seeded start", e.id);
     }
 }
@@ -159,8 +159,8 @@ fn observations_stay_inside_the_declared_space() {
     let mut buf = Vec::new();
     // LunarLander leaves its space on a few hard impacts (rapier, not Box2D): its own test in
     // tests/lunar_lander.rs bounds how often
-    for e in registered().iter().filter(|e| !e.id.starts_with("LunarLander")) {
-        let mut env = e.make();
+    for e in registered().iter().filter(|e| !e.id.starts_with("LunarLander") && !e.is_bridged()) {
+        let mut env = e.make().unwrap();
         let spec = env.spec().clone();
         let obs_space: &BoxSpace = &spec.observation_space;
         let mut obs = env.reset(Some(1));

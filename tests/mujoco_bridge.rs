@@ -3,6 +3,7 @@
 //! the worker protocol against the in-process env, MuJoCo specs and states, and the errors.
 #![cfg(feature = "mujoco")]
 
+use magnets::envs::gym::{has_prefix, GymRequest};
 use magnets::envs::{self, Action, ActionBatch, Env, EnvError, VecEnv};
 
 /// A balancing controller with a twist, so that episodes run long and both actions occur.
@@ -69,11 +70,8 @@ fn workers_step_exactly_like_envs_in_this_process() {
     let mut local: Vec<Box<dyn Env>> = (0..n).map(|_| envs::make("gym:CartPole-v1").unwrap()).collect();
     venv.reset(7);
     let od = 4;
-    let mut obs: Vec<Vec<f32>> = local
-        .iter_mut()
-        .enumerate()
-        .map(|(i, e)| e.reset(Some(envs::mix_seed(7, i as u64))))
-        .collect();
+    let mut obs: Vec<Vec<f32>> =
+        local.iter_mut().enumerate().map(|(i, e)| e.reset(Some(envs::mix_seed(7, i as u64)))).collect();
     for i in 0..n {
         assert_eq!(&venv.obs()[i * od..(i + 1) * od], obs[i].as_slice(), "reset of env {i}");
     }
@@ -163,4 +161,26 @@ fn a_python_without_gymnasium_is_told_what_to_install() {
     assert!(!out.status.success());
     assert!(err.contains("pip install \"gymnasium[mujoco]\""), "{err}");
     assert!(err.contains("has no gymnasium"), "{err}");
+}
+
+#[test]
+fn prefixed_ids_split_into_id_and_kwargs() {
+    let r = GymRequest::from_prefixed("gym:Hopper-v5:terminate_when_unhealthy=False, frame_skip=4").unwrap();
+    assert_eq!(r.gym_id, "Hopper-v5");
+    assert_eq!(
+        r.kwargs,
+        vec![
+            ("terminate_when_unhealthy".to_string(), "False".to_string()),
+            ("frame_skip".to_string(), "4".to_string())
+        ]
+    );
+    assert_eq!(r.spec_id, "gym:Hopper-v5:terminate_when_unhealthy=False, frame_skip=4");
+    // Gymnasium's module:Id form keeps its colon
+    let m = GymRequest::from_prefixed("gym:my_pkg:MyEnv-v0").unwrap();
+    assert_eq!((m.gym_id.as_str(), m.kwargs.len()), ("my_pkg:MyEnv-v0", 0));
+    assert!(GymRequest::from_prefixed("gym:").is_err());
+    assert!(GymRequest::from_prefixed("gym:Hopper-v5:a=1,b").is_err());
+    assert!(has_prefix("GYM:CartPole-v1") && !has_prefix("gy"));
+    let e = GymRequest::from_entry("Ant-v5", &[("ctrl_cost_weight".to_string(), "0.1".to_string())]);
+    assert_eq!(e.spec_id, "Ant-v5:ctrl_cost_weight=0.1");
 }

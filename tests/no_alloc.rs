@@ -32,8 +32,8 @@ fn allocations_during(f: impl FnOnce()) -> usize {
 fn hot_paths_do_not_allocate() {
     // LunarLander is the known exception: rapier2d's `PhysicsWorld::step` allocates inside
     // itself (~220 allocations a step, measured here), which this crate cannot change
-    for entry in registered().iter().filter(|e| !e.id.starts_with("LunarLander")) {
-        let mut env = entry.make();
+    for entry in registered().iter().filter(|e| !e.id.starts_with("LunarLander") && !e.is_bridged()) {
+        let mut env = entry.make().unwrap();
         let spec = env.spec().clone();
         let mut obs = vec![0.0f32; spec.obs_dim()];
         let act = vec![0.5f32; spec.action_space.num_outputs()];

@@ -6,9 +6,9 @@
 
 mod acrobot;
 mod cartpole;
-pub mod lunar_lander;
 #[cfg(feature = "mujoco")]
 pub mod gym;
+pub mod lunar_lander;
 mod mountain_car;
 mod mountain_car_continuous;
 mod pendulum;

@@ -22,6 +22,10 @@ impl EnvEntry {
     pub fn is_bridged(&self) -> bool {
         self.make.is_none()
     }
+    /// A fresh env of this entry (`make(id)`; a bridged one needs the `mujoco` feature).
+    pub fn make(&self) -> Result<Box<dyn Env>, EnvError> {
+        make(self.id)
+    }
 }
 
 /// Split `"Id:key=value,key=value"` into the id and its options (Gymnasium's `make` kwargs).
@@ -95,6 +99,7 @@ static ENTRIES: &[EnvEntry] = &[
 ];
 
 /// The entry `gym:<Id>` ids resolve to when `<Id>` is not registered: defaults in `assets/gym.toml`.
+#[cfg(feature = "mujoco")]
 static GYM_ENTRY: EnvEntry = EnvEntry { id: "gym", alias: "gym", make: None, make_with: None };
 
 /// Why a bridged env cannot be made in this build.
@@ -119,7 +124,8 @@ pub fn registered() -> &'static [EnvEntry] {
 pub fn resolve_id(id: &str) -> Result<&'static EnvEntry, EnvError> {
     #[cfg(feature = "mujoco")]
     if super::gym::has_prefix(id) {
-        let request = super::gym::GymRequest::from_prefixed(id).map_err(|msg| EnvError::BadOption { env: id.to_string(), msg })?;
+        let request = super::gym::GymRequest::from_prefixed(id)
+            .map_err(|msg| EnvError::BadOption { env: id.to_string(), msg })?;
         return Ok(find(&request.gym_id).unwrap_or(&GYM_ENTRY));
     }
     #[cfg(not(feature = "mujoco"))]
@@ -146,7 +152,8 @@ fn find(id: &str) -> Option<&'static EnvEntry> {
 pub fn make(id: &str) -> Result<Box<dyn Env>, EnvError> {
     #[cfg(feature = "mujoco")]
     if super::gym::has_prefix(id) {
-        let request = super::gym::GymRequest::from_prefixed(id).map_err(|msg| EnvError::BadOption { env: id.to_string(), msg })?;
+        let request = super::gym::GymRequest::from_prefixed(id)
+            .map_err(|msg| EnvError::BadOption { env: id.to_string(), msg })?;
         return super::gym::make(&request);
     }
     let entry = resolve_id(id)?;
@@ -194,4 +201,17 @@ pub fn make_group(id: &str, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
         }
     }
     (0..n).map(|_| make(id)).collect()
+}
+
+#[cfg(all(test, not(feature = "mujoco")))]
+mod tests {
+    #[test]
+    fn bridged_envs_name_the_feature_they_need_in_a_default_build() {
+        for id in ["gym:CartPole-v1", "inverted-pendulum", "Hopper-v5"] {
+            let msg = super::make(id).err().expect("no bridge in this build").to_string();
+            assert!(msg.contains("--features mujoco") && msg.contains("gymnasium[mujoco]"), "{msg}");
+        }
+        assert!(super::make_group("ant", 2).is_err());
+        assert_eq!(super::resolve_id("hopper").unwrap().alias, "hopper");
+    }
 }

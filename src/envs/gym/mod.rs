@@ -101,30 +101,3 @@ pub fn make_in_process(request: &GymRequest) -> Result<Box<dyn Env>, EnvError> {
     let env = PyGymEnv::new(request).map_err(|msg| EnvError::Bridge { env: request.spec_id.clone(), msg })?;
     Ok(Box::new(env))
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn prefixed_ids_split_into_id_and_kwargs() {
-        let r = GymRequest::from_prefixed("gym:Hopper-v5:terminate_when_unhealthy=False, frame_skip=4").unwrap();
-        assert_eq!(r.gym_id, "Hopper-v5");
-        assert_eq!(
-            r.kwargs,
-            vec![
-                ("terminate_when_unhealthy".to_string(), "False".to_string()),
-                ("frame_skip".to_string(), "4".to_string())
-            ]
-        );
-        assert_eq!(r.spec_id, "gym:Hopper-v5:terminate_when_unhealthy=False, frame_skip=4");
-        // Gymnasium's module:Id form keeps its colon
-        let m = GymRequest::from_prefixed("gym:my_pkg:MyEnv-v0").unwrap();
-        assert_eq!((m.gym_id.as_str(), m.kwargs.len()), ("my_pkg:MyEnv-v0", 0));
-        assert!(GymRequest::from_prefixed("gym:").is_err());
-        assert!(GymRequest::from_prefixed("gym:Hopper-v5:a=1,b").is_err());
-        assert!(has_prefix("GYM:CartPole-v1") && !has_prefix("gy"));
-        let e = GymRequest::from_entry("Ant-v5", &[("ctrl_cost_weight".to_string(), "0.1".to_string())]);
-        assert_eq!(e.spec_id, "Ant-v5:ctrl_cost_weight=0.1");
-    }
-}

@@ -76,8 +76,11 @@ fn space_of(space: &Bound<'_, PyAny>, what: &str) -> Result<(Space, i64), String
                 return Err(format!("the {what} space is a Box of shape {shape:?}; only flat (1-D) boxes are bridged"));
             }
             let bound = |name: &str| -> Result<Vec<f32>, String> {
-                let v: Vec<f64> =
-                    space.getattr(name).and_then(|b| b.call_method0("tolist")).and_then(|l| l.extract()).map_err(py_err)?;
+                let v: Vec<f64> = space
+                    .getattr(name)
+                    .and_then(|b| b.call_method0("tolist"))
+                    .and_then(|l| l.extract())
+                    .map_err(py_err)?;
                 Ok(v.into_iter().map(|x| x as f32).collect())
             };
             Ok((Space::Box(BoxSpace::new(bound("low")?, bound("high")?)), 0))
@@ -111,15 +114,17 @@ impl PyGymEnv {
         let sys = py.import("sys").map_err(py_err)?;
         let version: String = sys.getattr("version").and_then(|v| v.extract()).map_err(py_err)?;
         let version = version.split_whitespace().next().unwrap_or("?").to_string();
-        let gymnasium = py.import("gymnasium").map_err(|e| {
-            format!("Python {version} has no gymnasium ({}): {}", describe(py, &e), install_hint())
-        })?;
-        let numpy = py.import("numpy").map_err(|e| format!("Python {version}: {}: {}", describe(py, &e), install_hint()))?;
+        let gymnasium = py
+            .import("gymnasium")
+            .map_err(|e| format!("Python {version} has no gymnasium ({}): {}", describe(py, &e), install_hint()))?;
+        let numpy =
+            py.import("numpy").map_err(|e| format!("Python {version}: {}: {}", describe(py, &e), install_hint()))?;
         let kwargs = PyDict::new(py);
         let ast = py.import("ast").map_err(py_err)?;
         for (k, v) in &request.kwargs {
             // Python literals (numbers, True/False, strings in quotes, tuples); anything else is a string.
-            let value = ast.call_method1("literal_eval", (v,)).unwrap_or_else(|_| v.into_pyobject(py).expect("str").into_any());
+            let value =
+                ast.call_method1("literal_eval", (v,)).unwrap_or_else(|_| v.into_pyobject(py).expect("str").into_any());
             kwargs.set_item(k, value).map_err(py_err)?;
         }
         let env = gymnasium.call_method("make", (&request.gym_id,), Some(&kwargs)).map_err(|e| {
@@ -129,14 +134,22 @@ impl PyGymEnv {
                     format!("unknown Gymnasium id '{}' ({})", request.gym_id, describe(py, &e))
                 }
                 "DependencyNotInstalled" | "ModuleNotFoundError" | "ImportError" => {
-                    format!("{} needs a package that is not installed ({}): {}", request.gym_id, describe(py, &e), install_hint())
+                    format!(
+                        "{} needs a package that is not installed ({}): {}",
+                        request.gym_id,
+                        describe(py, &e),
+                        install_hint()
+                    )
                 }
                 _ => format!("gymnasium.make('{}') failed: {}", request.gym_id, describe(py, &e)),
             }
         })?;
         let (observation_space, _) = space_of(&env.getattr("observation_space").map_err(py_err)?, "observation")?;
         let Space::Box(observation_space) = observation_space else {
-            return Err(format!("{}: the observation space is Discrete; only Box observations are bridged", request.gym_id));
+            return Err(format!(
+                "{}: the observation space is Discrete; only Box observations are bridged",
+                request.gym_id
+            ));
         };
         let (action_space, discrete_start) = space_of(&env.getattr("action_space").map_err(py_err)?, "action")?;
         let gym_spec = env.getattr("spec").map_err(py_err)?;
@@ -144,13 +157,15 @@ impl PyGymEnv {
             (None, None)
         } else {
             let steps: Option<u32> = gym_spec.getattr("max_episode_steps").and_then(|v| v.extract()).map_err(py_err)?;
-            let threshold: Option<f64> = gym_spec.getattr("reward_threshold").and_then(|v| v.extract()).map_err(py_err)?;
+            let threshold: Option<f64> =
+                gym_spec.getattr("reward_threshold").and_then(|v| v.extract()).map_err(py_err)?;
             (steps, threshold)
         };
         let unwrapped = env.getattr("unwrapped").map_err(py_err)?;
         let state = if unwrapped.hasattr("set_state").map_err(py_err)? && unwrapped.hasattr("data").map_err(py_err)? {
             let data = unwrapped.getattr("data").map_err(py_err)?;
-            let len = |name: &str| -> Result<usize, String> { data.getattr(name).and_then(|a| a.len()).map_err(py_err) };
+            let len =
+                |name: &str| -> Result<usize, String> { data.getattr(name).and_then(|a| a.len()).map_err(py_err) };
             StateAccess::Mujoco { nq: len("qpos")?, nv: len("qvel")? }
         } else if unwrapped.hasattr("state").map_err(py_err)? {
             // classic control envs set `state` in reset; before that it may be None
@@ -239,7 +254,9 @@ impl PyGymEnv {
         let array = |v: &[f64]| np.call_method1("array", (v.to_vec(),));
         match self.state {
             StateAccess::Mujoco { nq, .. } => {
-                unwrapped.call_method1("set_state", (array(&state[..nq]).map_err(err)?, array(&state[nq..]).map_err(err)?)).map_err(err)?;
+                unwrapped
+                    .call_method1("set_state", (array(&state[..nq]).map_err(err)?, array(&state[nq..]).map_err(err)?))
+                    .map_err(err)?;
                 let o = unwrapped.call_method0("_get_obs").map_err(err)?;
                 self.write_obs(py, &o, obs)
             }

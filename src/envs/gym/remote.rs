@@ -11,8 +11,8 @@
 //! worker flushed, then the answers read in order. No allocation per step on this side.
 
 use super::worker::{
-    read_f32, read_f64, read_message, read_u32, read_u8, Hello, WorkerRequest, GET_STATE, OK, RESET, SET_STATE, STEP_CONTINUOUS,
-    STEP_DISCRETE,
+    read_f32, read_f64, read_message, read_u32, read_u8, Hello, WorkerRequest, GET_STATE, OK, RESET, SET_STATE,
+    STEP_CONTINUOUS, STEP_DISCRETE,
 };
 use super::GymRequest;
 use crate::envs::time_limit::EpisodeGuard;
@@ -130,7 +130,8 @@ impl RemoteEnv {
         let bridge = |msg| EnvError::Bridge { env: request.spec_id.clone(), msg };
         let w = workers_for(n);
         let counts: Vec<usize> = (0..w).map(|k| (n + w - 1 - k) / w).collect();
-        let mut workers = counts.iter().map(|&c| Worker::spawn(request, c)).collect::<Result<Vec<_>, _>>().map_err(bridge)?;
+        let mut workers =
+            counts.iter().map(|&c| Worker::spawn(request, c)).collect::<Result<Vec<_>, _>>().map_err(bridge)?;
         let mut described = None;
         for worker in &mut workers {
             let (spec, layout) = worker.greet().map_err(bridge)?;
