@@ -33,10 +33,10 @@ fn tol(v: f64) -> f64 {
     1e-5 * (1.0 + v.abs())
 }
 
-/// Every range is sound (never narrower than the MILP's); every range flagged exact agrees
-/// with the MILP within tolerance. With 20,000 boxes per extreme, input splitting alone closed
-/// 380 of 421 outputs; with ReLU splitting of boxes with at most 10 unstable ReLUs, 416 (the
-/// other 5 come back sound but flagged not exact).
+/// Every range is sound (never narrower than the MILP's), exact, and equal to the MILP's within
+/// tolerance. With 20,000 boxes per extreme, input splitting alone closed 380 of 421 outputs;
+/// enumerating the activation regions of boxes with at most 10 unstable ReLUs, 416; ReLU
+/// branch and bound with LPs closes all 421.
 #[test]
 fn exact_ranges_agree_with_the_milp_reference_and_contain_sampled_ranges() {
     let cases = cases();
@@ -82,8 +82,7 @@ fn exact_ranges_agree_with_the_milp_reference_and_contain_sampled_ranges() {
         }
     }
     eprintln!("{} cases, {outputs} outputs: all sound, {closed} exact and equal to the MILP; not closed by input dimension: {open_by_dim:?}", cases.len());
-    // a regression guard on completeness, below today's 98.8%
-    assert!(closed * 100 >= outputs * 97, "only {closed} of {outputs} ranges closed");
+    assert_eq!(closed, outputs, "only {closed} of {outputs} ranges closed: {open_by_dim:?}");
 }
 
 #[test]

@@ -1,10 +1,11 @@
 //! Exact ranges by branch and bound: sound upper bounds from linear bound propagation, lower
-//! bounds from concrete witnesses, until the gap is within tolerance. Boxes split on inputs
-//! until at most `MAX_UNSTABLE` ReLUs are unstable in them; such a box is closed by ReLU
-//! splitting (one linear program per activation pattern, `patterns.rs`).
+//! bounds from concrete witnesses, until the gap is within tolerance. Boxes split on inputs;
+//! an extreme that input splitting has not closed within `RELU_SPLIT_AFTER` boxes is then
+//! closed box by box by ReLU branch and bound with linear programs (`relu_bab.rs`), in boxes
+//! where at most `MAX_UNSTABLE` ReLUs are unstable.
 
 use super::bounds::{backward_upper, pre_bounds, NetF64, PreBounds};
-use super::patterns::{max_by_patterns, unstable, MAX_UNSTABLE};
+use super::relu_bab::maximize_relu_bab;
 use super::{InputBox, Range};
 use crate::nn::ReluNet;
 use std::collections::BinaryHeap;
@@ -16,8 +17,8 @@ pub struct ExactOptions {
     pub rel_tol: f64,
     /// Boxes to bound before giving up on closing the gap (the result is then sound, not exact).
     pub max_boxes: usize,
-    /// Close boxes with at most `MAX_UNSTABLE` unstable ReLUs by ReLU splitting (LPs); off:
-    /// input splitting only.
+    /// Close boxes with at most `MAX_UNSTABLE` unstable ReLUs by ReLU branch and bound (LPs);
+    /// off: input splitting only.
     pub relu_split: bool,
 }
 
@@ -35,9 +36,21 @@ fn margin(v: f64) -> f64 {
 /// Boxes bounded (per extreme) before boxes start to be closed by ReLU splitting.
 const RELU_SPLIT_AFTER: usize = 64;
 
-/// Outward margin for a linear program's optimum (the simplex works to ~1e-9).
-fn lp_margin(v: f64) -> f64 {
-    1e-8 * (1.0 + v.abs())
+/// Most unstable ReLUs of a box handed to ReLU branch and bound.
+pub const MAX_UNSTABLE: usize = 48;
+
+/// Linear programs one box's ReLU branch and bound may solve before the box goes back to input
+/// splitting.
+const MAX_LPS_PER_BOX: usize = 400;
+
+/// Unstable ReLUs of `pre`.
+fn count_unstable(net: &NetF64, pre: &PreBounds) -> usize {
+    net.layers
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.relu)
+        .map(|(k, l)| (0..l.n_out).filter(|&i| pre.lo[k][i] < 0.0 && pre.hi[k][i] > 0.0).count())
+        .sum()
 }
 
 struct Node {
@@ -74,11 +87,6 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
         let (ub, coef) = backward_upper(&obj, last, &[1.0], 1, &pre, b);
         (ub[0].min(pre.hi[last][0]), coef, pre)
     };
-    // ReLU splitting to the end, where few ReLUs are unstable: the exact maximum over the box
-    // (and a point attaining it), so the box closes
-    let by_patterns = |b: &InputBox, pre: &PreBounds| -> Option<(f64, Vec<f64>)> {
-        max_by_patterns(&obj, pre, b).map(|(v, x)| (v + lp_margin(v), x))
-    };
     let mut best = f64::NEG_INFINITY;
     let mut arg = Vec::new();
     let try_point = |x: Vec<f64>, best: &mut f64, arg: &mut Vec<f64>| {
@@ -92,7 +100,7 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
     let corner = |b: &InputBox, coef: &[f64]| {
         b.iter().zip(coef).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>()
     };
-    let few_unstable = |pre: PreBounds| (opts.relu_split && unstable(&obj, &pre).len() <= MAX_UNSTABLE).then_some(pre);
+    let few_unstable = |pre: PreBounds| (opts.relu_split && count_unstable(&obj, &pre) <= MAX_UNSTABLE).then_some(pre);
     let (ub0, coef0, pre0) = bound(bx);
     try_point(center(bx), &mut best, &mut arg);
     try_point(corner(bx, &coef0), &mut best, &mut arg);
@@ -113,12 +121,15 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
         // ReLU splitting pays only where input splitting stalls: easy extremes close within a
         // few boxes without a single LP
         if let Some(pre) = node.pre.take().filter(|_| boxes >= RELU_SPLIT_AFTER) {
-            if let Some((v, x)) = by_patterns(&node.bx, &pre) {
-                try_point(x, &mut best, &mut arg);
-                node.ub = node.ub.min(v);
+            if let Some(r) = maximize_relu_bab(&obj, &pre, &node.bx, best, &tol, MAX_LPS_PER_BOX) {
+                if !r.arg.is_empty() {
+                    try_point(r.arg, &mut best, &mut arg);
+                }
+                node.ub = node.ub.min(r.upper);
                 if node.ub - best <= tol(best) {
                     pruned_ub = pruned_ub.max(node.ub);
                 } else {
+                    // not closed within its LP budget: back to input splitting
                     heap.push(node);
                 }
                 continue;

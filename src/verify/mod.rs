@@ -7,7 +7,7 @@ pub mod bounds;
 pub mod exact;
 pub mod grid;
 pub mod input_box;
-pub mod patterns;
+pub mod relu_bab;
 pub mod search_compare;
 
 pub use exact::{exact_range, ExactOptions};

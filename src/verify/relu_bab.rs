@@ -1,0 +1,253 @@
+//! ReLU branch and bound with linear programs: the maximum of a one-output network over one box.
+//!
+//! Each node fixes some unstable ReLUs active (`z ≥ 0, a = z`) or inactive (`z ≤ 0, a = 0`) and
+//! relaxes the rest to their triangle (`a ≥ 0, a ≥ z, a ≤ u (z − l) / (u − l)`, with `[l, u]`
+//! the box's pre-activation bounds). The node's LP over the input and every hidden activation
+//! bounds the maximum where its phases hold; the LP's input point, run through the real
+//! network, is a witness. Nodes are taken best bound first; a node whose bound is within
+//! tolerance of the best witness is closed, and a node whose LP solution honours every ReLU
+//! (`a = max(z, 0)`) is exact. Otherwise the ReLU whose relaxation the solution leans on most is
+//! split. Unlike enumerating every activation region of the box, regions that cannot beat
+//! the best witness are never visited, so boxes with many unstable ReLUs close too.
+
+use super::bounds::{NetF64, PreBounds};
+use super::InputBox;
+use microlp::{ComparisonOp, LinearExpr, OptimizationDirection, Problem, Variable};
+use std::collections::BinaryHeap;
+
+/// A ReLU's phase in a node.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Phase {
+    Relaxed,
+    Active,
+    Inactive,
+}
+
+/// Outward margin for an LP optimum (the simplex works to ~1e-9).
+fn lp_margin(v: f64) -> f64 {
+    1e-8 * (1.0 + v.abs())
+}
+
+/// What the search found over the box.
+#[derive(Clone, Debug)]
+pub struct BabResult {
+    /// A sound upper bound on the maximum over the box.
+    pub upper: f64,
+    /// The best value found and a point attaining it.
+    pub best: f64,
+    pub arg: Vec<f64>,
+    /// Whether `upper - best` is within tolerance (`tol(best)`) or no node stayed open.
+    pub closed: bool,
+}
+
+struct Node {
+    bound: f64,
+    phases: Vec<Vec<Phase>>,
+}
+impl PartialEq for Node {
+    fn eq(&self, o: &Self) -> bool {
+        self.bound == o.bound
+    }
+}
+impl Eq for Node {}
+impl PartialOrd for Node {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Node {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.bound.total_cmp(&o.bound)
+    }
+}
+
+/// An LP solution: its optimum, the input point, and every layer's pre-activation and
+/// activation values (for choosing the ReLU to split).
+struct Solved {
+    value: f64,
+    x: Vec<f64>,
+    z: Vec<Vec<f64>>,
+    a: Vec<Vec<f64>>,
+}
+
+/// Maximize `net`'s single output over `bx` under `phases`. `Ok(None)`: infeasible phases.
+fn solve(net: &NetF64, pre: &PreBounds, bx: &InputBox, phases: &[Vec<Phase>]) -> Result<Option<Solved>, ()> {
+    let last = net.layers.len() - 1;
+    let mut lp = Problem::new(OptimizationDirection::Maximize);
+    // the objective W · a + b of the last layer sits on the variables of the layer before it
+    let objective = |k_next: usize, o: usize| if k_next == last { net.layers[last].w[o] } else { 0.0 };
+    let mut prev: Vec<Variable> =
+        bx.iter().enumerate().map(|(i, (lo, hi))| lp.add_var(objective(0, i), (*lo, *hi))).collect();
+    let inputs = prev.clone();
+    let mut layer_vars: Vec<Vec<Variable>> = Vec::new();
+    for (k, l) in net.layers.iter().enumerate() {
+        // z_o = W_o · prev + b_o, as an expression over the previous layer's variables
+        let expr = |o: usize, scale: f64, extra: Option<(Variable, f64)>| {
+            let mut e = LinearExpr::empty();
+            for (i, v) in prev.iter().enumerate() {
+                let w = l.w[o * l.n_in + i];
+                if w != 0.0 {
+                    e.add(*v, scale * w);
+                }
+            }
+            if let Some((v, c)) = extra {
+                e.add(v, c);
+            }
+            e
+        };
+        if k == last {
+            return match lp.solve() {
+                Ok(sol) => {
+                    let x: Vec<f64> = inputs.iter().zip(bx).map(|(v, (lo, hi))| sol[*v].clamp(*lo, *hi)).collect();
+                    let a: Vec<Vec<f64>> = layer_vars.iter().map(|vs| vs.iter().map(|v| sol[*v]).collect()).collect();
+                    let z = pre_activations(net, &x, &a);
+                    Ok(Some(Solved { value: sol.objective() + l.b[0], x, z, a }))
+                }
+                Err(microlp::Error::Infeasible) => Ok(None),
+                Err(_) => Err(()),
+            };
+        }
+        let mut vars = Vec::with_capacity(l.n_out);
+        for o in 0..l.n_out {
+            let (lo, hi) = (pre.lo[k][o], pre.hi[k][o]);
+            let phase = if !l.relu || lo >= 0.0 {
+                Phase::Active
+            } else if hi <= 0.0 {
+                Phase::Inactive
+            } else {
+                phases[k][o]
+            };
+            let c = objective(k + 1, o);
+            let v = match (l.relu, phase) {
+                // a linear layer: a = z within the box's bounds
+                (false, _) => lp.add_var(c, (lo, hi)),
+                (true, Phase::Active) => lp.add_var(c, (0.0, hi.max(0.0))),
+                (true, Phase::Inactive) => lp.add_var(c, (0.0, 0.0)),
+                (true, Phase::Relaxed) => lp.add_var(c, (0.0, hi)),
+            };
+            let b = l.b[o];
+            match phase {
+                Phase::Active => {
+                    // a - W·prev = b, and z >= 0 where the phase was chosen
+                    lp.add_constraint(expr(o, -1.0, Some((v, 1.0))), ComparisonOp::Eq, b);
+                    if l.relu && lo < 0.0 {
+                        lp.add_constraint(expr(o, 1.0, None), ComparisonOp::Ge, -b);
+                    }
+                }
+                Phase::Inactive => {
+                    if hi > 0.0 {
+                        lp.add_constraint(expr(o, 1.0, None), ComparisonOp::Le, -b);
+                    }
+                }
+                Phase::Relaxed => {
+                    // a >= z, and a <= s (z - lo) with s = hi / (hi - lo)
+                    lp.add_constraint(expr(o, -1.0, Some((v, 1.0))), ComparisonOp::Ge, b);
+                    let s = hi / (hi - lo);
+                    lp.add_constraint(expr(o, -s, Some((v, 1.0))), ComparisonOp::Le, s * (b - lo));
+                }
+            }
+            vars.push(v);
+        }
+        layer_vars.push(vars.clone());
+        prev = vars;
+    }
+    unreachable!("the last layer returns")
+}
+
+/// Every hidden layer's pre-activation at the LP's own activation values (`z = W a_prev + b`).
+fn pre_activations(net: &NetF64, x: &[f64], a: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let last = net.layers.len() - 1;
+    (0..last)
+        .map(|k| {
+            let l = &net.layers[k];
+            let input: &[f64] = if k == 0 { x } else { &a[k - 1] };
+            (0..l.n_out).map(|o| l.b[o] + (0..l.n_in).map(|i| l.w[o * l.n_in + i] * input[i]).sum::<f64>()).collect()
+        })
+        .collect()
+}
+
+/// The maximum of `net`'s single output over `bx`, by ReLU branch and bound, given `pre` (the
+/// box's pre-activation bounds), the best value known so far (`floor`, with its point
+/// elsewhere; nodes that cannot beat it by more than `tol` are closed) and a budget of LPs.
+/// `None` when an LP fails for a reason other than infeasibility.
+pub fn maximize_relu_bab(
+    net: &NetF64,
+    pre: &PreBounds,
+    bx: &InputBox,
+    floor: f64,
+    tol: &dyn Fn(f64) -> f64,
+    max_lps: usize,
+) -> Option<BabResult> {
+    let last = net.layers.len() - 1;
+    let root: Vec<Vec<Phase>> = net.layers[..last].iter().map(|l| vec![Phase::Relaxed; l.n_out]).collect();
+    let mut best = f64::NEG_INFINITY;
+    let mut arg = Vec::new();
+    // the largest bound of a node closed without being exact
+    let mut closed_bound = f64::NEG_INFINITY;
+    let mut heap = BinaryHeap::new();
+    let lps = std::cell::Cell::new(0usize);
+    let expand = |phases: Vec<Vec<Phase>>,
+                  heap: &mut BinaryHeap<Node>,
+                  best: &mut f64,
+                  arg: &mut Vec<f64>,
+                  closed_bound: &mut f64|
+     -> Result<(), ()> {
+        lps.set(lps.get() + 1);
+        let Some(s) = solve(net, pre, bx, &phases)? else { return Ok(()) };
+        let v = net.eval(&s.x);
+        if v > *best {
+            *best = v;
+            *arg = s.x.clone();
+        }
+        let bound = s.value + lp_margin(s.value);
+        if bound - best.max(floor) <= tol(best.max(floor)) {
+            *closed_bound = closed_bound.max(bound);
+            return Ok(());
+        }
+        // the relaxed ReLU whose triangle the solution uses most
+        let mut pick = None;
+        let mut worst = 1e-9;
+        for (k, row) in phases.iter().enumerate() {
+            for (o, p) in row.iter().enumerate() {
+                if *p == Phase::Relaxed && pre.lo[k][o] < 0.0 && pre.hi[k][o] > 0.0 {
+                    let gap = s.a[k][o] - s.z[k][o].max(0.0);
+                    if gap > worst {
+                        worst = gap;
+                        pick = Some((k, o));
+                    }
+                }
+            }
+        }
+        match pick {
+            // every ReLU honoured: the LP optimum is the network's value at its point
+            None => *closed_bound = closed_bound.max(bound),
+            Some((k, o)) => {
+                for phase in [Phase::Active, Phase::Inactive] {
+                    let mut child = phases.clone();
+                    child[k][o] = phase;
+                    heap.push(Node { bound, phases: child });
+                }
+            }
+        }
+        Ok(())
+    };
+    expand(root, &mut heap, &mut best, &mut arg, &mut closed_bound).ok()?;
+    while let Some(node) = heap.pop() {
+        let known = best.max(floor);
+        if node.bound - known <= tol(known) {
+            closed_bound = closed_bound.max(node.bound);
+            // every other open node is below this one
+            break;
+        }
+        if lps.get() >= max_lps {
+            heap.push(node);
+            break;
+        }
+        expand(node.phases, &mut heap, &mut best, &mut arg, &mut closed_bound).ok()?;
+    }
+    let open = heap.peek().map_or(f64::NEG_INFINITY, |n| n.bound);
+    let known = best.max(floor);
+    let upper = open.max(closed_bound).max(best);
+    let closed = upper - known <= tol(known) || heap.is_empty() || open - known <= tol(known);
+    Some(BabResult { upper, best, arg, closed })
+}
