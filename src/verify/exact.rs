@@ -15,7 +15,8 @@ use std::collections::BinaryHeap;
 pub struct ExactOptions {
     pub abs_tol: f64,
     pub rel_tol: f64,
-    /// Boxes to bound before giving up on closing the gap (the result is then sound, not exact).
+    /// Boxes to bound, linear programs included (each counts as a box), before giving up on
+    /// closing the gap (the result is then sound, not exact).
     pub max_boxes: usize,
     /// Close boxes with at most `MAX_UNSTABLE` unstable ReLUs by ReLU branch and bound (LPs);
     /// off: input splitting only.
@@ -40,7 +41,7 @@ const RELU_SPLIT_AFTER: usize = 64;
 pub const MAX_UNSTABLE: usize = 48;
 
 /// Linear programs one box's ReLU branch and bound may solve before the box goes back to input
-/// splitting.
+/// splitting. Every LP counts against `max_boxes` as one box does.
 const MAX_LPS_PER_BOX: usize = 400;
 
 /// Unstable ReLUs of `pre`.
@@ -121,7 +122,9 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
         // ReLU splitting pays only where input splitting stalls: easy extremes close within a
         // few boxes without a single LP
         if let Some(pre) = node.pre.take().filter(|_| boxes >= RELU_SPLIT_AFTER) {
-            if let Some(r) = maximize_relu_bab(&obj, &pre, &node.bx, best, &tol, MAX_LPS_PER_BOX) {
+            let lps = MAX_LPS_PER_BOX.min(opts.max_boxes.saturating_sub(boxes)).max(1);
+            if let Some(r) = maximize_relu_bab(&obj, &pre, &node.bx, best, &tol, lps) {
+                boxes += r.lps;
                 if !r.arg.is_empty() {
                     try_point(r.arg, &mut best, &mut arg);
                 }

@@ -38,6 +38,8 @@ pub struct BabResult {
     pub arg: Vec<f64>,
     /// Whether `upper - best` is within tolerance (`tol(best)`) or no node stayed open.
     pub closed: bool,
+    /// Linear programs solved.
+    pub lps: usize,
 }
 
 struct Node {
@@ -249,5 +251,5 @@ pub fn maximize_relu_bab(
     let known = best.max(floor);
     let upper = open.max(closed_bound).max(best);
     let closed = upper - known <= tol(known) || heap.is_empty() || open - known <= tol(known);
-    Some(BabResult { upper, best, arg, closed })
+    Some(BabResult { upper, best, arg, closed, lps: lps.get() })
 }
