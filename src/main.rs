@@ -339,7 +339,7 @@ fn run(cli: Cli) -> Result<()> {
         #[cfg(feature = "mujoco")]
         Command::GymWorker { request } => {
             let stdin = std::io::stdin().lock();
-            let stdout = BufWriter::new(std::io::stdout().lock());
+            let stdout = BufWriter::new(envs::gym::protocol_stdout().context("gym-worker")?);
             envs::gym::serve_worker(&request, stdin, stdout).context("gym-worker: I/O error")
         }
         Command::Env { command: EnvCommand::Serve { env } } => {

@@ -184,3 +184,48 @@ fn prefixed_ids_split_into_id_and_kwargs() {
     let e = GymRequest::from_entry("Ant-v5", &[("ctrl_cost_weight".to_string(), "0.1".to_string())]);
     assert_eq!(e.spec_id, "Ant-v5:ctrl_cost_weight=0.1");
 }
+
+#[test]
+fn what_a_python_env_prints_does_not_reach_the_worker_pipe() {
+    // an env (Gymnasium's `module:Id` form) that prints on every reset and step
+    let dir = std::env::temp_dir().join(format!("magnets-noisy-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("noisy_env.py"),
+        r#"import gymnasium as gym
+import numpy as np
+
+class Noisy(gym.Env):
+    observation_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    action_space = gym.spaces.Discrete(2)
+
+    def reset(self, seed=None, options=None):
+        super().reset(seed=seed)
+        print("noisy reset", flush=True)
+        self.t = 0
+        return np.zeros(2, np.float32), {}
+
+    def step(self, action):
+        print("noisy step", action, flush=True)
+        self.t += 1
+        return np.full(2, 0.5, np.float32), 1.0, self.t >= 5, False, {}
+
+gym.register("Noisy-v0", entry_point=Noisy, max_episode_steps=100)
+"#,
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_magnets"))
+        .args(["bench", "envs", "--env", "gym:noisy_env:Noisy-v0", "--num-envs", "3", "--seconds", "0.3", "--json"])
+        .env("PYTHONPATH", &dir)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "{stderr}");
+    // the workers' prints went to stderr; the VecEnv's line is there and well formed
+    assert!(stderr.contains("noisy step"), "{stderr}");
+    let vec_line = stdout.lines().find(|l| l.contains("\"num_envs\":3")).expect(&stdout);
+    let v: serde_json::Value = serde_json::from_str(vec_line).unwrap();
+    assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
+}

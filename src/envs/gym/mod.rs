@@ -13,7 +13,7 @@ mod worker;
 
 pub use python::PyGymEnv;
 pub use remote::RemoteEnv;
-pub use worker::serve_worker;
+pub use worker::{protocol_stdout, serve_worker};
 
 use super::{Env, EnvError};
 

@@ -114,6 +114,9 @@ impl PyGymEnv {
         let sys = py.import("sys").map_err(py_err)?;
         let version: String = sys.getattr("version").and_then(|v| v.extract()).map_err(py_err)?;
         let version = version.split_whitespace().next().unwrap_or("?").to_string();
+        // what Python code prints goes to stderr: stdout carries our own output (JSON lines of
+        // `env serve` and `predict`, tables, a worker's protocol)
+        sys.setattr("stdout", sys.getattr("stderr").map_err(py_err)?).map_err(py_err)?;
         let gymnasium = py
             .import("gymnasium")
             .map_err(|e| format!("Python {version} has no gymnasium ({}): {}", describe(py, &e), install_hint()))?;

@@ -83,6 +83,25 @@ pub(super) fn write_message(w: &mut impl Write, msg: &str) -> io::Result<()> {
     w.write_all(msg.as_bytes())
 }
 
+/// The worker's protocol channel: this process's stdout, moved to a descriptor of its own, with
+/// file descriptor 1 pointed at stderr, so that whatever a Python env or MuJoCo prints goes to
+/// the terminal instead of into the parent's pipe.
+pub fn protocol_stdout() -> io::Result<std::fs::File> {
+    use pyo3::prelude::*;
+    use std::os::fd::FromRawFd;
+    let fd: i32 = Python::attach(|py| -> PyResult<i32> {
+        let os = py.import("os")?;
+        let sys = py.import("sys")?;
+        sys.getattr("stdout")?.call_method0("flush")?;
+        let fd: i32 = os.call_method1("dup", (1,))?.extract()?;
+        os.call_method1("dup2", (2, 1))?;
+        Ok(fd)
+    })
+    .map_err(|e| io::Error::other(format!("moving the worker's stdout aside: {e}")))?;
+    // SAFETY: `fd` was just made by dup(2) and nothing else owns or closes it
+    Ok(unsafe { std::fs::File::from_raw_fd(fd) })
+}
+
 /// Run `f`, turning a panic (the Env trait's way to fail in `reset` and `state`) into its message.
 fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| {
