@@ -143,11 +143,11 @@ enum Command {
         /// Kernel of the bayesopt method: matern52 or rbf.
         #[arg(long)]
         kernel: Option<String>,
-        /// Exact method: input splitting only (no ReLU splitting by linear programs).
+        /// Exact method: input splitting only (no ReLU branch and bound by linear programs).
         #[arg(long)]
         no_relu_split: bool,
-        /// Boxes the exact method may bound per extreme (default: 200000 for one box, the
-        /// env's verify.max_boxes per cube on a grid).
+        /// Boxes the exact method may bound per extreme, each linear program counted as one
+        /// box (default: 200000 for one box, the env's verify.max_boxes per cube on a grid).
         #[arg(long)]
         max_boxes: Option<usize>,
     },

@@ -291,7 +291,7 @@ pub fn verify_policy_shard(
                     o.abs_tol,
                     o.rel_tol,
                     o.max_boxes,
-                    if o.relu_split { "ReLU splitting" } else { "input splitting only" }
+                    if o.relu_split { "ReLU branch and bound" } else { "input splitting only" }
                 )
             }
         },
