@@ -6,7 +6,7 @@
 
 use super::bounds::{backward_upper, pre_bounds, NetF64, PreBounds};
 use super::relu_bab::maximize_relu_bab;
-use super::{InputBox, Range};
+use super::{Bounded, InputBox, Range};
 use crate::nn::ReluNet;
 use std::collections::BinaryHeap;
 
@@ -54,29 +54,13 @@ fn count_unstable(net: &NetF64, pre: &PreBounds) -> usize {
         .sum()
 }
 
+/// A box waiting in the heap (its upper bound is the heap entry's bound).
 struct Node {
-    ub: f64,
     bx: InputBox,
     coef: Vec<f64>,
-    /// The box's pre-activation bounds while few enough ReLUs are unstable for ReLU splitting
-    /// to close it (done when the box comes to the top of the heap).
+    /// The box's pre-activation bounds while few enough ReLUs are unstable for ReLU branch and
+    /// bound to close it (done when the box comes to the top of the heap).
     pre: Option<PreBounds>,
-}
-impl PartialEq for Node {
-    fn eq(&self, o: &Self) -> bool {
-        self.ub == o.ub
-    }
-}
-impl Eq for Node {}
-impl PartialOrd for Node {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Node {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        self.ub.total_cmp(&o.ub)
-    }
 }
 
 /// The maximum of `c · net(x)` over `bx`: (sound upper bound, best value found, its point, closed within tolerance).
@@ -108,17 +92,17 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
     let tol = |best: f64| opts.abs_tol + opts.rel_tol * best.abs();
     let mut heap = BinaryHeap::new();
     let mut pruned_ub = f64::NEG_INFINITY;
-    heap.push(Node { ub: ub0, bx: bx.clone(), coef: coef0, pre: few_unstable(pre0) });
+    heap.push(Bounded { bound: ub0, node: Node { bx: bx.clone(), coef: coef0, pre: few_unstable(pre0) } });
     let mut boxes = 1usize;
     while let Some(top) = heap.peek() {
-        let global = top.ub.max(pruned_ub);
+        let global = top.bound.max(pruned_ub);
         if global - best <= tol(best) {
             return (global + margin(global), best, arg, true);
         }
         if boxes >= opts.max_boxes {
             return (global + margin(global), best, arg, false);
         }
-        let mut node = heap.pop().expect("peeked");
+        let Bounded { bound: mut ub, mut node } = heap.pop().expect("peeked");
         // ReLU splitting pays only where input splitting stalls: easy extremes close within a
         // few boxes without a single LP
         if let Some(pre) = node.pre.take().filter(|_| boxes >= RELU_SPLIT_AFTER) {
@@ -128,12 +112,12 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
                 if !r.arg.is_empty() {
                     try_point(r.arg, &mut best, &mut arg);
                 }
-                node.ub = node.ub.min(r.upper);
-                if node.ub - best <= tol(best) {
-                    pruned_ub = pruned_ub.max(node.ub);
+                ub = ub.min(r.upper);
+                if ub - best <= tol(best) {
+                    pruned_ub = pruned_ub.max(ub);
                 } else {
                     // not closed within its LP budget: back to input splitting
-                    heap.push(node);
+                    heap.push(Bounded { bound: ub, node });
                 }
                 continue;
             }
@@ -157,7 +141,7 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
             if ub - best <= tol(best) {
                 pruned_ub = pruned_ub.max(ub);
             } else {
-                heap.push(Node { ub, bx: child, coef, pre: few_unstable(pre) });
+                heap.push(Bounded { bound: ub, node: Node { bx: child, coef, pre: few_unstable(pre) } });
             }
         }
     }

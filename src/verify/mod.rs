@@ -18,6 +18,29 @@ use crate::nn::ReluNet;
 use rand::RngExt;
 use serde::Serialize;
 
+/// A branch-and-bound node ordered by its bound alone: a `BinaryHeap` of them pops the node
+/// with the largest bound first.
+pub(crate) struct Bounded<T> {
+    pub bound: f64,
+    pub node: T,
+}
+impl<T> PartialEq for Bounded<T> {
+    fn eq(&self, o: &Self) -> bool {
+        self.bound == o.bound
+    }
+}
+impl<T> Eq for Bounded<T> {}
+impl<T> PartialOrd for Bounded<T> {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl<T> Ord for Bounded<T> {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.bound.total_cmp(&o.bound)
+    }
+}
+
 /// The range of one output over a box, with the points where the extremes were seen.
 #[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Range {

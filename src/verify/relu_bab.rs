@@ -11,7 +11,7 @@
 //! the best witness are never visited, so boxes with many unstable ReLUs close too.
 
 use super::bounds::{NetF64, PreBounds};
-use super::InputBox;
+use super::{Bounded, InputBox};
 use microlp::{ComparisonOp, LinearExpr, OptimizationDirection, Problem, Variable};
 use std::collections::BinaryHeap;
 
@@ -40,27 +40,6 @@ pub struct BabResult {
     pub closed: bool,
     /// Linear programs solved.
     pub lps: usize,
-}
-
-struct Node {
-    bound: f64,
-    phases: Vec<Vec<Phase>>,
-}
-impl PartialEq for Node {
-    fn eq(&self, o: &Self) -> bool {
-        self.bound == o.bound
-    }
-}
-impl Eq for Node {}
-impl PartialOrd for Node {
-    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-        Some(self.cmp(o))
-    }
-}
-impl Ord for Node {
-    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-        self.bound.total_cmp(&o.bound)
-    }
 }
 
 /// An LP solution: its optimum, the input point, and every layer's pre-activation and
@@ -189,7 +168,7 @@ pub fn maximize_relu_bab(
     let mut heap = BinaryHeap::new();
     let lps = std::cell::Cell::new(0usize);
     let expand = |phases: Vec<Vec<Phase>>,
-                  heap: &mut BinaryHeap<Node>,
+                  heap: &mut BinaryHeap<Bounded<Vec<Vec<Phase>>>>,
                   best: &mut f64,
                   arg: &mut Vec<f64>,
                   closed_bound: &mut f64|
@@ -227,7 +206,7 @@ pub fn maximize_relu_bab(
                 for phase in [Phase::Active, Phase::Inactive] {
                     let mut child = phases.clone();
                     child[k][o] = phase;
-                    heap.push(Node { bound, phases: child });
+                    heap.push(Bounded { bound, node: child });
                 }
             }
         }
@@ -245,7 +224,7 @@ pub fn maximize_relu_bab(
             heap.push(node);
             break;
         }
-        expand(node.phases, &mut heap, &mut best, &mut arg, &mut closed_bound).ok()?;
+        expand(node.node, &mut heap, &mut best, &mut arg, &mut closed_bound).ok()?;
     }
     let open = heap.peek().map_or(f64::NEG_INFINITY, |n| n.bound);
     let known = best.max(floor);

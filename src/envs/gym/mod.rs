@@ -17,6 +17,12 @@ pub use worker::{protocol_stdout, serve_worker};
 
 use super::{Env, EnvError};
 
+/// What a bridged env "draws": nothing (`has_scene` is false; Gymnasium's MuJoCo rendering is
+/// not ours).
+fn blank_scene() -> crate::render::scene::Scene {
+    crate::render::scene::Scene::new([0.0, 0.0, 1.0, 1.0], crate::render::scene::Rgba(255, 255, 255, 255))
+}
+
 /// What to install when the Python side is missing.
 pub fn install_hint() -> &'static str {
     "pip install \"gymnasium[mujoco]\""

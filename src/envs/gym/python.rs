@@ -6,7 +6,7 @@
 use super::{install_hint, GymRequest};
 use crate::envs::time_limit::EpisodeGuard;
 use crate::envs::{Action, BoxSpace, Env, EnvError, EnvSpec, Space, StepOutcome};
-use crate::render::scene::{Rgba, Scene};
+use crate::render::scene::Scene;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -354,7 +354,7 @@ impl Env for PyGymEnv {
     }
 
     fn scene(&self) -> Scene {
-        Scene::new([0.0, 0.0, 1.0, 1.0], Rgba(255, 255, 255, 255))
+        super::blank_scene()
     }
 
     fn has_scene(&self) -> bool {

@@ -17,7 +17,7 @@ use super::worker::{
 use super::GymRequest;
 use crate::envs::time_limit::EpisodeGuard;
 use crate::envs::{Action, Env, EnvError, EnvSpec, Pipelined, StepOutcome};
-use crate::render::scene::{Rgba, Scene};
+use crate::render::scene::Scene;
 use std::io::{self, BufRead, BufReader, BufWriter, Write};
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -344,7 +344,7 @@ impl Env for RemoteEnv {
     }
 
     fn scene(&self) -> Scene {
-        Scene::new([0.0, 0.0, 1.0, 1.0], Rgba(255, 255, 255, 255))
+        super::blank_scene()
     }
 
     fn has_scene(&self) -> bool {
