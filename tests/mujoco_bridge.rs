@@ -66,7 +66,8 @@ fn workers_step_exactly_like_envs_in_this_process() {
     // 5 envs over the worker processes (shared, split-phase, autoreset in the worker) against
     // 5 in-process envs stepped one by one with the same seeds and actions
     let n = 5;
-    let mut venv = VecEnv::new("gym:CartPole-v1", n).unwrap();
+    let request = GymRequest::from_prefixed("gym:CartPole-v1").unwrap();
+    let mut venv = VecEnv::from_envs(envs::gym::make_workers(&request, n).unwrap());
     let mut local: Vec<Box<dyn Env>> = (0..n).map(|_| envs::make("gym:CartPole-v1").unwrap()).collect();
     venv.reset(7);
     let od = 4;
@@ -127,7 +128,10 @@ fn inverted_pendulum_has_gymnasiums_spec_and_a_settable_mujoco_state() {
 
 #[test]
 fn unknown_ids_and_bad_options_get_one_clear_line() {
-    for make in [|id: &str| envs::make(id).map(|_| ()), |id: &str| VecEnv::new(id, 2).map(|_| ())] {
+    let in_process = |id: &str| envs::make(id).map(|_| ());
+    let workers = |id: &str| envs::gym::make_workers(&GymRequest::from_prefixed(id).unwrap(), 2).map(|_| ());
+    let makers: [&dyn Fn(&str) -> Result<(), EnvError>; 2] = [&in_process, &workers];
+    for make in makers {
         let msg = make("gym:NoSuchEnv-v0").unwrap_err().to_string();
         assert!(msg.contains("unknown Gymnasium id 'NoSuchEnv-v0'"), "{msg}");
         assert!(!msg.contains('\n'), "{msg}");
@@ -217,6 +221,7 @@ gym.register("Noisy-v0", entry_point=Noisy, max_episode_steps=100)
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_magnets"))
         .args(["bench", "envs", "--env", "gym:noisy_env:Noisy-v0", "--num-envs", "3", "--seconds", "0.3", "--json"])
         .env("PYTHONPATH", &dir)
+        .env(envs::gym::WORKERS_VAR, "1")
         .stdin(std::process::Stdio::null())
         .output()
         .unwrap();

@@ -185,19 +185,19 @@ pub fn make_native(id: &str) -> Result<Box<dyn Env>, EnvError> {
 
 /// `n` envs of `id` for a `VecEnv`: `make` `n` times, except that bridged Gymnasium envs run
 /// in worker processes, one per core, so that their Pythons step in parallel (in this process
-/// when `MAGNETS_GYM_IN_PROCESS=1`).
+/// as `gym::make_vec` decides).
 pub fn make_group(id: &str, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
     #[cfg(feature = "mujoco")]
     {
-        use super::gym::{has_prefix, make_workers, GymRequest};
+        use super::gym::{has_prefix, make_vec, GymRequest};
         let bad = |msg| EnvError::BadOption { env: id.to_string(), msg };
         if has_prefix(id) {
-            return make_workers(&GymRequest::from_prefixed(id).map_err(bad)?, n);
+            return make_vec(&GymRequest::from_prefixed(id).map_err(bad)?, n);
         }
         let entry = resolve_id(id)?;
         if entry.is_bridged() {
             let (_, opts) = split_options(id).map_err(bad)?;
-            return make_workers(&GymRequest::from_entry(entry.id, &opts), n);
+            return make_vec(&GymRequest::from_entry(entry.id, &opts), n);
         }
     }
     (0..n).map(|_| make(id)).collect()

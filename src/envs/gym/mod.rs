@@ -3,9 +3,10 @@
 //!
 //! [`PyGymEnv`] drives `gymnasium.make(id)` in this process through pyo3; `envs::make` gives
 //! one of these. A Python env holds the GIL for all of its step, so envs sharing one
-//! interpreter step one at a time; a `VecEnv` of bridged envs therefore gets [`RemoteEnv`]s:
-//! the same `PyGymEnv`, each in a worker process of its own (`magnets gym-worker`, this
-//! program started again) driven over a pipe, so that N Pythons step in parallel.
+//! interpreter step one at a time, on one core; on machines with cores to spare a `VecEnv` of
+//! bridged envs therefore gets [`RemoteEnv`]s: the same `PyGymEnv`s in worker processes
+//! (`magnets gym-worker`, this program started again), one per core, driven over pipes, so that
+//! the Pythons step in parallel (`make_vec`).
 
 mod python;
 mod remote;
@@ -83,22 +84,40 @@ impl GymRequest {
     }
 }
 
-/// Set to 1 to run every bridged env in this process, `VecEnv`s included (to measure what the
-/// GIL costs them).
-pub const IN_PROCESS_VAR: &str = "MAGNETS_GYM_IN_PROCESS";
+/// `1`: a `VecEnv`'s bridged envs run in worker processes; `0`: in this process. Unset: workers
+/// on machines with at least `WORKERS_FROM_CORES` cores.
+pub const WORKERS_VAR: &str = "MAGNETS_GYM_WORKERS";
 
-/// A bridged env in this process: the quickest way to step one env (a round trip to a worker
-/// costs more than a small MuJoCo step when the two sit on different cores).
+/// Cores from which a `VecEnv` of bridged envs uses worker processes by default. Measured on 2
+/// cores, PPO trains faster with the envs in process (Hopper 40k steps: 8.4 s against 10.5 s
+/// with workers; InvertedPendulum 60k: 7.9 s against 10.0 s): a round trip to a worker costs
+/// more than a small MuJoCo step, and the parent's own work leaves no core spare. Workers are
+/// what lets the envs use more than one core; from 4 cores on there are cores to spare.
+pub const WORKERS_FROM_CORES: usize = 4;
+
+/// A bridged env in this process: the quickest way to step one env.
 pub fn make(request: &GymRequest) -> Result<Box<dyn Env>, EnvError> {
     make_in_process(request)
 }
 
-/// `n` bridged envs for a `VecEnv`: in worker processes, one per core (`RemoteEnv::group`),
-/// unless `MAGNETS_GYM_IN_PROCESS=1`.
-pub fn make_workers(request: &GymRequest, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
-    if std::env::var(IN_PROCESS_VAR).is_ok_and(|v| v == "1") {
-        return (0..n).map(|_| make_in_process(request)).collect();
+/// `n` bridged envs for a `VecEnv`: in worker processes (`make_workers`) or in this process, as
+/// `MAGNETS_GYM_WORKERS` says, by default workers from `WORKERS_FROM_CORES` cores on.
+pub fn make_vec(request: &GymRequest, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
+    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
+    let workers = match std::env::var(WORKERS_VAR).as_deref() {
+        Ok("1") => true,
+        Ok("0") => false,
+        _ => cores >= WORKERS_FROM_CORES,
+    };
+    if workers {
+        make_workers(request, n)
+    } else {
+        (0..n).map(|_| make_in_process(request)).collect()
     }
+}
+
+/// `n` bridged envs in worker processes, one per core (`RemoteEnv::group`).
+pub fn make_workers(request: &GymRequest, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
     Ok(RemoteEnv::group(request, n)?.into_iter().map(|e| Box::new(e) as Box<dyn Env>).collect())
 }
 
