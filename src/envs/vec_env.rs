@@ -9,6 +9,10 @@
 //! Calling `step` from outside the rayon pool makes every call a cross-thread hand-off
 //! (tens of µs on a busy machine); run the stepping loop inside the pool (e.g. in
 //! `rayon::scope` or `ThreadPool::install`) so the calling thread is a worker itself.
+//!
+//! Envs that run in worker processes (bridged Gymnasium envs, `Env::pipelined`) are stepped
+//! split-phase from the calling thread instead: every request is sent before any answer is
+//! read, and the workers reset finished episodes themselves.
 
 use super::time_limit::check_action;
 use super::{make, make_group, mix_seed, Action, Env, EnvError, EnvSpec, Space};
@@ -39,8 +43,8 @@ pub struct VecEnv {
 }
 
 impl VecEnv {
-    /// `n` envs of the registered id or alias `id` (bridged Gymnasium envs in worker processes
-    /// when `n > 1`).
+    /// `n` envs of the registered id or alias `id` (bridged Gymnasium envs in process or in
+    /// worker processes, as `envs::make_group` places them).
     pub fn new(id: &str, n: usize) -> Result<Self, EnvError> {
         Ok(Self::from_envs(if n > 1 { make_group(id, n)? } else { vec![make(id)?] }))
     }
