@@ -146,8 +146,8 @@ enum Command {
         /// Exact method: input splitting only (no ReLU branch and bound by linear programs).
         #[arg(long)]
         no_relu_split: bool,
-        /// Boxes the exact method may bound per extreme, each linear program counted as one
-        /// box (default: 200000 for one box, the env's verify.max_boxes per cube on a grid).
+        /// Boxes the exact method may bound per extreme, and ten linear programs per box
+        /// besides (default: 200000 for one box, the env's verify.max_boxes per cube on a grid).
         #[arg(long)]
         max_boxes: Option<usize>,
     },

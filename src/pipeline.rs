@@ -393,13 +393,12 @@ pub fn run(
     let export = export_stage(id, cfg, dir, &original.policy, &magnets, &v_mag, &v_orig)?;
     wall.insert("export".to_string(), t.elapsed().as_secs_f64());
     let avr_line = match &export.avr_magnets {
-        crate::export::avr::ProfileOutcome::Profiled(p) => {
-            format!(
-                "MAGNets on ATmega328P {:.0} cycles, {} B flash",
-                p.cycles_mean.unwrap_or(f64::NAN),
-                p.policy_flash_bytes
-            )
-        }
+        crate::export::avr::ProfileOutcome::Profiled(p) => match p.cycles_mean {
+            Some(cycles) => format!("MAGNets on ATmega328P {cycles:.0} cycles, {} B flash", p.policy_flash_bytes),
+            None => {
+                format!("MAGNets do not fit an ATmega328P as straight-line C ({} B of flash)", p.policy_flash_bytes)
+            }
+        },
         crate::export::avr::ProfileOutcome::Skipped(line) => line.clone(),
     };
     log(&format!(

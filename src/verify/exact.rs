@@ -15,8 +15,8 @@ use std::collections::BinaryHeap;
 pub struct ExactOptions {
     pub abs_tol: f64,
     pub rel_tol: f64,
-    /// Boxes to bound, linear programs included (each counts as a box), before giving up on
-    /// closing the gap (the result is then sound, not exact).
+    /// Boxes to bound before giving up on closing the gap (the result is then sound, not
+    /// exact); ReLU branch and bound may solve ten linear programs per box besides.
     pub max_boxes: usize,
     /// Close boxes with at most `MAX_UNSTABLE` unstable ReLUs by ReLU branch and bound (LPs);
     /// off: input splitting only.
@@ -41,8 +41,11 @@ const RELU_SPLIT_AFTER: usize = 64;
 pub const MAX_UNSTABLE: usize = 48;
 
 /// Linear programs one box's ReLU branch and bound may solve before the box goes back to input
-/// splitting. Every LP counts against `max_boxes` as one box does.
+/// splitting (halved after every box it failed to close, until below `MIN_LPS_PER_BOX`); an
+/// extreme may solve `LPS_PER_BOX_BUDGET` LPs per box of its `max_boxes` in all.
 const MAX_LPS_PER_BOX: usize = 400;
+const MIN_LPS_PER_BOX: usize = 16;
+const LPS_PER_BOX_BUDGET: usize = 3;
 
 /// Unstable ReLUs of `pre`.
 fn count_unstable(net: &NetF64, pre: &PreBounds) -> usize {
@@ -94,6 +97,11 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
     let mut pruned_ub = f64::NEG_INFINITY;
     heap.push(Bounded { bound: ub0, node: Node { bx: bx.clone(), coef: coef0, pre: few_unstable(pre0) } });
     let mut boxes = 1usize;
+    // linear programs have a budget of their own (input splitting still gets all of its boxes),
+    // and every box they fail to close halves what the next box may spend: where they close
+    // nothing (LunarLander's wide 8-D cubes) they stop soon
+    let mut lps_left = LPS_PER_BOX_BUDGET * opts.max_boxes;
+    let mut failures = 0u32;
     while let Some(top) = heap.peek() {
         let global = top.bound.max(pruned_ub);
         if global - best <= tol(best) {
@@ -105,10 +113,11 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
         let Bounded { bound: mut ub, mut node } = heap.pop().expect("peeked");
         // ReLU splitting pays only where input splitting stalls: easy extremes close within a
         // few boxes without a single LP
-        if let Some(pre) = node.pre.take().filter(|_| boxes >= RELU_SPLIT_AFTER) {
-            let lps = MAX_LPS_PER_BOX.min(opts.max_boxes.saturating_sub(boxes)).max(1);
-            if let Some(r) = maximize_relu_bab(&obj, &pre, &node.bx, best, &tol, lps) {
-                boxes += r.lps;
+        let lp_cap = (MAX_LPS_PER_BOX >> failures.min(16)).min(lps_left);
+        if let Some(pre) = node.pre.take().filter(|_| boxes >= RELU_SPLIT_AFTER && lp_cap >= MIN_LPS_PER_BOX) {
+            if let Some(r) = maximize_relu_bab(&obj, &pre, &node.bx, best, &tol, lp_cap) {
+                lps_left = lps_left.saturating_sub(r.lps);
+                failures = if r.closed { 0 } else { failures + 1 };
                 if !r.arg.is_empty() {
                     try_point(r.arg, &mut best, &mut arg);
                 }
