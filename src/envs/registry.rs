@@ -177,15 +177,15 @@ pub fn make(id: &str) -> Result<Box<dyn Env>, EnvError> {
 /// A native env only (never bridged): `make` without the Python side.
 pub fn make_native(id: &str) -> Result<Box<dyn Env>, EnvError> {
     let entry = resolve_id(id)?;
-    if entry.is_bridged() {
+    if entry.is_bridged() || id.get(..4).is_some_and(|p| p.eq_ignore_ascii_case("gym:")) {
         return Err(EnvError::UnknownEnv { id: id.to_string(), known: "native envs only".to_string() });
     }
     make(id)
 }
 
-/// `n` envs of `id` for a `VecEnv`: `make` `n` times, except that bridged Gymnasium envs run
-/// in worker processes, one per core, so that their Pythons step in parallel (in this process
-/// as `gym::make_vec` decides).
+/// `n` envs of `id` for a `VecEnv`: `make` `n` times, except that bridged Gymnasium envs may
+/// run in worker processes, one per core, so that their Pythons step in parallel (where
+/// `gym::make_vec` decides so).
 pub fn make_group(id: &str, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
     #[cfg(feature = "mujoco")]
     {

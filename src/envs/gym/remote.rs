@@ -1,4 +1,4 @@
-//! `RemoteEnv`: a Gymnasium env in a worker process of its own, driven over a pipe.
+//! `RemoteEnv`: a Gymnasium env in a worker process, driven over a pipe.
 //!
 //! The worker is this program started again as `magnets gym-worker REQUEST` (found as
 //! `MAGNETS_EXE`, the running executable when it is `magnets`, or the `magnets` next to the
