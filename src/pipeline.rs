@@ -647,14 +647,15 @@ pub fn summary_markdown(s: &Summary) -> String {
         s.inference_ns_original / s.inference_ns_magnets,
         s.params_original as f64 / s.params_magnets as f64
     );
+    let speedup = s.verify_s_original / s.verify_s_magnets.max(1e-9);
+    let ratio = if speedup >= 1.0 { format!("{speedup:.0}x faster") } else { format!("{:.1}x slower", 1.0 / speedup) };
     md += &format!(
-        "Exact verification of the {}-hypercube grid: MAGNets {:.2} s ({} cubes exact), original {:.2} s ({} cubes exact): {:.0}x faster.\n",
+        "Exact verification of the {}-hypercube grid: MAGNets {:.2} s ({} cubes exact), original {:.2} s ({} cubes exact): {ratio}.\n",
         s.verify_cubes,
         s.verify_s_magnets,
         s.verify_exact_cubes_magnets,
         s.verify_s_original,
         s.verify_exact_cubes_original,
-        s.verify_s_original / s.verify_s_magnets.max(1e-9)
     );
     let e = &s.export;
     md += &format!(
