@@ -83,19 +83,6 @@ fn default_text(alias: &str) -> Option<&'static str> {
     })
 }
 
-/// `Id:key=value,..` split into the id and the options. A bridged `gym:<Id>` keeps its prefix
-/// (and Gymnasium's `module:Id` form its colon): options are the text after the last `:` that
-/// holds a `=`.
-fn split_env_options(env: &str) -> (&str, &str) {
-    if env.get(..4).is_some_and(|p| p.eq_ignore_ascii_case("gym:")) {
-        return match env.rsplit_once(':') {
-            Some((base, opts)) if base.len() > 4 && opts.contains('=') => (base, opts),
-            _ => (env, ""),
-        };
-    }
-    env.split_once(':').unwrap_or((env, ""))
-}
-
 /// Overlay `over` onto `base`, table by table.
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (k, v) in over {
@@ -115,7 +102,7 @@ impl RunConfig {
         if self.env.is_empty() {
             return env.to_string();
         }
-        let (base, given) = split_env_options(env);
+        let (base, given) = crate::envs::split_id(env);
         let mut pairs: Vec<(String, String)> = given
             .split(',')
             .filter_map(|p| p.split_once('=').map(|(k, v)| (k.trim().to_string(), v.trim().to_string())))

@@ -3,7 +3,7 @@
 //! the worker protocol against the in-process env, MuJoCo specs and states, and the errors.
 #![cfg(feature = "mujoco")]
 
-use magnets::envs::gym::{has_prefix, GymRequest};
+use magnets::envs::gym::GymRequest;
 use magnets::envs::{self, Action, ActionBatch, Env, EnvError, VecEnv};
 
 /// A balancing controller with a twist, so that episodes run long and both actions occur.
@@ -184,7 +184,7 @@ fn prefixed_ids_split_into_id_and_kwargs() {
     assert_eq!((m.gym_id.as_str(), m.kwargs.len()), ("my_pkg:MyEnv-v0", 0));
     assert!(GymRequest::from_prefixed("gym:").is_err());
     assert!(GymRequest::from_prefixed("gym:Hopper-v5:a=1,b").is_err());
-    assert!(has_prefix("GYM:CartPole-v1") && !has_prefix("gy"));
+    assert!(envs::is_gym_id("GYM:CartPole-v1") && !envs::is_gym_id("gy"));
     let e = GymRequest::from_entry("Ant-v5", &[("ctrl_cost_weight".to_string(), "0.1".to_string())]);
     assert_eq!(e.spec_id, "Ant-v5:ctrl_cost_weight=0.1");
 }

@@ -24,7 +24,7 @@ pub use lunar_lander::{LunarLander, LunarLanderOptions};
 pub use mountain_car::MountainCar;
 pub use mountain_car_continuous::MountainCarContinuous;
 pub use pendulum::Pendulum;
-pub use registry::{make, make_group, make_native, registered, resolve_id, EnvEntry};
+pub use registry::{is_gym_id, make, make_group, make_native, registered, resolve_id, split_id, EnvEntry, GYM_PREFIX};
 pub use space::{BoxSpace, Space};
 pub use time_limit::{Dynamics, TimeLimited};
 pub use vec_env::{ActionBatch, VecEnv};

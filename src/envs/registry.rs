@@ -28,18 +28,42 @@ impl EnvEntry {
     }
 }
 
-/// Split `"Id:key=value,key=value"` into the id and its options (Gymnasium's `make` kwargs).
-fn split_options(id: &str) -> Result<(&str, Vec<(String, String)>), String> {
-    let Some((base, rest)) = id.split_once(':') else { return Ok((id, Vec::new())) };
-    let opts = rest
-        .split(',')
+/// The prefix of Gymnasium ids bridged as they are: `gym:<Id>` (with the `mujoco` feature).
+pub const GYM_PREFIX: &str = "gym:";
+
+/// Whether `id` names a bridged Gymnasium env by the `gym:` prefix (case-insensitive).
+pub fn is_gym_id(id: &str) -> bool {
+    id.get(..GYM_PREFIX.len()).is_some_and(|p| p.eq_ignore_ascii_case(GYM_PREFIX))
+}
+
+/// An id split into its base and its options text: `Id:key=value,..`. A `gym:<Id>` keeps its
+/// prefix, and Gymnasium's own `module:Id` form its colon: there the options are the text
+/// after the last `:`, when it holds a `=`.
+pub fn split_id(id: &str) -> (&str, &str) {
+    if is_gym_id(id) {
+        return match id.rsplit_once(':') {
+            Some((base, opts)) if base.len() >= GYM_PREFIX.len() && opts.contains('=') => (base, opts),
+            _ => (id, ""),
+        };
+    }
+    id.split_once(':').unwrap_or((id, ""))
+}
+
+/// Options text `key=value,key=value` as pairs (Gymnasium's `make` kwargs).
+pub(crate) fn parse_options(text: &str) -> Result<Vec<(String, String)>, String> {
+    text.split(',')
         .filter(|p| !p.trim().is_empty())
         .map(|p| {
             let (k, v) = p.split_once('=').ok_or_else(|| format!("'{p}' is not key=value"))?;
             Ok((k.trim().to_string(), v.trim().to_string()))
         })
-        .collect::<Result<Vec<_>, String>>()?;
-    Ok((base, opts))
+        .collect()
+}
+
+/// Split `"Id:key=value,key=value"` into the id and its options.
+fn split_options(id: &str) -> Result<(&str, Vec<(String, String)>), String> {
+    let (base, opts) = split_id(id);
+    Ok((base, parse_options(opts)?))
 }
 
 fn lunar_lander_with(continuous: bool, opts: &[(String, String)]) -> Result<Box<dyn Env>, String> {
@@ -123,16 +147,16 @@ pub fn registered() -> &'static [EnvEntry] {
 /// else to the generic `gym` entry.
 pub fn resolve_id(id: &str) -> Result<&'static EnvEntry, EnvError> {
     #[cfg(feature = "mujoco")]
-    if super::gym::has_prefix(id) {
+    if is_gym_id(id) {
         let request = super::gym::GymRequest::from_prefixed(id)
             .map_err(|msg| EnvError::BadOption { env: id.to_string(), msg })?;
         return Ok(find(&request.gym_id).unwrap_or(&GYM_ENTRY));
     }
     #[cfg(not(feature = "mujoco"))]
-    if id.get(..4).is_some_and(|p| p.eq_ignore_ascii_case("gym:")) {
+    if is_gym_id(id) {
         return Err(bridge_missing(id));
     }
-    let id = id.split_once(':').map_or(id, |(b, _)| b);
+    let id = split_id(id).0;
     find(id).ok_or_else(|| EnvError::UnknownEnv {
         id: id.to_string(),
         known: ENTRIES.iter().map(|e| format!("{} ({})", e.alias, e.id)).collect::<Vec<_>>().join(", ")
@@ -151,7 +175,7 @@ fn find(id: &str) -> Option<&'static EnvEntry> {
 /// envs run by Python's gymnasium.
 pub fn make(id: &str) -> Result<Box<dyn Env>, EnvError> {
     #[cfg(feature = "mujoco")]
-    if super::gym::has_prefix(id) {
+    if is_gym_id(id) {
         let request = super::gym::GymRequest::from_prefixed(id)
             .map_err(|msg| EnvError::BadOption { env: id.to_string(), msg })?;
         return super::gym::make(&request);
@@ -177,7 +201,7 @@ pub fn make(id: &str) -> Result<Box<dyn Env>, EnvError> {
 /// A native env only (never bridged): `make` without the Python side.
 pub fn make_native(id: &str) -> Result<Box<dyn Env>, EnvError> {
     let entry = resolve_id(id)?;
-    if entry.is_bridged() || id.get(..4).is_some_and(|p| p.eq_ignore_ascii_case("gym:")) {
+    if entry.is_bridged() || is_gym_id(id) {
         return Err(EnvError::UnknownEnv { id: id.to_string(), known: "native envs only".to_string() });
     }
     make(id)
@@ -189,9 +213,9 @@ pub fn make_native(id: &str) -> Result<Box<dyn Env>, EnvError> {
 pub fn make_group(id: &str, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
     #[cfg(feature = "mujoco")]
     {
-        use super::gym::{has_prefix, make_vec, GymRequest};
+        use super::gym::{make_vec, GymRequest};
         let bad = |msg| EnvError::BadOption { env: id.to_string(), msg };
-        if has_prefix(id) {
+        if is_gym_id(id) {
             return make_vec(&GymRequest::from_prefixed(id).map_err(bad)?, n);
         }
         let entry = resolve_id(id)?;

@@ -36,7 +36,7 @@ pub struct BabResult {
     /// The best value found and a point attaining it.
     pub best: f64,
     pub arg: Vec<f64>,
-    /// Whether `upper - best` is within tolerance (`tol(best)`) or no node stayed open.
+    /// Whether `upper` is within tolerance of the best value known (this search's or `floor`).
     pub closed: bool,
     /// Linear programs solved.
     pub lps: usize,
@@ -229,6 +229,7 @@ pub fn maximize_relu_bab(
     let open = heap.peek().map_or(f64::NEG_INFINITY, |n| n.bound);
     let known = best.max(floor);
     let upper = open.max(closed_bound).max(best);
-    let closed = upper - known <= tol(known) || heap.is_empty() || open - known <= tol(known);
+    // nodes closed without being exact are within tolerance, exact leaves are witnesses
+    let closed = upper - known <= tol(known);
     Some(BabResult { upper, best, arg, closed, lps: lps.get() })
 }

@@ -16,6 +16,7 @@ pub use python::PyGymEnv;
 pub use remote::RemoteEnv;
 pub use worker::{protocol_stdout, serve_worker};
 
+use super::registry::{parse_options, split_id, GYM_PREFIX};
 use super::{Env, EnvError};
 
 /// What a bridged env "draws": nothing (`has_scene` is false; Gymnasium's MuJoCo rendering is
@@ -38,38 +39,21 @@ pub struct GymRequest {
     pub spec_id: String,
 }
 
-/// The prefix of ids bridged as they are.
-pub const PREFIX: &str = "gym:";
-
-/// Whether `id` names a bridged env by the `gym:` prefix (case-insensitive).
-pub fn has_prefix(id: &str) -> bool {
-    id.len() >= PREFIX.len() && id[..PREFIX.len()].eq_ignore_ascii_case(PREFIX)
-}
-
-/// Split `key=value,key=value` into pairs.
-fn parse_kwargs(text: &str) -> Result<Vec<(String, String)>, String> {
-    text.split(',')
-        .filter(|p| !p.trim().is_empty())
-        .map(|p| {
-            let (k, v) = p.split_once('=').ok_or_else(|| format!("'{p}' is not key=value"))?;
-            Ok((k.trim().to_string(), v.trim().to_string()))
-        })
-        .collect()
-}
-
 impl GymRequest {
     /// `gym:<Id>` or `gym:<Id>:key=value,...` (Gymnasium's own `module:Id` form stays part of the
     /// id: options are the text after the last `:` only when it holds a `=`).
     pub fn from_prefixed(id: &str) -> Result<Self, String> {
-        let rest = &id[PREFIX.len()..];
-        let (gym_id, kwargs) = match rest.rsplit_once(':') {
-            Some((base, opts)) if opts.contains('=') => (base, parse_kwargs(opts)?),
-            _ => (rest, Vec::new()),
-        };
+        let (base, opts) = split_id(id);
+        let gym_id = &base[GYM_PREFIX.len()..];
         if gym_id.trim().is_empty() {
             return Err(format!("'{id}' names no Gymnasium id; write gym:<Id>, e.g. gym:Hopper-v5"));
         }
-        Ok(GymRequest { gym_id: gym_id.to_string(), kwargs, spec_id: format!("{PREFIX}{rest}") })
+        let kwargs = parse_options(opts)?;
+        Ok(GymRequest {
+            gym_id: gym_id.to_string(),
+            kwargs,
+            spec_id: format!("{GYM_PREFIX}{}", &id[GYM_PREFIX.len()..]),
+        })
     }
 
     /// A registered alias's Gymnasium id with the options written after it (`Hopper-v5:key=value`).
