@@ -33,8 +33,12 @@ const SIDE_ENGINE_POWER: f64 = 0.6;
 const INITIAL_RANDOM: f64 = 1000.0;
 const LANDER_POLY: [(f32, f32); 6] =
     [(-14.0, 17.0), (-17.0, 0.0), (-17.0, -10.0), (17.0, -10.0), (17.0, 0.0), (14.0, 17.0)];
+/// The hull polygon's centroid in Box2D's body frame (m).
+const HULL_COM: [f32; 2] = polygon_centroid(&LANDER_POLY);
 const LEG_AWAY: f32 = 20.0;
 const LEG_DOWN: f32 = 18.0;
+/// Gymnasium creates leg i (−1, +1) at angle i · 0.05, and Box2D measures the joint from there.
+const LEG_REFERENCE_ANGLE: f32 = 0.05;
 const LEG_W: f32 = 2.0;
 const LEG_H: f32 = 8.0;
 const LEG_SPRING_TORQUE: f32 = 40.0;
@@ -53,13 +57,21 @@ const LINEAR_SLEEP_TOL: f32 = 0.01;
 const ANGULAR_SLEEP_TOL: f32 = 2.0 / 180.0 * std::f32::consts::PI;
 /// Box2D's polygon skin (`b2_polygonRadius` = 2 linear slops).
 const SKIN: f32 = 0.01;
-/// rapier substeps per step (Box2D: 180 velocity and 60 position iterations).
-const SOLVER_ITERATIONS: usize = 16;
-/// Gain of the leg motors' velocity term. Box2D's motor row is rigid up to its torque cap;
-/// rapier's multibody motor with a much larger gain jitters on the ground and never rests,
-/// with a smaller one the legs give way. 150 with 16 substeps reproduces Gymnasium's heuristic
-/// statistics (tests/lunar_lander.rs).
-const MOTOR_GAIN: f32 = 150.0;
+/// Box2D's linear slop (`b2_linearSlop`): it rests bodies that far inside their skins.
+const LINEAR_SLOP: f32 = 0.005;
+/// A leg (or the hull) touches the ground within both skins and the slop: Box2D flags a contact
+/// at 2 skins and rests it one slop inside them; rapier rests it at 2 skins (measured 0.0203).
+const TOUCH_DISTANCE: f32 = 2.0 * SKIN + LINEAR_SLOP;
+/// One rapier substep per step with many solver iterations, like Box2D's step (Gymnasium runs
+/// 180 velocity and 60 position iterations): the same symplectic Euler step, so free flight
+/// follows Box2D's trajectory (substeps integrate gravity more exactly than Box2D does; at 16
+/// substeps the lander fell 2 mm per step behind Box2D's).
+const SUBSTEPS: usize = 1;
+const VELOCITY_ITERATIONS: usize = 30;
+const STABILIZATION_ITERATIONS: usize = 10;
+/// Gain of the leg motors' velocity term, large enough to act as Box2D's rigid motor row up
+/// to its torque cap.
+const MOTOR_GAIN: f32 = 1.0e6;
 
 const GROUND_GROUP: Group = Group::GROUP_1;
 const LANDER_GROUP: Group = Group::GROUP_5;
@@ -114,6 +126,47 @@ struct World {
     legs: [RigidBodyHandle; 2],
     hull_collider: ColliderHandle,
     leg_colliders: [ColliderHandle; 2],
+    /// The moon's edges: the bottom of the viewport and the terrain chunks.
+    ground: [ColliderHandle; CHUNKS],
+}
+
+impl World {
+    /// (vx, vy, angular velocity) of the hull, legs[0] and legs[1] now. The multibody holds them
+    /// as generalized velocities; the bodies' own velocities lag one substep behind after a step
+    /// (rapier writes them back before the last substep's solve).
+    fn velocities(&self) -> [[f32; 3]; 3] {
+        Self::velocities_in(&self.w, self.lander, self.legs)
+    }
+
+    fn velocities_in(w: &PhysicsWorld, lander: RigidBodyHandle, legs: [RigidBodyHandle; 2]) -> [[f32; 3]; 3] {
+        let mut out = [[0.0; 3]; 3];
+        let link = |h: RigidBodyHandle| w.multibody_joints.rigid_body_link(h).copied();
+        let Some(root) = link(lander) else { return out };
+        let Some(mb) = w.multibody_joints.get_multibody(root.multibody) else { return out };
+        let v = mb.generalized_velocity();
+        let assembly = |h| link(h).and_then(|l| mb.link(l.id)).map(|l| l.assembly_id()).unwrap_or(0);
+        let r = assembly(lander);
+        out[0] = [v[r], v[r + 1], v[r + 2]];
+        let hull = &w.bodies[lander];
+        let c_hull = hull.translation();
+        let hinge = shift_by_com([c_hull.x, c_hull.y], hull.rotation().angle(), -1.0);
+        for (k, leg) in legs.into_iter().enumerate() {
+            let w_leg = v[r + 2] + v[assembly(leg)];
+            let c = w.bodies[leg].translation();
+            // the hinge moves with the hull; the leg turns about the hinge
+            let vx = v[r] - v[r + 2] * (hinge[1] - c_hull.y) - w_leg * (c.y - hinge[1]);
+            let vy = v[r + 1] + v[r + 2] * (hinge[0] - c_hull.x) + w_leg * (c.x - hinge[0]);
+            out[k + 1] = [vx, vy, w_leg];
+        }
+        out
+    }
+
+    /// Box2D's body origin of the hull (the polygon's (0, 0)); rapier's hull body sits at its
+    /// centre of mass.
+    fn hull_origin(b: &RigidBody) -> [f32; 2] {
+        let t = b.translation();
+        shift_by_com([t.x, t.y], b.rotation().angle(), -1.0)
+    }
 }
 
 /// LunarLander on rapier2d.
@@ -138,6 +191,112 @@ pub struct LunarLander {
     last_side: f64,
     last_dir: f64,
     obs: [f64; 8],
+}
+
+/// The centroid of a polygon given in pixels, in metres.
+const fn polygon_centroid(p: &[(f32, f32); 6]) -> [f32; 2] {
+    let (mut area2, mut cx, mut cy) = (0.0f32, 0.0f32, 0.0f32);
+    let mut i = 0;
+    while i < p.len() {
+        let (a, b) = (p[i], p[(i + 1) % p.len()]);
+        let cross = a.0 * b.1 - b.0 * a.1;
+        area2 += cross;
+        cx += (a.0 + b.0) * cross;
+        cy += (a.1 + b.1) * cross;
+        i += 1;
+    }
+    [cx / (3.0 * area2) / SCALE, cy / (3.0 * area2) / SCALE]
+}
+
+/// `p` + R(angle)·HULL_COM: the hull's centre of mass from Box2D's body origin (and back with −).
+fn shift_by_com(p: [f32; 2], angle: f32, sign: f32) -> [f32; 2] {
+    let (s, c) = angle.sin_cos();
+    [p[0] + sign * (c * HULL_COM[0] - s * HULL_COM[1]), p[1] + sign * (s * HULL_COM[0] + c * HULL_COM[1])]
+}
+
+/// An angle in (−π, π].
+fn wrap_angle(a: f32) -> f32 {
+    let t = std::f32::consts::TAU;
+    a - t * ((a + std::f32::consts::PI) / t).floor()
+}
+
+/// Gymnasium's `i` of legs[0] and legs[1]: legs[0] hangs on the +x side.
+const LEG_SIDES: [f32; 2] = [-1.0, 1.0];
+
+/// Box2D's joint limits of leg `i`.
+fn leg_limits(i: f32) -> [f32; 2] {
+    if i < 0.0 {
+        [0.9 - 0.5, 0.9]
+    } else {
+        [-0.9, -0.9 + 0.5]
+    }
+}
+
+/// Where the lander is: the hull as Box2D has it (body origin x, y, angle; centre-of-mass
+/// velocity vx, vy; angular velocity) and each leg's joint angle and rate.
+struct LanderPose {
+    hull: [f32; 6],
+    joints: [[f32; 2]; 2],
+}
+
+impl LanderPose {
+    /// Gymnasium's start: the hull at the top centre, at rest. Box2D creates each leg at its
+    /// reference angle, joint angle 0, outside its limits, and its position solver moves it
+    /// inside within the first step without adding velocity; rapier's multibody limit pushes
+    /// with velocity and flings one leg to its far limit, spinning the hull at ~1 rad/s. So
+    /// the legs start at the limit Box2D moves them to.
+    fn start() -> Self {
+        let at_limit = |i: f32| {
+            let [lo, hi] = leg_limits(i);
+            if lo > 0.0 {
+                lo
+            } else {
+                hi
+            }
+        };
+        LanderPose {
+            hull: [VIEWPORT_W / SCALE / 2.0, VIEWPORT_H / SCALE, 0.0, 0.0, 0.0, 0.0],
+            joints: LEG_SIDES.map(|i| [at_limit(i), 0.0]),
+        }
+    }
+}
+
+/// Put the lander at `pose`. rapier's multibody keeps its own coordinates and velocities (the
+/// hull's free joint, each leg's hinge) and moves the bodies from them.
+fn seat(w: &mut PhysicsWorld, lander: RigidBodyHandle, legs: [RigidBodyHandle; 2], pose: &LanderPose) {
+    let link = |h: RigidBodyHandle| w.multibody_joints.rigid_body_link(h).copied().expect("a multibody link");
+    let (root, leg_links) = (link(lander), legs.map(link));
+    let mb = w.multibody_joints.get_multibody_mut(root.multibody).expect("the lander's multibody");
+    let assembly = |mb: &Multibody, id: usize| mb.link(id).expect("a link").assembly_id();
+    let mut coords = vec![0.0; mb.ndofs()];
+    let mut velocity = vec![0.0; mb.ndofs()];
+    let r = assembly(mb, root.id);
+    let [x, y, angle, vx, vy, omega] = pose.hull;
+    let com = shift_by_com([x, y], angle, 1.0);
+    coords[r..r + 3].copy_from_slice(&[com[0], com[1], angle]);
+    velocity[r..r + 3].copy_from_slice(&[vx, vy, omega]);
+    for (l, joint) in leg_links.iter().zip(pose.joints) {
+        let a = assembly(mb, l.id);
+        (coords[a], velocity[a]) = (joint[0], joint[1]);
+    }
+    // displacements from the coordinates it has now: (x, y, angle) of the free joint, the angle
+    // of a hinge
+    for l in mb.links() {
+        let (a, c) = (l.assembly_id(), l.joint().coords());
+        match l.joint().ndofs() {
+            1 => coords[a] -= c.z,
+            n => (0..n).for_each(|d| coords[a + d] -= c[d]),
+        }
+    }
+    mb.apply_displacements(&coords);
+    mb.generalized_velocity_mut().copy_from_slice(&velocity);
+    mb.forward_kinematics(&w.bodies, false);
+    mb.update_rigid_bodies(&mut w.bodies, true);
+}
+
+/// The hull polygon in the hull body's frame, whose origin is the centre of mass.
+fn hull_polygon() -> Vec<Vector> {
+    LANDER_POLY.iter().map(|(x, y)| Vector::new(x / SCALE - HULL_COM[0], y / SCALE - HULL_COM[1])).collect()
 }
 
 fn chunk_x(i: usize) -> f32 {
@@ -199,40 +358,38 @@ impl LunarLander {
         }
     }
 
-    /// The world of the current terrain; bodies at Gymnasium's start poses at rest, or at
-    /// `init` (x, y, angle, vx, vy, angular velocity of hull, left leg, right leg).
-    fn build_world(&mut self, init: Option<[[f32; 6]; 3]>) {
+    /// The world of the current terrain with the lander at `pose`.
+    fn build_world(&mut self, pose: &LanderPose) {
         let mut w = PhysicsWorld::new();
         w.gravity = Vector::new(0.0, self.opts.gravity);
-        w.integration_parameters.dt = (1.0 / FPS) as f32;
-        w.integration_parameters.num_solver_iterations = SOLVER_ITERATIONS;
+        let p = &mut w.integration_parameters;
+        p.dt = (1.0 / FPS) as f32;
+        p.num_solver_iterations = SUBSTEPS;
+        p.num_internal_pgs_iterations = VELOCITY_ITERATIONS;
+        p.num_internal_stabilization_iterations = STABILIZATION_ITERATIONS;
         let ground_groups = InteractionGroups::new(GROUND_GROUP, Group::ALL, InteractionTestMode::And);
         let moon = w.bodies.insert(RigidBodyBuilder::fixed());
         let edge = |a: Vector, b: Vector| {
-            ColliderBuilder::segment(a, b).friction(0.1).restitution(0.0).density(0.0).collision_groups(ground_groups)
+            ColliderBuilder::segment(a, b)
+                .friction(0.1)
+                .restitution(0.0)
+                .density(0.0)
+                .contact_skin(SKIN)
+                .collision_groups(ground_groups)
         };
-        w.colliders.insert_with_parent(edge(Vector::new(0.0, 0.0), Vector::new(W, 0.0)), moon, &mut w.bodies);
+        let mut ground = [ColliderHandle::invalid(); CHUNKS];
+        ground[0] =
+            w.colliders.insert_with_parent(edge(Vector::new(0.0, 0.0), Vector::new(W, 0.0)), moon, &mut w.bodies);
         for i in 0..CHUNKS - 1 {
             let (p1, p2) =
                 (Vector::new(chunk_x(i), self.smooth_y[i]), Vector::new(chunk_x(i + 1), self.smooth_y[i + 1]));
-            w.colliders.insert_with_parent(edge(p1, p2), moon, &mut w.bodies);
+            ground[i + 1] = w.colliders.insert_with_parent(edge(p1, p2), moon, &mut w.bodies);
         }
-        let (x0, y0) = (VIEWPORT_W / SCALE / 2.0, VIEWPORT_H / SCALE);
-        let start = |k: usize, x: f32, y: f32, a: f32| -> RigidBodyBuilder {
-            let b = RigidBodyBuilder::dynamic().can_sleep(false);
-            match init {
-                Some(s) => b
-                    .translation(Vector::new(s[k][0], s[k][1]))
-                    .rotation(s[k][2])
-                    .linvel(Vector::new(s[k][3], s[k][4]))
-                    .angvel(s[k][5]),
-                None => b.translation(Vector::new(x, y)).rotation(a),
-            }
-        };
-        let lander = w.bodies.insert(start(0, x0, y0, 0.0));
-        let hull: Vec<Vector> = LANDER_POLY.iter().map(|(x, y)| Vector::new(x / SCALE, y / SCALE)).collect();
+        // the bodies' poses come from the multibody (`seat`)
+        let body = || RigidBodyBuilder::dynamic().can_sleep(false);
+        let lander = w.bodies.insert(body());
         let hull_collider = w.colliders.insert_with_parent(
-            ColliderBuilder::convex_hull(&hull)
+            ColliderBuilder::convex_hull(&hull_polygon())
                 .expect("the lander polygon is convex")
                 .density(5.0)
                 .friction(0.1)
@@ -244,8 +401,8 @@ impl LunarLander {
         );
         let mut legs = [lander; 2];
         let mut leg_colliders = [hull_collider; 2];
-        for (k, i) in [-1.0f32, 1.0].into_iter().enumerate() {
-            let leg = w.bodies.insert(start(k + 1, x0 - i * LEG_AWAY / SCALE, y0, i * 0.05));
+        for (k, i) in LEG_SIDES.into_iter().enumerate() {
+            let leg = w.bodies.insert(body());
             // Box2D mixes friction as sqrt(0.2 * 0.1); rapier averages with the ground's 0.1
             let leg_friction = 2.0 * (0.2f32 * 0.1).sqrt() - 0.1;
             leg_colliders[k] = w.colliders.insert_with_parent(
@@ -258,60 +415,57 @@ impl LunarLander {
                 leg,
                 &mut w.bodies,
             );
-            let (lo, hi) = if i < 0.0 { (0.9 - 0.5, 0.9) } else { (-0.9, -0.9 + 0.5) };
-            let joint = RevoluteJointBuilder::new()
-                .local_anchor1(Vector::ZERO)
-                .local_anchor2(Vector::new(i * LEG_AWAY / SCALE, LEG_DOWN / SCALE))
-                .limits([lo, hi])
+            let mut joint = RevoluteJointBuilder::new()
+                // Box2D's hinge sits at the hull's body origin, HULL_COM below rapier's
+                .local_anchor1(Vector::new(-HULL_COM[0], -HULL_COM[1]))
+                .limits(leg_limits(i))
                 .motor_model(MotorModel::ForceBased)
                 .motor_velocity(0.3 * i, MOTOR_GAIN)
-                .motor_max_force(LEG_SPRING_TORQUE);
+                .motor_max_force(LEG_SPRING_TORQUE)
+                .build();
+            // Box2D measures the joint angle from the angle the leg was created at (its
+            // reference angle, i · 0.05): the leg's joint frame is turned by it
+            joint.data.set_local_frame2(Pose::new(
+                Vector::new(i * LEG_AWAY / SCALE, LEG_DOWN / SCALE),
+                -i * LEG_REFERENCE_ANGLE,
+            ));
             w.multibody_joints.insert(lander, leg, joint, true).expect("the lander and its legs form a tree");
             legs[k] = leg;
         }
-        if let Some(s) = init {
-            // a multibody moves its links from its own generalized velocities: the root's
-            // (vx, vy, angular velocity), then each hinge's rate
-            if let Some(link) = w.multibody_joints.rigid_body_link(lander).copied() {
-                if let Some(mb) = w.multibody_joints.get_multibody_mut(link.multibody) {
-                    let mut v = mb.generalized_velocity_mut();
-                    if v.len() == 5 {
-                        v[0] = s[0][3];
-                        v[1] = s[0][4];
-                        v[2] = s[0][5];
-                        v[3] = s[1][5] - s[0][5];
-                        v[4] = s[2][5] - s[0][5];
-                    }
-                    mb.forward_kinematics(&w.bodies, true);
-                    mb.update_rigid_bodies(&mut w.bodies, false);
-                }
-            }
-        }
-        self.world = Some(World { w, lander, legs, hull_collider, leg_colliders });
+        seat(&mut w, lander, legs, pose);
+        self.world = Some(World { w, lander, legs, hull_collider, leg_colliders, ground });
     }
 
     /// Gymnasium's observation from the hull, the unwrapped angle and the leg contacts.
     fn update_obs(&mut self) {
         let world = self.world.as_ref().expect("built");
         let b = &world.w.bodies[world.lander];
-        let (p, v) = (b.translation(), b.linvel());
+        let vel = world.velocities()[0];
+        let (p, v) = (World::hull_origin(b), Vector::new(vel[0], vel[1]));
         let (w2, h2) = ((VIEWPORT_W / SCALE / 2.0) as f64, (VIEWPORT_H / SCALE / 2.0) as f64);
         self.obs = [
-            (p.x as f64 - w2) / w2,
-            (p.y as f64 - (self.helipad_y as f64 + (LEG_DOWN / SCALE) as f64)) / h2,
+            (p[0] as f64 - w2) / w2,
+            (p[1] as f64 - (self.helipad_y as f64 + (LEG_DOWN / SCALE) as f64)) / h2,
             v.x as f64 * w2 / FPS,
             v.y as f64 * h2 / FPS,
             self.angle,
-            20.0 * b.angvel() as f64 / FPS,
+            20.0 * vel[2] as f64 / FPS,
             self.leg_contact[0] as u8 as f64,
             self.leg_contact[1] as u8 as f64,
         ];
     }
 
-    fn touching(w: &PhysicsWorld, c: ColliderHandle) -> bool {
-        w.narrow_phase
-            .contact_pairs_with(c)
-            .any(|p| p.manifolds().iter().any(|m| m.points.iter().any(|pt| pt.dist < 2.0 * SKIN)))
+    /// Whether collider `c` lies within Box2D's touching distance of the ground now. (rapier's
+    /// contact manifolds after a step are those found before it moved the bodies.)
+    fn touching(w: &PhysicsWorld, c: ColliderHandle, ground: &[ColliderHandle]) -> bool {
+        let collider = &w.colliders[c];
+        let body = &w.bodies[collider.parent().expect("the lander's colliders have bodies")];
+        let pose = *body.position() * *collider.position_wrt_parent().expect("attached");
+        ground.iter().any(|g| {
+            let g = &w.colliders[*g];
+            rapier2d::parry::query::distance(&pose, collider.shape(), g.position(), g.shape())
+                .is_ok_and(|d| d.distance < TOUCH_DISTANCE)
+        })
     }
 
     /// Apply the action's engines, step the world, update contacts, sleep and the observation;
@@ -331,7 +485,8 @@ impl LunarLander {
             body.add_torque(torque as f32, true);
         }
         let body = &w.bodies[world.lander];
-        let pos = body.translation();
+        let o = World::hull_origin(body);
+        let pos = Vector::new(o[0], o[1]);
         let a = body.rotation().angle() as f64;
         let tip = (a.sin(), a.cos());
         let side = (-tip.1, tip.0);
@@ -377,19 +532,17 @@ impl LunarLander {
         w.bodies[world.lander].reset_forces(false);
         w.bodies[world.lander].reset_torques(false);
 
-        if Self::touching(w, world.hull_collider) {
+        if Self::touching(w, world.hull_collider, &world.ground) {
             self.game_over = true;
         }
         for k in 0..2 {
-            self.leg_contact[k] = Self::touching(w, world.leg_colliders[k]);
+            self.leg_contact[k] = Self::touching(w, world.leg_colliders[k], &world.ground);
         }
         // Box2D's island sleep: every body of the island below the tolerances for 0.5 s
         let mut min_sleep = f32::MAX;
-        for (k, h) in [world.lander, world.legs[0], world.legs[1]].into_iter().enumerate() {
-            let b = &w.bodies[h];
-            let v = b.linvel();
-            if v.length_squared() > LINEAR_SLEEP_TOL * LINEAR_SLEEP_TOL
-                || b.angvel() * b.angvel() > ANGULAR_SLEEP_TOL * ANGULAR_SLEEP_TOL
+        for (k, v) in World::velocities_in(w, world.lander, world.legs).into_iter().enumerate() {
+            if v[0] * v[0] + v[1] * v[1] > LINEAR_SLEEP_TOL * LINEAR_SLEEP_TOL
+                || v[2] * v[2] > ANGULAR_SLEEP_TOL * ANGULAR_SLEEP_TOL
             {
                 self.sleep.t[k] = 0.0;
             } else {
@@ -476,7 +629,7 @@ impl Dynamics for LunarLander {
             let prev = if i == 0 { height[CHUNKS] } else { height[i - 1] };
             self.smooth_y[i] = 0.33 * (prev + height[i] + height[i + 1]);
         }
-        self.build_world(None);
+        self.build_world(&LanderPose::start());
         let fx = rng.random_range(-INITIAL_RANDOM..INITIAL_RANDOM);
         let fy = rng.random_range(-INITIAL_RANDOM..INITIAL_RANDOM);
         let world = self.world.as_mut().expect("built");
@@ -515,11 +668,17 @@ impl Dynamics for LunarLander {
     fn state(&self) -> Vec<f64> {
         let mut s = Vec::with_capacity(Self::STATE_DIM);
         if let Some(world) = &self.world {
-            for h in [world.lander, world.legs[0], world.legs[1]] {
+            let velocities = world.velocities();
+            let hull = &world.w.bodies[world.lander];
+            for (k, h) in [world.lander, world.legs[0], world.legs[1]].into_iter().enumerate() {
                 let b = &world.w.bodies[h];
-                let (p, v) = (b.translation(), b.linvel());
-                let angle = if h == world.lander { self.angle } else { b.rotation().angle() as f64 };
-                s.extend([p.x as f64, p.y as f64, angle, v.x as f64, v.y as f64, b.angvel() as f64]);
+                let t = b.translation();
+                let p = if k == 0 { World::hull_origin(b) } else { [t.x, t.y] };
+                // the legs' angles unwrapped alongside the hull's
+                let turn = wrap_angle(b.rotation().angle() - hull.rotation().angle()) as f64;
+                let angle = if k == 0 { self.angle } else { self.angle + turn };
+                let v = velocities[k];
+                s.extend([p[0] as f64, p[1] as f64, angle, v[0] as f64, v[1] as f64, v[2] as f64]);
             }
         } else {
             s.extend([0.0; 18]);
@@ -533,13 +692,15 @@ impl Dynamics for LunarLander {
         for (i, v) in self.smooth_y.iter_mut().enumerate() {
             *v = state[18 + i] as f32;
         }
-        let mut init = [[0.0f32; 6]; 3];
-        for (k, body) in init.iter_mut().enumerate() {
-            for (j, v) in body.iter_mut().enumerate() {
-                *v = state[6 * k + j] as f32;
-            }
-        }
-        self.build_world(Some(init));
+        let f = |k: usize| state[k] as f32;
+        let hull = [f(0), f(1), f(2), f(3), f(4), f(5)];
+        // each leg hangs on its hinge: its angle and angular velocity set the joint, its
+        // position and linear velocity follow from them and the hull's
+        let joint = |k: usize, i: f32| {
+            let b = 6 * (k + 1);
+            [wrap_angle(f(b + 2) - hull[2] - i * LEG_REFERENCE_ANGLE), f(b + 5) - hull[5]]
+        };
+        self.build_world(&LanderPose { hull, joints: [joint(0, LEG_SIDES[0]), joint(1, LEG_SIDES[1])] });
         self.wind_idx = state[29] as i64;
         self.torque_idx = state[30] as i64;
         self.angle = state[2];
@@ -547,12 +708,8 @@ impl Dynamics for LunarLander {
         self.awake = true;
         self.sleep = SleepClock::default();
         self.prev_shaping = None;
-        // refresh contacts and the observation without moving anything: a zero-length step
-        let world = self.world.as_mut().expect("built");
-        world.w.integration_parameters.dt = 0.0;
-        world.w.step();
-        world.w.integration_parameters.dt = (1.0 / FPS) as f32;
-        let touching = |c| Self::touching(&world.w, c);
+        let world = self.world.as_ref().expect("built");
+        let touching = |c| Self::touching(&world.w, c, &world.ground);
         self.leg_contact = [touching(world.leg_colliders[0]), touching(world.leg_colliders[1])];
         self.update_obs();
     }
@@ -582,7 +739,11 @@ impl Dynamics for LunarLander {
         let b = &world.w.bodies[world.lander];
         let (t, a) = (b.translation(), b.rotation().angle());
         let (s, c) = a.sin_cos();
-        let local = |x: f32, y: f32| px(t.x + x * c - y * s, t.y + x * s + y * c);
+        // (x, y) in Box2D's hull frame, whose origin lies HULL_COM below the body's
+        let local = |x: f32, y: f32| {
+            let (x, y) = (x - HULL_COM[0], y - HULL_COM[1]);
+            px(t.x + x * c - y * s, t.y + x * s + y * c)
+        };
         if self.last_main > 0.0 {
             let len = (10.0 + 12.0 * self.last_main as f32) / SCALE;
             sc.push(Shape::Polygon {
@@ -603,7 +764,7 @@ impl Dynamics for LunarLander {
                 fill: Rgba::rgb(255, 140, 40),
             });
         }
-        let hull: Vec<Vector> = LANDER_POLY.iter().map(|(x, y)| Vector::new(x / SCALE, y / SCALE)).collect();
+        let hull = hull_polygon();
         let (lw, lh) = (LEG_W / SCALE, LEG_H / SCALE);
         let leg: Vec<Vector> =
             vec![Vector::new(-lw, -lh), Vector::new(lw, -lh), Vector::new(lw, lh), Vector::new(-lw, lh)];
