@@ -66,10 +66,10 @@ fn reset_is_deterministic_per_seed_and_observations_stay_in_the_space() {
     assert_eq!(a, b, "same seed, same episode");
     let c = rollout(e.as_mut(), 8, &acts, 300);
     assert_ne!(a[0], c[0], "another seed, another start");
-    // Gymnasium's Box2D env stays inside its declared space on every step of this policy (0
-    // of 18,575 steps over seeds 0-199; its largest |angular velocity| observation is 6.5).
-    // Ours leaves it on a few hard impacts, where rapier's multibody legs spin the hull
-    // harder (or a tumbling hull turns past 2π): allow 1 in 1000, and print them.
+    // Gymnasium's Box2D env stays inside its declared space on every step of this action
+    // pattern over seeds 0-199 (0 of 18,575 steps, `fixed_pattern` in the fixture); so must ours
+    let box2d = &fixture()["fixed_pattern"];
+    assert_eq!(box2d["outside_space"].as_u64(), Some(0));
     let (mut outside, mut total) = (0, 0);
     for seed in 0..200 {
         let obs = rollout(e.as_mut(), seed, &|t| vec![((t * 7 + seed as usize) % 4) as f32], 1000);
@@ -81,8 +81,110 @@ fn reset_is_deterministic_per_seed_and_observations_stay_in_the_space() {
             }
         }
     }
-    eprintln!("observations outside the declared space: {outside} of {total}");
-    assert!(outside * 1000 <= total, "{outside} of {total} observations outside the space");
+    eprintln!("{total} steps ({} in Box2D), {outside} outside the space", box2d["steps"]);
+    assert_eq!(outside, 0, "{outside} of {total} observations outside the space");
+}
+
+fn drops() -> Value {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/gym_lunar_drops.json");
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
+#[test]
+fn drops_follow_box2d_step_for_step() {
+    // Box2D's trajectories (tests/fixtures/make_lunar_drops.py): the lander put above the
+    // helipad, engines off, until it crashes or comes to rest. Ours from the same state:
+    // the same free flight, the same first touchdown, the same ending.
+    let mut e = envs::make("lunarlander").unwrap();
+    let mut obs = vec![0.0; 8];
+    let mut same_touchdown = 0;
+    let cases = drops()["cases"].as_array().unwrap().clone();
+    for case in &cases {
+        let name = case["start"].to_string();
+        let steps = case["steps"].as_array().unwrap();
+        e.reset(Some(0));
+        e.set_state_into(&floats(&case["state"]), &mut obs).unwrap();
+        let touched = |o: &[f64]| o[6] > 0.0 || o[7] > 0.0;
+        let box2d_touchdown = steps.iter().position(|s| touched(&floats(&s["obs"]))).unwrap();
+        let (mut touchdown, mut end) = (None, None);
+        for t in 0..1000 {
+            let s = e.step(Action::Discrete(0)).unwrap();
+            let ours: Vec<f64> = s.obs.iter().map(|v| *v as f64).collect();
+            if t < box2d_touchdown && !touched(&ours) {
+                // the flight: Box2D's integrator (one symplectic Euler step); angular velocity
+                // is allowed 1e-2 for Box2D's own drift (its legs rest on their limits within a
+                // 0.005 rad slop, one leg deeper than the other)
+                let box2d = floats(&steps[t]["obs"]);
+                for k in 0..6 {
+                    let tol = if k == 5 { 1e-2 } else { 2e-3 };
+                    assert!(
+                        (ours[k] - box2d[k]).abs() <= tol,
+                        "{name}: step {t} obs[{k}] {} vs Box2D {}",
+                        ours[k],
+                        box2d[k]
+                    );
+                }
+            }
+            if touchdown.is_none() && touched(&ours) {
+                touchdown = Some(t);
+            }
+            if s.terminated || s.truncated {
+                end = Some((t, s.reward));
+                break;
+            }
+        }
+        let (touchdown, (end, reward)) = (touchdown.expect("touched down"), end.expect("the episode ended"));
+        let (box2d_end, box2d_reward) = (steps.len() - 1, steps.last().unwrap()["reward"].as_f64().unwrap());
+        eprintln!("{name}: touchdown {touchdown} (Box2D {box2d_touchdown}), end {end} {reward} (Box2D {box2d_end} {box2d_reward})");
+        assert!(touchdown.abs_diff(box2d_touchdown) <= 1, "{name}: touchdown at {touchdown}, Box2D {box2d_touchdown}");
+        same_touchdown += (touchdown == box2d_touchdown) as usize;
+        assert_eq!(reward, box2d_reward, "{name}: ended with {reward}, Box2D with {box2d_reward}");
+        // crashes within a few steps (after touchdown the contacts differ in detail); coming to
+        // rest within a quarter of Box2D's time
+        let slack = if reward < 0.0 { 5 } else { box2d_end / 4 };
+        assert!(end.abs_diff(box2d_end) <= slack, "{name}: ended at step {end}, Box2D at {box2d_end}");
+    }
+    assert!(same_touchdown * 3 >= cases.len() * 2, "touchdown on Box2D's step in {same_touchdown} of {}", cases.len());
+}
+
+#[test]
+fn set_state_restores_the_lander_with_its_legs_on_their_hinges() {
+    let mut a = envs::make("lunarlander").unwrap();
+    let mut b = envs::make("lunarlander").unwrap();
+    let (mut oa, mut ob) = (vec![0.0; 8], vec![0.0; 8]);
+    a.reset(Some(3));
+    // legs turned off their limits: the motors swing them back during the next steps
+    let mut s = a.state();
+    s[8] += 0.3;
+    s[14] -= 0.2;
+    a.set_state_into(&s, &mut oa).unwrap();
+    for _ in 0..5 {
+        a.step(Action::Discrete(0)).unwrap();
+    }
+    let mid = a.state();
+    b.reset(Some(9));
+    b.set_state_into(&mid, &mut ob).unwrap();
+    let back = b.state();
+    for (k, (x, y)) in mid.iter().zip(&back).enumerate() {
+        assert!((x - y).abs() <= 1e-5 * (1.0 + x.abs()), "state[{k}]: {x} set, {y} read back");
+    }
+    // the same flight from there, legs still swinging (noop: no engine dispersion drawn into play)
+    for t in 0..30 {
+        let (sa, sb) = (a.step(Action::Discrete(0)).unwrap(), b.step(Action::Discrete(0)).unwrap());
+        for k in 0..8 {
+            assert!((sa.obs[k] - sb.obs[k]).abs() <= 1e-5, "step {t} obs[{k}]: {} vs {}", sa.obs[k], sb.obs[k]);
+        }
+    }
+    // a leg given off its hinge is hung back on it (its angle is kept)
+    let mut off = mid.clone();
+    off[6] += 0.5;
+    b.set_state_into(&off, &mut ob).unwrap();
+    let hung = b.state();
+    assert!((hung[6] - mid[6]).abs() < 1e-5 && (hung[8] - mid[8]).abs() < 1e-5, "{} {}", hung[6], mid[6]);
 }
 
 #[test]

@@ -3,21 +3,35 @@
 //!
 //! The world, terrain, bodies, joints, engines, observation and reward are Gymnasium's, with
 //! their constants. Where rapier differs from Box2D, this file does what Box2D does:
+//! - *Step*: Box2D's step is one symplectic Euler step (Gymnasium: 180 velocity and 60 position
+//!   iterations); here one rapier substep with `VELOCITY_ITERATIONS` and
+//!   `STABILIZATION_ITERATIONS`, so a free flight follows Box2D's trajectory to the digits the
+//!   observation shows (tests/lunar_lander.rs against Box2D drops). Per-step engine impulses
+//!   are forces for that one step, cleared after it, as Box2D clears its forces.
+//! - *Legs*: rapier's impulse joints build no motor row on an axis that also has a limit, so
+//!   the legs hang on multibody (reduced-coordinate) revolute joints, which take both; the
+//!   motor is a force-based velocity motor with a gain (`MOTOR_GAIN`) that makes it as rigid
+//!   as Box2D's, capped at Box2D's 40 N·m. The joint angle is measured from Box2D's reference
+//!   angle (each leg's angle at creation, i · 0.05). Box2D creates the legs outside their
+//!   limits and moves them in without velocity; rapier's limit would fling one leg and spin
+//!   the hull, so the legs start at the limit instead (`LanderPose::start`).
+//! - *Hull frame*: a multibody root turns about its body origin, not its centre of mass
+//!   (measured: a spinning hull's centre of mass circled the origin), so the rapier hull body
+//!   sits at the polygon's centroid (`HULL_COM`) and positions are converted to Box2D's body
+//!   origin for the observation, the engines and the state.
+//! - *Velocities*: after a step the bodies' velocities lag one substep behind the multibody's
+//!   own (rapier writes them back before its last solve); they are read from the multibody.
+//! - *Contacts*: Box2D flags a leg (or the hull: game over) when a contact starts touching in
+//!   the step, within the polygons' and edges' skin (0.01 m each); rapier's manifolds after a
+//!   step are those found before it moved the bodies, so contact here is a distance query at
+//!   the pose after the step, within `TOUCH_DISTANCE`. Polygons and edges get Box2D's skin.
 //! - *At rest*: Box2D puts an island to sleep after 0.5 s with every body below 0.01 m/s and
 //!   2°/s, and Gymnasium ends the episode (+100) when the lander sleeps. rapier's own sleeping
 //!   is off here; the same rule runs on the lander and its legs (`SleepClock`).
-//! - *Contacts*: Box2D's contact listener flags a leg (or the hull: game over) when a manifold
-//!   starts touching; here a leg or the hull is in contact while a manifold point with the
-//!   ground lies within Box2D's polygon skin (0.01 m). Polygons get that skin too.
 //! - *Friction mixing*: Box2D mixes `sqrt(f1 f2)`, rapier averages; legs get the friction that
 //!   makes the average equal Box2D's mix with the ground (0.1 ground, 0.2 legs: 0.1414).
-//! - *Joints*: rapier's impulse joints build no motor row on an axis that also has a limit,
-//!   so the legs hang on multibody (reduced-coordinate) revolute joints, which take both; the
-//!   motor is a force-based velocity motor (gain `MOTOR_GAIN`) capped at Box2D's 40 N·m.
-//!   Forces on multibody links go through `add_force*` (impulses on links are not kept), so
-//!   every per-step push is a force for one step, cleared after it, as Box2D does.
-//! - *Solver*: Box2D runs 180 velocity and 60 position iterations per step; rapier's soft
-//!   solver runs `SOLVER_ITERATIONS` substeps.
+//! - *Allocation*: rapier's step allocates (~25 times a step: the multibody's dynamic vectors,
+//!   its continuous-collision pass, its change tracking); nothing here does.
 //! - The exhaust particles are left out of the physics (they never touch the lander); the
 //!   scene draws flames instead. The angle is unwrapped as Box2D's is (no ±π jump).
 
@@ -290,6 +304,8 @@ fn seat(w: &mut PhysicsWorld, lander: RigidBodyHandle, legs: [RigidBodyHandle; 2
     }
     mb.apply_displacements(&coords);
     mb.generalized_velocity_mut().copy_from_slice(&velocity);
+    // rapier damps a multibody's free root (0.1 /s on its rotation); Box2D's bodies are undamped
+    mb.damping_mut().fill(0.0);
     mb.forward_kinematics(&w.bodies, false);
     mb.update_rigid_bodies(&mut w.bodies, true);
 }
@@ -586,7 +602,7 @@ impl LunarLander {
 }
 
 impl Dynamics for LunarLander {
-    const STATE_LAYOUT: &'static str = "x, y, angle, vx, vy, angular velocity of the hull, then of Gymnasium's legs[0] (which hangs on the +x side), then of legs[1] (18, body frame origins, m, rad, m/s, rad/s); the 11 smoothed terrain heights; wind_idx, torque_idx";
+    const STATE_LAYOUT: &'static str = "x, y, angle, vx, vy, angular velocity of the hull, then of Gymnasium's legs[0] (which hangs on the +x side), then of legs[1] (18: Box2D's body origins, centre-of-mass velocities; m, rad, m/s, rad/s; set_state takes a leg's angle and angular velocity and hangs it on its hinge); the 11 smoothed terrain heights; wind_idx, torque_idx";
     const STATE_DIM: usize = 18 + CHUNKS + 2;
 
     fn spec(&self) -> EnvSpec {
