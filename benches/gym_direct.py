@@ -1,5 +1,7 @@
-"""Python's own speed on the env the bridge benchmarks: InvertedPendulum-v5 stepped with random
-actions (drawn before timing) through `env.step`, autoresetting, as benches/gym_bridge.rs does.
+"""Python's own speed on an env: stepped with random actions (drawn before timing) through
+`env.step`, autoresetting, as benches/gym_bridge.rs and benches/envs.rs do. The default is the
+env the bridge benchmarks; `--env LunarLander-v3` is Box2D's LunarLander against ours
+(`cargo bench --bench envs -- env_step/LunarLander`).
 
 python3 benches/gym_direct.py [--env InvertedPendulum-v5] [--seconds 5]
 """
@@ -16,9 +18,12 @@ args = parser.parse_args()
 
 env = gym.make(args.env)
 env.reset(seed=0)
-low, high = env.action_space.low, env.action_space.high
 rng = np.random.default_rng(0)
-actions = [rng.uniform(low, high).astype(np.float32) for _ in range(4096)]
+if isinstance(env.action_space, gym.spaces.Discrete):
+    actions = [int(a) for a in rng.integers(env.action_space.n, size=4096)]
+else:
+    low, high = env.action_space.low, env.action_space.high
+    actions = [rng.uniform(low, high).astype(np.float32) for _ in range(4096)]
 steps, start = 0, time.perf_counter()
 while time.perf_counter() - start < args.seconds:
     for a in actions[:1024]:

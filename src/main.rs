@@ -81,8 +81,9 @@ enum Command {
     Eval {
         /// Env id or alias.
         env: String,
-        /// Policy JSON file (from train, distill or pipeline), or `heuristic` (the env's
-        /// hand-written controller; for LunarLander, Gymnasium's).
+        /// Policy JSON file (from train, distill or pipeline), `heuristic` (the env's
+        /// hand-written controller; for LunarLander, Gymnasium's) or `random` (uniform-random
+        /// actions, a stream per episode).
         #[arg(long)]
         policy: PathBuf,
         /// Number of episodes.
@@ -576,6 +577,8 @@ fn eval(env: &str, policy: &Path, episodes: usize, seed: u64, json: bool) -> Res
     }
     let r = if policy == Path::new("heuristic") {
         magnets::policy::evaluate_heuristic(env, episodes, seed)?
+    } else if policy == Path::new("random") {
+        magnets::policy::evaluate_random(env, episodes, seed)?
     } else {
         let (policy, id) = load_policy_for(env, policy)?;
         magnets::policy::evaluate(&policy, &id, episodes, seed)?

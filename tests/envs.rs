@@ -189,3 +189,28 @@ fn mountain_car_continuous_penalises_the_unclipped_action() {
     assert_eq!(sa.obs, sb.obs);
     assert!((sa.reward - (-0.9)).abs() < 1e-12 && (sb.reward - (-0.1)).abs() < 1e-12);
 }
+
+#[test]
+fn a_random_policy_on_cartpole_lasts_as_long_as_gymnasiums() {
+    // Gymnasium's CartPole-v1 under uniform-random actions, 2000 episodes
+    // (tests/fixtures/make_random_fixtures.py); ours through `eval --policy random`'s function
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/gym_random.json");
+    let gym: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let gym = &gym["CartPole-v1"];
+    let (n, mean, std) = (
+        gym["episodes"].as_u64().unwrap() as usize,
+        gym["mean_length"].as_f64().unwrap(),
+        gym["std_length"].as_f64().unwrap(),
+    );
+    let ours = magnets::policy::evaluate_random("cartpole", n, 0).unwrap();
+    // the two means differ by chance with a standard error of sqrt(2) std / sqrt(n)
+    let se = (2.0f64).sqrt() * std / (n as f64).sqrt();
+    eprintln!("random CartPole: ours {:.2} steps, Gymnasium {mean:.2} (standard error {se:.2})", ours.mean_length);
+    assert!((ours.mean_length - mean).abs() <= 3.0 * se, "mean length {} vs Gymnasium's {mean}", ours.mean_length);
+    assert_eq!(ours.mean, ours.mean_length, "CartPole pays 1 a step");
+    // a stream per episode: the same numbers again
+    assert_eq!(
+        magnets::policy::evaluate_random("cartpole", 50, 7).unwrap().returns,
+        magnets::policy::evaluate_random("cartpole", 50, 7).unwrap().returns
+    );
+}

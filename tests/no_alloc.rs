@@ -31,7 +31,10 @@ fn allocations_during(f: impl FnOnce()) -> usize {
 #[test]
 fn hot_paths_do_not_allocate() {
     // LunarLander is the known exception: rapier2d's `PhysicsWorld::step` allocates inside
-    // itself (~220 allocations a step, measured here), which this crate cannot change
+    // itself (17-25 allocations a step, measured with this counter and attributed by
+    // backtrace: the multibody's dynamic vectors in `update_acceleration`/`update_mass_matrix`,
+    // the solver's multibody buffers, the continuous-collision pass, change tracking), which
+    // this crate cannot change without patching rapier
     for entry in registered().iter().filter(|e| !e.id.starts_with("LunarLander") && !e.is_bridged()) {
         let mut env = entry.make().unwrap();
         let spec = env.spec().clone();

@@ -30,13 +30,13 @@ impl EvalResult {
 }
 
 /// Run `episodes` episodes in parallel, episode `e` from `reset(seed + e)`, with actions from
-/// `act(obs, continuous_buffer)`: `Some(index)` or `None` for the vector it wrote. The result
-/// does not depend on the thread count.
+/// `act(obs, continuous_buffer)` of `make_actor(e)`: `Some(index)` or `None` for the vector it
+/// wrote. The result does not depend on the thread count.
 fn run_episodes<A>(
     env_id: &str,
     episodes: usize,
     seed: u64,
-    make_actor: impl Fn() -> A + Sync,
+    make_actor: impl Fn(u64) -> A + Sync,
 ) -> Result<EvalResult, EnvError>
 where
     A: FnMut(&[f32], &mut [f32]) -> Option<i64>,
@@ -45,7 +45,7 @@ where
         .into_par_iter()
         .map(|e| {
             let mut env = make(env_id)?;
-            let mut act = make_actor();
+            let mut act = make_actor(e as u64);
             let mut cont = vec![0.0f32; env.spec().action_space.num_outputs()];
             let mut obs = env.reset(Some(seed + e as u64));
             let (mut ret, mut len) = (0.0, 0u32);
@@ -69,7 +69,7 @@ where
 /// Run `episodes` episodes with deterministic actions; episode `e` starts from `reset(seed + e)`.
 /// Episodes run in parallel; the result does not depend on the thread count.
 pub fn evaluate(policy: &PolicyFile, env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
-    run_episodes(env_id, episodes, seed, || {
+    run_episodes(env_id, episodes, seed, |_| {
         let mut runner = policy.runner();
         move |obs: &[f32], cont: &mut [f32]| match runner.act(obs) {
             ActionOut::Discrete(a) => Some(a as i64),
@@ -84,8 +84,22 @@ pub fn evaluate(policy: &PolicyFile, env_id: &str, episodes: usize, seed: u64) -
 /// `evaluate` for the env's hand-written controller (`heuristic::heuristic_action`).
 pub fn evaluate_heuristic(env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
     let id = make(env_id)?.spec().id.clone();
-    run_episodes(env_id, episodes, seed, || {
+    run_episodes(env_id, episodes, seed, |_| {
         let id = id.clone();
         move |obs: &[f32], cont: &mut [f32]| super::heuristic::heuristic_action(&id, obs, cont)
     })
 }
+
+/// `evaluate` for uniform-random actions: episode `e` draws them from its own stream
+/// (`env_rng(seed + e, RANDOM_POLICY_STREAM)`), so the result does not depend on the thread count.
+pub fn evaluate_random(env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
+    let space = make(env_id)?.spec().action_space.clone();
+    run_episodes(env_id, episodes, seed, |e| {
+        let mut rng = crate::envs::env_rng(seed + e, RANDOM_POLICY_STREAM);
+        let space = space.clone();
+        move |_obs: &[f32], cont: &mut [f32]| super::random_action(&space, &mut rng, cont)
+    })
+}
+
+/// The RNG stream index of `evaluate_random`'s actions.
+const RANDOM_POLICY_STREAM: u64 = 0x7A4D;

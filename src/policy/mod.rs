@@ -5,7 +5,7 @@
 mod eval;
 pub mod heuristic;
 
-pub use eval::{evaluate, evaluate_heuristic, EvalResult};
+pub use eval::{evaluate, evaluate_heuristic, evaluate_random, EvalResult};
 
 use crate::atomic_file::write_atomic;
 use crate::envs::{EnvSpec, Space};
@@ -210,6 +210,21 @@ impl PolicyRunner<'_> {
                 }
                 ActionOut::Continuous(&self.out)
             }
+        }
+    }
+}
+
+/// A uniform-random action of `space`: `Some(index)`, or `None` with the vector written to `out`
+/// (each dimension uniform between its bounds).
+pub fn random_action(space: &crate::envs::Space, rng: &mut crate::envs::EnvRng, out: &mut [f32]) -> Option<i64> {
+    use rand::RngExt;
+    match space {
+        crate::envs::Space::Discrete(n) => Some(rng.random_range(0..*n as i64)),
+        crate::envs::Space::Box(b) => {
+            for (c, (lo, hi)) in out.iter_mut().zip(b.low.iter().zip(&b.high)) {
+                *c = lo + (hi - lo) * rng.random::<f32>();
+            }
+            None
         }
     }
 }

@@ -2,7 +2,7 @@
 //! rendered, written as `frame_0000.png`, ... and appended to an animated GIF.
 
 use super::gpu::{RenderError, Renderer, RgbaImage};
-use crate::envs::{Action, Env, EnvError, Space};
+use crate::envs::{Action, Env, EnvError};
 use crate::policy::{ActionOut, PolicyFile};
 use std::path::{Path, PathBuf};
 
@@ -140,7 +140,6 @@ pub fn render_episode(
     rec: &mut Recorder,
     mut progress: impl FnMut(usize),
 ) -> Result<EpisodeRender, EpisodeError> {
-    use rand::RngExt;
     let spec = env.spec().clone();
     let mut rng = crate::envs::env_rng(seed, 0xF4A);
     let mut runner = match actor {
@@ -170,13 +169,10 @@ pub fn render_episode(
                     Action::Continuous(&cont)
                 }
             },
-            (Actor::Random, Space::Discrete(n)) => Action::Discrete(rng.random_range(0..*n as i64)),
-            (Actor::Random, Space::Box(b)) => {
-                for (c, (lo, hi)) in cont.iter_mut().zip(b.low.iter().zip(&b.high)) {
-                    *c = lo + (hi - lo) * rng.random::<f32>();
-                }
-                Action::Continuous(&cont)
-            }
+            (Actor::Random, space) => match crate::policy::random_action(space, &mut rng, &mut cont) {
+                Some(a) => Action::Discrete(a),
+                None => Action::Continuous(&cont),
+            },
             (Actor::Heuristic, _) => match crate::policy::heuristic::heuristic_action(&spec.id, &obs, &mut cont) {
                 Some(a) => Action::Discrete(a),
                 None => Action::Continuous(&cont),
