@@ -157,9 +157,7 @@ fn reset_distributions_match_gymnasium() {
 fn observations_stay_inside_the_declared_space() {
     let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
     let mut buf = Vec::new();
-    // LunarLander leaves its space on a few hard impacts (rapier, not Box2D): its own test in
-    // tests/lunar_lander.rs bounds how often
-    for e in registered().iter().filter(|e| !e.id.starts_with("LunarLander") && !e.is_bridged()) {
+    for e in registered().iter().filter(|e| !e.is_bridged()) {
         let mut env = e.make().unwrap();
         let spec = env.spec().clone();
         let obs_space: &BoxSpace = &spec.observation_space;
