@@ -71,6 +71,42 @@ fn serve_takes_continuous_actions_as_arrays() {
 }
 
 #[test]
+fn serve_runs_lunarlander_and_restores_its_state() {
+    let out = magnets(
+        &["env", "serve", "lunarlander"],
+        "{\"reset\":{\"seed\":3}}\n{\"step\":2}\n{\"step\":0}\n{\"spec\":null}\n",
+    );
+    assert!(out.status.success());
+    let l = json_lines(&out);
+    assert_eq!(l.len(), 4);
+    assert_eq!(floats(&l[0]["obs"]).len(), 8);
+    assert_eq!(floats(&l[0]["state"]).len(), 31, "hull, 2 legs, 11 terrain heights, 2 wind indices");
+    // the main engine's impulse (13 * 4/30 N s on ~4.96 kg: +0.35 m/s) beats one step of gravity
+    // (-0.2 m/s); observed vertical speed is scaled by 20/3/50
+    let vy = |k: usize| floats(&l[k]["obs"])[3];
+    assert!(vy(1) > vy(0) + 0.01, "main engine: vy {} -> {}", vy(0), vy(1));
+    assert!(vy(2) < vy(1), "no engine: falling again");
+    assert_eq!(l[1]["terminated"], false);
+    assert_eq!(l[3]["id"], "LunarLander-v3");
+    assert_eq!(l[3]["action_space"]["n"], 4);
+    assert_eq!(l[3]["max_episode_steps"], 1000);
+    assert_eq!(l[3]["reward_threshold"], 200.0);
+    // the state of a reply restores that moment: the same observation, the same next step
+    let input = format!("{{\"reset\":{{\"state\":{}}}}}\n{{\"step\":0}}\n", l[1]["state"]);
+    let back = json_lines(&magnets(&["env", "serve", "lunarlander"], &input));
+    for (ours, theirs) in [(&back[0]["obs"], &l[1]["obs"]), (&back[1]["obs"], &l[2]["obs"])] {
+        for (a, b) in floats(ours).iter().zip(floats(theirs)) {
+            assert!((a - b).abs() <= 1e-5, "{ours} vs {theirs}");
+        }
+    }
+    let cont = json_lines(&magnets(
+        &["env", "serve", "lunarlander-continuous"],
+        "{\"reset\":{\"seed\":0}}\n{\"step\":[0.8,-0.7]}\n",
+    ));
+    assert!(cont[1]["reward"].as_f64().is_some(), "{}", cont[1]);
+}
+
+#[test]
 fn unknown_env_is_one_clear_error() {
     let out = magnets(&["env", "serve", "nope"], "");
     assert!(!out.status.success());

@@ -154,11 +154,10 @@ impl World {
 
     fn velocities_in(w: &PhysicsWorld, lander: RigidBodyHandle, legs: [RigidBodyHandle; 2]) -> [[f32; 3]; 3] {
         let mut out = [[0.0; 3]; 3];
-        let link = |h: RigidBodyHandle| w.multibody_joints.rigid_body_link(h).copied();
-        let Some(root) = link(lander) else { return out };
-        let Some(mb) = w.multibody_joints.get_multibody(root.multibody) else { return out };
+        let link = |h: RigidBodyHandle| w.multibody_joints.rigid_body_link(h).copied().expect("a multibody link");
+        let mb = w.multibody_joints.get_multibody(link(lander).multibody).expect("the lander's multibody");
         let v = mb.generalized_velocity();
-        let assembly = |h| link(h).and_then(|l| mb.link(l.id)).map(|l| l.assembly_id()).unwrap_or(0);
+        let assembly = |h| mb.link(link(h).id).expect("a link").assembly_id();
         let r = assembly(lander);
         out[0] = [v[r], v[r + 1], v[r + 2]];
         let hull = &w.bodies[lander];
