@@ -21,10 +21,11 @@
 //!   origin for the observation, the engines and the state.
 //! - *Velocities*: after a step the bodies' velocities lag one substep behind the multibody's
 //!   own (rapier writes them back before its last solve); they are read from the multibody.
-//! - *Contacts*: Box2D flags a leg (or the hull: game over) when a contact starts touching in
-//!   the step, within the polygons' and edges' skin (0.01 m each); rapier's manifolds after a
-//!   step are those found before it moved the bodies, so contact here is a distance query at
-//!   the pose after the step, within `TOUCH_DISTANCE`. Polygons and edges get Box2D's skin.
+//! - *Contacts*: Box2D flags a leg (or the hull: game over) when a contact begins in the step,
+//!   within the polygons' and edges' skin (0.01 m each), and unflags it at the next step's
+//!   start; rapier's manifolds after a step are those found before it moved the bodies. So a
+//!   contact counts here if it pushed during the step or if a distance query at the pose after
+//!   the step finds the ground within `TOUCH_DISTANCE`. Polygons and edges get Box2D's skin.
 //! - *At rest*: Box2D puts an island to sleep after 0.5 s with every body below 0.01 m/s and
 //!   2°/s, and Gymnasium ends the episode (+100) when the lander sleeps. rapier's own sleeping
 //!   is off here; the same rule runs on the lander and its legs (`SleepClock`).
@@ -470,9 +471,19 @@ impl LunarLander {
         ];
     }
 
-    /// Whether collider `c` lies within Box2D's touching distance of the ground now. (rapier's
-    /// contact manifolds after a step are those found before it moved the bodies.)
+    /// Whether collider `c` touched the ground in the step just taken: Box2D flags a contact
+    /// when it begins in a step (at the step's start or, for a fast body, at its time of impact)
+    /// and unflags it only at the next step's start. Here: a contact with the ground pushed it
+    /// during the step, or it lies within Box2D's touching distance at the pose after the step
+    /// (rapier's manifolds are those found before the step moved the bodies).
     fn touching(w: &PhysicsWorld, c: ColliderHandle, ground: &[ColliderHandle]) -> bool {
+        let pushed = w
+            .narrow_phase
+            .contact_pairs_with(c)
+            .any(|p| p.manifolds().iter().any(|m| m.points.iter().any(|pt| pt.data.impulse > 0.0)));
+        if pushed {
+            return true;
+        }
         let collider = &w.colliders[c];
         let body = &w.bodies[collider.parent().expect("the lander's colliders have bodies")];
         let pose = *body.position() * *collider.position_wrt_parent().expect("attached");
