@@ -81,7 +81,7 @@ fn reset_is_deterministic_per_seed_and_observations_stay_in_the_space() {
             }
         }
     }
-    eprintln!("{total} steps ({} in Box2D), {outside} outside the space", box2d["steps"]);
+    eprintln!("{total} observations, {} steps ({} in Box2D), {outside} outside the space", total - 200, box2d["steps"]);
     assert_eq!(outside, 0, "{outside} of {total} observations outside the space");
 }
 
