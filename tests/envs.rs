@@ -1,19 +1,8 @@
 //! Env contract: errors for bad input, reset distributions and determinism, time limits,
 //! observations inside the declared spaces.
 
-use magnets::envs::{make, registered, Action, BoxSpace, EnvError, Space};
-use rand::{RngExt, SeedableRng};
-
-fn random_action(space: &Space, rng: &mut rand::rngs::Xoshiro256PlusPlus, buf: &mut Vec<f32>) -> Option<i64> {
-    match space {
-        Space::Discrete(n) => Some(rng.random_range(0..*n as i64)),
-        Space::Box(b) => {
-            buf.clear();
-            buf.extend(b.low.iter().zip(&b.high).map(|(lo, hi)| lo + (hi - lo) * rng.random::<f32>()));
-            None
-        }
-    }
-}
+use magnets::envs::{make, registered, Action, BoxSpace, EnvError};
+use rand::SeedableRng;
 
 #[test]
 fn unknown_env_lists_the_known_ones() {
@@ -156,15 +145,15 @@ fn reset_distributions_match_gymnasium() {
 #[test]
 fn observations_stay_inside_the_declared_space() {
     let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(5);
-    let mut buf = Vec::new();
     for e in registered().iter().filter(|e| !e.is_bridged()) {
         let mut env = e.make().unwrap();
         let spec = env.spec().clone();
+        let mut buf = vec![0.0f32; spec.action_space.num_outputs()];
         let obs_space: &BoxSpace = &spec.observation_space;
         let mut obs = env.reset(Some(1));
         for _ in 0..20_000 {
             assert!(obs_space.contains(&obs), "{}: {obs:?} outside the observation space", e.id);
-            let d = random_action(&spec.action_space, &mut rng, &mut buf);
+            let d = magnets::policy::random_action(&spec.action_space, &mut rng, &mut buf);
             let action = match d {
                 Some(a) => Action::Discrete(a),
                 None => Action::Continuous(&buf),

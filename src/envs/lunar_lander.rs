@@ -453,10 +453,10 @@ impl LunarLander {
     }
 
     /// Gymnasium's observation from the hull, the unwrapped angle and the leg contacts.
-    fn update_obs(&mut self) {
+    /// `vel`: the hull's (vx, vy, angular velocity), from `World::velocities`.
+    fn update_obs(&mut self, vel: [f32; 3]) {
         let world = self.world.as_ref().expect("built");
         let b = &world.w.bodies[world.lander];
-        let vel = world.velocities()[0];
         let (p, v) = (World::hull_origin(b), Vector::new(vel[0], vel[1]));
         let (w2, h2) = ((VIEWPORT_W / SCALE / 2.0) as f64, (VIEWPORT_H / SCALE / 2.0) as f64);
         self.obs = [
@@ -566,7 +566,8 @@ impl LunarLander {
         }
         // Box2D's island sleep: every body of the island below the tolerances for 0.5 s
         let mut min_sleep = f32::MAX;
-        for (k, v) in World::velocities_in(w, world.lander, world.legs).into_iter().enumerate() {
+        let velocities = World::velocities_in(w, world.lander, world.legs);
+        for (k, v) in velocities.into_iter().enumerate() {
             if v[0] * v[0] + v[1] * v[1] > LINEAR_SLEEP_TOL * LINEAR_SLEEP_TOL
                 || v[2] * v[2] > ANGULAR_SLEEP_TOL * ANGULAR_SLEEP_TOL
             {
@@ -584,7 +585,7 @@ impl LunarLander {
         let mut delta = new_angle - self.angle.rem_euclid(std::f64::consts::TAU);
         delta = (delta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
         self.angle += delta;
-        self.update_obs();
+        self.update_obs(velocities[0]);
         let s = &self.obs;
         let shaping = -100.0 * (s[0] * s[0] + s[1] * s[1]).sqrt()
             - 100.0 * (s[2] * s[2] + s[3] * s[3]).sqrt()
@@ -737,7 +738,8 @@ impl Dynamics for LunarLander {
         let world = self.world.as_ref().expect("built");
         let touching = |c| Self::touching(&world.w, c, &world.ground);
         self.leg_contact = [touching(world.leg_colliders[0]), touching(world.leg_colliders[1])];
-        self.update_obs();
+        let hull = world.velocities()[0];
+        self.update_obs(hull);
     }
 
     fn scene(&self) -> Scene {
