@@ -4,7 +4,7 @@
 //! cargo bench --bench envs
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion, Throughput};
-use magnets::envs::{env_rng, registered, Action, ActionBatch, Space, VecEnv};
+use magnets::envs::{registered, Action, ActionBatch, Space, VecEnv};
 use rand::RngExt;
 
 const STEPS: usize = 10_000;
@@ -15,7 +15,7 @@ fn single_env(c: &mut Criterion) {
     for entry in registered().iter().filter(|e| !e.is_bridged()) {
         let mut env = entry.make().unwrap();
         let spec = env.spec().clone();
-        let mut rng = env_rng(0, 1);
+        let mut rng = magnets::seeds::stream(0, 1);
         let (discrete, continuous): (Vec<i64>, Vec<f32>) = match &spec.action_space {
             Space::Discrete(k) => ((0..STEPS).map(|_| rng.random_range(0..*k as i64)).collect(), vec![]),
             Space::Box(b) => (
@@ -50,7 +50,7 @@ fn vec_env(c: &mut Criterion) {
     let mut g = c.benchmark_group("vec_env_step_2_threads");
     for n in [64usize, 1024] {
         let rounds = 64;
-        let mut rng = env_rng(0, 2);
+        let mut rng = magnets::seeds::stream(0, 2);
         let actions: Vec<i64> = (0..n * rounds).map(|_| rng.random_range(0..2)).collect();
         let mut venv = VecEnv::new("cartpole", n).unwrap();
         venv.reset(0);

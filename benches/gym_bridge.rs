@@ -1,13 +1,13 @@
-//! The Gymnasium bridge (`--features mujoco`): InvertedPendulum-v5 and Hopper-v5 stepped through
+//! The Gymnasium bridge (`--features gym`, alias `mujoco`): InvertedPendulum-v5 and Hopper-v5 stepped through
 //! one env in this process, a VecEnv of 8 in this process (one GIL), and a VecEnv of 8 over
 //! worker processes (one per core). Random actions are drawn before timing; finished episodes
 //! autoreset. Python's own speed on the same kind of actions: `python3 benches/gym_direct.py
 //! [--env Hopper-v5]`.
 //!
-//! cargo bench --features mujoco --bench gym_bridge
+//! cargo bench --features gym --bench gym_bridge
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use magnets::envs::{self, env_rng, Action, ActionBatch, VecEnv};
+use magnets::envs::{self, Action, ActionBatch, VecEnv};
 use rand::RngExt;
 
 const STEPS: usize = 2_000;
@@ -22,7 +22,7 @@ fn bridge(c: &mut Criterion) {
         let spec = env.spec().clone();
         let envs::Space::Box(b) = &spec.action_space else { unreachable!("MuJoCo actions are boxes") };
         let ad = b.dim();
-        let mut rng = env_rng(0, 1);
+        let mut rng = magnets::seeds::stream(0, 1);
         let a: Vec<f32> =
             (0..STEPS * ad).map(|i| b.low[i % ad] + (b.high[i % ad] - b.low[i % ad]) * rng.random::<f32>()).collect();
         let mut obs = vec![0.0f32; spec.obs_dim()];

@@ -1,7 +1,7 @@
 //! `magnets bench envs`: a quick steps-per-second check with random actions and autoreset.
 //! (The careful measurements are the criterion benchmarks in `benches/`.)
 
-use crate::envs::{env_rng, make, Action, ActionBatch, EnvError, Space, VecEnv};
+use crate::envs::{make, Action, ActionBatch, EnvError, Space, VecEnv};
 use rand::RngExt;
 use serde::Serialize;
 use std::time::{Duration, Instant};
@@ -25,7 +25,7 @@ struct ActionTable {
 
 impl ActionTable {
     fn new(space: &Space, n: usize, rounds: usize, seed: u64) -> Self {
-        let mut rng = env_rng(seed, u64::MAX);
+        let mut rng = crate::seeds::stream(seed, crate::seeds::BENCH_ACTIONS);
         match space {
             Space::Discrete(k) => ActionTable {
                 discrete: (0..n * rounds).map(|_| rng.random_range(0..*k as i64)).collect(),

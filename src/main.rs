@@ -24,7 +24,7 @@ enum Command {
     Envs,
     /// Serve one Gymnasium env to a parent magnets process over stdin/stdout (internal: each
     /// bridged env runs in a worker of its own).
-    #[cfg(feature = "mujoco")]
+    #[cfg(feature = "gym")]
     #[command(hide = true)]
     GymWorker {
         /// The env request, JSON.
@@ -337,7 +337,7 @@ fn main() {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Envs => list_envs(),
-        #[cfg(feature = "mujoco")]
+        #[cfg(feature = "gym")]
         Command::GymWorker { request } => {
             let stdin = std::io::stdin().lock();
             let stdout = BufWriter::new(envs::gym::protocol_stdout().context("gym-worker")?);

@@ -2,7 +2,7 @@
 //! and a CartPole training run.
 
 use burn::tensor::{Device, Tensor, TensorData};
-use magnets::envs::env_rng;
+use magnets::seeds::stream as env_rng;
 use magnets::ppo::gae::gae;
 use magnets::ppo::loss::{categorical_logp, clipped_surrogate, gaussian_logp, sde_logp};
 use magnets::ppo::model::{critic, to_vec, Actor, CriticNet};

@@ -1,7 +1,7 @@
 //! VecEnv: same-step autoreset with the final observation kept, per-env seeding, errors,
 //! and bit-identical results for 1 and 2 rayon threads.
 
-use magnets::envs::{make, mix_seed, Action, ActionBatch, Env, EnvError, VecEnv};
+use magnets::envs::{make, Action, ActionBatch, Env, EnvError, VecEnv};
 use rand::{RngExt, SeedableRng};
 
 /// Everything a VecEnv run produces, step by step.
@@ -54,7 +54,7 @@ fn autoreset_matches_envs_stepped_by_hand() {
     venv.reset(seed);
     let mut singles: Vec<Box<dyn Env>> = (0..n).map(|_| make("cartpole").unwrap()).collect();
     for (i, e) in singles.iter_mut().enumerate() {
-        let o = e.reset(Some(mix_seed(seed, i as u64)));
+        let o = e.reset(Some(magnets::seeds::mix(seed, i as u64)));
         assert_eq!(&venv.obs()[i * 4..(i + 1) * 4], &o[..]);
     }
     let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(1);

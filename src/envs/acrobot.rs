@@ -1,8 +1,9 @@
 //! Acrobot-v1, ported from Gymnasium 1.x `acrobot.py`: "book" dynamics, one RK4 step of
 //! dt = 0.2, angle wrapping and velocity clipping, 500 steps.
 
-use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
-use crate::render::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
+use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
+use crate::seeds::Rng;
+use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
 use std::f64::consts::PI;
 
 const LINK_COLOR: Rgba = Rgba::rgb(0, 204, 204);
@@ -95,7 +96,7 @@ impl Dynamics for Acrobot {
         }
     }
 
-    fn reset(&mut self, rng: &mut EnvRng) {
+    fn reset(&mut self, rng: &mut Rng) {
         // Gymnasium draws in float64 and stores the state as float32.
         for v in &mut self.s {
             *v = uniform(rng, -0.1, 0.1) as f32 as f64;

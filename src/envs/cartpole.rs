@@ -1,7 +1,8 @@
 //! CartPole-v1, ported from Gymnasium 1.x `cartpole.py` (Euler integrator, 500 steps).
 
-use super::{names, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
-use crate::render::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
+use super::{names, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
+use crate::seeds::Rng;
+use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
 
 /// Gymnasium's colours.
 const POLE_COLOR: Rgba = Rgba::rgb(202, 152, 101);
@@ -49,7 +50,7 @@ impl Dynamics for CartPole {
         }
     }
 
-    fn reset(&mut self, rng: &mut EnvRng) {
+    fn reset(&mut self, rng: &mut Rng) {
         for v in &mut self.s {
             *v = uniform(rng, -0.05, 0.05);
         }

@@ -36,8 +36,9 @@
 //! - The exhaust particles are left out of the physics (they never touch the lander); the
 //!   scene draws flames instead. The angle is unwrapped as Box2D's is (no ±π jump).
 
-use super::{names, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
-use crate::render::scene::{pygame_view, Rgba, Scene, Shape};
+use super::{names, Action, BoxSpace, Dynamics, EnvSpec, Space};
+use crate::seeds::Rng;
+use crate::scene::{pygame_view, Rgba, Scene, Shape};
 use rand::{RngExt, SeedableRng};
 use rapier2d::prelude::*;
 
@@ -191,7 +192,7 @@ pub struct LunarLander {
     smooth_y: [f32; CHUNKS],
     helipad_y: f32,
     /// The stream of engine dispersions, seeded at reset from the env's RNG.
-    rng: EnvRng,
+    rng: Rng,
     wind_idx: i64,
     torque_idx: i64,
     game_over: bool,
@@ -327,7 +328,7 @@ impl LunarLander {
             world: None,
             smooth_y: [H / 4.0; CHUNKS],
             helipad_y: H / 4.0,
-            rng: EnvRng::seed_from_u64(0),
+            rng: Rng::seed_from_u64(0),
             wind_idx: 0,
             torque_idx: 0,
             game_over: false,
@@ -642,7 +643,7 @@ impl Dynamics for LunarLander {
         }
     }
 
-    fn reset(&mut self, rng: &mut EnvRng) {
+    fn reset(&mut self, rng: &mut Rng) {
         let mut height = [0.0f32; CHUNKS + 1];
         for h in height.iter_mut() {
             *h = rng.random_range(0.0..H / 2.0);
@@ -665,7 +666,7 @@ impl Dynamics for LunarLander {
             self.wind_idx = rng.random_range(-9999..9999);
             self.torque_idx = rng.random_range(-9999..9999);
         }
-        self.rng = EnvRng::seed_from_u64(rng.random());
+        self.rng = Rng::seed_from_u64(rng.random());
         self.game_over = false;
         self.leg_contact = [false; 2];
         self.awake = true;

@@ -6,7 +6,7 @@
 
 mod acrobot;
 mod cartpole;
-#[cfg(feature = "mujoco")]
+#[cfg(feature = "gym")]
 pub mod gym;
 pub mod lunar_lander;
 mod mountain_car;
@@ -29,11 +29,8 @@ pub use space::{BoxSpace, Space};
 pub use time_limit::{Dynamics, TimeLimited};
 pub use vec_env::{ActionBatch, VecEnv};
 
-use rand::SeedableRng;
+use crate::seeds::Rng;
 use serde::{Deserialize, Serialize};
-
-/// The RNG every env owns; a named algorithm so that streams are stable across rand releases.
-pub type EnvRng = rand::rngs::Xoshiro256PlusPlus;
 
 /// Static description of an env, as Gymnasium's `EnvSpec` plus its spaces.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -129,7 +126,7 @@ pub trait Env: Send {
     /// Names of the state entries, in order.
     fn state_layout(&self) -> &'static str;
     /// What the env looks like now (shapes in world coordinates, as Gymnasium draws it).
-    fn scene(&self) -> crate::render::scene::Scene;
+    fn scene(&self) -> crate::scene::Scene;
     /// Set the internal state and start a new episode (the step counter restarts); writes the observation.
     fn set_state_into(&mut self, state: &[f64], obs: &mut [f32]) -> Result<(), EnvError>;
 
@@ -181,22 +178,8 @@ pub trait Pipelined {
     fn recv_reset(&mut self, obs: &mut [f32]);
 }
 
-/// The RNG of env number `index` of a run seeded with `seed`: independent streams per index.
-pub fn env_rng(seed: u64, index: u64) -> EnvRng {
-    EnvRng::seed_from_u64(mix_seed(seed, index))
-}
-
-/// Combine a seed and an index into one well-mixed 64-bit seed (SplitMix64 finalizer).
-pub fn mix_seed(seed: u64, index: u64) -> u64 {
-    let mut z = seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17);
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 /// Uniform f64 in [low, high), as numpy's `uniform`: low + (high - low) * U[0, 1).
-pub(crate) fn uniform(rng: &mut EnvRng, low: f64, high: f64) -> f64 {
+pub(crate) fn uniform(rng: &mut Rng, low: f64, high: f64) -> f64 {
     use rand::RngExt;
     let u: f64 = rng.random();
     low + (high - low) * u

@@ -1,7 +1,8 @@
 //! MountainCar-v0, ported from Gymnasium 1.x `mountain_car.py` (200 steps).
 
-use super::{names, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
-use crate::render::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
+use super::{names, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
+use crate::seeds::Rng;
+use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
 
 const MIN_POSITION: f64 = -1.2;
 const MAX_POSITION: f64 = 0.6;
@@ -42,7 +43,7 @@ impl Dynamics for MountainCar {
         }
     }
 
-    fn reset(&mut self, rng: &mut EnvRng) {
+    fn reset(&mut self, rng: &mut Rng) {
         self.s = [uniform(rng, -0.6, -0.4), 0.0];
     }
 

@@ -5,8 +5,9 @@
 //! rules (NEP 50) with [`Num`]: float32 op Python-float stays float32 (the Python float is
 //! rounded first), float32 op float64 becomes float64.
 
-use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
-use crate::render::scene::Scene;
+use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
+use crate::seeds::Rng;
+use crate::scene::Scene;
 
 const MIN_ACTION: f64 = -1.0;
 const MAX_ACTION: f64 = 1.0;
@@ -113,7 +114,7 @@ impl Dynamics for MountainCarContinuous {
         }
     }
 
-    fn reset(&mut self, rng: &mut EnvRng) {
+    fn reset(&mut self, rng: &mut Rng) {
         self.s = [uniform(rng, -0.6, -0.4), 0.0];
         self.state_is_f32 = false;
     }

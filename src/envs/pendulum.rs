@@ -3,8 +3,9 @@
 //! The torque is a numpy float32 in Gymnasium, so the terms that touch it are float32
 //! arithmetic (numpy 2 promotion); they are computed in f32 here for bit-exact parity.
 
-use super::{names, np_square_f32, py_square, uniform, Action, BoxSpace, Dynamics, EnvRng, EnvSpec, Space};
-use crate::render::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
+use super::{names, np_square_f32, py_square, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
+use crate::seeds::Rng;
+use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
 
 const ROD_COLOR: Rgba = Rgba::rgb(204, 77, 77);
 use std::f64::consts::PI;
@@ -49,7 +50,7 @@ impl Dynamics for Pendulum {
         }
     }
 
-    fn reset(&mut self, rng: &mut EnvRng) {
+    fn reset(&mut self, rng: &mut Rng) {
         self.s = [uniform(rng, -PI, PI), uniform(rng, -1.0, 1.0)];
     }
 

@@ -11,24 +11,24 @@ pub struct EnvEntry {
     pub id: &'static str,
     /// Short alias, e.g. `cartpole`; also the name of its defaults, `assets/<alias>.toml`.
     pub alias: &'static str,
-    /// Native constructor; `None` for envs bridged from Python's Gymnasium (the `mujoco` feature).
+    /// Native constructor; `None` for envs bridged from Python's Gymnasium (the `gym` feature).
     make: Option<fn() -> Box<dyn Env>>,
     /// Constructor with options (`key=value` pairs), for envs that take any.
     make_with: Option<fn(&[(String, String)]) -> Result<Box<dyn Env>, String>>,
 }
 
 impl EnvEntry {
-    /// Whether the env runs in Python's Gymnasium through the `mujoco` feature's bridge.
+    /// Whether the env runs in Python's Gymnasium through the `gym` feature's bridge.
     pub fn is_bridged(&self) -> bool {
         self.make.is_none()
     }
-    /// A fresh env of this entry (`make(id)`; a bridged one needs the `mujoco` feature).
+    /// A fresh env of this entry (`make(id)`; a bridged one needs the `gym` feature).
     pub fn make(&self) -> Result<Box<dyn Env>, EnvError> {
         make(self.id)
     }
 }
 
-/// The prefix of Gymnasium ids bridged as they are: `gym:<Id>` (with the `mujoco` feature).
+/// The prefix of Gymnasium ids bridged as they are: `gym:<Id>` (with the `gym` feature).
 pub const GYM_PREFIX: &str = "gym:";
 
 /// Whether `id` names a bridged Gymnasium env by the `gym:` prefix (case-insensitive).
@@ -115,7 +115,7 @@ static ENTRIES: &[EnvEntry] = &[
         make: Some(|| boxed(LunarLander::new(LunarLanderOptions { continuous: true, ..Default::default() }))),
         make_with: Some(|o| lunar_lander_with(true, o)),
     },
-    // MuJoCo tasks, run by Python's gymnasium through the `mujoco` feature
+    // MuJoCo tasks, run by Python's gymnasium through the `gym` feature
     EnvEntry { id: "InvertedPendulum-v5", alias: "inverted-pendulum", make: None, make_with: None },
     EnvEntry { id: "Hopper-v5", alias: "hopper", make: None, make_with: None },
     EnvEntry { id: "HalfCheetah-v5", alias: "halfcheetah", make: None, make_with: None },
@@ -123,16 +123,17 @@ static ENTRIES: &[EnvEntry] = &[
 ];
 
 /// The entry `gym:<Id>` ids resolve to when `<Id>` is not registered: defaults in `assets/gym.toml`.
-#[cfg(feature = "mujoco")]
+#[cfg(feature = "gym")]
 static GYM_ENTRY: EnvEntry = EnvEntry { id: "gym", alias: "gym", make: None, make_with: None };
 
 /// Why a bridged env cannot be made in this build.
-#[cfg(not(feature = "mujoco"))]
+#[cfg(not(feature = "gym"))]
 fn bridge_missing(id: &str) -> EnvError {
     EnvError::Bridge {
         env: id.to_string(),
-        msg: "Gymnasium envs are bridged from Python only in a build with the `mujoco` feature: \
-              cargo run --release --features mujoco -- ... (and pip install \"gymnasium[mujoco]\")"
+        msg: "Gymnasium envs are bridged from Python only in a build with the `gym` feature: \
+              cargo run --release --features gym -- ... (`--features mujoco` is the same; and \
+              pip install \"gymnasium[mujoco]\")"
             .to_string(),
     }
 }
@@ -146,13 +147,13 @@ pub fn registered() -> &'static [EnvEntry] {
 /// A `gym:<Id>` id resolves to `<Id>`'s entry where it has one (so that it shares its defaults),
 /// else to the generic `gym` entry.
 pub fn resolve_id(id: &str) -> Result<&'static EnvEntry, EnvError> {
-    #[cfg(feature = "mujoco")]
+    #[cfg(feature = "gym")]
     if is_gym_id(id) {
         let request = super::gym::GymRequest::from_prefixed(id)
             .map_err(|msg| EnvError::BadOption { env: id.to_string(), msg })?;
         return Ok(find(&request.gym_id).unwrap_or(&GYM_ENTRY));
     }
-    #[cfg(not(feature = "mujoco"))]
+    #[cfg(not(feature = "gym"))]
     if is_gym_id(id) {
         return Err(bridge_missing(id));
     }
@@ -160,7 +161,7 @@ pub fn resolve_id(id: &str) -> Result<&'static EnvEntry, EnvError> {
     find(id).ok_or_else(|| EnvError::UnknownEnv {
         id: id.to_string(),
         known: ENTRIES.iter().map(|e| format!("{} ({})", e.alias, e.id)).collect::<Vec<_>>().join(", ")
-            + ", gym:<GymnasiumId> (with --features mujoco)",
+            + ", gym:<GymnasiumId> (with --features gym)",
     })
 }
 
@@ -171,10 +172,10 @@ fn find(id: &str) -> Option<&'static EnvEntry> {
 /// A fresh env for a Gymnasium id or alias, with options as Gymnasium's `make` takes them:
 /// `LunarLander-v3:enable_wind=true,gravity=-5`. The env's `spec().id` names its options, so a
 /// policy trained on it records them and `make(policy.env)` rebuilds the same env.
-/// With the `mujoco` feature, `gym:<Id>[:key=value,..]` and the MuJoCo aliases are bridged
+/// With the `gym` feature, `gym:<Id>[:key=value,..]` and the MuJoCo aliases are bridged
 /// envs run by Python's gymnasium.
 pub fn make(id: &str) -> Result<Box<dyn Env>, EnvError> {
-    #[cfg(feature = "mujoco")]
+    #[cfg(feature = "gym")]
     if is_gym_id(id) {
         let request = super::gym::GymRequest::from_prefixed(id)
             .map_err(|msg| EnvError::BadOption { env: id.to_string(), msg })?;
@@ -183,9 +184,9 @@ pub fn make(id: &str) -> Result<Box<dyn Env>, EnvError> {
     let entry = resolve_id(id)?;
     let (_, opts) = split_options(id).map_err(|msg| EnvError::BadOption { env: entry.id.to_string(), msg })?;
     let Some(native) = entry.make else {
-        #[cfg(feature = "mujoco")]
+        #[cfg(feature = "gym")]
         return super::gym::make(&super::gym::GymRequest::from_entry(entry.id, &opts));
-        #[cfg(not(feature = "mujoco"))]
+        #[cfg(not(feature = "gym"))]
         return Err(bridge_missing(entry.id));
     };
     if opts.is_empty() {
@@ -211,7 +212,7 @@ pub fn make_native(id: &str) -> Result<Box<dyn Env>, EnvError> {
 /// run in worker processes, one per core, so that their Pythons step in parallel (where
 /// `gym::make_vec` decides so).
 pub fn make_group(id: &str, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
-    #[cfg(feature = "mujoco")]
+    #[cfg(feature = "gym")]
     {
         use super::gym::{make_vec, GymRequest};
         let bad = |msg| EnvError::BadOption { env: id.to_string(), msg };
@@ -227,13 +228,14 @@ pub fn make_group(id: &str, n: usize) -> Result<Vec<Box<dyn Env>>, EnvError> {
     (0..n).map(|_| make(id)).collect()
 }
 
-#[cfg(all(test, not(feature = "mujoco")))]
+#[cfg(all(test, not(feature = "gym")))]
 mod tests {
     #[test]
     fn bridged_envs_name_the_feature_they_need_in_a_default_build() {
         for id in ["gym:CartPole-v1", "inverted-pendulum", "Hopper-v5"] {
             let msg = super::make(id).err().expect("no bridge in this build").to_string();
             assert!(msg.contains("--features mujoco") && msg.contains("gymnasium[mujoco]"), "{msg}");
+            assert!(msg.contains("--features gym"), "{msg}");
         }
         assert!(super::make_group("ant", 2).is_err());
         assert_eq!(super::resolve_id("hopper").unwrap().alias, "hopper");

@@ -1,7 +1,8 @@
 //! `TimeLimited`: turns a bare MDP (`Dynamics`) into an `Env` with Gymnasium's `TimeLimit`,
 //! order enforcement and input checks.
 
-use super::{env_rng, Action, Env, EnvError, EnvRng, EnvSpec, Space, StepOutcome};
+use super::{Action, Env, EnvError, EnvSpec, Space, StepOutcome};
+use crate::seeds::{self, Rng};
 
 /// The MDP of one env: no time limit, no checks; actions reach it already validated.
 pub trait Dynamics: Send + 'static {
@@ -12,7 +13,7 @@ pub trait Dynamics: Send + 'static {
     /// The env's spec.
     fn spec(&self) -> EnvSpec;
     /// Draw an initial state from Gymnasium's reset distribution.
-    fn reset(&mut self, rng: &mut EnvRng);
+    fn reset(&mut self, rng: &mut Rng);
     /// One transition; returns (reward, terminated).
     fn step(&mut self, action: Action<'_>) -> (f64, bool);
     /// Write the observation of the current state.
@@ -22,7 +23,7 @@ pub trait Dynamics: Send + 'static {
     /// Replace the internal state; `state` has `STATE_DIM` finite entries.
     fn set_state(&mut self, state: &[f64]);
     /// What the env looks like now, as Gymnasium draws it.
-    fn scene(&self) -> crate::render::scene::Scene;
+    fn scene(&self) -> crate::scene::Scene;
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -69,16 +70,16 @@ impl EpisodeGuard {
 pub struct TimeLimited<D: Dynamics> {
     dynamics: D,
     spec: EnvSpec,
-    rng: EnvRng,
+    rng: Rng,
     elapsed: u32,
     guard: EpisodeGuard,
 }
 
 impl<D: Dynamics> TimeLimited<D> {
-    /// Wrap `dynamics`; its RNG starts as `env_rng(0, 0)` until a seeded reset.
+    /// Wrap `dynamics`; its RNG starts as `seeds::stream(0, seeds::ENV)` until a seeded reset.
     pub fn new(dynamics: D) -> Self {
         let spec = dynamics.spec();
-        TimeLimited { dynamics, spec, rng: env_rng(0, 0), elapsed: 0, guard: EpisodeGuard::new() }
+        TimeLimited { dynamics, spec, rng: seeds::stream(0, seeds::ENV), elapsed: 0, guard: EpisodeGuard::new() }
     }
     /// The wrapped dynamics.
     pub fn dynamics(&self) -> &D {
@@ -126,7 +127,7 @@ impl<D: Dynamics> Env for TimeLimited<D> {
 
     fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) {
         if let Some(s) = seed {
-            self.rng = env_rng(s, 0);
+            self.rng = seeds::stream(s, seeds::ENV);
         }
         self.dynamics.reset(&mut self.rng);
         self.elapsed = 0;
@@ -153,7 +154,7 @@ impl<D: Dynamics> Env for TimeLimited<D> {
         D::STATE_LAYOUT
     }
 
-    fn scene(&self) -> crate::render::scene::Scene {
+    fn scene(&self) -> crate::scene::Scene {
         self.dynamics.scene()
     }
 

@@ -15,7 +15,8 @@
 //! read, and the workers reset finished episodes themselves.
 
 use super::time_limit::check_action;
-use super::{make, make_group, mix_seed, Action, Env, EnvError, EnvSpec, Space};
+use super::{make, make_group, Action, Env, EnvError, EnvSpec, Space};
+use crate::seeds;
 use rayon::prelude::*;
 
 /// Fewest envs one rayon task steps (a CartPole step is ~40 ns, a rayon task ~1 µs).
@@ -113,7 +114,7 @@ impl VecEnv {
         let od = self.spec.obs_dim();
         if self.pipelined {
             for (i, env) in self.envs.iter_mut().enumerate() {
-                env.pipelined().expect("pipelined").send_reset(Some(mix_seed(seed, i as u64)));
+                env.pipelined().expect("pipelined").send_reset(Some(seeds::vec_env_seed(seed, i as u64)));
             }
             self.envs.iter_mut().for_each(|e| e.pipelined().expect("pipelined").flush());
             for (env, o) in self.envs.iter_mut().zip(self.obs.chunks_exact_mut(od)) {
@@ -124,7 +125,7 @@ impl VecEnv {
             self.envs.par_chunks_mut(chunk).zip(self.obs.par_chunks_mut(chunk * od)).enumerate().for_each(
                 |(c, (envs, obs))| {
                     for (j, (env, o)) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).enumerate() {
-                        env.reset_into(Some(mix_seed(seed, (c * chunk + j) as u64)), o);
+                        env.reset_into(Some(seeds::vec_env_seed(seed, (c * chunk + j) as u64)), o);
                     }
                 },
             );

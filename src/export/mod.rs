@@ -204,7 +204,7 @@ pub const SAMPLE_CAP: f32 = 10.0;
 /// ±`SAMPLE_CAP`), reproducible from `seed`.
 pub fn sample_states(space: &BoxSpace, n: usize, seed: u64) -> Vec<Vec<f32>> {
     use rand::RngExt;
-    let mut rng = crate::envs::env_rng(seed, 0xE4B0);
+    let mut rng = crate::seeds::stream(seed, crate::seeds::EXPORT_STATES);
     (0..n)
         .map(|_| {
             space

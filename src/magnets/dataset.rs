@@ -1,7 +1,8 @@
 //! The distillation dataset: states visited by the modified policy, with its Layer-M
 //! activations and action outputs there.
 
-use crate::envs::{env_rng, make, Action, EnvError, Space};
+use crate::envs::{make, Action, EnvError, Space};
+use crate::seeds;
 use crate::nn::{Dense, ReluNet};
 use crate::policy::{argmax, sample_categorical, sample_gaussian, PolicyFile, PolicyNet};
 
@@ -75,7 +76,7 @@ pub fn collect(
     let (mut wb, mut h, mut out) = (body.workspace(), vec![0.0f32; body.out_dim()], vec![0.0f32; head.out_dim()]);
     let mut ds =
         Dataset { state_dim: spec.obs_dim(), layer_m: body.out_dim(), outputs: head.out_dim(), ..Default::default() };
-    let mut rng = env_rng(seed, 0xDA7A);
+    let mut rng = seeds::stream(seed, seeds::DATASET);
     let mut act = vec![0.0f32; spec.action_space.num_outputs()];
     for e in 0..det + stoch {
         let sample = e >= det;

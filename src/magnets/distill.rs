@@ -3,7 +3,8 @@
 
 use super::config::MagnetsConfig;
 use super::dataset::{split_modified, Dataset, DatasetError};
-use crate::envs::{env_rng, Space};
+use crate::envs::Space;
+use crate::seeds;
 use crate::nn::{Dense, Magnets, ReluNet};
 use crate::policy::{argmax, PolicyFile};
 use crate::ppo::model::{to_vec, Mlp};
@@ -87,7 +88,7 @@ pub fn distill(
     if live.is_empty() {
         return Err(DistillError::AllDead);
     }
-    let mut rng = env_rng(seed, 0xD15);
+    let mut rng = seeds::stream(seed, seeds::DISTILL);
     let mut idx: Vec<usize> = (0..n).collect();
     idx.shuffle(&mut rng);
     let n_val = ((n as f64) * cfg.val_fraction).round() as usize;

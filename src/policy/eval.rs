@@ -91,15 +91,12 @@ pub fn evaluate_heuristic(env_id: &str, episodes: usize, seed: u64) -> Result<Ev
 }
 
 /// `evaluate` for uniform-random actions: episode `e` draws them from its own stream
-/// (`env_rng(seed + e, RANDOM_POLICY_STREAM)`), so the result does not depend on the thread count.
+/// (`seeds::stream(seed + e, seeds::RANDOM_ACTIONS)`), so the result does not depend on the thread count.
 pub fn evaluate_random(env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
     let space = make(env_id)?.spec().action_space.clone();
     run_episodes(env_id, episodes, seed, |e| {
-        let mut rng = crate::envs::env_rng(seed + e, RANDOM_POLICY_STREAM);
+        let mut rng = crate::seeds::stream(seed + e, crate::seeds::RANDOM_ACTIONS);
         let space = space.clone();
         move |_obs: &[f32], cont: &mut [f32]| super::random_action(&space, &mut rng, cont)
     })
 }
-
-/// The RNG stream index of `evaluate_random`'s actions.
-const RANDOM_POLICY_STREAM: u64 = 0x7A4D;

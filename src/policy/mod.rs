@@ -216,7 +216,7 @@ impl PolicyRunner<'_> {
 
 /// A uniform-random action of `space`: `Some(index)`, or `None` with the vector written to `out`
 /// (each dimension uniform between its bounds).
-pub fn random_action(space: &crate::envs::Space, rng: &mut crate::envs::EnvRng, out: &mut [f32]) -> Option<i64> {
+pub fn random_action(space: &crate::envs::Space, rng: &mut crate::seeds::Rng, out: &mut [f32]) -> Option<i64> {
     use rand::RngExt;
     match space {
         crate::envs::Space::Discrete(n) => Some(rng.random_range(0..*n as i64)),
@@ -230,7 +230,7 @@ pub fn random_action(space: &crate::envs::Space, rng: &mut crate::envs::EnvRng, 
 }
 
 /// Draw from softmax(logits); returns the action and its log-probability.
-pub fn sample_categorical(logits: &[f32], rng: &mut crate::envs::EnvRng) -> (usize, f32) {
+pub fn sample_categorical(logits: &[f32], rng: &mut crate::seeds::Rng) -> (usize, f32) {
     use rand::RngExt;
     let max = logits.iter().fold(f32::NEG_INFINITY, |a, b| a.max(*b)) as f64;
     let z: f64 = logits.iter().map(|l| (*l as f64 - max).exp()).sum();
@@ -248,7 +248,7 @@ pub fn sample_categorical(logits: &[f32], rng: &mut crate::envs::EnvRng) -> (usi
 }
 
 /// Draw `mean + exp(log_std) * N(0, 1)` per dimension into `out`; returns the log-probability.
-pub fn sample_gaussian(mean: &[f32], log_std: &[f32], rng: &mut crate::envs::EnvRng, out: &mut [f32]) -> f32 {
+pub fn sample_gaussian(mean: &[f32], log_std: &[f32], rng: &mut crate::seeds::Rng, out: &mut [f32]) -> f32 {
     use rand_distr::{Distribution, StandardNormal};
     let mut logp = 0.0f64;
     for d in 0..mean.len() {

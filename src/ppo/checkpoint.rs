@@ -8,7 +8,7 @@
 use super::config::PpoConfig;
 use super::normalizer::RunningMeanStd;
 use crate::atomic_file::write_atomic;
-use crate::envs::EnvRng;
+use crate::seeds::Rng;
 use crate::nn::ReluNet;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -38,7 +38,7 @@ pub struct Checkpoint {
     pub norm: Option<RunningMeanStd>,
     #[serde(default)]
     pub ret_norm: Option<RunningMeanStd>,
-    pub rng: EnvRng,
+    pub rng: Rng,
     /// burn's serialized Adam states.
     pub pi_opt: Vec<u8>,
     pub v_opt: Vec<u8>,

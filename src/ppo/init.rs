@@ -2,11 +2,11 @@
 //! results to thread scheduling): orthogonal weights with a gain, zero biases — the
 //! SB3/CleanRL choice for PPO.
 
-use crate::envs::EnvRng;
+use crate::seeds::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 /// An `out × in` matrix (row per output) with orthonormal rows or columns, times `gain`.
-pub fn orthogonal(rng: &mut EnvRng, out_dim: usize, in_dim: usize, gain: f64) -> Vec<Vec<f32>> {
+pub fn orthogonal(rng: &mut Rng, out_dim: usize, in_dim: usize, gain: f64) -> Vec<Vec<f32>> {
     let (rows, cols) = (out_dim.max(in_dim), out_dim.min(in_dim));
     // columns of a rows x cols Gaussian matrix, orthonormalized (modified Gram-Schmidt)
     let mut q: Vec<Vec<f64>> = (0..cols).map(|_| (0..rows).map(|_| StandardNormal.sample(rng)).collect()).collect();

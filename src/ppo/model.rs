@@ -3,7 +3,7 @@
 //! An optional Layer-M of M ReLU units sits right before the actor's head.
 
 use super::init::orthogonal;
-use crate::envs::EnvRng;
+use crate::seeds::Rng;
 use crate::nn::{Dense, ReluNet};
 use burn::module::{Module, Param, ParamId};
 use burn::nn::Linear;
@@ -42,7 +42,7 @@ pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
 impl Mlp {
     /// Sizes `[in, h1, ..., out]`; orthogonal init with gain sqrt(2) on hidden layers and
     /// `head_gain` on the last, zero biases.
-    pub fn new(sizes: &[usize], head_gain: f64, rng: &mut EnvRng, device: &Device) -> Self {
+    pub fn new(sizes: &[usize], head_gain: f64, rng: &mut Rng, device: &Device) -> Self {
         let n = sizes.len() - 1;
         let layers = (0..n)
             .map(|k| {
@@ -170,7 +170,7 @@ impl Actor {
         layer_m: usize,
         outputs: usize,
         gaussian: Option<GaussianNoise>,
-        rng: &mut EnvRng,
+        rng: &mut Rng,
         device: &Device,
     ) -> Self {
         let mut sizes = vec![obs_dim];
@@ -203,7 +203,7 @@ impl Actor {
 }
 
 /// The value network: an MLP to one output, ReLU or tanh hidden layers.
-pub fn critic(obs_dim: usize, hidden: &[usize], tanh: bool, rng: &mut EnvRng, device: &Device) -> Mlp {
+pub fn critic(obs_dim: usize, hidden: &[usize], tanh: bool, rng: &mut Rng, device: &Device) -> Mlp {
     let mut sizes = vec![obs_dim];
     sizes.extend_from_slice(hidden);
     sizes.push(1);

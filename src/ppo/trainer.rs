@@ -8,7 +8,8 @@ use super::loss::{categorical_logp, clipped_surrogate, gaussian_logp, sde_logp, 
 use super::model::{critic, to_vec, Actor, CriticNet, GaussianNoise, Mlp};
 use super::normalizer::RunningMeanStd;
 use super::PpoError;
-use crate::envs::{env_rng, ActionBatch, EnvRng, EnvSpec, Space, VecEnv};
+use crate::envs::{ActionBatch, EnvSpec, Space, VecEnv};
+use crate::seeds::{self, Rng};
 use crate::nn::ReluNet;
 use crate::policy::{sample_categorical, sample_gaussian, PolicyFile, PolicyKind, PolicyNet};
 use burn::module::ParamId;
@@ -64,7 +65,7 @@ pub struct Trainer {
     critic: Mlp,
     pi_opt: burn::optim::ModuleOptimizer,
     v_opt: burn::optim::ModuleOptimizer,
-    rng: EnvRng,
+    rng: Rng,
     norm: Option<RunningMeanStd>,
     /// Running statistics of the discounted return, for reward normalization.
     ret_norm: Option<RunningMeanStd>,
@@ -94,7 +95,7 @@ impl Trainer {
         let mut venv = VecEnv::new(env_id, cfg.n_envs)?;
         let spec = venv.spec().clone();
         let device = Device::flex().autodiff();
-        let mut rng = env_rng(seed, 0xACE);
+        let mut rng = seeds::stream(seed, seeds::TRAINER);
         let od = spec.obs_dim();
         let outputs = spec.action_space.num_outputs();
         let gaussian = matches!(spec.action_space, Space::Box(_)).then_some(if cfg.use_sde {
@@ -202,7 +203,7 @@ impl Trainer {
         if t.spec.obs_dim() != c.actor.in_dim() || t.spec.action_space.num_outputs() != c.actor.out_dim() {
             return Err(PpoError::Config(format!("checkpoint networks do not fit {}", c.env)));
         }
-        t.venv.reset(crate::envs::mix_seed(c.seed, c.updates as u64 + 1));
+        t.venv.reset(seeds::mix(c.seed, c.updates as u64 + 1));
         t.actor.mlp = Mlp::from_ir_with_ids(&c.actor, &c.actor_ids, &t.device);
         if let (Some(ls), Some(id)) = (&c.log_std, c.log_std_id) {
             let v = Tensor::<1>::from_data(TensorData::new(ls.clone(), [ls.len()]), &t.device);

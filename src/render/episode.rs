@@ -141,7 +141,7 @@ pub fn render_episode(
     mut progress: impl FnMut(usize),
 ) -> Result<EpisodeRender, EpisodeError> {
     let spec = env.spec().clone();
-    let mut rng = crate::envs::env_rng(seed, 0xF4A);
+    let mut rng = crate::seeds::stream(seed, crate::seeds::RENDER_RANDOM_ACTIONS);
     let mut runner = match actor {
         Actor::Policy(p) => Some(p.runner()),
         _ => None,

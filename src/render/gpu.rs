@@ -2,7 +2,7 @@
 //! read back as RGBA. The device, the egui context and the target are made once and reused for
 //! every frame. Without a GPU, wgpu finds Mesa's llvmpipe through EGL (GL backend).
 
-use super::scene::{Rgba, Scene, Shape};
+use crate::scene::{Rgba, Scene, Shape};
 use egui::{epaint, Color32, Pos2};
 
 /// An 8-bit sRGB RGBA image, rows top to bottom.

@@ -6,4 +6,3 @@ pub mod gpu;
 pub mod heatmap;
 pub mod plots;
 pub mod png_file;
-pub mod scene;

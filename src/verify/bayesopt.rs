@@ -11,7 +11,7 @@
 
 use super::bounds::NetF64;
 use super::{InputBox, Range};
-use crate::envs::{env_rng, EnvRng};
+use crate::seeds::{self, Rng};
 use crate::nn::ReluNet;
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
@@ -78,7 +78,7 @@ const JITTER: f64 = 1e-6;
 /// Ranges of every output of `net` over `bx` by BayesOpt, `opts.budget` evaluations per extreme.
 pub fn bayesopt_ranges(net: &ReluNet, bx: &InputBox, opts: &BayesOptOptions, seed: u64) -> Vec<Range> {
     let f = NetF64::from_net(net);
-    let mut rng = env_rng(seed, 0xB0);
+    let mut rng = seeds::stream(seed, seeds::BAYESOPT);
     (0..net.out_dim())
         .map(|j| {
             let (max, argmax) = maximize(|x| f.eval_all(x)[j], bx, opts, &mut rng);
@@ -89,7 +89,7 @@ pub fn bayesopt_ranges(net: &ReluNet, bx: &InputBox, opts: &BayesOptOptions, see
 }
 
 /// The largest value of `f` BayesOpt finds in `bx` with `opts.budget` evaluations, and where.
-pub fn maximize(f: impl Fn(&[f64]) -> f64, bx: &InputBox, opts: &BayesOptOptions, rng: &mut EnvRng) -> (f64, Vec<f64>) {
+pub fn maximize(f: impl Fn(&[f64]) -> f64, bx: &InputBox, opts: &BayesOptOptions, rng: &mut Rng) -> (f64, Vec<f64>) {
     let d = bx.len();
     // clamped: lo + (hi - lo) * 1 may round past hi
     let to_box = |u: &[f64]| -> Vec<f64> {

@@ -13,7 +13,7 @@ pub mod search_compare;
 pub use exact::{exact_range, ExactOptions};
 pub use input_box::{parse_box, InputBox};
 
-use crate::envs::env_rng;
+use crate::seeds;
 use crate::nn::ReluNet;
 use rand::RngExt;
 use serde::Serialize;
@@ -59,7 +59,7 @@ pub fn eval_f64(net: &ReluNet, x: &[f64]) -> Vec<f64> {
 
 /// Ranges seen on `samples` uniform points of `bx` (a lower estimate of the true range).
 pub fn random_ranges(net: &ReluNet, bx: &InputBox, samples: usize, seed: u64) -> Vec<Range> {
-    let mut rng = env_rng(seed, 0x5A3);
+    let mut rng = seeds::stream(seed, seeds::RANDOM_RANGES);
     let f = bounds::NetF64::from_net(net);
     let n_out = net.out_dim();
     let mut out: Vec<Range> = (0..n_out)

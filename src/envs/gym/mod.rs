@@ -1,4 +1,4 @@
-//! Gymnasium envs bridged from Python (the `mujoco` feature): `gym:<GymnasiumId>` for any env
+//! Gymnasium envs bridged from Python (the `gym` feature): `gym:<GymnasiumId>` for any env
 //! Gymnasium can make, and the aliases `inverted-pendulum`, `hopper`, `halfcheetah`, `ant`.
 //!
 //! [`PyGymEnv`] drives `gymnasium.make(id)` in this process through pyo3; `envs::make` gives
@@ -21,8 +21,8 @@ use super::{Env, EnvError};
 
 /// What a bridged env "draws": nothing (`has_scene` is false; Gymnasium's MuJoCo rendering is
 /// not ours).
-fn blank_scene() -> crate::render::scene::Scene {
-    crate::render::scene::Scene::new([0.0, 0.0, 1.0, 1.0], crate::render::scene::Rgba(255, 255, 255, 255))
+fn blank_scene() -> crate::scene::Scene {
+    crate::scene::Scene::new([0.0, 0.0, 1.0, 1.0], crate::scene::Rgba(255, 255, 255, 255))
 }
 
 /// What to install when the Python side is missing.

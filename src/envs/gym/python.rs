@@ -6,7 +6,7 @@
 use super::{install_hint, GymRequest};
 use crate::envs::time_limit::EpisodeGuard;
 use crate::envs::{Action, BoxSpace, Env, EnvError, EnvSpec, Space, StepOutcome};
-use crate::render::scene::Scene;
+use crate::scene::Scene;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 

@@ -17,7 +17,7 @@ use super::worker::{
 use super::GymRequest;
 use crate::envs::time_limit::EpisodeGuard;
 use crate::envs::{Action, Env, EnvError, EnvSpec, Pipelined, StepOutcome};
-use crate::render::scene::Scene;
+use crate::scene::Scene;
 use std::io::{self, BufRead, BufReader, BufWriter, Write};
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};

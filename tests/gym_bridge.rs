@@ -1,7 +1,7 @@
-//! The Gymnasium bridge (`--features mujoco`; needs `pip install "gymnasium[mujoco]"`):
+//! The Gymnasium bridge (`--features gym`, alias `mujoco`; needs `pip install "gymnasium[mujoco]"`):
 //! a bridged `gym:CartPole-v1` against our native CartPole from the same states and actions,
 //! the worker protocol against the in-process env, MuJoCo specs and states, and the errors.
-#![cfg(feature = "mujoco")]
+#![cfg(feature = "gym")]
 
 use magnets::envs::gym::GymRequest;
 use magnets::envs::{self, Action, ActionBatch, Env, EnvError, VecEnv};
@@ -72,7 +72,7 @@ fn workers_step_exactly_like_envs_in_this_process() {
     venv.reset(7);
     let od = 4;
     let mut obs: Vec<Vec<f32>> =
-        local.iter_mut().enumerate().map(|(i, e)| e.reset(Some(envs::mix_seed(7, i as u64)))).collect();
+        local.iter_mut().enumerate().map(|(i, e)| e.reset(Some(magnets::seeds::mix(7, i as u64)))).collect();
     for i in 0..n {
         assert_eq!(&venv.obs()[i * od..(i + 1) * od], obs[i].as_slice(), "reset of env {i}");
     }

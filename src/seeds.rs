@@ -1,0 +1,84 @@
+//! Every seed range and RNG stream of the program, named once.
+//!
+//! Randomness comes from one generator type, [`Rng`], seeded by [`stream`] from a seed and a
+//! stream tag, so that two consumers of the same seed never share random numbers and results
+//! do not depend on the order in which threads draw. The tags and the first seeds of the
+//! episode ranges below are part of what makes a run reproducible: changing one changes
+//! results.
+//!
+//! Episode seeds: episode `e` of an evaluation that starts at seed `s` resets with `s + e`.
+//! Seed ranges that *select or stop* (model selection, `--stop-when-solved`) and ranges that
+//! *report* (the pipeline's returns) are named here side by side so that their overlap is
+//! visible in one place.
+
+use rand::SeedableRng;
+
+/// The generator every consumer owns; a named algorithm, so that streams stay the same
+/// across rand releases.
+pub type Rng = rand::rngs::Xoshiro256PlusPlus;
+
+/// The generator of stream `tag` of `seed`: independent streams per tag.
+pub fn stream(seed: u64, tag: u64) -> Rng {
+    Rng::seed_from_u64(mix(seed, tag))
+}
+
+/// Combine a seed and an index into one well-mixed 64-bit seed (SplitMix64 finalizer).
+pub fn mix(seed: u64, index: u64) -> u64 {
+    let mut z = seed ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15).rotate_left(17);
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+// ---- episode seed ranges ----
+
+/// First reset seed of the episodes the pipeline reports (original, modified and MAGNets
+/// returns over 100 episodes), of the rounded programs' return check and of the rendered
+/// episode. Disjoint from the dataset's episodes (which start at the run's seed).
+pub const REPORT_SEED: u64 = 1_000_000;
+
+/// First reset seed of model selection's evaluations during training (`ppo.select_every`).
+/// It equals `REPORT_SEED`: the pipeline reports MountainCarContinuous's return partly on the
+/// episodes its policy was picked with (a known defect, kept here until it is fixed).
+pub const SELECTION_SEED: u64 = 1_000_000;
+
+/// First reset seed of `magnets eval` when `--seed` is not given.
+pub const EVAL_DEFAULT_SEED: u64 = 0;
+
+/// First reset seed of `train --eval-every`'s evaluations: the same episodes `magnets eval`
+/// scores by default, so that a row of `eval.csv` and `eval --policy` agree.
+pub const PERIODIC_EVAL_SEED: u64 = EVAL_DEFAULT_SEED;
+
+/// What a `VecEnv`'s env `i` is seeded with on `reset(seed)`: `mix(seed, i)`. A resumed
+/// training run restarts its envs with `reset(mix(run seed, updates + 1))`.
+pub fn vec_env_seed(seed: u64, index: u64) -> u64 {
+    mix(seed, index)
+}
+
+// ---- RNG stream tags ----
+
+/// An env's own generator: `stream(reset seed, ENV)` (`TimeLimited`; seed 0 before the first
+/// seeded reset).
+pub const ENV: u64 = 0;
+/// The PPO trainer's sampling, initialization and minibatch shuffling.
+pub const TRAINER: u64 = 0xACE;
+/// The sampled actions of the distillation dataset's stochastic episodes.
+pub const DATASET: u64 = 0xDA7A;
+/// MAGNets initialization, the train/validation split and minibatch shuffling.
+pub const DISTILL: u64 = 0xD15;
+/// Uniform-random actions (`--policy random`): episode `e` draws from
+/// `stream(seed + e, RANDOM_ACTIONS)`.
+pub const RANDOM_ACTIONS: u64 = 0x7A4D;
+/// The random actor of `render --policy random` (one stream per rendered episode).
+pub const RENDER_RANDOM_ACTIONS: u64 = 0xF4A;
+/// Random states the exporters and the AVR profile check programs on.
+pub const EXPORT_STATES: u64 = 0xE4B0;
+/// Uniform samples of the `random` verification method (cube `i` uses seed `i`).
+pub const RANDOM_RANGES: u64 = 0x5A3;
+/// The `bayesopt` verification method's initial design and candidates.
+pub const BAYESOPT: u64 = 0xB0;
+/// `bench search`'s BayesOpt runs.
+pub const SEARCH_BENCH: u64 = 0xB1;
+/// `bench envs`' table of random actions.
+pub const BENCH_ACTIONS: u64 = u64::MAX;
