@@ -64,25 +64,6 @@ pub enum ConfigError {
     Invalid { path: String, msg: String },
 }
 
-/// The compiled-in defaults of an env alias.
-fn default_text(alias: &str) -> Option<&'static str> {
-    Some(match alias {
-        "cartpole" => include_str!("../assets/cartpole.toml"),
-        "mountaincar" => include_str!("../assets/mountaincar.toml"),
-        "mountaincar-continuous" => include_str!("../assets/mountaincar-continuous.toml"),
-        "acrobot" => include_str!("../assets/acrobot.toml"),
-        "pendulum" => include_str!("../assets/pendulum.toml"),
-        "lunarlander" => include_str!("../assets/lunarlander.toml"),
-        "lunarlander-continuous" => include_str!("../assets/lunarlander-continuous.toml"),
-        "inverted-pendulum" => include_str!("../assets/inverted-pendulum.toml"),
-        "hopper" => include_str!("../assets/hopper.toml"),
-        "halfcheetah" => include_str!("../assets/halfcheetah.toml"),
-        "ant" => include_str!("../assets/ant.toml"),
-        "gym" => include_str!("../assets/gym.toml"),
-        _ => return None,
-    })
-}
-
 /// Overlay `over` onto `base`, table by table.
 fn merge(base: &mut toml::Table, over: toml::Table) {
     for (k, v) in over {
@@ -123,12 +104,8 @@ impl RunConfig {
     pub fn load(env: &str, overrides: Option<&Path>) -> Result<Self, ConfigError> {
         let entry = resolve_id(env)?;
         let asset = format!("assets/{}.toml", entry.alias);
-        let text = default_text(entry.alias).ok_or_else(|| ConfigError::Invalid {
-            path: asset.clone(),
-            msg: format!("no default config for {}", entry.id),
-        })?;
-        let mut table: toml::Table =
-            toml::from_str(text).map_err(|e| ConfigError::Invalid { path: asset.clone(), msg: e.to_string() })?;
+        let mut table: toml::Table = toml::from_str(entry.defaults)
+            .map_err(|e| ConfigError::Invalid { path: asset.clone(), msg: e.to_string() })?;
         let mut source = asset;
         if let Some(p) = overrides {
             source = p.display().to_string();

@@ -1034,7 +1034,8 @@ fn render(
     seed: u64,
     (width, height): (u32, u32),
 ) -> Result<()> {
-    use magnets::render::episode::{render_episode, render_fps, Actor, Recorder};
+    use magnets::policy::Actor;
+    use magnets::render::episode::{render_episode, Recorder};
     if episodes == 0 || frames == 0 {
         bail!("--episodes and --frames must be at least 1");
     }
@@ -1051,7 +1052,7 @@ fn render(
     };
     let mut renderer = magnets::render::gpu::Renderer::new(width, height)?;
     let gif_path = out.join("episode.gif");
-    let mut rec = Recorder::new(out, width, height, render_fps(&id), gif.then_some(gif_path.as_path()))?;
+    let mut rec = Recorder::new(out, width, height, e.render_fps(), gif.then_some(gif_path.as_path()))?;
     let bar = indicatif::ProgressBar::new(frames as u64);
     bar.set_style(indicatif::ProgressStyle::with_template("render {bar:30} {pos}/{len} frames").expect("template"));
     let mut lines = Vec::new();
@@ -1060,7 +1061,7 @@ fn render(
         if rec.files.len() >= frames {
             break;
         }
-        let r = render_episode(&mut renderer, e.as_mut(), &actor, seed + ep as u64, frames, &mut rec, |n| {
+        let r = render_episode(&mut renderer, e.as_mut(), actor, seed + ep as u64, frames, &mut rec, |n| {
             bar.set_position(n as u64)
         })?;
         render_s += r.render_s;

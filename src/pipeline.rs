@@ -480,7 +480,8 @@ pub const RENDER_MAX_FRAMES: usize = 1000;
 /// Render the MAGNets policy's first evaluation episode into `frames/` and `episode.gif`;
 /// without a graphics adapter, say why and go on.
 fn render_stage(id: &str, dir: &Path, magnets: &PolicyFile) -> Result<RenderSummary, PipelineError> {
-    use crate::render::episode::{render_episode, render_fps, Actor, Recorder};
+    use crate::policy::Actor;
+    use crate::render::episode::{render_episode, Recorder};
     let frames_dir = dir.join("frames");
     let none = |why: String| RenderSummary {
         skipped: Some(why),
@@ -502,13 +503,13 @@ fn render_stage(id: &str, dir: &Path, magnets: &PolicyFile) -> Result<RenderSumm
     }
     let mut env = crate::envs::make(id)?;
     let gif_path = dir.join("episode.gif");
-    let mut rec = Recorder::new(&frames_dir, 600, 400, render_fps(id), Some(&gif_path)).map_err(render_err)?;
+    let mut rec = Recorder::new(&frames_dir, 600, 400, env.render_fps(), Some(&gif_path)).map_err(render_err)?;
     let bar = indicatif::ProgressBar::new(env.spec().max_episode_steps.unwrap_or(1000) as u64 + 1);
     bar.set_style(indicatif::ProgressStyle::with_template("render {bar:30} {pos}/{len} frames").expect("template"));
     let r = render_episode(
         &mut renderer,
         env.as_mut(),
-        &Actor::Policy(magnets),
+        Actor::Policy(magnets),
         EVAL_SEED,
         RENDER_MAX_FRAMES,
         &mut rec,

@@ -67,11 +67,10 @@ pub const TRAINER: u64 = 0xACE;
 pub const DATASET: u64 = 0xDA7A;
 /// MAGNets initialization, the train/validation split and minibatch shuffling.
 pub const DISTILL: u64 = 0xD15;
-/// Uniform-random actions (`--policy random`): episode `e` draws from
-/// `stream(seed + e, RANDOM_ACTIONS)`.
+/// Uniform-random actions (`eval` and `render` with `--policy random`): the episode that
+/// resets with seed `s` draws from `stream(s, RANDOM_ACTIONS)`, so a rendered random episode
+/// is the one `eval` scores.
 pub const RANDOM_ACTIONS: u64 = 0x7A4D;
-/// The random actor of `render --policy random` (one stream per rendered episode).
-pub const RENDER_RANDOM_ACTIONS: u64 = 0xF4A;
 /// Random states the exporters and the AVR profile check programs on.
 pub const EXPORT_STATES: u64 = 0xE4B0;
 /// Uniform samples of the `random` verification method (cube `i` uses seed `i`).

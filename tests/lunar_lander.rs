@@ -230,7 +230,7 @@ fn legs_touch_down_before_the_hull_in_a_heuristic_landing() {
     let mut out = [0.0f32; 2];
     let mut seen = [false; 2];
     for _ in 0..1000 {
-        let a = magnets::policy::heuristic::heuristic_action("LunarLander-v3", &obs, &mut out).unwrap();
+        let a = e.heuristic_action(&obs, &mut out).unwrap().expect("a discrete action");
         let s = e.step(Action::Discrete(a)).unwrap();
         obs = s.obs;
         for k in 0..2 {

@@ -2,11 +2,11 @@
 //! and a CartPole training run.
 
 use burn::tensor::{Device, Tensor, TensorData};
-use magnets::seeds::stream as env_rng;
 use magnets::ppo::gae::gae;
 use magnets::ppo::loss::{categorical_logp, clipped_surrogate, gaussian_logp, sde_logp};
 use magnets::ppo::model::{critic, to_vec, Actor, CriticNet};
 use magnets::ppo::{PpoConfig, Trainer};
+use magnets::seeds::stream as env_rng;
 
 fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol

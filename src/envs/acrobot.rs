@@ -1,10 +1,14 @@
 //! Acrobot-v1, ported from Gymnasium 1.x `acrobot.py`: "book" dynamics, one RK4 step of
 //! dt = 0.2, angle wrapping and velocity clipping, 500 steps.
 
+use super::registry::{boxed, EnvEntry};
 use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
-use crate::seeds::Rng;
 use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
+use crate::seeds::Rng;
 use std::f64::consts::PI;
+
+/// Gymnasium's id.
+const ID: &str = "Acrobot-v1";
 
 const LINK_COLOR: Rgba = Rgba::rgb(0, 204, 204);
 const JOINT_COLOR: Rgba = Rgba::rgb(204, 204, 0);
@@ -77,10 +81,11 @@ fn wrap(mut x: f64, m: f64, big_m: f64) -> f64 {
 impl Dynamics for Acrobot {
     const STATE_LAYOUT: &'static str = "theta1, theta2, dtheta1, dtheta2";
     const STATE_DIM: usize = 4;
+    const RENDER_FPS: u32 = 15;
 
     fn spec(&self) -> EnvSpec {
         EnvSpec {
-            id: "Acrobot-v1".into(),
+            id: ID.into(),
             observation_space: BoxSpace::symmetric(&[1.0, 1.0, 1.0, 1.0, MAX_VEL_1 as f32, MAX_VEL_2 as f32]),
             action_space: Space::Discrete(3),
             observation_names: names(&[
@@ -171,4 +176,13 @@ impl Dynamics for Acrobot {
         }
         sc
     }
+
+    fn heuristic(&self, obs: &[f32], _out: &mut [f32]) -> Option<i64> {
+        // torque along the first joint's velocity
+        Some(if obs[4] < 0.0 { 0 } else { 2 })
+    }
 }
+
+/// The registry's entry of Acrobot-v1.
+pub(super) const ENTRY: EnvEntry =
+    EnvEntry::native(ID, "acrobot", include_str!("../../assets/acrobot.toml"), || boxed(Acrobot::new()));

@@ -1,8 +1,12 @@
 //! CartPole-v1, ported from Gymnasium 1.x `cartpole.py` (Euler integrator, 500 steps).
 
+use super::registry::{boxed, EnvEntry};
 use super::{names, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
-use crate::seeds::Rng;
 use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
+use crate::seeds::Rng;
+
+/// Gymnasium's id.
+const ID: &str = "CartPole-v1";
 
 /// Gymnasium's colours.
 const POLE_COLOR: Rgba = Rgba::rgb(202, 152, 101);
@@ -37,11 +41,12 @@ impl CartPole {
 impl Dynamics for CartPole {
     const STATE_LAYOUT: &'static str = "x, x_dot, theta, theta_dot";
     const STATE_DIM: usize = 4;
+    const RENDER_FPS: u32 = 50;
 
     fn spec(&self) -> EnvSpec {
         let high = [(X_THRESHOLD * 2.0) as f32, f32::INFINITY, (THETA_THRESHOLD * 2.0) as f32, f32::INFINITY];
         EnvSpec {
-            id: "CartPole-v1".into(),
+            id: ID.into(),
             observation_space: BoxSpace::symmetric(&high),
             action_space: Space::Discrete(2),
             observation_names: names(&["cart_position", "cart_velocity", "pole_angle", "pole_angular_velocity"]),
@@ -119,4 +124,13 @@ impl Dynamics for CartPole {
         sc.push(Shape::Circle { center: axle, radius: pole_w / 2.0, fill: AXLE_COLOR });
         sc
     }
+
+    fn heuristic(&self, obs: &[f32], _out: &mut [f32]) -> Option<i64> {
+        // push towards where the pole falls
+        Some((obs[2] + 0.5 * obs[3] > 0.0) as i64)
+    }
 }
+
+/// The registry's entry of CartPole-v1.
+pub(super) const ENTRY: EnvEntry =
+    EnvEntry::native(ID, "cartpole", include_str!("../../assets/cartpole.toml"), || boxed(CartPole::new()));

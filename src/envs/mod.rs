@@ -108,6 +108,8 @@ pub enum EnvError {
     StateNotFinite { env: String, index: usize, value: f64 },
     #[error("{env}: {msg}")]
     Bridge { env: String, msg: String },
+    #[error("{env} has no hand-written controller: give a policy file, or `random`")]
+    NoHeuristic { env: String },
     #[error("batch of {got} actions for {expected} envs")]
     BatchSize { got: usize, expected: usize },
 }
@@ -125,15 +127,31 @@ pub trait Env: Send {
     fn state(&self) -> Vec<f64>;
     /// Names of the state entries, in order.
     fn state_layout(&self) -> &'static str;
-    /// What the env looks like now (shapes in world coordinates, as Gymnasium draws it).
-    fn scene(&self) -> crate::scene::Scene;
     /// Set the internal state and start a new episode (the step counter restarts); writes the observation.
     fn set_state_into(&mut self, state: &[f64], obs: &mut [f32]) -> Result<(), EnvError>;
 
-    /// Whether `scene` draws the env (false for bridged Gymnasium envs, which have no native drawing).
-    fn has_scene(&self) -> bool {
-        true
+    /// What the env looks like now (shapes in world coordinates, as Gymnasium draws it); a
+    /// blank scene for envs that do not draw (`has_scene` false: bridged Gymnasium envs).
+    fn scene(&self) -> crate::scene::Scene {
+        crate::scene::Scene::new([0.0, 0.0, 1.0, 1.0], crate::scene::Rgba::WHITE)
     }
+    /// Whether `scene` draws the env (native envs do; bridged Gymnasium envs, whose rendering
+    /// is not ours, do not).
+    fn has_scene(&self) -> bool {
+        false
+    }
+    /// Gymnasium's frame rate of rendered episodes (its `metadata["render_fps"]`).
+    fn render_fps(&self) -> u32 {
+        30
+    }
+    /// The env's hand-written controller (`--policy heuristic`) at `obs`: a discrete action,
+    /// or `None` with the continuous action written to `out` (length `num_outputs`). Envs
+    /// without one (bridged Gymnasium envs) answer `EnvError::NoHeuristic`.
+    fn heuristic_action(&self, obs: &[f32], out: &mut [f32]) -> Result<Option<i64>, EnvError> {
+        let _ = (obs, out);
+        Err(EnvError::NoHeuristic { env: self.spec().id.clone() })
+    }
+
     /// Split-phase stepping, for an env that runs in another process (a bridged Gymnasium env
     /// in a worker); `None` for envs that step in this one.
     fn pipelined(&mut self) -> Option<&mut dyn Pipelined> {

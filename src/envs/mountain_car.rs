@@ -1,8 +1,12 @@
 //! MountainCar-v0, ported from Gymnasium 1.x `mountain_car.py` (200 steps).
 
+use super::registry::{boxed, EnvEntry};
 use super::{names, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
-use crate::seeds::Rng;
 use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
+use crate::seeds::Rng;
+
+/// Gymnasium's id.
+const ID: &str = "MountainCar-v0";
 
 const MIN_POSITION: f64 = -1.2;
 const MAX_POSITION: f64 = 0.6;
@@ -28,10 +32,11 @@ impl MountainCar {
 impl Dynamics for MountainCar {
     const STATE_LAYOUT: &'static str = "position, velocity";
     const STATE_DIM: usize = 2;
+    const RENDER_FPS: u32 = 30;
 
     fn spec(&self) -> EnvSpec {
         EnvSpec {
-            id: "MountainCar-v0".into(),
+            id: ID.into(),
             observation_space: BoxSpace::new(
                 vec![MIN_POSITION as f32, -MAX_SPEED as f32],
                 vec![MAX_POSITION as f32, MAX_SPEED as f32],
@@ -82,6 +87,11 @@ impl Dynamics for MountainCar {
     fn scene(&self) -> Scene {
         scene_at(self.s[0])
     }
+
+    fn heuristic(&self, obs: &[f32], _out: &mut [f32]) -> Option<i64> {
+        // push along the velocity
+        Some(if obs[1] < 0.0 { 0 } else { 2 })
+    }
 }
 
 /// Gymnasium's picture of a mountain car at `position` (shared with the continuous variant):
@@ -122,3 +132,7 @@ pub(crate) fn scene_at(position: f64) -> Scene {
     });
     sc
 }
+
+/// The registry's entry of MountainCar-v0.
+pub(super) const ENTRY: EnvEntry =
+    EnvEntry::native(ID, "mountaincar", include_str!("../../assets/mountaincar.toml"), || boxed(MountainCar::new()));

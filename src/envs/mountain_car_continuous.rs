@@ -5,9 +5,13 @@
 //! rules (NEP 50) with [`Num`]: float32 op Python-float stays float32 (the Python float is
 //! rounded first), float32 op float64 becomes float64.
 
+use super::registry::{boxed, EnvEntry};
 use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
-use crate::seeds::Rng;
 use crate::scene::Scene;
+use crate::seeds::Rng;
+
+/// Gymnasium's id.
+const ID: &str = "MountainCarContinuous-v0";
 
 const MIN_ACTION: f64 = -1.0;
 const MAX_ACTION: f64 = 1.0;
@@ -99,10 +103,11 @@ impl MountainCarContinuous {
 impl Dynamics for MountainCarContinuous {
     const STATE_LAYOUT: &'static str = "position, velocity";
     const STATE_DIM: usize = 2;
+    const RENDER_FPS: u32 = 30;
 
     fn spec(&self) -> EnvSpec {
         EnvSpec {
-            id: "MountainCarContinuous-v0".into(),
+            id: ID.into(),
             observation_space: BoxSpace::new(
                 vec![MIN_POSITION as f32, -MAX_SPEED as f32],
                 vec![MAX_POSITION as f32, MAX_SPEED as f32],
@@ -184,4 +189,16 @@ impl Dynamics for MountainCarContinuous {
     fn scene(&self) -> Scene {
         super::mountain_car::scene_at(self.s[0])
     }
+
+    fn heuristic(&self, obs: &[f32], out: &mut [f32]) -> Option<i64> {
+        // full power along the velocity
+        out[0] = if obs[1] < 0.0 { -1.0 } else { 1.0 };
+        None
+    }
 }
+
+/// The registry's entry of MountainCarContinuous-v0.
+pub(super) const ENTRY: EnvEntry =
+    EnvEntry::native(ID, "mountaincar-continuous", include_str!("../../assets/mountaincar-continuous.toml"), || {
+        boxed(MountainCarContinuous::new())
+    });

@@ -3,12 +3,16 @@
 //! The torque is a numpy float32 in Gymnasium, so the terms that touch it are float32
 //! arithmetic (numpy 2 promotion); they are computed in f32 here for bit-exact parity.
 
+use super::registry::{boxed, EnvEntry};
 use super::{names, np_square_f32, py_square, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
-use crate::seeds::Rng;
 use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
+use crate::seeds::Rng;
 
 const ROD_COLOR: Rgba = Rgba::rgb(204, 77, 77);
 use std::f64::consts::PI;
+
+/// Gymnasium's id.
+const ID: &str = "Pendulum-v1";
 
 const MAX_SPEED: f64 = 8.0;
 const MAX_TORQUE: f32 = 2.0;
@@ -38,10 +42,11 @@ fn angle_normalize(x: f64) -> f64 {
 impl Dynamics for Pendulum {
     const STATE_LAYOUT: &'static str = "theta, theta_dot";
     const STATE_DIM: usize = 2;
+    const RENDER_FPS: u32 = 30;
 
     fn spec(&self) -> EnvSpec {
         EnvSpec {
-            id: "Pendulum-v1".into(),
+            id: ID.into(),
             observation_space: BoxSpace::symmetric(&[1.0, 1.0, MAX_SPEED as f32]),
             action_space: Space::Box(BoxSpace::new(vec![-MAX_TORQUE], vec![MAX_TORQUE])),
             observation_names: names(&["cos_theta", "sin_theta", "theta_dot"]),
@@ -106,4 +111,15 @@ impl Dynamics for Pendulum {
         sc.push(Shape::Circle { center: c, radius: 0.05 * scale, fill: Rgba::BLACK });
         sc
     }
+
+    fn heuristic(&self, obs: &[f32], out: &mut [f32]) -> Option<i64> {
+        // damp and lift
+        let theta = obs[1].atan2(obs[0]);
+        out[0] = (-(8.0 * theta + 2.0 * obs[2])).clamp(-2.0, 2.0);
+        None
+    }
 }
+
+/// The registry's entry of Pendulum-v1.
+pub(super) const ENTRY: EnvEntry =
+    EnvEntry::native(ID, "pendulum", include_str!("../../assets/pendulum.toml"), || boxed(Pendulum::new()));

@@ -1,9 +1,14 @@
-//! The registry: Gymnasium ids and short aliases mapped to constructors.
+//! The registry: Gymnasium ids and short aliases mapped to constructors and defaults.
+//!
+//! Each native env declares its own entry next to its dynamics (`cartpole::ENTRY`, ...): id,
+//! alias, constructor and its defaults file `assets/<alias>.toml` (which holds the verification
+//! grid too). Adding an env is its file plus one line in `ENTRIES`.
 
-use super::{
-    Acrobot, CartPole, Env, EnvError, LunarLander, LunarLanderOptions, MountainCar, MountainCarContinuous, Pendulum,
-    TimeLimited,
-};
+use super::{acrobot, cartpole, lunar_lander, mountain_car, mountain_car_continuous, pendulum};
+use super::{Dynamics, Env, EnvError, TimeLimited};
+
+/// A constructor from options (`key=value` pairs, Gymnasium's `make` kwargs).
+type MakeWith = fn(&[(String, String)]) -> Result<Box<dyn Env>, String>;
 
 /// One registered env.
 pub struct EnvEntry {
@@ -11,13 +16,32 @@ pub struct EnvEntry {
     pub id: &'static str,
     /// Short alias, e.g. `cartpole`; also the name of its defaults, `assets/<alias>.toml`.
     pub alias: &'static str,
+    /// The text of `assets/<alias>.toml` (compiled in): every default of a run on this env.
+    pub defaults: &'static str,
     /// Native constructor; `None` for envs bridged from Python's Gymnasium (the `gym` feature).
     make: Option<fn() -> Box<dyn Env>>,
-    /// Constructor with options (`key=value` pairs), for envs that take any.
-    make_with: Option<fn(&[(String, String)]) -> Result<Box<dyn Env>, String>>,
+    /// Constructor with options, for envs that take any.
+    make_with: Option<MakeWith>,
 }
 
 impl EnvEntry {
+    /// A native env: its id, alias, defaults and constructor (no options).
+    pub(super) const fn native(
+        id: &'static str,
+        alias: &'static str,
+        defaults: &'static str,
+        make: fn() -> Box<dyn Env>,
+    ) -> Self {
+        EnvEntry { id, alias, defaults, make: Some(make), make_with: None }
+    }
+    /// The same env taking options.
+    pub(super) const fn with_options(self, make_with: MakeWith) -> Self {
+        EnvEntry { make_with: Some(make_with), ..self }
+    }
+    /// An env run by Python's Gymnasium through the `gym` feature's bridge.
+    const fn bridged(id: &'static str, alias: &'static str, defaults: &'static str) -> Self {
+        EnvEntry { id, alias, defaults, make: None, make_with: None }
+    }
     /// Whether the env runs in Python's Gymnasium through the `gym` feature's bridge.
     pub fn is_bridged(&self) -> bool {
         self.make.is_none()
@@ -26,6 +50,11 @@ impl EnvEntry {
     pub fn make(&self) -> Result<Box<dyn Env>, EnvError> {
         make(self.id)
     }
+}
+
+/// A native env: its dynamics with Gymnasium's time limit and the shared checks.
+pub(super) fn boxed<D: Dynamics>(d: D) -> Box<dyn Env> {
+    Box::new(TimeLimited::new(d))
 }
 
 /// The prefix of Gymnasium ids bridged as they are: `gym:<Id>` (with the `gym` feature).
@@ -66,65 +95,24 @@ fn split_options(id: &str) -> Result<(&str, Vec<(String, String)>), String> {
     Ok((base, parse_options(opts)?))
 }
 
-fn lunar_lander_with(continuous: bool, opts: &[(String, String)]) -> Result<Box<dyn Env>, String> {
-    let mut o = LunarLanderOptions { continuous, ..Default::default() };
-    for (k, v) in opts {
-        let num = || v.parse::<f64>().map_err(|_| format!("{k}={v}: not a number"));
-        let flag = || v.parse::<bool>().map_err(|_| format!("{k}={v}: not true or false"));
-        match k.as_str() {
-            "continuous" => o.continuous = flag()?,
-            "gravity" => o.gravity = num()? as f32,
-            "enable_wind" => o.enable_wind = flag()?,
-            "wind_power" => o.wind_power = num()?,
-            "turbulence_power" => o.turbulence_power = num()?,
-            other => {
-                return Err(format!(
-                    "unknown option '{other}' (LunarLander takes continuous, gravity, enable_wind, wind_power, turbulence_power)"
-                ))
-            }
-        }
-    }
-    o.validate()?;
-    Ok(boxed(LunarLander::new(o)))
-}
-
-fn boxed<D: super::Dynamics>(d: D) -> Box<dyn Env> {
-    Box::new(TimeLimited::new(d))
-}
-
 static ENTRIES: &[EnvEntry] = &[
-    EnvEntry { id: "CartPole-v1", alias: "cartpole", make: Some(|| boxed(CartPole::new())), make_with: None },
-    EnvEntry { id: "MountainCar-v0", alias: "mountaincar", make: Some(|| boxed(MountainCar::new())), make_with: None },
-    EnvEntry {
-        id: "MountainCarContinuous-v0",
-        alias: "mountaincar-continuous",
-        make: Some(|| boxed(MountainCarContinuous::new())),
-        make_with: None,
-    },
-    EnvEntry { id: "Acrobot-v1", alias: "acrobot", make: Some(|| boxed(Acrobot::new())), make_with: None },
-    EnvEntry { id: "Pendulum-v1", alias: "pendulum", make: Some(|| boxed(Pendulum::new())), make_with: None },
-    EnvEntry {
-        id: "LunarLander-v3",
-        alias: "lunarlander",
-        make: Some(|| boxed(LunarLander::new(LunarLanderOptions::default()))),
-        make_with: Some(|o| lunar_lander_with(false, o)),
-    },
-    EnvEntry {
-        id: "LunarLanderContinuous-v3",
-        alias: "lunarlander-continuous",
-        make: Some(|| boxed(LunarLander::new(LunarLanderOptions { continuous: true, ..Default::default() }))),
-        make_with: Some(|o| lunar_lander_with(true, o)),
-    },
+    cartpole::ENTRY,
+    mountain_car::ENTRY,
+    mountain_car_continuous::ENTRY,
+    acrobot::ENTRY,
+    pendulum::ENTRY,
+    lunar_lander::ENTRY,
+    lunar_lander::CONTINUOUS_ENTRY,
     // MuJoCo tasks, run by Python's gymnasium through the `gym` feature
-    EnvEntry { id: "InvertedPendulum-v5", alias: "inverted-pendulum", make: None, make_with: None },
-    EnvEntry { id: "Hopper-v5", alias: "hopper", make: None, make_with: None },
-    EnvEntry { id: "HalfCheetah-v5", alias: "halfcheetah", make: None, make_with: None },
-    EnvEntry { id: "Ant-v5", alias: "ant", make: None, make_with: None },
+    EnvEntry::bridged("InvertedPendulum-v5", "inverted-pendulum", include_str!("../../assets/inverted-pendulum.toml")),
+    EnvEntry::bridged("Hopper-v5", "hopper", include_str!("../../assets/hopper.toml")),
+    EnvEntry::bridged("HalfCheetah-v5", "halfcheetah", include_str!("../../assets/halfcheetah.toml")),
+    EnvEntry::bridged("Ant-v5", "ant", include_str!("../../assets/ant.toml")),
 ];
 
 /// The entry `gym:<Id>` ids resolve to when `<Id>` is not registered: defaults in `assets/gym.toml`.
 #[cfg(feature = "gym")]
-static GYM_ENTRY: EnvEntry = EnvEntry { id: "gym", alias: "gym", make: None, make_with: None };
+static GYM_ENTRY: EnvEntry = EnvEntry::bridged("gym", "gym", include_str!("../../assets/gym.toml"));
 
 /// Why a bridged env cannot be made in this build.
 #[cfg(not(feature = "gym"))]

@@ -10,6 +10,8 @@ pub trait Dynamics: Send + 'static {
     const STATE_LAYOUT: &'static str;
     /// Number of internal state entries.
     const STATE_DIM: usize;
+    /// Gymnasium's `metadata["render_fps"]`: the frame rate of rendered episodes.
+    const RENDER_FPS: u32;
     /// The env's spec.
     fn spec(&self) -> EnvSpec;
     /// Draw an initial state from Gymnasium's reset distribution.
@@ -24,6 +26,9 @@ pub trait Dynamics: Send + 'static {
     fn set_state(&mut self, state: &[f64]);
     /// What the env looks like now, as Gymnasium draws it.
     fn scene(&self) -> crate::scene::Scene;
+    /// The env's hand-written controller (`--policy heuristic`) at `obs`: a discrete action,
+    /// or `None` with the continuous action written to `out`.
+    fn heuristic(&self, obs: &[f32], out: &mut [f32]) -> Option<i64>;
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -156,6 +161,18 @@ impl<D: Dynamics> Env for TimeLimited<D> {
 
     fn scene(&self) -> crate::scene::Scene {
         self.dynamics.scene()
+    }
+
+    fn has_scene(&self) -> bool {
+        true
+    }
+
+    fn render_fps(&self) -> u32 {
+        D::RENDER_FPS
+    }
+
+    fn heuristic_action(&self, obs: &[f32], out: &mut [f32]) -> Result<Option<i64>, EnvError> {
+        Ok(self.dynamics.heuristic(obs, out))
     }
 
     fn set_state_into(&mut self, state: &[f64], obs: &mut [f32]) -> Result<(), EnvError> {

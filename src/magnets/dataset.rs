@@ -2,9 +2,9 @@
 //! activations and action outputs there.
 
 use crate::envs::{make, Action, EnvError, Space};
-use crate::seeds;
 use crate::nn::{Dense, ReluNet};
 use crate::policy::{argmax, sample_categorical, sample_gaussian, PolicyFile, PolicyNet};
+use crate::seeds;
 
 /// Rows of visited states with the policy's Layer-M activations and outputs.
 #[derive(Clone, Debug, Default)]

@@ -4,10 +4,10 @@
 use super::config::MagnetsConfig;
 use super::dataset::{split_modified, Dataset, DatasetError};
 use crate::envs::Space;
-use crate::seeds;
 use crate::nn::{Dense, Magnets, ReluNet};
 use crate::policy::{argmax, PolicyFile};
 use crate::ppo::model::{to_vec, Mlp};
+use crate::seeds;
 use burn::module::{Module, Param};
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::tensor::activation::relu;

@@ -1,7 +1,7 @@
-//! Deterministic evaluation of a policy over many episodes.
+//! Evaluation of an actor over many episodes, in parallel and independent of the thread count.
 
-use super::{ActionOut, PolicyFile};
-use crate::envs::{make, Action, EnvError};
+use super::{Actor, PolicyFile};
+use crate::envs::{make, EnvError};
 use rayon::prelude::*;
 use serde::Serialize;
 
@@ -29,31 +29,20 @@ impl EvalResult {
     }
 }
 
-/// Run `episodes` episodes in parallel, episode `e` from `reset(seed + e)`, with actions from
-/// `act(obs, continuous_buffer)` of `make_actor(e)`: `Some(index)` or `None` for the vector it
-/// wrote. The result does not depend on the thread count.
-fn run_episodes<A>(
-    env_id: &str,
-    episodes: usize,
-    seed: u64,
-    make_actor: impl Fn(u64) -> A + Sync,
-) -> Result<EvalResult, EnvError>
-where
-    A: FnMut(&[f32], &mut [f32]) -> Option<i64>,
-{
+/// Run `episodes` episodes of `actor` in parallel, episode `e` from `reset(seed + e)`; returns
+/// and lengths per episode. The result does not depend on the thread count.
+pub fn evaluate_actor(actor: Actor, env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
     let per_episode: Vec<(f64, u32)> = (0..episodes)
         .into_par_iter()
         .map(|e| {
+            let episode_seed = seed + e as u64;
             let mut env = make(env_id)?;
-            let mut act = make_actor(e as u64);
-            let mut cont = vec![0.0f32; env.spec().action_space.num_outputs()];
-            let mut obs = env.reset(Some(seed + e as u64));
+            let mut act = actor.for_episode(episode_seed, env.spec().action_space.num_outputs());
+            let mut obs = env.reset(Some(episode_seed));
             let (mut ret, mut len) = (0.0, 0u32);
             loop {
-                let step = match act(&obs, &mut cont) {
-                    Some(a) => env.step_into(Action::Discrete(a), &mut obs)?,
-                    None => env.step_into(Action::Continuous(&cont), &mut obs)?,
-                };
+                let action = act.act(env.as_ref(), &obs)?;
+                let step = env.step_into(action, &mut obs)?;
                 ret += step.reward;
                 len += 1;
                 if step.terminated || step.truncated {
@@ -66,37 +55,18 @@ where
     Ok(EvalResult::from_episodes(returns, lengths))
 }
 
-/// Run `episodes` episodes with deterministic actions; episode `e` starts from `reset(seed + e)`.
-/// Episodes run in parallel; the result does not depend on the thread count.
+/// `evaluate_actor` of a policy file's deterministic actions.
 pub fn evaluate(policy: &PolicyFile, env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
-    run_episodes(env_id, episodes, seed, |_| {
-        let mut runner = policy.runner();
-        move |obs: &[f32], cont: &mut [f32]| match runner.act(obs) {
-            ActionOut::Discrete(a) => Some(a as i64),
-            ActionOut::Continuous(a) => {
-                cont.copy_from_slice(a);
-                None
-            }
-        }
-    })
+    evaluate_actor(Actor::Policy(policy), env_id, episodes, seed)
 }
 
-/// `evaluate` for the env's hand-written controller (`heuristic::heuristic_action`).
+/// `evaluate_actor` of the env's hand-written controller (`Env::heuristic_action`).
 pub fn evaluate_heuristic(env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
-    let id = make(env_id)?.spec().id.clone();
-    run_episodes(env_id, episodes, seed, |_| {
-        let id = id.clone();
-        move |obs: &[f32], cont: &mut [f32]| super::heuristic::heuristic_action(&id, obs, cont)
-    })
+    evaluate_actor(Actor::Heuristic, env_id, episodes, seed)
 }
 
-/// `evaluate` for uniform-random actions: episode `e` draws them from its own stream
-/// (`seeds::stream(seed + e, seeds::RANDOM_ACTIONS)`), so the result does not depend on the thread count.
+/// `evaluate_actor` of uniform-random actions: episode `e` draws them from its own stream
+/// (`seeds::stream(seed + e, seeds::RANDOM_ACTIONS)`).
 pub fn evaluate_random(env_id: &str, episodes: usize, seed: u64) -> Result<EvalResult, EnvError> {
-    let space = make(env_id)?.spec().action_space.clone();
-    run_episodes(env_id, episodes, seed, |e| {
-        let mut rng = crate::seeds::stream(seed + e, crate::seeds::RANDOM_ACTIONS);
-        let space = space.clone();
-        move |_obs: &[f32], cont: &mut [f32]| super::random_action(&space, &mut rng, cont)
-    })
+    evaluate_actor(Actor::Random, env_id, episodes, seed)
 }

@@ -8,8 +8,8 @@
 use super::config::PpoConfig;
 use super::normalizer::RunningMeanStd;
 use crate::atomic_file::write_atomic;
-use crate::seeds::Rng;
 use crate::nn::ReluNet;
+use crate::seeds::Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

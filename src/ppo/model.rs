@@ -3,8 +3,8 @@
 //! An optional Layer-M of M ReLU units sits right before the actor's head.
 
 use super::init::orthogonal;
-use crate::seeds::Rng;
 use crate::nn::{Dense, ReluNet};
+use crate::seeds::Rng;
 use burn::module::{Module, Param, ParamId};
 use burn::nn::Linear;
 use burn::tensor::activation::{relu, tanh};

@@ -3,18 +3,8 @@
 
 use super::gpu::{RenderError, Renderer, RgbaImage};
 use crate::envs::{Action, Env, EnvError};
-use crate::policy::{ActionOut, PolicyFile};
+use crate::policy::Actor;
 use std::path::{Path, PathBuf};
-
-/// Who acts in a rendered episode.
-pub enum Actor<'a> {
-    /// A policy file's deterministic action.
-    Policy(&'a PolicyFile),
-    /// Uniform random actions.
-    Random,
-    /// A hand-written controller (`heuristic_action`).
-    Heuristic,
-}
 
 /// What can go wrong while rendering an episode.
 #[derive(Debug, thiserror::Error)]
@@ -37,15 +27,6 @@ pub struct EpisodeRender {
     pub episode_return: f64,
     /// Seconds spent rendering and reading back (not encoding).
     pub render_s: f64,
-}
-
-/// Gymnasium's frame rate of an env (its `metadata["render_fps"]`).
-pub fn render_fps(env_id: &str) -> u32 {
-    match env_id.split(':').next().unwrap_or(env_id) {
-        "CartPole-v1" | "LunarLander-v3" | "LunarLanderContinuous-v3" => 50,
-        "Acrobot-v1" => 15,
-        _ => 30,
-    }
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> EpisodeError + '_ {
@@ -129,25 +110,19 @@ fn gif_err(path: &Path, e: impl std::fmt::Display) -> EpisodeError {
     EpisodeError::Gif { path: path.display().to_string(), cause: e.to_string() }
 }
 
-/// Render one episode from `reset(seed)` into `rec`, until it ends or `rec` holds `max_frames`
-/// frames (the first frame is the reset state, each later one follows a step).
+/// Render one episode of `actor` from `reset(seed)` into `rec`, until it ends or `rec` holds
+/// `max_frames` frames (the first frame is the reset state, each later one follows a step).
 pub fn render_episode(
     renderer: &mut Renderer,
     env: &mut dyn Env,
-    actor: &Actor,
+    actor: Actor,
     seed: u64,
     max_frames: usize,
     rec: &mut Recorder,
     mut progress: impl FnMut(usize),
 ) -> Result<EpisodeRender, EpisodeError> {
-    let spec = env.spec().clone();
-    let mut rng = crate::seeds::stream(seed, crate::seeds::RENDER_RANDOM_ACTIONS);
-    let mut runner = match actor {
-        Actor::Policy(p) => Some(p.runner()),
-        _ => None,
-    };
+    let mut act = actor.for_episode(seed, env.spec().action_space.num_outputs());
     let mut obs = env.reset(Some(seed));
-    let mut cont = vec![0.0f32; spec.action_space.num_outputs()];
     let (mut ret, mut steps, mut last_action) = (0.0, 0usize, String::from("-"));
     let (first, mut render_s, mut done) = (rec.files.len(), 0.0, false);
     while rec.files.len() < max_frames {
@@ -161,23 +136,7 @@ pub fn render_episode(
         if done || rec.files.len() >= max_frames {
             break;
         }
-        let action = match (actor, &spec.action_space) {
-            (Actor::Policy(_), _) => match runner.as_mut().expect("policy runner").act(&obs) {
-                ActionOut::Discrete(a) => Action::Discrete(a as i64),
-                ActionOut::Continuous(v) => {
-                    cont.copy_from_slice(v);
-                    Action::Continuous(&cont)
-                }
-            },
-            (Actor::Random, space) => match crate::policy::random_action(space, &mut rng, &mut cont) {
-                Some(a) => Action::Discrete(a),
-                None => Action::Continuous(&cont),
-            },
-            (Actor::Heuristic, _) => match crate::policy::heuristic::heuristic_action(&spec.id, &obs, &mut cont) {
-                Some(a) => Action::Discrete(a),
-                None => Action::Continuous(&cont),
-            },
-        };
+        let action = act.act(&*env, &obs)?;
         last_action = describe_action(action);
         let step = env.step(action)?;
         obs = step.obs;

@@ -11,8 +11,8 @@
 
 use super::bounds::NetF64;
 use super::{InputBox, Range};
-use crate::seeds::{self, Rng};
 use crate::nn::ReluNet;
+use crate::seeds::{self, Rng};
 use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};

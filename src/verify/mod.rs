@@ -13,8 +13,8 @@ pub mod search_compare;
 pub use exact::{exact_range, ExactOptions};
 pub use input_box::{parse_box, InputBox};
 
-use crate::seeds;
 use crate::nn::ReluNet;
+use crate::seeds;
 use rand::RngExt;
 use serde::Serialize;
 

@@ -5,8 +5,8 @@
 use super::bayesopt::{maximize, BayesOptOptions};
 use super::bounds::NetF64;
 use super::{random_ranges, InputBox};
-use crate::seeds;
 use crate::nn::ReluNet;
+use crate::seeds;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -78,7 +78,13 @@ pub fn compare(cases: &[ReferenceCase], budgets: &[usize], opts: &BayesOptOption
                         let seed = (k * 64 + j * 2 + (sign > 0.0) as usize) as u64;
                         if bayes {
                             let f = NetF64::from_net(&c.net);
-                            maximize(|x: &[f64]| sign * f.eval_all(x)[j], &bx, &o, &mut seeds::stream(seed, seeds::SEARCH_BENCH)).0
+                            maximize(
+                                |x: &[f64]| sign * f.eval_all(x)[j],
+                                &bx,
+                                &o,
+                                &mut seeds::stream(seed, seeds::SEARCH_BENCH),
+                            )
+                            .0
                         } else {
                             // `budget` uniform samples for this extreme
                             let r = &random_ranges(&c.net, &bx, budget, seed)[j];

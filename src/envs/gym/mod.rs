@@ -19,12 +19,6 @@ pub use worker::{protocol_stdout, serve_worker};
 use super::registry::{parse_options, split_id, GYM_PREFIX};
 use super::{Env, EnvError};
 
-/// What a bridged env "draws": nothing (`has_scene` is false; Gymnasium's MuJoCo rendering is
-/// not ours).
-fn blank_scene() -> crate::scene::Scene {
-    crate::scene::Scene::new([0.0, 0.0, 1.0, 1.0], crate::scene::Rgba(255, 255, 255, 255))
-}
-
 /// What to install when the Python side is missing.
 pub fn install_hint() -> &'static str {
     "pip install \"gymnasium[mujoco]\""

@@ -6,7 +6,6 @@
 use super::{install_hint, GymRequest};
 use crate::envs::time_limit::EpisodeGuard;
 use crate::envs::{Action, BoxSpace, Env, EnvError, EnvSpec, Space, StepOutcome};
-use crate::scene::Scene;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -351,14 +350,6 @@ impl Env for PyGymEnv {
 
     fn state_layout(&self) -> &'static str {
         self.state_layout
-    }
-
-    fn scene(&self) -> Scene {
-        super::blank_scene()
-    }
-
-    fn has_scene(&self) -> bool {
-        false
     }
 
     fn set_state_into(&mut self, state: &[f64], obs: &mut [f32]) -> Result<(), EnvError> {

@@ -17,7 +17,6 @@ use super::worker::{
 use super::GymRequest;
 use crate::envs::time_limit::EpisodeGuard;
 use crate::envs::{Action, Env, EnvError, EnvSpec, Pipelined, StepOutcome};
-use crate::scene::Scene;
 use std::io::{self, BufRead, BufReader, BufWriter, Write};
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -341,14 +340,6 @@ impl Env for RemoteEnv {
 
     fn state_layout(&self) -> &'static str {
         self.state_layout
-    }
-
-    fn scene(&self) -> Scene {
-        super::blank_scene()
-    }
-
-    fn has_scene(&self) -> bool {
-        false
     }
 
     fn pipelined(&mut self) -> Option<&mut dyn Pipelined> {

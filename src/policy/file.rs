@@ -1,0 +1,158 @@
+//! The policy file: a trained or distilled policy in the `nn` IR with the env and action
+//! space it belongs to, read and written as JSON, checked against an env.
+
+use super::runner::PolicyRunner;
+use crate::atomic_file::write_atomic;
+use crate::envs::{EnvSpec, Space};
+use crate::nn::{Magnets, ReluNet};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Which stage of the method produced a policy.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PolicyKind {
+    /// The PPO actor as trained.
+    Original,
+    /// The PPO actor trained with a Layer-M before its head.
+    Modified,
+    /// The MAGNets distillation of a modified policy.
+    Magnets,
+}
+
+/// The network of a policy: a plain ReLU network or MAGNets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PolicyNet {
+    Relu(ReluNet),
+    Magnets(Magnets),
+}
+
+/// A policy file: maps a raw state (observation) to action outputs — logits for a
+/// discrete space, means for a box.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PolicyFile {
+    /// Gymnasium id of the env it acts in.
+    pub env: String,
+    pub kind: PolicyKind,
+    pub action_space: Space,
+    /// Size of Layer-M for modified and MAGNets policies: the network's second-to-last
+    /// layer (ReLU) is Layer-M and its last layer the action head.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layer_m: Option<usize>,
+    pub net: PolicyNet,
+    /// State-independent log standard deviations of a Gaussian policy (box spaces).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log_std: Option<Vec<f32>>,
+    /// For MAGNets policies: the Layer-M neuron each MAGNet imitates (dead ones have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub live_neurons: Option<Vec<usize>>,
+}
+
+/// What can be wrong with a policy file.
+#[derive(Debug, thiserror::Error)]
+pub enum PolicyError {
+    #[error("{path}: {cause}")]
+    Io { path: String, cause: std::io::Error },
+    #[error("{path}: not a valid policy file: {cause}")]
+    Json { path: String, cause: serde_json::Error },
+    #[error("{path}: {msg}")]
+    Mismatch { path: String, msg: String },
+}
+
+impl PolicyFile {
+    /// Number of state inputs.
+    pub fn in_dim(&self) -> usize {
+        match &self.net {
+            PolicyNet::Relu(n) => n.in_dim(),
+            PolicyNet::Magnets(m) => m.in_dim(),
+        }
+    }
+    /// Number of action outputs.
+    pub fn out_dim(&self) -> usize {
+        match &self.net {
+            PolicyNet::Relu(n) => n.out_dim(),
+            PolicyNet::Magnets(m) => m.out_dim(),
+        }
+    }
+    /// Number of parameters of the network.
+    pub fn num_params(&self) -> usize {
+        match &self.net {
+            PolicyNet::Relu(n) => n.num_params(),
+            PolicyNet::Magnets(m) => m.num_params(),
+        }
+    }
+    /// The network as one `ReluNet` (MAGNets flattened), as verification and export take it.
+    pub fn relu_net(&self) -> ReluNet {
+        match &self.net {
+            PolicyNet::Relu(n) => n.clone(),
+            PolicyNet::Magnets(m) => m.flatten().expect("MAGNets of a policy file flatten"),
+        }
+    }
+
+    /// Check the file's internal consistency; `path` names it in errors.
+    pub fn validate(&self, path: &str) -> Result<(), PolicyError> {
+        let bad = |msg: String| Err(PolicyError::Mismatch { path: path.to_string(), msg });
+        if self.out_dim() != self.action_space.num_outputs() {
+            return bad(format!(
+                "network has {} outputs but the action space {} needs {}",
+                self.out_dim(),
+                self.action_space.describe(),
+                self.action_space.num_outputs()
+            ));
+        }
+        match (&self.action_space, &self.log_std) {
+            (Space::Box(b), Some(ls)) if ls.len() != b.dim() => {
+                bad(format!("log_std has {} values for {} action dimensions", ls.len(), b.dim()))
+            }
+            (Space::Discrete(_), Some(_)) => bad("a discrete policy has no log_std".into()),
+            _ => Ok(()),
+        }
+    }
+
+    /// Check that the policy fits `spec` (same env, same shapes).
+    pub fn check_env(&self, spec: &EnvSpec, path: &str) -> Result<(), PolicyError> {
+        let bad = |msg: String| Err(PolicyError::Mismatch { path: path.to_string(), msg });
+        if self.env != spec.id {
+            return bad(format!("policy is for {}, not {}", self.env, spec.id));
+        }
+        if self.in_dim() != spec.obs_dim() {
+            return bad(format!(
+                "policy reads {} inputs, {} observations have {}",
+                self.in_dim(),
+                spec.id,
+                spec.obs_dim()
+            ));
+        }
+        if self.action_space != spec.action_space {
+            return bad(format!(
+                "policy acts in {}, {} in {}",
+                self.action_space.describe(),
+                spec.id,
+                spec.action_space.describe()
+            ));
+        }
+        Ok(())
+    }
+
+    /// Read and validate a policy file.
+    pub fn load(path: &Path) -> Result<Self, PolicyError> {
+        let p = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|cause| PolicyError::Io { path: p.clone(), cause })?;
+        let f: PolicyFile =
+            serde_json::from_str(&text).map_err(|cause| PolicyError::Json { path: p.clone(), cause })?;
+        f.validate(&p)?;
+        Ok(f)
+    }
+
+    /// Write the policy as JSON, atomically.
+    pub fn save(&self, path: &Path) -> Result<(), PolicyError> {
+        let text = serde_json::to_string(self).expect("policy serializes");
+        write_atomic(path, text.as_bytes()).map_err(|cause| PolicyError::Io { path: path.display().to_string(), cause })
+    }
+
+    /// A reusable evaluator of this policy.
+    pub fn runner(&self) -> PolicyRunner<'_> {
+        PolicyRunner::new(self)
+    }
+}
