@@ -1,8 +1,8 @@
 //! Run configuration: per-env defaults from `assets/<alias>.toml` (compiled in), overridden
 //! key by key by a user's TOML file; the resolved config is written into the run directory.
 
+use crate::distill::MagnetsConfig;
 use crate::envs::{resolve_id, EnvError};
-use crate::magnets::MagnetsConfig;
 use crate::ppo::PpoConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -1,11 +1,10 @@
 //! magnets: Gymnasium-exact envs, PPO, and MAGNets distillation into small, verifiable policies.
 
 pub mod atomic_file;
-pub mod bench;
 pub mod config;
+pub mod distill;
 pub mod envs;
 pub mod export;
-pub mod magnets;
 pub mod nn;
 pub mod pipeline;
 pub mod policy;
@@ -14,4 +13,5 @@ pub mod progress;
 pub mod render;
 pub mod scene;
 pub mod seeds;
+pub mod stages;
 pub mod verify;

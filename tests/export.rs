@@ -381,7 +381,7 @@ fn onnx_runs_in_onnxruntime_and_reads_back() {
 
     // read back by our own reader: the very same network
     let bytes = std::fs::read(dir.join("policy.onnx")).unwrap();
-    assert_eq!(export::onnx::read(&bytes, "policy.onnx").unwrap(), net);
+    assert_eq!(magnets::nn::onnx::read(&bytes, "policy.onnx").unwrap(), net);
     // NNet round trip: the same function (normalization is the identity)
     let nnet = magnets::nn::nnet::read(&dir.join("policy.nnet")).unwrap();
     let states = export::sample_states(&space, STATES, 12);

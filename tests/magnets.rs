@@ -1,8 +1,8 @@
 //! MAGNets: dead-neuron removal and distillation against a hand-built modified policy whose
 //! Layer-M neurons are known functions; the pipeline's summary on a tiny budget.
 
+use magnets::distill::{collect, fit_magnets, magnets_policy, MagnetsConfig};
 use magnets::envs::{make, Space};
-use magnets::magnets::{collect, distill, magnets_policy, MagnetsConfig};
 use magnets::nn::{Dense, ReluNet};
 use magnets::policy::{PolicyFile, PolicyKind, PolicyNet};
 
@@ -46,7 +46,7 @@ fn dead_neurons_are_dropped_and_magnets_reproduce_the_policy() {
     let ds = collect(&modified, "CartPole-v1", 30, 30, 0).unwrap();
     assert!(ds.len() > 500, "{} states", ds.len());
     assert_eq!(ds.dead_neurons(), vec![1]);
-    let d = distill(&modified, &ds, &config(), 0, |_, _| {}).unwrap();
+    let d = fit_magnets(&modified, &ds, &config(), 0, |_, _| {}).unwrap();
     assert_eq!(d.live, vec![0, 2]);
     assert_eq!(d.magnets.nets().len(), 2);
     // the head keeps exactly the live columns and the bias
@@ -71,7 +71,8 @@ fn dead_neurons_are_dropped_and_magnets_reproduce_the_policy() {
         }
     }
     assert!(worst < 0.05, "MAGNets outputs differ from the policy's by {worst}");
-    assert!(d.agreement > 0.95, "action agreement {}", d.agreement);
+    let agreement = d.agreement.expect("discrete actions have an agreement");
+    assert!(agreement > 0.95, "action agreement {agreement}");
 }
 
 #[test]

@@ -15,6 +15,7 @@ mod pendulum;
 mod registry;
 pub mod serve;
 mod space;
+pub mod throughput;
 mod time_limit;
 mod vec_env;
 

@@ -5,7 +5,6 @@
 
 pub mod avr;
 pub mod c;
-pub mod onnx;
 pub mod program;
 pub mod python;
 pub mod rust_src;
@@ -20,7 +19,7 @@ use program::Program;
 use std::path::{Path, PathBuf};
 
 /// An export format.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Format {
     /// `policy.py`: `outputs(state)` and `get_action(state)`, no dependencies.
@@ -40,6 +39,30 @@ pub enum Format {
 impl Format {
     /// Every format, in the order the pipeline writes them.
     pub const ALL: [Format; 6] = [Format::Python, Format::C, Format::Rust, Format::Onnx, Format::Nnet, Format::Vnnlib];
+
+    /// The format's name on the command line (`--format python,c`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Python => "python",
+            Format::C => "c",
+            Format::Rust => "rust",
+            Format::Onnx => "onnx",
+            Format::Nnet => "nnet",
+            Format::Vnnlib => "vnnlib",
+        }
+    }
+}
+
+impl std::str::FromStr for Format {
+    type Err = String;
+
+    /// A format by its name (case-insensitive).
+    fn from_str(s: &str) -> Result<Self, String> {
+        Format::ALL.into_iter().find(|f| f.name().eq_ignore_ascii_case(s.trim())).ok_or_else(|| {
+            let names: Vec<&str> = Format::ALL.iter().map(|f| f.name()).collect();
+            format!("unknown format '{s}'; use {}", names.join(", "))
+        })
+    }
 }
 
 /// What can go wrong in an export.
@@ -157,7 +180,10 @@ pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Exp
             Format::Onnx => {
                 let doc =
                     format!("{} (exact network; outputs: {})", program.title, outputs_doc(&input.policy.action_space));
-                put("policy.onnx", &onnx::to_bytes(&net, &doc, &format!("state: [{}]", input.names.join(", "))))?;
+                put(
+                    "policy.onnx",
+                    &crate::nn::onnx::to_bytes(&net, &doc, &format!("state: [{}]", input.names.join(", "))),
+                )?;
             }
             Format::Nnet => {
                 let (lo, hi) = finite_domain(&input.observation_space);

@@ -1,9 +1,10 @@
 //! The plain-Rust network IR that eval, verification and export consume: `Dense` layers,
-//! `ReluNet` stacks, `Magnets`; f32 inference; JSON and NNet I/O. No training framework here.
+//! `ReluNet` stacks, `Magnets`; f32 inference; JSON, NNet and ONNX I/O. No training framework here.
 
 mod dense;
 mod magnets;
 pub mod nnet;
+pub mod onnx;
 mod relu_net;
 
 pub use dense::Dense;

@@ -58,6 +58,12 @@ pub enum PolicyError {
     Json { path: String, cause: serde_json::Error },
     #[error("{path}: {msg}")]
     Mismatch { path: String, msg: String },
+    #[error("{path}: {msg}")]
+    Format { path: String, msg: String },
+    #[error(transparent)]
+    Net(#[from] crate::nn::NnError),
+    #[error(transparent)]
+    Env(#[from] crate::envs::EnvError),
 }
 
 impl PolicyFile {
@@ -143,6 +149,15 @@ impl PolicyFile {
             serde_json::from_str(&text).map_err(|cause| PolicyError::Json { path: p.clone(), cause })?;
         f.validate(&p)?;
         Ok(f)
+    }
+
+    /// Read a policy file and check that it fits `env` (an id or alias, with options); returns
+    /// it with the env's spec.
+    pub fn load_for(path: &Path, env: &str) -> Result<(Self, EnvSpec), PolicyError> {
+        let spec = crate::envs::make(env)?.spec().clone();
+        let policy = PolicyFile::load(path)?;
+        policy.check_env(&spec, &path.display().to_string())?;
+        Ok((policy, spec))
     }
 
     /// Write the policy as JSON, atomically.

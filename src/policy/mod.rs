@@ -6,11 +6,13 @@
 mod actor;
 mod eval;
 mod file;
+mod read;
 mod runner;
 mod sample;
 
 pub use actor::{Actor, EpisodeActor};
 pub use eval::{evaluate, evaluate_actor, evaluate_heuristic, evaluate_random, EvalResult};
 pub use file::{PolicyError, PolicyFile, PolicyKind, PolicyNet};
+pub use read::{read_net_file, NetFile, NET_FORMATS};
 pub use runner::{argmax, ActionOut, PolicyRunner};
 pub use sample::{random_action, sample_categorical, sample_gaussian};

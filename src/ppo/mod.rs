@@ -9,11 +9,9 @@ mod init;
 pub mod loss;
 pub mod model;
 pub mod normalizer;
-pub mod run;
 pub mod trainer;
 
 pub use config::{ObsNormalization, PpoConfig, UpdateStyle};
-pub use run::{train_to_dir, PeriodicEval, PeriodicEvalRow, TrainedRun};
 pub use trainer::{Trainer, UpdateMetrics};
 
 /// What can go wrong in training.
@@ -29,6 +27,4 @@ pub enum PpoError {
     Policy(String),
     #[error(transparent)]
     Checkpoint(#[from] checkpoint::CheckpointError),
-    #[error("interrupted after {steps} steps; checkpoint saved to {path} (continue with --resume)")]
-    Interrupted { steps: u64, path: String },
 }

@@ -1,5 +1,5 @@
 //! Line plots as PNG with plotters' bitmap backend and an embedded font (no system fonts,
-//! no GPU), e.g. the reward curve of training.
+//! no GPU): the reward curve of training and the distillation fit.
 
 use super::png_file::write_rgb;
 use plotters::prelude::*;
@@ -105,4 +105,62 @@ pub fn reward_curve(path: &Path, env: &str, runs: &[(&str, Vec<(f64, f64)>)]) ->
         &series,
         (800, 500),
     )
+}
+
+/// A bar chart of the distillation fit: train and validation MSE per MAGNet.
+pub fn distill_fit(path: &Path, env: &str, fits: &[crate::distill::NeuronFit]) -> std::io::Result<()> {
+    register_font();
+    let (width, height) = (640u32, 400u32);
+    let max = fits.iter().map(|f| f.train_mse.max(f.val_mse)).fold(0.0f64, f64::max).max(1e-12) * 1.15;
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        let mut chart = ChartBuilder::on(&root)
+            .caption(format!("{env}: distillation fit per MAGNet"), (FONT, 18))
+            .margin(12)
+            .x_label_area_size(36)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0.0..fits.len() as f64, 0.0..max)
+            .map_err(std::io::Error::other)?;
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_label_formatter(&|_| String::new())
+            .x_desc("one pair of bars per MAGNet (the Layer-M neuron it imitates above)")
+            .y_desc("MSE")
+            .label_style((FONT, 12))
+            .draw()
+            .map_err(std::io::Error::other)?;
+        let bar = |i: usize, off: f64, v: f64, c: RGBColor| {
+            Rectangle::new([(i as f64 + off, 0.0), (i as f64 + off + 0.35, v)], c.filled())
+        };
+        chart
+            .draw_series(fits.iter().enumerate().map(|(i, f)| bar(i, 0.12, f.train_mse, RGBColor(31, 119, 180))))
+            .map_err(std::io::Error::other)?
+            .label("train MSE")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], RGBColor(31, 119, 180).filled()));
+        chart
+            .draw_series(fits.iter().enumerate().map(|(i, f)| bar(i, 0.52, f.val_mse, RGBColor(255, 127, 14))))
+            .map_err(std::io::Error::other)?
+            .label("validation MSE")
+            .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 10, y + 5)], RGBColor(255, 127, 14).filled()));
+        chart
+            .draw_series(fits.iter().enumerate().map(|(i, f)| {
+                Text::new(
+                    format!("neuron {} (R² {:.3})", f.neuron, f.val_r2),
+                    (i as f64 + 0.12, f.train_mse.max(f.val_mse) + max * 0.06),
+                    (FONT, 12),
+                )
+            }))
+            .map_err(std::io::Error::other)?;
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 12))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(std::io::Error::other)?;
+        root.present().map_err(std::io::Error::other)?;
+    }
+    write_rgb(path, width, height, &buf)
 }

@@ -1,13 +1,14 @@
-//! MAGNets: the dataset of a modified policy's Layer-M activations, distillation into one
-//! tiny ReLU network per live neuron, and the MAGNets policy file.
+//! Distillation, the method's second half: the dataset of a modified policy's Layer-M
+//! activations, one tiny ReLU network (a MAGNet) fitted per live neuron, and the MAGNets policy
+//! file that puts them in front of the modified policy's head.
 
 pub mod config;
 pub mod dataset;
-pub mod distill;
+pub mod fit;
 
 pub use config::MagnetsConfig;
-pub use dataset::{collect, split_modified, Dataset};
-pub use distill::{distill, Distilled, NeuronFit};
+pub use dataset::{collect, split_modified, Dataset, DatasetError};
+pub use fit::{fit_magnets, DistillError, Distilled, NeuronFit};
 
 use crate::policy::{PolicyFile, PolicyKind, PolicyNet};
 

@@ -1,7 +1,7 @@
-//! `magnets bench envs`: a quick steps-per-second check with random actions and autoreset.
-//! (The careful measurements are the criterion benchmarks in `benches/`.)
+//! Throughput of envs with random actions and autoreset, for `magnets bench envs` (the careful
+//! measurements are the criterion benchmarks in `benches/`).
 
-use crate::envs::{make, Action, ActionBatch, EnvError, Space, VecEnv};
+use super::{make, Action, ActionBatch, EnvError, Space, VecEnv};
 use rand::RngExt;
 use serde::Serialize;
 use std::time::{Duration, Instant};

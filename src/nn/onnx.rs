@@ -5,7 +5,7 @@
 //! with prost's derive: that needs no `protoc` and no build script, and the same structs read
 //! the file back (`read`), which the round-trip test and `--net FILE.onnx` use.
 
-use crate::nn::{Dense, NnError, ReluNet};
+use super::{Dense, NnError, ReluNet};
 use prost::Message;
 
 /// `onnx.proto` IR version written (IR 8 goes with opset 17 and every current runtime).

@@ -1,0 +1,246 @@
+//! `magnets verify`: `grid` (a policy over every hypercube of its env's grid, or one slice),
+//! `box` (any network over one box) and `merge` (the slices into the whole report). Today's
+//! spellings keep working: `verify <ENV> --policy FILE ...` is `verify grid`, and
+//! `verify --net FILE --box ...` is `verify box`.
+
+use super::progress::Bars;
+use anyhow::{bail, Result};
+use clap::Subcommand;
+use magnets::config::RunConfig;
+use magnets::envs::Space;
+use magnets::policy::{read_net_file, PolicyFile};
+use magnets::stages::verify::{self, GridOptions, MethodChoice};
+use magnets::verify::grid::{GridReport, Shard};
+use magnets::verify::parse_box;
+use std::path::{Path, PathBuf};
+
+/// Output ranges of a policy over every hypercube of the env's grid (`verify grid`, or
+/// `verify <ENV> --policy FILE`), of any network over one box (`verify box`, or `verify --net
+/// FILE --box "lo:hi,..."`), or the join of a grid's slices (`verify merge`).
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    short: ShortForm,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Ranges of every output of a policy over every hypercube of its env's grid (writes
+    /// verify.json and its heatmap verify.png), or over one slice of it (--shard K/N).
+    Grid(GridArgs),
+    /// Ranges of every output of any network (NNet, ONNX, policy or network JSON) over one
+    /// box: prints {"outputs": [{"min", "max", "argmin", "argmax", "exact"}]}.
+    Box(BoxArgs),
+    /// Join the slice reports of one grid (from --shard K/N) into the whole report and its
+    /// heatmap; a missing or doubled hypercube is an error.
+    Merge(MergeArgs),
+}
+
+/// How ranges are computed.
+#[derive(clap::Args, Clone)]
+struct MethodArgs {
+    /// random (uniform samples, a lower estimate), bayesopt (Gaussian-process Bayesian
+    /// optimization, a lower estimate) or exact (sound bounds, closed by branch and bound).
+    #[arg(long, default_value = "exact")]
+    method: String,
+    /// Samples of the random method.
+    #[arg(long, default_value_t = 10_000)]
+    samples: usize,
+    /// Evaluations per extreme of the bayesopt method (default: the env's
+    /// verify.bayesopt.budget, 50 for one box).
+    #[arg(long)]
+    budget: Option<usize>,
+    /// Kernel of the bayesopt method: matern52 or rbf.
+    #[arg(long)]
+    kernel: Option<String>,
+    /// Exact method: input splitting only (no ReLU branch and bound by linear programs).
+    #[arg(long)]
+    no_relu_split: bool,
+    /// Boxes the exact method may bound per extreme, and ten linear programs per box
+    /// besides (default: 200000 for one box, the env's verify.max_boxes per cube on a grid).
+    #[arg(long)]
+    max_boxes: Option<usize>,
+}
+
+impl MethodArgs {
+    fn choice(&self) -> MethodChoice {
+        MethodChoice {
+            name: self.method.clone(),
+            samples: self.samples,
+            budget: self.budget,
+            kernel: self.kernel.clone(),
+            relu_split: !self.no_relu_split,
+        }
+    }
+}
+
+#[derive(clap::Args)]
+struct GridArgs {
+    /// Env id or alias: its grid is `[verify.grid]` of assets/<env>.toml (or --grid).
+    env: String,
+    /// Policy JSON file.
+    #[arg(long)]
+    policy: PathBuf,
+    /// A TOML file with [verify] keys (grid, max_boxes) overriding the env's defaults.
+    #[arg(long)]
+    grid: Option<PathBuf>,
+    /// The report (the heatmap goes beside it, .png).
+    #[arg(long, default_value = "verify.json")]
+    out: PathBuf,
+    /// Verify only slice K of N equal slices of the grid (0 <= K < N), e.g. one task of a
+    /// Slurm array (--array=0-(N-1)); join the reports with `verify merge`.
+    #[arg(long)]
+    shard: Option<String>,
+    #[command(flatten)]
+    method: MethodArgs,
+}
+
+#[derive(clap::Args)]
+struct BoxArgs {
+    /// Network file: NNet (.nnet), ONNX (.onnx), a policy JSON, or a network JSON.
+    #[arg(long)]
+    net: PathBuf,
+    /// The box, "lo:hi,lo:hi,..." (one pair per input).
+    #[arg(long = "box", allow_hyphen_values = true)]
+    bx: String,
+    #[command(flatten)]
+    method: MethodArgs,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// The slice reports to join.
+    files: Vec<PathBuf>,
+    /// The whole report (the heatmap goes beside it, .png).
+    #[arg(long, default_value = "verify.json")]
+    out: PathBuf,
+}
+
+/// The short form: `<ENV> --policy FILE` (a grid) or `--net FILE --box ...` (one box).
+#[derive(clap::Args)]
+struct ShortForm {
+    /// Env id or alias (a grid, as `verify grid`).
+    env: Option<String>,
+    /// Policy JSON file (a grid).
+    #[arg(long)]
+    policy: Option<PathBuf>,
+    /// A TOML file with [verify] keys overriding the env's defaults (a grid).
+    #[arg(long)]
+    grid: Option<PathBuf>,
+    /// Output file of a grid.
+    #[arg(long, default_value = "verify.json")]
+    out: PathBuf,
+    /// Verify only slice K of N of the grid (0 <= K < N).
+    #[arg(long)]
+    shard: Option<String>,
+    /// Network file for one box (as `verify box`).
+    #[arg(long)]
+    net: Option<PathBuf>,
+    /// The box, "lo:hi,lo:hi,...".
+    #[arg(long = "box", allow_hyphen_values = true)]
+    bx: Option<String>,
+    #[command(flatten)]
+    method: MethodArgs,
+}
+
+/// Run the chosen form.
+pub fn run(args: Args) -> Result<()> {
+    match args.command {
+        Some(Command::Grid(g)) => grid(g),
+        Some(Command::Box(b)) => one_box(b),
+        Some(Command::Merge(m)) => merge(&m.files, &m.out),
+        None => {
+            let s = args.short;
+            match (s.env, s.net) {
+                (Some(env), None) => {
+                    let policy = s.policy.ok_or_else(|| anyhow::anyhow!("verify <ENV> needs --policy FILE"))?;
+                    grid(GridArgs { env, policy, grid: s.grid, out: s.out, shard: s.shard, method: s.method })
+                }
+                (None, Some(net)) => {
+                    let bx = s.bx.ok_or_else(|| anyhow::anyhow!("verify --net needs --box \"lo:hi,...\""))?;
+                    one_box(BoxArgs { net, bx, method: s.method })
+                }
+                _ => bail!(
+                    "verify takes either <ENV> --policy FILE (a grid) or --net FILE --box \"lo:hi,...\" (one box), or a subcommand: grid, box, merge"
+                ),
+            }
+        }
+    }
+}
+
+fn grid(a: GridArgs) -> Result<()> {
+    let (policy, spec) = PolicyFile::load_for(&a.policy, &a.env)?;
+    let cfg = RunConfig::load(&a.env, a.grid.as_deref())?;
+    let method = a.method.choice().method(cfg.verify.bayesopt, a.method.max_boxes.unwrap_or(cfg.verify.max_boxes))?;
+    let g = &cfg.verify.grid;
+    let shard = a.shard.as_deref().map(|s| Shard::parse(s, g.len())).transpose().map_err(anyhow::Error::msg)?;
+    let opts = GridOptions { policy: &policy, grid: g, method, shard, out: &a.out };
+    let done = verify::grid(&opts, &Bars::new())?;
+    if let Some(png) = &done.heatmap {
+        eprintln!("heatmap: {}", png.display());
+    }
+    let what = match shard {
+        Some(s) => format!("shard {}/{} (cubes {}..{} of {})", s.k, s.n, s.start, s.end, g.len()),
+        None => format!("{} hypercubes", g.len()),
+    };
+    let r = &done.report;
+    println!(
+        "{}: {what} in {:.2} s, {} with every range exact; {}",
+        spec.id,
+        r.seconds,
+        r.exact_cubes,
+        a.out.display()
+    );
+    if let Space::Discrete(n) = policy.action_space {
+        print_action_sets(r, n);
+    }
+    Ok(())
+}
+
+/// How many cubes allow how many actions.
+fn print_action_sets(r: &GridReport, n: usize) {
+    let count = |sizes: &mut dyn Iterator<Item = usize>| {
+        let mut hist = vec![0usize; n + 1];
+        sizes.for_each(|k| hist[k] += 1);
+        hist[1..].to_vec()
+    };
+    let overlap = count(&mut r.cubes.iter().map(|c| c.actions.len()));
+    println!("cubes by number of possible actions (the paper's overlap rule): {overlap:?}");
+    if r.cubes.iter().any(|c| !c.argmax_actions.is_empty()) {
+        let exact = count(&mut r.cubes.iter().map(|c| c.argmax_actions.len()));
+        let shown = r.cubes.iter().filter(|c| c.argmax_exact).count();
+        println!(
+            "cubes by number of actions that are the argmax somewhere (exact): {exact:?}; {shown} cubes fully shown by witnesses"
+        );
+    }
+}
+
+fn one_box(a: BoxArgs) -> Result<()> {
+    let net = read_net_file(&a.net)?.into_net();
+    let bx = parse_box(&a.bx).map_err(anyhow::Error::msg)?;
+    let method = a.method.choice().method(Default::default(), a.method.max_boxes.unwrap_or(200_000))?;
+    let ranges = verify::one_box(&net, &bx, method)?;
+    println!("{}", serde_json::json!({ "outputs": ranges }));
+    Ok(())
+}
+
+fn merge(files: &[PathBuf], out: &Path) -> Result<()> {
+    let done = verify::merge(files, out)?;
+    if let Some(png) = &done.heatmap {
+        eprintln!("heatmap: {}", png.display());
+    }
+    let r = &done.report;
+    println!(
+        "{}: {} reports merged into {} hypercubes ({:.2} s of verification in all, {} with every range exact); {}",
+        r.env,
+        files.len(),
+        r.cubes.len(),
+        r.seconds,
+        r.exact_cubes,
+        out.display()
+    );
+    Ok(())
+}

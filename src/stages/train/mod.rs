@@ -1,0 +1,253 @@
+//! The train stage: PPO into a training directory. It writes `config.toml` (the resolved
+//! config), `metrics.csv` (one row per update), `checkpoint.json` (every 30 s, when a stop is
+//! requested and at the end), `eval.csv` (with periodic evaluation), `reward_curve.png`, and
+//! `policy.json` (the actor in the IR; under model selection the best one, with the last as
+//! `policy_last.json`).
+//!
+//! The loop reads as the algorithm does: update, log, evaluate when due, select when due,
+//! checkpoint when due.
+
+mod files;
+mod periodic;
+
+pub use files::{keep_rows_up_to, read_return_curve, TrainFiles, CHECKPOINT_FILE, EVAL_HEADER, METRICS_HEADER};
+pub use periodic::{PeriodicEval, PeriodicEvalRow};
+
+use super::{io, StageError};
+use crate::atomic_file::write_atomic;
+use crate::config::RunConfig;
+use crate::policy::PolicyFile;
+use crate::ppo::checkpoint::{Checkpoint, SelectedPolicy};
+use crate::ppo::{Trainer, UpdateMetrics};
+use crate::progress::Progress;
+use files::metrics_row;
+use periodic::{PeriodicEvals, Selection};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Seconds of training between periodic checkpoints.
+const CHECKPOINT_EVERY_S: f64 = 30.0;
+
+/// How a training run starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// From scratch, with the given config.
+    Fresh,
+    /// From the directory's `checkpoint.json`: the run keeps its own settings (only the step
+    /// budget may change); the envs restart their episodes, everything else continues.
+    Resume,
+}
+
+/// What to train, and where.
+pub struct TrainOptions<'a> {
+    /// Env id or alias, with options (`LunarLander-v3:enable_wind=true`).
+    pub env: &'a str,
+    /// The run's config: its `[ppo]` trains (when starting fresh), all of it goes to `config.toml`.
+    pub cfg: &'a RunConfig,
+    pub seed: u64,
+    pub dir: &'a Path,
+    pub start: Start,
+    /// Total env steps, overriding the config's (or, resuming, the checkpoint's).
+    pub steps: Option<u64>,
+    pub periodic: Option<PeriodicEval>,
+}
+
+/// What a finished training run left behind.
+pub struct TrainedRun {
+    pub policy: PolicyFile,
+    pub policy_path: PathBuf,
+    pub metrics: Vec<UpdateMetrics>,
+    pub steps: u64,
+    /// Training wall seconds (periodic evaluations not counted).
+    pub wall_s: f64,
+    /// Periodic evaluations, in order.
+    pub evals: Vec<PeriodicEvalRow>,
+    /// The first periodic evaluation at or above the target, if one was.
+    pub solved: Option<PeriodicEvalRow>,
+    /// With `select_every`: which policy was saved (`None` when it is the last one).
+    pub selected: Option<Selected>,
+    /// Episodes of each periodic evaluation.
+    pub eval_episodes: usize,
+}
+
+/// The policy model selection kept: when, and its score.
+#[derive(Clone, Copy, Debug)]
+pub struct Selected {
+    pub steps: u64,
+    /// Mean return over `episodes` selection episodes.
+    pub mean: f64,
+    pub episodes: usize,
+}
+
+/// The default training directory, `runs/train-<alias>-s<seed>[-m<M>]`.
+pub fn default_dir(alias: &str, seed: u64, layer_m: usize) -> PathBuf {
+    let suffix = if layer_m > 0 { format!("-m{layer_m}") } else { String::new() };
+    PathBuf::from(format!("runs/train-{alias}-s{seed}{suffix}"))
+}
+
+/// The return that counts as solved, checked before anything is written.
+fn periodic_target(opts: &TrainOptions) -> Result<Option<f64>, StageError> {
+    let Some(p) = &opts.periodic else { return Ok(None) };
+    if p.every == 0 || p.episodes == 0 {
+        return Err(StageError::Invalid("--eval-every and --eval-episodes must be at least 1".into()));
+    }
+    let spec = crate::envs::make(opts.env)?.spec().clone();
+    let target = p.target.or(spec.reward_threshold);
+    if p.stop_when_solved && target.is_none() {
+        return Err(StageError::Invalid(format!(
+            "{} has no reward threshold: give the target return (--target)",
+            spec.id
+        )));
+    }
+    Ok(target)
+}
+
+/// The trainer, fresh or from the checkpoint, with the files set up for it to write; and the
+/// resumed run's selected policy.
+fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<SelectedPolicy>), StageError> {
+    match opts.start {
+        Start::Fresh => {
+            let mut ppo = opts.cfg.ppo.clone();
+            if let Some(s) = opts.steps {
+                ppo.total_steps = s;
+            }
+            let trainer = Trainer::new(opts.env, &ppo, opts.seed)?;
+            let cfg = RunConfig { ppo, ..opts.cfg.clone() };
+            write_atomic(&files.config, cfg.to_toml().as_bytes()).map_err(io(&files.config))?;
+            std::fs::write(&files.metrics, format!("{METRICS_HEADER}\n")).map_err(io(&files.metrics))?;
+            if opts.periodic.is_some() {
+                std::fs::write(&files.evals, format!("{EVAL_HEADER}\n")).map_err(io(&files.evals))?;
+            }
+            Ok((trainer, None))
+        }
+        Start::Resume => {
+            if !files.checkpoint.exists() {
+                return Err(StageError::Invalid(format!(
+                    "--resume: {} does not exist (nothing to continue)",
+                    files.checkpoint.display()
+                )));
+            }
+            let mut c = Checkpoint::load(&files.checkpoint).map_err(crate::ppo::PpoError::from)?;
+            if crate::envs::make(opts.env)?.spec().id != c.env {
+                return Err(StageError::Invalid(format!(
+                    "{} is a checkpoint of {}, not {}",
+                    files.checkpoint.display(),
+                    c.env,
+                    opts.env
+                )));
+            }
+            let selected = c.selected.take();
+            keep_rows_up_to(&files.metrics, METRICS_HEADER, c.updates as u64).map_err(io(&files.metrics))?;
+            if opts.periodic.is_some() {
+                keep_rows_up_to(&files.evals, EVAL_HEADER, c.steps).map_err(io(&files.evals))?;
+            }
+            Ok((Trainer::resume(c, opts.steps)?, selected))
+        }
+    }
+}
+
+/// Train as `opts` say, reporting to `progress` (and stopping, checkpointed, when it asks).
+pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, StageError> {
+    let target = periodic_target(opts)?;
+    std::fs::create_dir_all(opts.dir).map_err(io(opts.dir))?;
+    let files = TrainFiles::in_dir(opts.dir);
+    let (mut trainer, selected) = start(opts, &files)?;
+    let mut csv = std::io::BufWriter::new(
+        std::fs::OpenOptions::new().append(true).open(&files.metrics).map_err(io(&files.metrics))?,
+    );
+    let mut evals = opts.periodic.clone().map(|p| PeriodicEvals::new(p, target, trainer.steps()));
+    let mut selection = Selection::new(&trainer, selected);
+    let total = trainer.cfg().total_steps;
+    progress.begin(&trainer.spec().id, Some(total), "steps");
+    progress.set(trainer.steps().min(total));
+    let mut metrics = Vec::new();
+    let mut last_checkpoint = trainer.wall_s();
+    while !trainer.done() {
+        let m = trainer.update()?;
+        writeln!(csv, "{}", metrics_row(&m)).map_err(io(&files.metrics))?;
+        progress.set(m.steps.min(total));
+        progress.status(&format!("return {:.1} (len {:.0}, {} episodes)", m.mean_return, m.mean_length, m.episodes));
+        metrics.push(m);
+        if let Some(e) = evals.as_mut() {
+            if let Some(done) = e.maybe_run(&mut trainer, &files.evals)? {
+                let r = &done.row;
+                progress.note(&format!(
+                    "eval at {} steps ({:.1} s): {:.2} ± {:.2} over {} episodes",
+                    r.steps,
+                    r.wall_s,
+                    r.mean,
+                    r.std,
+                    e.episodes()
+                ));
+                if done.stop {
+                    break;
+                }
+            }
+        }
+        selection.maybe_run(&mut trainer)?;
+        let stop = progress.stop_requested();
+        if stop || trainer.wall_s() - last_checkpoint >= CHECKPOINT_EVERY_S {
+            csv.flush().map_err(io(&files.metrics))?;
+            save_checkpoint(&trainer, &selection, &files)?;
+            last_checkpoint = trainer.wall_s();
+        }
+        if stop {
+            progress.end();
+            return Err(StageError::Interrupted {
+                steps: trainer.steps(),
+                path: files.checkpoint.display().to_string(),
+            });
+        }
+    }
+    progress.end();
+    csv.flush().map_err(io(&files.metrics))?;
+    finish(trainer, selection, evals, metrics, &files)
+}
+
+fn save_checkpoint(trainer: &Trainer, selection: &Selection, files: &TrainFiles) -> Result<(), StageError> {
+    let c = Checkpoint { selected: selection.best.clone(), ..trainer.checkpoint() };
+    c.save(&files.checkpoint).map_err(crate::ppo::PpoError::from)?;
+    Ok(())
+}
+
+/// The last checkpoint, the reward curve and the policy files.
+fn finish(
+    trainer: Trainer,
+    selection: Selection,
+    evals: Option<PeriodicEvals>,
+    metrics: Vec<UpdateMetrics>,
+    files: &TrainFiles,
+) -> Result<TrainedRun, StageError> {
+    save_checkpoint(&trainer, &selection, files)?;
+    let points = read_return_curve(&files.metrics).map_err(io(&files.metrics))?;
+    crate::render::plots::reward_curve(&files.reward_curve, &trainer.spec().id, &[("PPO", points)])
+        .map_err(io(&files.reward_curve))?;
+    let last = trainer.policy();
+    let (policy, selected) = match selection.best {
+        Some(s) => {
+            last.save(&files.policy_last)?;
+            let episodes = trainer.cfg().select_episodes;
+            (s.policy, Some(Selected { steps: s.steps, mean: s.mean, episodes }))
+        }
+        None => (last, None),
+    };
+    policy.save(&files.policy)?;
+    let (rows, solved, eval_episodes) = match evals {
+        Some(e) => {
+            let episodes = e.episodes();
+            (e.rows, e.solved, episodes)
+        }
+        None => (Vec::new(), None, 0),
+    };
+    Ok(TrainedRun {
+        policy,
+        policy_path: files.policy.clone(),
+        metrics,
+        steps: trainer.steps(),
+        wall_s: trainer.wall_s(),
+        evals: rows,
+        solved,
+        selected,
+        eval_episodes,
+    })
+}

@@ -1,0 +1,144 @@
+//! What training does every so many steps besides updating: the periodic evaluation of
+//! `--eval-every` (rows of `eval.csv`, the stop when solved) and model selection
+//! (`ppo.select_every`: keep the best policy of evaluations on seeds of their own).
+
+use super::files::append_line;
+use crate::policy::{evaluate, EvalResult, PolicyFile};
+use crate::ppo::checkpoint::SelectedPolicy;
+use crate::ppo::{PpoError, Trainer};
+use crate::seeds;
+use std::path::Path;
+
+/// Evaluate the deterministic policy every `every` steps during training (`--eval-every`).
+#[derive(Clone, Debug)]
+pub struct PeriodicEval {
+    pub every: u64,
+    pub episodes: usize,
+    /// The mean return that counts as solved (the env's threshold by default).
+    pub target: Option<f64>,
+    /// End training at the first evaluation that reaches `target`.
+    pub stop_when_solved: bool,
+}
+
+/// One row of `eval.csv`.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct PeriodicEvalRow {
+    pub steps: u64,
+    /// Training wall seconds at this point, evaluation time excluded.
+    pub wall_s: f64,
+    pub mean: f64,
+    pub std: f64,
+    pub mean_length: f64,
+}
+
+impl PeriodicEvalRow {
+    /// The row as `eval.csv` has it.
+    fn csv(&self) -> String {
+        format!("{},{:.3},{},{},{}", self.steps, self.wall_s, self.mean, self.std, self.mean_length)
+    }
+}
+
+/// The first multiple of `every` after `steps`.
+fn next_multiple(steps: u64, every: u64) -> u64 {
+    (steps / every + 1) * every
+}
+
+/// Evaluate `policy` deterministically, leaving the time it takes out of the trainer's clock.
+fn evaluate_off_the_clock(
+    trainer: &mut Trainer,
+    policy: &PolicyFile,
+    episodes: usize,
+    seed: u64,
+) -> Result<EvalResult, PpoError> {
+    let clock = std::time::Instant::now();
+    let r = evaluate(policy, &trainer.spec().id, episodes, seed)?;
+    trainer.exclude_from_clock(clock.elapsed().as_secs_f64());
+    Ok(r)
+}
+
+/// The periodic evaluations of one run: when the next is due, what they found.
+pub struct PeriodicEvals {
+    settings: PeriodicEval,
+    target: Option<f64>,
+    next: u64,
+    pub rows: Vec<PeriodicEvalRow>,
+    /// The first row at or above the target.
+    pub solved: Option<PeriodicEvalRow>,
+}
+
+/// What a periodic evaluation did.
+pub struct EvalOutcome {
+    pub row: PeriodicEvalRow,
+    /// Training should stop: this row solved the env and `stop_when_solved` is set.
+    pub stop: bool,
+}
+
+impl PeriodicEvals {
+    /// Evaluations of `settings` with the resolved `target`, the first after `steps`.
+    pub fn new(settings: PeriodicEval, target: Option<f64>, steps: u64) -> Self {
+        let next = next_multiple(steps, settings.every);
+        PeriodicEvals { settings, target, next, rows: Vec::new(), solved: None }
+    }
+
+    /// Evaluate if one is due, appending its row to `eval.csv` at `path`.
+    pub fn maybe_run(&mut self, trainer: &mut Trainer, path: &Path) -> Result<Option<EvalOutcome>, PpoError> {
+        if trainer.steps() < self.next {
+            return Ok(None);
+        }
+        self.next = next_multiple(trainer.steps(), self.settings.every);
+        let policy = trainer.policy();
+        let r = evaluate_off_the_clock(trainer, &policy, self.settings.episodes, seeds::PERIODIC_EVAL_SEED)?;
+        let row = PeriodicEvalRow {
+            steps: trainer.steps(),
+            wall_s: trainer.wall_s(),
+            mean: r.mean,
+            std: r.std,
+            mean_length: r.mean_length,
+        };
+        append_line(path, &row.csv()).map_err(|cause| PpoError::Io { path: path.display().to_string(), cause })?;
+        self.rows.push(row.clone());
+        let first_solve = self.target.is_some_and(|t| row.mean >= t) && self.solved.is_none();
+        if first_solve {
+            self.solved = Some(row.clone());
+        }
+        Ok(Some(EvalOutcome { stop: first_solve && self.settings.stop_when_solved, row }))
+    }
+
+    /// Episodes per evaluation.
+    pub fn episodes(&self) -> usize {
+        self.settings.episodes
+    }
+}
+
+/// Model selection: every `select_every` steps, the deterministic policy is scored on
+/// `select_episodes` episodes from `seeds::SELECTION_SEED`, and the best one is kept.
+pub struct Selection {
+    every: u64,
+    next: u64,
+    pub best: Option<SelectedPolicy>,
+}
+
+impl Selection {
+    /// Selection as the trainer's config asks for (none when `select_every` is 0), continuing
+    /// from `best` (a resumed run's).
+    pub fn new(trainer: &Trainer, best: Option<SelectedPolicy>) -> Self {
+        let every = trainer.cfg().select_every;
+        let next = if every > 0 { next_multiple(trainer.steps(), every) } else { u64::MAX };
+        Selection { every, next, best }
+    }
+
+    /// Score the policy if a selection evaluation is due, keeping it if it is the best so far.
+    pub fn maybe_run(&mut self, trainer: &mut Trainer) -> Result<(), PpoError> {
+        if trainer.steps() < self.next {
+            return Ok(());
+        }
+        self.next = next_multiple(trainer.steps(), self.every);
+        let policy = trainer.policy();
+        let episodes = trainer.cfg().select_episodes;
+        let r = evaluate_off_the_clock(trainer, &policy, episodes, seeds::SELECTION_SEED)?;
+        if self.best.as_ref().is_none_or(|s| r.mean > s.mean) {
+            self.best = Some(SelectedPolicy { steps: trainer.steps(), mean: r.mean, policy });
+        }
+        Ok(())
+    }
+}
