@@ -1,0 +1,287 @@
+//! The PPO trainer: rollouts on a `VecEnv` with the policy in the plain-Rust IR (fast,
+//! allocation-free inference), updates with burn.
+
+mod learn;
+mod rollout;
+mod sde;
+
+use super::checkpoint::{Checkpoint, CHECKPOINT_FORMAT};
+use super::config::{ObsNormalization, PpoConfig};
+use super::model::{critic, to_vec, Actor, GaussianNoise, Mlp};
+use super::normalizer::RunningMeanStd;
+use super::PpoError;
+use crate::envs::{EnvSpec, Space, VecEnv};
+use crate::policy::{PolicyFile, PolicyKind, PolicyNet};
+use crate::seeds::{self, Rng};
+use burn::module::ParamId;
+use burn::optim::AdamConfig;
+use burn::tensor::{Device, Tensor, TensorData};
+use rollout::Rollout;
+use serde::Serialize;
+use std::collections::VecDeque;
+use std::time::Instant;
+
+/// What one update did.
+#[derive(Clone, Debug, Serialize)]
+pub struct UpdateMetrics {
+    pub update: usize,
+    pub steps: u64,
+    pub wall_s: f64,
+    /// Mean return of the last 100 finished episodes (NaN before the first).
+    pub mean_return: f64,
+    pub mean_length: f64,
+    pub episodes: u64,
+    pub pi_loss: f64,
+    pub v_loss: f64,
+    pub approx_kl: f64,
+    pub entropy: f64,
+    pub clip_frac: f64,
+    pub pi_lr: f64,
+    /// Policy gradient steps taken (fewer than planned after a KL early stop).
+    pub pi_steps: usize,
+}
+
+/// PPO on one env.
+pub struct Trainer {
+    cfg: PpoConfig,
+    spec: EnvSpec,
+    venv: VecEnv,
+    device: Device,
+    actor: Actor,
+    critic: Mlp,
+    pi_opt: burn::optim::ModuleOptimizer,
+    v_opt: burn::optim::ModuleOptimizer,
+    rng: Rng,
+    norm: Option<RunningMeanStd>,
+    /// Running statistics of the discounted return, for reward normalization.
+    ret_norm: Option<RunningMeanStd>,
+    /// Discounted return so far, per env.
+    disc_return: Vec<f64>,
+    buf: Rollout,
+    env_actions_d: Vec<i64>,
+    env_actions_c: Vec<f32>,
+    ep_return: Vec<f64>,
+    ep_length: Vec<u32>,
+    recent: VecDeque<(f64, u32)>,
+    episodes: u64,
+    steps: u64,
+    updates: usize,
+    seed: u64,
+    started: Instant,
+    /// Wall seconds of earlier sessions of a resumed run.
+    wall_offset: f64,
+    /// gSDE noise matrices, one `[L × A]` per env (empty without `use_sde`).
+    sde_theta: Vec<f32>,
+}
+
+impl Trainer {
+    /// A fresh trainer; everything random derives from `seed`.
+    pub fn new(env_id: &str, cfg: &PpoConfig, seed: u64) -> Result<Self, PpoError> {
+        cfg.validate().map_err(PpoError::Config)?;
+        let mut venv = VecEnv::new(env_id, cfg.n_envs)?;
+        let spec = venv.spec().clone();
+        let device = Device::flex().autodiff();
+        let mut rng = seeds::stream(seed, seeds::TRAINER);
+        let od = spec.obs_dim();
+        let outputs = spec.action_space.num_outputs();
+        let gaussian = matches!(spec.action_space, Space::Box(_)).then_some(if cfg.use_sde {
+            GaussianNoise::StateDependent(cfg.log_std_init)
+        } else {
+            GaussianNoise::Diagonal(cfg.log_std_init)
+        });
+        if cfg.use_sde && gaussian.is_none() {
+            return Err(PpoError::Config(format!(
+                "ppo.use_sde needs a Box action space; {} has discrete actions",
+                spec.id
+            )));
+        }
+        let actor = Actor::new(od, &cfg.hidden, cfg.layer_m, outputs, gaussian, &mut rng, &device);
+        let critic = critic(od, &cfg.hidden, cfg.critic_tanh(), &mut rng, &device);
+        let adam = AdamConfig::new().with_epsilon(1e-5);
+        venv.reset(seed);
+        let n = cfg.steps_per_update();
+        let ad = match &spec.action_space {
+            Space::Discrete(_) => 1,
+            Space::Box(b) => b.dim(),
+        };
+        let buf = Rollout::new(n, od, ad);
+        Ok(Trainer {
+            norm: match cfg.normalize_obs {
+                ObsNormalization::None => None,
+                ObsNormalization::Running => Some(RunningMeanStd::new(od)),
+                ObsNormalization::Bounds => {
+                    Some(RunningMeanStd::from_bounds(&spec.observation_space.low, &spec.observation_space.high))
+                }
+            },
+            ret_norm: cfg.normalize_reward.then(|| RunningMeanStd::new(1)),
+            disc_return: vec![0.0; cfg.n_envs],
+            cfg: cfg.clone(),
+            spec,
+            venv,
+            device,
+            actor,
+            critic,
+            pi_opt: adam.init(),
+            v_opt: adam.init(),
+            rng,
+            buf,
+            env_actions_d: vec![0; cfg.n_envs],
+            env_actions_c: vec![0.0; cfg.n_envs * ad],
+            ep_return: vec![0.0; cfg.n_envs],
+            ep_length: vec![0; cfg.n_envs],
+            recent: VecDeque::with_capacity(100),
+            episodes: 0,
+            steps: 0,
+            updates: 0,
+            seed,
+            started: Instant::now(),
+            wall_offset: 0.0,
+            sde_theta: Vec::new(),
+        })
+    }
+
+    /// Freeze the run between updates.
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            format: CHECKPOINT_FORMAT.to_string(),
+            env: self.spec.id.clone(),
+            seed: self.seed,
+            cfg: self.cfg.clone(),
+            steps: self.steps,
+            updates: self.updates,
+            episodes: self.episodes,
+            recent: self.recent.iter().copied().collect(),
+            actor: self.actor.mlp.to_ir(None),
+            actor_ids: self.actor.mlp.param_ids(),
+            log_std: self.actor.log_std.as_ref().map(|p| to_vec(p.val())),
+            log_std_id: self.actor.log_std.as_ref().map(|p| p.id.val()),
+            critic: self.critic.to_ir(None),
+            critic_ids: self.critic.param_ids(),
+            norm: self.norm.clone(),
+            ret_norm: self.ret_norm.clone(),
+            rng: self.rng.clone(),
+            pi_opt: self.pi_opt.into_bytes().expect("optimizer state serializes").to_vec(),
+            v_opt: self.v_opt.into_bytes().expect("optimizer state serializes").to_vec(),
+            wall_s: self.wall_s(),
+            selected: None,
+        }
+    }
+
+    /// Continue a checkpointed run; `total_steps` may raise the step budget.
+    pub fn resume(c: Checkpoint, total_steps: Option<u64>) -> Result<Self, PpoError> {
+        let mut cfg = c.cfg.clone();
+        if let Some(t) = total_steps {
+            cfg.total_steps = t;
+        }
+        let mut t = Trainer::new(&c.env, &cfg, c.seed)?;
+        if t.spec.obs_dim() != c.actor.in_dim() || t.spec.action_space.num_outputs() != c.actor.out_dim() {
+            return Err(PpoError::Config(format!("checkpoint networks do not fit {}", c.env)));
+        }
+        t.venv.reset(seeds::mix(c.seed, c.updates as u64 + 1));
+        t.actor.mlp = Mlp::from_ir_with_ids(&c.actor, &c.actor_ids, &t.device);
+        if let (Some(ls), Some(id)) = (&c.log_std, c.log_std_id) {
+            let v = Tensor::<1>::from_data(TensorData::new(ls.clone(), [ls.len()]), &t.device);
+            let mut p = burn::module::Param::from_tensor(v);
+            p.id = ParamId::from(id);
+            t.actor.log_std = Some(p);
+        }
+        t.critic = Mlp::from_ir_with_ids(&c.critic, &c.critic_ids, &t.device);
+        t.critic.tanh = cfg.critic_tanh();
+        let adam = AdamConfig::new().with_epsilon(1e-5);
+        let load = |bytes: Vec<u8>| {
+            adam.init()
+                .from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))
+                .map_err(|e| PpoError::Config(format!("checkpoint optimizer state: {e:?}")))
+        };
+        t.pi_opt = load(c.pi_opt)?;
+        t.v_opt = load(c.v_opt)?;
+        t.norm = c.norm;
+        t.ret_norm = c.ret_norm;
+        t.rng = c.rng;
+        t.steps = c.steps;
+        t.updates = c.updates;
+        t.episodes = c.episodes;
+        t.recent = c.recent.into_iter().collect();
+        t.wall_offset = c.wall_s;
+        Ok(t)
+    }
+
+    /// Wall seconds of training so far (across resumed sessions).
+    pub fn wall_s(&self) -> f64 {
+        self.wall_offset + self.started.elapsed().as_secs_f64()
+    }
+
+    /// Leave `seconds` (spent on something else, e.g. a periodic evaluation) out of `wall_s`.
+    pub fn exclude_from_clock(&mut self, seconds: f64) {
+        self.wall_offset -= seconds;
+    }
+
+    /// Updates done so far.
+    pub fn updates(&self) -> usize {
+        self.updates
+    }
+
+    /// Env steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// Whether the step budget is spent.
+    pub fn done(&self) -> bool {
+        self.steps >= self.cfg.total_steps
+    }
+    /// The settings.
+    pub fn cfg(&self) -> &PpoConfig {
+        &self.cfg
+    }
+    /// The env's spec.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    /// The current actor as a policy file: the IR reads raw states (normalization folded in).
+    pub fn policy(&self) -> PolicyFile {
+        let norm = self.norm.as_ref().map(|n| (n.mean.clone(), n.std()));
+        let net = self.actor.mlp.to_ir(norm.as_ref().map(|(m, s)| (m.as_slice(), s.as_slice())));
+        PolicyFile {
+            env: self.spec.id.clone(),
+            kind: if self.cfg.layer_m > 0 { PolicyKind::Modified } else { PolicyKind::Original },
+            action_space: self.spec.action_space.clone(),
+            layer_m: (self.cfg.layer_m > 0).then_some(self.cfg.layer_m),
+            net: PolicyNet::Relu(net),
+            log_std: self.actor.log_std.as_ref().map(|p| {
+                let ls = to_vec(p.val());
+                if self.cfg.use_sde {
+                    self.sde_effective_log_std(&ls)
+                } else {
+                    ls
+                }
+            }),
+            live_neurons: None,
+        }
+    }
+
+    /// Collect one rollout and update the policy and value networks.
+    pub fn update(&mut self) -> Result<UpdateMetrics, PpoError> {
+        let progress = self.steps as f64 / self.cfg.total_steps as f64;
+        let frac = if self.cfg.linear_schedule { (1.0 - progress).max(0.0) } else { 1.0 };
+        self.rollout()?;
+        let metrics = self.learn(frac);
+        self.updates += 1;
+        let (mean_return, mean_length) = if self.recent.is_empty() {
+            (f64::NAN, f64::NAN)
+        } else {
+            let n = self.recent.len() as f64;
+            (self.recent.iter().map(|r| r.0).sum::<f64>() / n, self.recent.iter().map(|r| r.1 as f64).sum::<f64>() / n)
+        };
+        Ok(UpdateMetrics {
+            update: self.updates,
+            steps: self.steps,
+            wall_s: self.wall_s(),
+            mean_return,
+            mean_length,
+            episodes: self.episodes,
+            pi_lr: self.cfg.pi_lr * frac,
+            ..metrics
+        })
+    }
+}
