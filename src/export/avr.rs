@@ -105,14 +105,21 @@ static const uint32_t STATES[N_STATES][{dim}] PROGMEM = {{"#,
         ActionRule::Argmax => "action = magnets_act(state);",
         ActionRule::Clip { .. } => "magnets_act(state, clipped);",
     };
-    let _ = writeln!(
-        s,
-        r#"}};
+    s.push_str("};");
+    s.push_str(&HARNESS_RUNTIME.replace("@ACTION@", act));
+    s.push('\n');
+    s
+}
+
+/// The harness after its table of states: a cycle counter on timer 1, a UART writer, and
+/// `main`, which times `@ACTION@` (one decision) on every state and prints the cycles, the
+/// action and the outputs' bit patterns.
+const HARNESS_RUNTIME: &str = r#"
 
 static volatile uint16_t overflows;
-ISR(TIMER1_OVF_vect) {{ overflows++; }}
+ISR(TIMER1_OVF_vect) { overflows++; }
 
-static uint32_t cycles_now(void) {{
+static uint32_t cycles_now(void) {
     uint8_t sreg = SREG;
     cli();
     uint16_t t = TCNT1;
@@ -120,24 +127,24 @@ static uint32_t cycles_now(void) {{
     if ((TIFR1 & _BV(TOV1)) && t < 0x8000) o++;
     SREG = sreg;
     return (o << 16) | t;
-}}
+}
 
-static void put(char c) {{
-    while (!(UCSR0A & _BV(UDRE0))) {{}}
+static void put(char c) {
+    while (!(UCSR0A & _BV(UDRE0))) {}
     UDR0 = c;
-}}
-static void put_str(const char *s) {{ while (*s) put(*s++); }}
-static void put_u32(uint32_t v) {{
+}
+static void put_str(const char *s) { while (*s) put(*s++); }
+static void put_u32(uint32_t v) {
     char b[10];
     int n = 0;
-    do {{ b[n++] = (char)('0' + v % 10); v /= 10; }} while (v);
+    do { b[n++] = (char)('0' + v % 10); v /= 10; } while (v);
     while (n) put(b[--n]);
-}}
-static void put_hex(uint32_t v) {{
+}
+static void put_hex(uint32_t v) {
     for (int k = 7; k >= 0; k--) put("0123456789abcdef"[(v >> (4 * k)) & 15]);
-}}
+}
 
-int main(void) {{
+int main(void) {
     UBRR0 = 8;
     UCSR0B = _BV(TXEN0);
     UCSR0C = _BV(UCSZ01) | _BV(UCSZ00);
@@ -148,13 +155,13 @@ int main(void) {{
     TCCR1B = _BV(CS10);
     uint32_t t0 = cycles_now();
     uint32_t overhead = cycles_now() - t0;
-    for (uint16_t i = 0; i < N_STATES; i++) {{
+    for (uint16_t i = 0; i < N_STATES; i++) {
         float state[MAGNETS_STATE_DIM], out[MAGNETS_OUTPUT_DIM], clipped[MAGNETS_OUTPUT_DIM];
         int action = -1;
         memcpy_P(state, STATES[i], sizeof state);
         (void)clipped;
         uint32_t a = cycles_now();
-        {act}
+        @ACTION@
         uint32_t b = cycles_now();
         magnets_outputs(state, out);
         put_str("S ");
@@ -164,23 +171,20 @@ int main(void) {{
         put_str(" a=");
         if (action < 0) put('-'); else put_u32((uint32_t)action);
         put_str(" o=");
-        for (int k = 0; k < MAGNETS_OUTPUT_DIM; k++) {{
+        for (int k = 0; k < MAGNETS_OUTPUT_DIM; k++) {
             uint32_t bits;
             memcpy(&bits, &out[k], 4);
             if (k) put(',');
             put_hex(bits);
-        }}
+        }
         put('\n');
-    }}
+    }
     put_str("done\n");
     cli();
     sleep_enable();
     sleep_cpu();
     return 0;
-}}"#
-    );
-    s
-}
+}"#;
 
 /// `text`, `data`, `bss` of an object or ELF (`avr-size`, Berkeley format); `file` is relative to `dir`.
 fn sizes(file: &Path, dir: &Path) -> Result<(usize, usize, usize), String> {

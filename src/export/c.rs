@@ -2,7 +2,7 @@
 //! that builds for an Arduino Uno (avr-gcc) and for the host.
 
 use super::program::{literal, sum_expression, ActionRule, Program};
-use crate::nn::ReluNet;
+use crate::nn::{Dense, ReluNet};
 use std::fmt::Write;
 
 /// The texts of `policy.h` and `policy.c`.
@@ -143,54 +143,64 @@ fn act_source(p: &Program) -> String {
 /// order, as the IR does. `p` gives the header's description; `net` the numbers.
 pub fn write_tables(p: &Program, net: &ReluNet) -> (String, String) {
     let mut s = comment_block(p);
-    let _ = writeln!(s, "#include <stddef.h>");
-    let _ = writeln!(s, "#include \"policy.h\"");
-    let _ = writeln!(s);
-    let _ = writeln!(s, "#ifdef __AVR__");
-    let _ = writeln!(s, "#include <avr/pgmspace.h>");
-    let _ = writeln!(s, "#define MAGNETS_TABLE PROGMEM");
-    let _ = writeln!(s, "#define MAGNETS_READ(p) pgm_read_float(p)");
-    let _ = writeln!(s, "#else");
-    let _ = writeln!(s, "#define MAGNETS_TABLE");
-    let _ = writeln!(s, "#define MAGNETS_READ(p) (*(p))");
-    let _ = writeln!(s, "#endif");
-    let depth = net.layers().len();
+    s += TABLES_PRELUDE;
     for (l, d) in net.layers().iter().enumerate() {
-        let _ = writeln!(s);
-        let act = if d.relu { "ReLU" } else { "linear" };
-        let _ = writeln!(
-            s,
-            "/* layer {}: {} -> {}, {act}; W{} holds one row per output */",
-            l + 1,
-            d.in_dim(),
-            d.out_dim(),
-            l + 1
-        );
-        let _ = writeln!(s, "static const float W{}[{} * {}] MAGNETS_TABLE = {{", l + 1, d.out_dim(), d.in_dim());
-        let all: Vec<String> = d.rows().into_iter().flatten().map(c_literal).collect();
-        for chunk in all.chunks(8) {
-            let _ = writeln!(s, "    {},", chunk.join(", "));
-        }
-        let _ = writeln!(s, "}};");
-        let b: Vec<String> = d.biases().iter().map(|v| c_literal(*v)).collect();
-        let _ = writeln!(s, "static const float B{}[{}] MAGNETS_TABLE = {{", l + 1, d.out_dim());
-        for chunk in b.chunks(8) {
-            let _ = writeln!(s, "    {},", chunk.join(", "));
-        }
-        let _ = writeln!(s, "}};");
+        write_layer_tables(&mut s, l + 1, d);
     }
+    s += DENSE_LOOP;
+    write_table_outputs(&mut s, net);
+    s += &act_source(p);
+    (header(p), s)
+}
+
+/// The includes and the table-reading macros (flash on AVR, plain memory elsewhere).
+const TABLES_PRELUDE: &str = "#include <stddef.h>
+#include \"policy.h\"
+
+#ifdef __AVR__
+#include <avr/pgmspace.h>
+#define MAGNETS_TABLE PROGMEM
+#define MAGNETS_READ(p) pgm_read_float(p)
+#else
+#define MAGNETS_TABLE
+#define MAGNETS_READ(p) (*(p))
+#endif
+";
+
+/// One dense layer over weight tables: bias first, then the inputs in order, as the IR sums.
+const DENSE_LOOP: &str = "
+static void dense(const float *w, const float *b, const float *x, size_t n_in, size_t n_out, int relu, float *y) {
+    for (size_t o = 0; o < n_out; o++) {
+        float sum = MAGNETS_READ(&b[o]);
+        for (size_t i = 0; i < n_in; i++) sum += MAGNETS_READ(&w[o * n_in + i]) * x[i];
+        y[o] = (relu && !(sum > 0.0f)) ? 0.0f : sum;
+    }
+}
+
+";
+
+/// Layer `n`'s weights (one row per output) and biases as tables.
+fn write_layer_tables(s: &mut String, n: usize, d: &Dense) {
     let _ = writeln!(s);
-    let _ = writeln!(
-        s,
-        "static void dense(const float *w, const float *b, const float *x, size_t n_in, size_t n_out, int relu, float *y) {{"
-    );
-    let _ = writeln!(s, "    for (size_t o = 0; o < n_out; o++) {{");
-    let _ = writeln!(s, "        float sum = MAGNETS_READ(&b[o]);");
-    let _ = writeln!(s, "        for (size_t i = 0; i < n_in; i++) sum += MAGNETS_READ(&w[o * n_in + i]) * x[i];");
-    let _ = writeln!(s, "        y[o] = (relu && !(sum > 0.0f)) ? 0.0f : sum;");
-    let _ = writeln!(s, "    }}");
-    let _ = writeln!(s, "}}");
-    let _ = writeln!(s);
+    let act = if d.relu { "ReLU" } else { "linear" };
+    let _ = writeln!(s, "/* layer {n}: {} -> {}, {act}; W{n} holds one row per output */", d.in_dim(), d.out_dim());
+    let _ = writeln!(s, "static const float W{n}[{} * {}] MAGNETS_TABLE = {{", d.out_dim(), d.in_dim());
+    let all: Vec<String> = d.rows().into_iter().flatten().map(c_literal).collect();
+    for chunk in all.chunks(8) {
+        let _ = writeln!(s, "    {},", chunk.join(", "));
+    }
+    let _ = writeln!(s, "}};");
+    let b: Vec<String> = d.biases().iter().map(|v| c_literal(*v)).collect();
+    let _ = writeln!(s, "static const float B{n}[{}] MAGNETS_TABLE = {{", d.out_dim());
+    for chunk in b.chunks(8) {
+        let _ = writeln!(s, "    {},", chunk.join(", "));
+    }
+    let _ = writeln!(s, "}};");
+}
+
+/// `magnets_outputs`: the layers one after the other through two scratch arrays.
+fn write_table_outputs(s: &mut String, net: &ReluNet) {
+    let depth = net.layers().len();
     let width = net.layers()[..depth - 1].iter().map(|d| d.out_dim()).max().unwrap_or(1);
     let _ = writeln!(s, "void magnets_outputs(const float *state, float *out) {{");
     match depth {
@@ -203,31 +213,19 @@ pub fn write_tables(p: &Program, net: &ReluNet) -> (String, String) {
         }
     }
     for (l, d) in net.layers().iter().enumerate() {
-        let x = if l == 0 {
-            "state"
-        } else if l % 2 == 1 {
-            "a"
-        } else {
-            "b"
+        let x = match l {
+            0 => "state",
+            _ if l % 2 == 1 => "a",
+            _ => "b",
         };
-        let y = if l + 1 == depth {
-            "out"
-        } else if l % 2 == 0 {
-            "a"
-        } else {
-            "b"
+        let y = match l {
+            _ if l + 1 == depth => "out",
+            _ if l % 2 == 0 => "a",
+            _ => "b",
         };
-        let _ = writeln!(
-            s,
-            "    dense(W{n}, B{n}, {x}, {}, {}, {}, {y});",
-            d.in_dim(),
-            d.out_dim(),
-            d.relu as u8,
-            n = l + 1
-        );
+        let (n, relu) = (l + 1, d.relu as u8);
+        let _ = writeln!(s, "    dense(W{n}, B{n}, {x}, {}, {}, {relu}, {y});", d.in_dim(), d.out_dim());
     }
     let _ = writeln!(s, "}}");
     let _ = writeln!(s);
-    s += &act_source(p);
-    (header(p), s)
 }

@@ -19,65 +19,26 @@ pub struct NnetNetwork {
 
 /// Parse NNet text; `path` only names the source in errors.
 pub fn parse(text: &str, path: &str) -> Result<NnetNetwork, NnError> {
-    let err = |line: usize, msg: String| NnError::Parse { path: path.to_string(), line, msg };
-    let mut lines = text.lines().enumerate().filter(|(_, l)| {
-        let t = l.trim();
-        !t.is_empty() && !t.starts_with("//")
-    });
-    let mut next_numbers = |what: &str| -> Result<(usize, Vec<f64>), NnError> {
-        let (n, l) = lines.next().ok_or_else(|| err(0, format!("file ends before {what}")))?;
-        let vals = l
-            .split(',')
-            .map(str::trim)
-            .filter(|s| !s.is_empty())
-            .map(|s| s.parse::<f64>().map_err(|_| err(n + 1, format!("'{s}' is not a number ({what})"))))
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok((n + 1, vals))
-    };
-    let (ln, header) = next_numbers("the header")?;
-    if header.len() < 3 {
-        return Err(err(ln, "header needs numLayers, inputSize, outputSize, maxLayerSize".into()));
+    let mut r = NnetLines::new(text, path);
+    let (num_layers, sizes) = r.sizes()?;
+    let n_in = sizes[0];
+    let _unused_flag = r.numbers("the symmetric flag")?;
+    let mins = r.take("input minimums", n_in)?;
+    let maxs = r.take("input maximums", n_in)?;
+    let means = r.take("means", n_in + 1)?;
+    let ranges = r.take("ranges", n_in + 1)?;
+    if let Some(v) = ranges.iter().find(|v| **v == 0.0 || !v.is_finite()) {
+        return Err(r.err(0, format!("normalization range {v} must be finite and non-zero")));
     }
-    let as_size = |v: f64, ln: usize| -> Result<usize, NnError> {
-        if v >= 1.0 && v.fract() == 0.0 {
-            Ok(v as usize)
-        } else {
-            Err(err(ln, format!("{v} is not a positive integer size")))
-        }
-    };
-    let num_layers = as_size(header[0], ln)?;
-    let (ln, sizes) = next_numbers("the layer sizes")?;
-    if sizes.len() < num_layers + 1 {
-        return Err(err(ln, format!("{} layer sizes for {num_layers} layers (need {})", sizes.len(), num_layers + 1)));
-    }
-    let sizes = sizes[..num_layers + 1].iter().map(|v| as_size(*v, ln)).collect::<Result<Vec<_>, _>>()?;
-    let (n_in, n_out) = (sizes[0], sizes[num_layers]);
-    if as_size(header[1], 1)? != n_in || as_size(header[2], 1)? != n_out {
-        return Err(err(ln, "header input/output sizes disagree with the layer sizes".into()));
-    }
-    let _unused_flag = next_numbers("the symmetric flag")?;
-    let mut take = |what: &str, len: usize| -> Result<Vec<f64>, NnError> {
-        let (ln, v) = next_numbers(what)?;
-        if v.len() < len {
-            return Err(err(ln, format!("{what}: {} values, expected {len}", v.len())));
-        }
-        Ok(v[..len].to_vec())
-    };
-    let mins = take("input minimums", n_in)?;
-    let maxs = take("input maximums", n_in)?;
-    let means = take("means", n_in + 1)?;
-    let ranges = take("ranges", n_in + 1)?;
-    if let Some(r) = ranges.iter().find(|r| **r == 0.0 || !r.is_finite()) {
-        return Err(err(0, format!("normalization range {r} must be finite and non-zero")));
-    }
-    let mut layers = Vec::with_capacity(num_layers);
+    let mut layers = Vec::new();
     for l in 0..num_layers {
         let (fan_in, fan_out) = (sizes[l], sizes[l + 1]);
         let mut w: Vec<Vec<f64>> =
-            (0..fan_out).map(|_| take(&format!("layer {} weights", l + 1), fan_in)).collect::<Result<_, _>>()?;
+            (0..fan_out).map(|_| r.take(&format!("layer {} weights", l + 1), fan_in)).collect::<Result<_, _>>()?;
         let mut b: Vec<f64> = (0..fan_out)
-            .map(|_| take(&format!("layer {} biases", l + 1), 1).map(|v| v[0]))
+            .map(|_| r.take(&format!("layer {} biases", l + 1), 1).map(|v| v[0]))
             .collect::<Result<_, _>>()?;
+        // the file's input and output normalization, folded into the first and last layers
         if l == 0 {
             for (row, bo) in w.iter_mut().zip(b.iter_mut()) {
                 for i in 0..n_in {
@@ -87,10 +48,10 @@ pub fn parse(text: &str, path: &str) -> Result<NnetNetwork, NnError> {
             }
         }
         if l == num_layers - 1 {
-            let (m, r) = (means[n_in], ranges[n_in]);
+            let (m, rng) = (means[n_in], ranges[n_in]);
             for (row, bo) in w.iter_mut().zip(b.iter_mut()) {
-                row.iter_mut().for_each(|v| *v *= r);
-                *bo = *bo * r + m;
+                row.iter_mut().for_each(|v| *v *= rng);
+                *bo = *bo * rng + m;
             }
         }
         let to32 = |v: &[f64]| v.iter().map(|x| *x as f32).collect::<Vec<f32>>();
@@ -103,6 +64,78 @@ pub fn parse(text: &str, path: &str) -> Result<NnetNetwork, NnError> {
         input_max: maxs.iter().map(|v| *v as f32).collect(),
     })
 }
+
+/// The lines of an NNet file that hold numbers (comments and blank lines skipped).
+struct NnetLines<'a> {
+    lines: Box<dyn Iterator<Item = (usize, &'a str)> + 'a>,
+    path: &'a str,
+}
+
+impl<'a> NnetLines<'a> {
+    fn new(text: &'a str, path: &'a str) -> Self {
+        let lines = text.lines().enumerate().filter(|(_, l)| {
+            let t = l.trim();
+            !t.is_empty() && !t.starts_with("//")
+        });
+        NnetLines { lines: Box::new(lines), path }
+    }
+
+    fn err(&self, line: usize, msg: String) -> NnError {
+        NnError::Parse { path: self.path.to_string(), line, msg }
+    }
+
+    /// The numbers of the next line, with its line number.
+    fn numbers(&mut self, what: &str) -> Result<(usize, Vec<f64>), NnError> {
+        let (n, l) = self.lines.next().ok_or_else(|| self.err(0, format!("file ends before {what}")))?;
+        let vals = l
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(|s| s.parse::<f64>().map_err(|_| self.err(n + 1, format!("'{s}' is not a number ({what})"))))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok((n + 1, vals))
+    }
+
+    /// The first `len` numbers of the next line.
+    fn take(&mut self, what: &str, len: usize) -> Result<Vec<f64>, NnError> {
+        let (ln, v) = self.numbers(what)?;
+        if v.len() < len {
+            return Err(self.err(ln, format!("{what}: {} values, expected {len}", v.len())));
+        }
+        Ok(v[..len].to_vec())
+    }
+
+    fn size(&self, v: f64, ln: usize) -> Result<usize, NnError> {
+        if v >= 1.0 && v.fract() == 0.0 && v <= MAX_SIZE as f64 {
+            Ok(v as usize)
+        } else {
+            Err(self.err(ln, format!("{v} is not a positive integer size (at most {MAX_SIZE})")))
+        }
+    }
+
+    /// The header and the layer sizes: the number of layers and `[input, hidden..., output]`.
+    fn sizes(&mut self) -> Result<(usize, Vec<usize>), NnError> {
+        let (ln, header) = self.numbers("the header")?;
+        if header.len() < 3 {
+            return Err(self.err(ln, "header needs numLayers, inputSize, outputSize, maxLayerSize".into()));
+        }
+        let num_layers = self.size(header[0], ln)?;
+        let (ln, sizes) = self.numbers("the layer sizes")?;
+        if sizes.len() < num_layers + 1 {
+            let msg = format!("{} layer sizes for {num_layers} layers (need {})", sizes.len(), num_layers + 1);
+            return Err(self.err(ln, msg));
+        }
+        let sizes = sizes[..num_layers + 1].iter().map(|v| self.size(*v, ln)).collect::<Result<Vec<_>, _>>()?;
+        if self.size(header[1], 1)? != sizes[0] || self.size(header[2], 1)? != sizes[num_layers] {
+            return Err(self.err(ln, "header input/output sizes disagree with the layer sizes".into()));
+        }
+        Ok((num_layers, sizes))
+    }
+}
+
+/// Largest layer size (and layer count) an NNet file may declare: a bound that keeps a
+/// malformed header from asking for absurd allocations.
+const MAX_SIZE: usize = 1 << 20;
 
 /// Read an NNet file.
 pub fn read(path: &Path) -> Result<NnetNetwork, NnError> {

@@ -120,6 +120,30 @@ impl Renderer {
 
     /// Paint `scene` and read the frame back.
     pub fn render(&mut self, scene: &Scene) -> Result<RgbaImage, RenderError> {
+        let output = self.paint(scene);
+        let prims = self.ctx.tessellate(output.shapes, output.pixels_per_point);
+        for (id, deltas) in &output.textures_delta.set {
+            for delta in deltas {
+                self.egui.update_texture(&self.device, &self.queue, *id, delta);
+            }
+        }
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [self.width, self.height],
+            pixels_per_point: output.pixels_per_point,
+        };
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let extra = self.egui.update_buffers(&self.device, &self.queue, &mut encoder, &prims, &screen);
+        self.draw_pass(&mut encoder, scene.background, &prims, &screen);
+        self.copy_to_readback(&mut encoder);
+        self.queue.submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
+        for id in &output.textures_delta.free {
+            self.egui.free_texture(id);
+        }
+        self.read_back()
+    }
+
+    /// The scene's shapes as egui paints them, in pixels.
+    fn paint(&self, scene: &Scene) -> egui::FullOutput {
         let (w, h) = (self.width, self.height);
         let raw = egui::RawInput {
             screen_rect: Some(egui::Rect::from_min_size(Pos2::ZERO, egui::vec2(w as f32, h as f32))),
@@ -130,7 +154,7 @@ impl Renderer {
             Pos2::new(q[0], q[1])
         };
         let scale = scene.scale(w, h);
-        let output = self.ctx.run_pass(raw, |ctx| {
+        self.ctx.run_pass(raw, |ctx| {
             let painter = ctx.layer_painter(egui::LayerId::background());
             for s in &scene.shapes {
                 match s {
@@ -156,17 +180,17 @@ impl Renderer {
                     }
                 }
             }
-        });
-        let prims = self.ctx.tessellate(output.shapes, output.pixels_per_point);
-        for (id, deltas) in &output.textures_delta.set {
-            for delta in deltas {
-                self.egui.update_texture(&self.device, &self.queue, *id, delta);
-            }
-        }
-        let screen = egui_wgpu::ScreenDescriptor { size_in_pixels: [w, h], pixels_per_point: output.pixels_per_point };
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        let extra = self.egui.update_buffers(&self.device, &self.queue, &mut encoder, &prims, &screen);
-        let bg = scene.background;
+        })
+    }
+
+    /// Clear the target to `bg` and draw the tessellated primitives.
+    fn draw_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        bg: Rgba,
+        prims: &[egui::ClippedPrimitive],
+        screen: &egui_wgpu::ScreenDescriptor,
+    ) {
         let srgb_to_linear = |c: u8| {
             let c = c as f64 / 255.0;
             if c <= 0.04045 {
@@ -175,31 +199,31 @@ impl Renderer {
                 ((c + 0.055) / 1.055).powf(2.4)
             }
         };
-        {
-            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("scene"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &self.target_view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: srgb_to_linear(bg.0),
-                            g: srgb_to_linear(bg.1),
-                            b: srgb_to_linear(bg.2),
-                            a: bg.3 as f64 / 255.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            let mut pass = pass.forget_lifetime();
-            self.egui.render(&mut pass, &prims, &screen);
-        }
+        let clear = wgpu::Color {
+            r: srgb_to_linear(bg.0),
+            g: srgb_to_linear(bg.1),
+            b: srgb_to_linear(bg.2),
+            a: bg.3 as f64 / 255.0,
+        };
+        let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("scene"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.target_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations { load: wgpu::LoadOp::Clear(clear), store: wgpu::StoreOp::Store },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        let mut pass = pass.forget_lifetime();
+        self.egui.render(&mut pass, prims, screen);
+    }
+
+    /// Copy the target into the readback buffer (rows padded to wgpu's alignment).
+    fn copy_to_readback(&self, encoder: &mut wgpu::CommandEncoder) {
         encoder.copy_texture_to_buffer(
             wgpu::TexelCopyTextureInfo {
                 texture: &self.target,
@@ -212,15 +236,16 @@ impl Renderer {
                 layout: wgpu::TexelCopyBufferLayout {
                     offset: 0,
                     bytes_per_row: Some(self.padded_row),
-                    rows_per_image: Some(h),
+                    rows_per_image: Some(self.height),
                 },
             },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
         );
-        self.queue.submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
-        for id in &output.textures_delta.free {
-            self.egui.free_texture(id);
-        }
+    }
+
+    /// Wait for the frame and read it out of the readback buffer.
+    fn read_back(&self) -> Result<RgbaImage, RenderError> {
+        let (w, h) = (self.width, self.height);
         let slice = self.readback.slice(..);
         let (tx, rx) = std::sync::mpsc::channel();
         slice.map_async(wgpu::MapMode::Read, move |r| {

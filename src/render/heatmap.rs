@@ -6,7 +6,8 @@
 
 use super::png_file::write_rgb;
 use crate::envs::Space;
-use crate::verify::grid::GridReport;
+use crate::verify::grid::{CubeResult, GridReport};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -26,6 +27,8 @@ const ACTION_COLORS: [RGBColor; 6] = [
     RGBColor(255, 127, 14),
     RGBColor(140, 86, 75),
 ];
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
 
 fn set_color(actions: &[usize]) -> RGBColor {
     match actions {
@@ -55,7 +58,7 @@ fn ramp(t: f64) -> RGBColor {
 }
 
 /// The set a cell shows: the exact argmax set when the report has one, else the overlap rule's.
-fn shown_set(c: &crate::verify::grid::CubeResult) -> &[usize] {
+fn shown_set(c: &CubeResult) -> &[usize] {
     if c.argmax_actions.is_empty() {
         &c.actions
     } else {
@@ -68,160 +71,235 @@ fn radix(ks: &[usize], sizes: &[usize], dims: &[usize]) -> usize {
     dims.iter().rev().fold(0, |acc, &d| acc * sizes[d] + ks[d])
 }
 
-/// Write the heatmap of `report` to `path`; `names` label the dimensions.
-pub fn verify_heatmap(path: &Path, report: &GridReport, space: &Space, names: &[String]) -> std::io::Result<()> {
-    super::plots::register_font();
-    let sizes: Vec<usize> = report.grid.axes.iter().map(|a| a.cells()).collect();
-    let nd = sizes.len();
-    let inner_x = sizes[0];
-    let inner_y = if nd > 1 { sizes[1] } else { 1 };
-    let col_dims: Vec<usize> = (2..nd).step_by(2).collect();
-    let row_dims: Vec<usize> = (3..nd).step_by(2).collect();
-    let cols: usize = col_dims.iter().map(|d| sizes[*d]).product();
-    let rows: usize = row_dims.iter().map(|d| sizes[*d]).product();
-    let panel_title_h = PANEL_LINE_H * (nd.saturating_sub(2)) as u32 + 3;
-    // wide enough for the panel titles (one line per outer dimension) however few the cells
-    let panel_w = (inner_x as u32 * CELL).max(if nd > 2 { 170 } else { 0 });
-    let panel_h = inner_y as u32 * CELL + panel_title_h;
-    let continuous = matches!(space, Space::Box(_));
-    let halves = if continuous { 2 } else { 1 };
-    let half_w = cols as u32 * (panel_w + GAP) + GAP;
-    let width = (halves * half_w + LEGEND_W).max(760);
-    let legend_h = if continuous { 40 + 11 * 14 + 20 } else { 8 * 22 };
-    let height = TITLE_H + (rows as u32 * (panel_h + GAP) + GAP).max(legend_h) + 40;
-    let (lo_all, hi_all) = report
-        .cubes
-        .iter()
-        .filter_map(|c| c.ranges.first())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r.min), b.max(r.max)));
-    let span = (hi_all - lo_all).max(1e-12);
-    let mut buf = vec![255u8; (width * height * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
-        let font = |size: f64| (super::plots::FONT, size).into_font().color(&BLACK);
-        let exact_sets = report.cubes.iter().all(|c| !c.argmax_actions.is_empty());
-        let what = match (continuous, exact_sets) {
+/// Where everything goes: panels of `inner_x` x `inner_y` cells in `cols` x `rows`, once for a
+/// discrete report and twice side by side (lower and upper bounds) for a continuous one.
+struct Layout {
+    sizes: Vec<usize>,
+    inner_y: usize,
+    col_dims: Vec<usize>,
+    row_dims: Vec<usize>,
+    cols: usize,
+    rows: usize,
+    panel_title_h: u32,
+    panel_w: u32,
+    panel_h: u32,
+    halves: u32,
+    half_w: u32,
+    width: u32,
+    height: u32,
+}
+
+impl Layout {
+    fn new(report: &GridReport, continuous: bool) -> Self {
+        let sizes: Vec<usize> = report.grid.axes.iter().map(|a| a.cells()).collect();
+        let nd = sizes.len();
+        let inner_y = if nd > 1 { sizes[1] } else { 1 };
+        let col_dims: Vec<usize> = (2..nd).step_by(2).collect();
+        let row_dims: Vec<usize> = (3..nd).step_by(2).collect();
+        let cols: usize = col_dims.iter().map(|d| sizes[*d]).product();
+        let rows: usize = row_dims.iter().map(|d| sizes[*d]).product();
+        let panel_title_h = PANEL_LINE_H * (nd.saturating_sub(2)) as u32 + 3;
+        // wide enough for the panel titles (one line per outer dimension) however few the cells
+        let panel_w = (sizes[0] as u32 * CELL).max(if nd > 2 { 170 } else { 0 });
+        let panel_h = inner_y as u32 * CELL + panel_title_h;
+        let halves = if continuous { 2 } else { 1 };
+        let half_w = cols as u32 * (panel_w + GAP) + GAP;
+        let width = (halves * half_w + LEGEND_W).max(760);
+        let legend_h = if continuous { 40 + 11 * 14 + 20 } else { 8 * 22 };
+        let height = TITLE_H + (rows as u32 * (panel_h + GAP) + GAP).max(legend_h) + 40;
+        Layout {
+            sizes,
+            inner_y,
+            col_dims,
+            row_dims,
+            cols,
+            rows,
+            panel_title_h,
+            panel_w,
+            panel_h,
+            halves,
+            half_w,
+            width,
+            height,
+        }
+    }
+
+    /// Top-left pixel of panel (`col`, `row`) of `half`.
+    fn panel(&self, half: u32, col: usize, row: usize) -> (u32, u32) {
+        let px = half * self.half_w + GAP + col as u32 * (self.panel_w + GAP);
+        let py = TITLE_H + GAP + (self.rows - 1 - row) as u32 * (self.panel_h + GAP);
+        (px, py)
+    }
+
+    /// The cell of every axis of cube `index` (axis 0 fastest).
+    fn cell_of(&self, mut index: usize) -> Vec<usize> {
+        self.sizes
+            .iter()
+            .map(|n| {
+                let k = index % n;
+                index /= n;
+                k
+            })
+            .collect()
+    }
+}
+
+/// What a heatmap is drawn from.
+struct Heatmap<'a> {
+    report: &'a GridReport,
+    names: &'a [String],
+    continuous: bool,
+    layout: Layout,
+    /// The first output's range over all cubes (continuous colours).
+    lo_all: f64,
+    span: f64,
+}
+
+fn err(e: impl std::fmt::Display) -> std::io::Error {
+    std::io::Error::other(e.to_string())
+}
+
+fn font(size: f64) -> TextStyle<'static> {
+    (super::plots::FONT, size).into_font().color(&BLACK)
+}
+
+impl Heatmap<'_> {
+    fn name(&self, d: usize) -> String {
+        self.names.get(d).cloned().unwrap_or_else(|| format!("x{d}"))
+    }
+
+    fn draw_title(&self, root: &Area) -> std::io::Result<()> {
+        let exact_sets = self.report.cubes.iter().all(|c| !c.argmax_actions.is_empty());
+        let what = match (self.continuous, exact_sets) {
             (true, _) => "bounds of action mean 0",
             (false, true) => "actions that are the argmax somewhere in each hypercube",
             (false, false) => "action set per hypercube (overlap rule)",
         };
-        let title = format!(
-            "{} {:?} policy: {what} ({} hypercubes, {})",
-            report.env,
-            report.policy_kind,
-            report.cubes.len(),
-            report.method
-        );
-        root.draw_text(&title, &font(15.0), (GAP as i32, 8)).map_err(std::io::Error::other)?;
-        let name = |d: usize| names.get(d).cloned().unwrap_or_else(|| format!("x{d}"));
-        let mut inner = format!("in each panel: x = {}", name(0));
-        if nd > 1 {
-            inner += &format!(", y = {} (up)", name(1));
+        let r = self.report;
+        let title =
+            format!("{} {:?} policy: {what} ({} hypercubes, {})", r.env, r.policy_kind, r.cubes.len(), r.method);
+        root.draw_text(&title, &font(15.0), (GAP as i32, 8)).map_err(err)?;
+        let mut inner = format!("in each panel: x = {}", self.name(0));
+        if self.layout.sizes.len() > 1 {
+            inner += &format!(", y = {} (up)", self.name(1));
         }
-        root.draw_text(&inner, &font(12.0), (GAP as i32, 24)).map_err(std::io::Error::other)?;
-        for c in &report.cubes {
-            let ks: Vec<usize> = {
-                let mut i = c.index;
-                sizes
-                    .iter()
-                    .map(|n| {
-                        let k = i % n;
-                        i /= n;
-                        k
-                    })
-                    .collect()
-            };
-            let (col, row) = (radix(&ks, &sizes, &col_dims), radix(&ks, &sizes, &row_dims));
-            let ky = if nd > 1 { ks[1] } else { 0 };
-            for half in 0..halves {
-                let px = (half * half_w + GAP + col as u32 * (panel_w + GAP) + ks[0] as u32 * CELL) as i32;
-                let py = (TITLE_H
-                    + GAP
-                    + (rows - 1 - row) as u32 * (panel_h + GAP)
-                    + panel_title_h
-                    + (inner_y - 1 - ky) as u32 * CELL) as i32;
-                let color = if continuous {
+        root.draw_text(&inner, &font(12.0), (GAP as i32, 24)).map_err(err)
+    }
+
+    fn draw_cells(&self, root: &Area) -> std::io::Result<()> {
+        let l = &self.layout;
+        for c in &self.report.cubes {
+            let ks = l.cell_of(c.index);
+            let (col, row) = (radix(&ks, &l.sizes, &l.col_dims), radix(&ks, &l.sizes, &l.row_dims));
+            let ky = if l.sizes.len() > 1 { ks[1] } else { 0 };
+            for half in 0..l.halves {
+                let (x0, y0) = l.panel(half, col, row);
+                let px = (x0 + ks[0] as u32 * CELL) as i32;
+                let py = (y0 + l.panel_title_h + (l.inner_y - 1 - ky) as u32 * CELL) as i32;
+                let color = if self.continuous {
                     let r = &c.ranges[0];
-                    ramp(((if half == 0 { r.min } else { r.max }) - lo_all) / span)
+                    ramp(((if half == 0 { r.min } else { r.max }) - self.lo_all) / self.span)
                 } else {
                     set_color(shown_set(c))
                 };
                 root.draw(&Rectangle::new([(px, py), (px + CELL as i32 - 1, py + CELL as i32 - 1)], color.filled()))
-                    .map_err(std::io::Error::other)?;
+                    .map_err(err)?;
             }
         }
-        // panel titles: the outer dimensions' intervals
-        for row in 0..rows {
-            for col in 0..cols {
+        Ok(())
+    }
+
+    /// Above each panel, the outer dimensions' intervals.
+    fn draw_panel_titles(&self, root: &Area) -> std::io::Result<()> {
+        let l = &self.layout;
+        let axes = &self.report.grid.axes;
+        for row in 0..l.rows {
+            for col in 0..l.cols {
                 let mut parts = Vec::new();
-                let (mut cr, mut rr) = (col, row);
-                for &d in &col_dims {
-                    let a = &report.grid.axes[d];
-                    let k = cr % sizes[d];
-                    cr /= sizes[d];
-                    let (lo, hi) = a.cell(k);
-                    parts.push(format!("{} [{lo:.2}, {hi:.2}]", name(d)));
+                for (dims, mut rest) in [(&l.col_dims, col), (&l.row_dims, row)] {
+                    for &d in dims {
+                        let (lo, hi) = axes[d].cell(rest % l.sizes[d]);
+                        rest /= l.sizes[d];
+                        parts.push(format!("{} [{lo:.2}, {hi:.2}]", self.name(d)));
+                    }
                 }
-                for &d in &row_dims {
-                    let a = &report.grid.axes[d];
-                    let k = rr % sizes[d];
-                    rr /= sizes[d];
-                    let (lo, hi) = a.cell(k);
-                    parts.push(format!("{} [{lo:.2}, {hi:.2}]", name(d)));
-                }
-                for half in 0..halves {
-                    let px = (half * half_w + GAP + col as u32 * (panel_w + GAP)) as i32;
-                    let py = (TITLE_H + GAP + (rows - 1 - row) as u32 * (panel_h + GAP)) as i32;
+                for half in 0..l.halves {
+                    let (px, py) = l.panel(half, col, row);
                     for (k, part) in parts.iter().enumerate() {
-                        root.draw_text(part, &font(10.0), (px, py + (k as u32 * PANEL_LINE_H) as i32))
-                            .map_err(std::io::Error::other)?;
+                        root.draw_text(part, &font(10.0), (px as i32, (py + k as u32 * PANEL_LINE_H) as i32))
+                            .map_err(err)?;
                     }
                 }
             }
         }
-        let lx = (halves * half_w + 4) as i32;
+        Ok(())
+    }
+
+    fn draw_legend(&self, root: &Area) -> std::io::Result<()> {
+        let lx = (self.layout.halves * self.layout.half_w + 4) as i32;
         let mut ly = (TITLE_H + GAP) as i32;
-        if continuous {
+        if self.continuous {
             for (k, label) in ["lower bound (left)", "upper bound (right)"].iter().enumerate() {
-                root.draw_text(label, &font(12.0), (lx, ly + 16 * k as i32)).map_err(std::io::Error::other)?;
+                root.draw_text(label, &font(12.0), (lx, ly + 16 * k as i32)).map_err(err)?;
             }
             ly += 40;
             for s in 0..=10 {
                 let t = s as f64 / 10.0;
                 let y = ly + (10 - s) * 14;
-                root.draw(&Rectangle::new([(lx, y), (lx + 20, y + 13)], ramp(t).filled()))
-                    .map_err(std::io::Error::other)?;
-                root.draw_text(&format!("{:.3}", lo_all + t * span), &font(11.0), (lx + 26, y))
-                    .map_err(std::io::Error::other)?;
+                root.draw(&Rectangle::new([(lx, y), (lx + 20, y + 13)], ramp(t).filled())).map_err(err)?;
+                root.draw_text(&format!("{:.3}", self.lo_all + t * self.span), &font(11.0), (lx + 26, y))
+                    .map_err(err)?;
             }
-        } else {
-            let mut sets: Vec<Vec<usize>> = report.cubes.iter().map(|c| shown_set(c).to_vec()).collect();
-            sets.sort();
-            sets.dedup();
-            for s in sets {
-                let n = report.cubes.iter().filter(|c| shown_set(c) == s.as_slice()).count();
-                root.draw(&Rectangle::new([(lx, ly), (lx + 16, ly + 16)], set_color(&s).filled()))
-                    .map_err(std::io::Error::other)?;
-                root.draw_text(&format!("{s:?}: {n} cubes"), &font(12.0), (lx + 22, ly + 2))
-                    .map_err(std::io::Error::other)?;
-                ly += 22;
-            }
+            return Ok(());
         }
-        let foot = format!(
-            "panels: columns by {}, rows by {} (up)",
-            if col_dims.is_empty() {
-                "-".into()
+        let cubes = &self.report.cubes;
+        let mut sets: Vec<Vec<usize>> = cubes.iter().map(|c| shown_set(c).to_vec()).collect();
+        sets.sort();
+        sets.dedup();
+        for s in sets {
+            let n = cubes.iter().filter(|c| shown_set(c) == s.as_slice()).count();
+            root.draw(&Rectangle::new([(lx, ly), (lx + 16, ly + 16)], set_color(&s).filled())).map_err(err)?;
+            root.draw_text(&format!("{s:?}: {n} cubes"), &font(12.0), (lx + 22, ly + 2)).map_err(err)?;
+            ly += 22;
+        }
+        Ok(())
+    }
+
+    fn draw_footer(&self, root: &Area) -> std::io::Result<()> {
+        let list = |dims: &[usize]| {
+            if dims.is_empty() {
+                "-".to_string()
             } else {
-                col_dims.iter().map(|d| name(*d)).collect::<Vec<_>>().join(", ")
-            },
-            if row_dims.is_empty() {
-                "-".into()
-            } else {
-                row_dims.iter().map(|d| name(*d)).collect::<Vec<_>>().join(", ")
+                dims.iter().map(|d| self.name(*d)).collect::<Vec<_>>().join(", ")
             }
-        );
-        root.draw_text(&foot, &font(12.0), (GAP as i32, height as i32 - 24)).map_err(std::io::Error::other)?;
-        root.present().map_err(std::io::Error::other)?;
+        };
+        let l = &self.layout;
+        let foot = format!("panels: columns by {}, rows by {} (up)", list(&l.col_dims), list(&l.row_dims));
+        root.draw_text(&foot, &font(12.0), (GAP as i32, l.height as i32 - 24)).map_err(err)
+    }
+}
+
+/// Write the heatmap of `report` to `path`; `names` label the dimensions.
+pub fn verify_heatmap(path: &Path, report: &GridReport, space: &Space, names: &[String]) -> std::io::Result<()> {
+    super::plots::register_font();
+    let continuous = matches!(space, Space::Box(_));
+    let (lo_all, hi_all) = report
+        .cubes
+        .iter()
+        .filter_map(|c| c.ranges.first())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r.min), b.max(r.max)));
+    let layout = Layout::new(report, continuous);
+    let (width, height) = (layout.width, layout.height);
+    let map = Heatmap { report, names, continuous, layout, lo_all, span: (hi_all - lo_all).max(1e-12) };
+    let mut buf = vec![255u8; (width * height * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        map.draw_title(&root)?;
+        map.draw_cells(&root)?;
+        map.draw_panel_titles(&root)?;
+        map.draw_legend(&root)?;
+        map.draw_footer(&root)?;
+        root.present().map_err(err)?;
     }
     write_rgb(path, width, height, &buf)
 }

@@ -66,96 +66,143 @@ struct Node {
     pre: Option<PreBounds>,
 }
 
-/// The maximum of `c · net(x)` over `bx`: (sound upper bound, best value found, its point, closed within tolerance).
-pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) -> (f64, f64, Vec<f64>, bool) {
-    let obj = NetF64::with_objective(net, c);
-    let last = obj.layers.len() - 1;
-    let bound = |b: &InputBox| -> (f64, Vec<f64>, PreBounds) {
-        let pre = pre_bounds(&obj, b);
-        let (ub, coef) = backward_upper(&obj, last, &[1.0], 1, &pre, b);
+/// One maximization in progress: the open boxes, the best point found, the budgets.
+struct Search<'a> {
+    obj: NetF64,
+    opts: &'a ExactOptions,
+    best: f64,
+    arg: Vec<f64>,
+    heap: BinaryHeap<Bounded<Node>>,
+    /// The largest bound of a box closed within tolerance.
+    pruned_ub: f64,
+    boxes: usize,
+    /// Linear programs left to ReLU branch and bound (a budget of their own).
+    lps_left: usize,
+    /// Boxes in a row that ReLU branch and bound failed to close.
+    failures: u32,
+}
+
+impl Search<'_> {
+    /// A sound upper bound of the objective over `b`, the bound's input coefficients, and the
+    /// box's pre-activation bounds.
+    fn bound(&self, b: &InputBox) -> (f64, Vec<f64>, PreBounds) {
+        let last = self.obj.layers.len() - 1;
+        let pre = pre_bounds(&self.obj, b);
+        let (ub, coef) = backward_upper(&self.obj, last, &[1.0], 1, &pre, b);
         (ub[0].min(pre.hi[last][0]), coef, pre)
-    };
-    let mut best = f64::NEG_INFINITY;
-    let mut arg = Vec::new();
-    let try_point = |x: Vec<f64>, best: &mut f64, arg: &mut Vec<f64>| {
-        let v = obj.eval(&x);
-        if v > *best {
-            *best = v;
-            *arg = x;
+    }
+
+    fn try_point(&mut self, x: Vec<f64>) {
+        let v = self.obj.eval(&x);
+        if v > self.best {
+            self.best = v;
+            self.arg = x;
         }
-    };
-    let center = |b: &InputBox| b.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
-    let corner = |b: &InputBox, coef: &[f64]| {
-        b.iter().zip(coef).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>()
-    };
-    let few_unstable = |pre: PreBounds| (opts.relu_split && count_unstable(&obj, &pre) <= MAX_UNSTABLE).then_some(pre);
-    let (ub0, coef0, pre0) = bound(bx);
-    try_point(center(bx), &mut best, &mut arg);
-    try_point(corner(bx, &coef0), &mut best, &mut arg);
-    let tol = |best: f64| opts.abs_tol + opts.rel_tol * best.abs();
-    let mut heap = BinaryHeap::new();
-    let mut pruned_ub = f64::NEG_INFINITY;
-    heap.push(Bounded { bound: ub0, node: Node { bx: bx.clone(), coef: coef0, pre: few_unstable(pre0) } });
-    let mut boxes = 1usize;
-    // linear programs have a budget of their own (input splitting still gets all of its boxes),
-    // and every box they fail to close halves what the next box may spend: where they close
-    // nothing (LunarLander's wide 8-D cubes) they stop soon
-    let mut lps_left = LPS_PER_BOX_BUDGET * opts.max_boxes;
-    let mut failures = 0u32;
-    while let Some(top) = heap.peek() {
-        let global = top.bound.max(pruned_ub);
-        if global - best <= tol(best) {
-            return (global + margin(global), best, arg, true);
+    }
+
+    fn tol(&self, best: f64) -> f64 {
+        self.opts.abs_tol + self.opts.rel_tol * best.abs()
+    }
+
+    /// The pre-activation bounds to keep for ReLU branch and bound, if it may take the box.
+    fn few_unstable(&self, pre: PreBounds) -> Option<PreBounds> {
+        (self.opts.relu_split && count_unstable(&self.obj, &pre) <= MAX_UNSTABLE).then_some(pre)
+    }
+
+    /// Bound a new box: try its centre and its bound's maximizing corner, then close it within
+    /// tolerance or queue it.
+    fn add_box(&mut self, bx: InputBox) {
+        let (ub, coef, pre) = self.bound(&bx);
+        let center = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
+        let corner = bx.iter().zip(&coef).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
+        self.try_point(center);
+        self.try_point(corner);
+        if ub - self.best <= self.tol(self.best) {
+            self.pruned_ub = self.pruned_ub.max(ub);
+        } else {
+            let pre = self.few_unstable(pre);
+            self.heap.push(Bounded { bound: ub, node: Node { bx, coef, pre } });
         }
-        if boxes >= opts.max_boxes {
-            return (global + margin(global), best, arg, false);
-        }
-        let Bounded { bound: mut ub, mut node } = heap.pop().expect("peeked");
+    }
+
+    /// ReLU branch and bound on a box that input splitting has not closed; `None` when it does
+    /// not apply (too early, no LP budget, too many unstable ReLUs, an LP failure).
+    fn relu_bab(&mut self, ub: f64, node: &mut Node) -> Option<f64> {
         // ReLU splitting pays only where input splitting stalls: easy extremes close within a
         // few boxes without a single LP
-        let lp_cap = (MAX_LPS_PER_BOX >> failures.min(16)).min(lps_left);
-        if let Some(pre) = node.pre.take().filter(|_| boxes >= RELU_SPLIT_AFTER && lp_cap >= MIN_LPS_PER_BOX) {
-            if let Some(r) = maximize_relu_bab(&obj, &pre, &node.bx, best, &tol, lp_cap) {
-                lps_left = lps_left.saturating_sub(r.lps);
-                failures = if r.closed { 0 } else { failures + 1 };
-                if !r.arg.is_empty() {
-                    try_point(r.arg, &mut best, &mut arg);
-                }
-                ub = ub.min(r.upper);
-                if ub - best <= tol(best) {
-                    pruned_ub = pruned_ub.max(ub);
-                } else {
-                    // not closed within its LP budget: back to input splitting
-                    heap.push(Bounded { bound: ub, node });
-                }
-                continue;
-            }
+        let lp_cap = (MAX_LPS_PER_BOX >> self.failures.min(16)).min(self.lps_left);
+        let pre = node.pre.take().filter(|_| self.boxes >= RELU_SPLIT_AFTER && lp_cap >= MIN_LPS_PER_BOX)?;
+        let (best, opts) = (self.best, *self.opts);
+        let tol = move |b: f64| opts.abs_tol + opts.rel_tol * b.abs();
+        let r = maximize_relu_bab(&self.obj, &pre, &node.bx, best, &tol, lp_cap)?;
+        self.lps_left = self.lps_left.saturating_sub(r.lps);
+        self.failures = if r.closed { 0 } else { self.failures + 1 };
+        if !r.arg.is_empty() {
+            self.try_point(r.arg);
         }
-        // split where the bound's linear part varies most over the box
+        Some(ub.min(r.upper))
+    }
+
+    /// Split `node` in half where the bound's linear part varies most over the box.
+    fn split(&mut self, node: Node) {
+        let width = |d: usize| node.bx[d].1 - node.bx[d].0;
         let d = (0..node.bx.len())
             .max_by(|&a, &b| {
-                let sa = node.coef[a].abs() * (node.bx[a].1 - node.bx[a].0);
-                let sb = node.coef[b].abs() * (node.bx[b].1 - node.bx[b].0);
-                sa.total_cmp(&sb).then((node.bx[a].1 - node.bx[a].0).total_cmp(&(node.bx[b].1 - node.bx[b].0)))
+                let (sa, sb) = (node.coef[a].abs() * width(a), node.coef[b].abs() * width(b));
+                sa.total_cmp(&sb).then(width(a).total_cmp(&width(b)))
             })
             .expect("non-empty box");
         let mid = 0.5 * (node.bx[d].0 + node.bx[d].1);
         for half in [(node.bx[d].0, mid), (mid, node.bx[d].1)] {
             let mut child = node.bx.clone();
             child[d] = half;
-            let (ub, coef, pre) = bound(&child);
-            boxes += 1;
-            try_point(center(&child), &mut best, &mut arg);
-            try_point(corner(&child, &coef), &mut best, &mut arg);
-            if ub - best <= tol(best) {
-                pruned_ub = pruned_ub.max(ub);
-            } else {
-                heap.push(Bounded { bound: ub, node: Node { bx: child, coef, pre: few_unstable(pre) } });
-            }
+            self.boxes += 1;
+            self.add_box(child);
         }
     }
-    let global = pruned_ub.max(best);
-    (global + margin(global), best, arg, true)
+}
+
+/// The maximum of `c · net(x)` over `bx`: (sound upper bound, best value found, its point, closed within tolerance).
+pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) -> (f64, f64, Vec<f64>, bool) {
+    let mut s = Search {
+        obj: NetF64::with_objective(net, c),
+        opts,
+        best: f64::NEG_INFINITY,
+        arg: Vec::new(),
+        heap: BinaryHeap::new(),
+        pruned_ub: f64::NEG_INFINITY,
+        boxes: 1,
+        // linear programs have a budget of their own (input splitting still gets all of its
+        // boxes), and every box they fail to close halves what the next box may spend: where
+        // they close nothing (LunarLander's wide 8-D cubes) they stop soon
+        lps_left: LPS_PER_BOX_BUDGET * opts.max_boxes,
+        failures: 0,
+    };
+    let (ub0, coef0, pre0) = s.bound(bx);
+    let center = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
+    let corner = bx.iter().zip(&coef0).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
+    s.try_point(center);
+    s.try_point(corner);
+    let pre0 = s.few_unstable(pre0);
+    s.heap.push(Bounded { bound: ub0, node: Node { bx: bx.clone(), coef: coef0, pre: pre0 } });
+    while let Some(top) = s.heap.peek() {
+        let global = top.bound.max(s.pruned_ub);
+        if global - s.best <= s.tol(s.best) {
+            return (global + margin(global), s.best, s.arg, true);
+        }
+        if s.boxes >= opts.max_boxes {
+            return (global + margin(global), s.best, s.arg, false);
+        }
+        let Bounded { bound: ub, mut node } = s.heap.pop().expect("peeked");
+        match s.relu_bab(ub, &mut node) {
+            Some(ub) if ub - s.best <= s.tol(s.best) => s.pruned_ub = s.pruned_ub.max(ub),
+            // not closed within its LP budget: back to input splitting
+            Some(ub) => s.heap.push(Bounded { bound: ub, node }),
+            None => s.split(node),
+        }
+    }
+    let global = s.pruned_ub.max(s.best);
+    (global + margin(global), s.best, s.arg, true)
 }
 
 /// The exact range of output `j` of `net` over `bx`.

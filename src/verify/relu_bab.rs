@@ -61,78 +61,92 @@ fn solve(net: &NetF64, pre: &PreBounds, bx: &InputBox, phases: &[Vec<Phase>]) ->
         bx.iter().enumerate().map(|(i, (lo, hi))| lp.add_var(objective(0, i), (*lo, *hi))).collect();
     let inputs = prev.clone();
     let mut layer_vars: Vec<Vec<Variable>> = Vec::new();
-    for (k, l) in net.layers.iter().enumerate() {
-        // z_o = W_o · prev + b_o, as an expression over the previous layer's variables
-        let expr = |o: usize, scale: f64, extra: Option<(Variable, f64)>| {
-            let mut e = LinearExpr::empty();
-            for (i, v) in prev.iter().enumerate() {
-                let w = l.w[o * l.n_in + i];
-                if w != 0.0 {
-                    e.add(*v, scale * w);
-                }
-            }
-            if let Some((v, c)) = extra {
-                e.add(v, c);
-            }
-            e
-        };
-        if k == last {
-            return match lp.solve() {
-                Ok(sol) => {
-                    let x: Vec<f64> = inputs.iter().zip(bx).map(|(v, (lo, hi))| sol[*v].clamp(*lo, *hi)).collect();
-                    let a: Vec<Vec<f64>> = layer_vars.iter().map(|vs| vs.iter().map(|v| sol[*v]).collect()).collect();
-                    let z = pre_activations(net, &x, &a);
-                    Ok(Some(Solved { value: sol.objective() + l.b[0], x, z, a }))
-                }
-                Err(microlp::Error::Infeasible) => Ok(None),
-                Err(_) => Err(()),
-            };
-        }
-        let mut vars = Vec::with_capacity(l.n_out);
-        for o in 0..l.n_out {
-            let (lo, hi) = (pre.lo[k][o], pre.hi[k][o]);
-            let phase = if !l.relu || lo >= 0.0 {
-                Phase::Active
-            } else if hi <= 0.0 {
-                Phase::Inactive
-            } else {
-                phases[k][o]
-            };
-            let c = objective(k + 1, o);
-            let v = match (l.relu, phase) {
-                // a linear layer: a = z within the box's bounds
-                (false, _) => lp.add_var(c, (lo, hi)),
-                (true, Phase::Active) => lp.add_var(c, (0.0, hi.max(0.0))),
-                (true, Phase::Inactive) => lp.add_var(c, (0.0, 0.0)),
-                (true, Phase::Relaxed) => lp.add_var(c, (0.0, hi)),
-            };
-            let b = l.b[o];
-            match phase {
-                Phase::Active => {
-                    // a - W·prev = b, and z >= 0 where the phase was chosen
-                    lp.add_constraint(expr(o, -1.0, Some((v, 1.0))), ComparisonOp::Eq, b);
-                    if l.relu && lo < 0.0 {
-                        lp.add_constraint(expr(o, 1.0, None), ComparisonOp::Ge, -b);
-                    }
-                }
-                Phase::Inactive => {
-                    if hi > 0.0 {
-                        lp.add_constraint(expr(o, 1.0, None), ComparisonOp::Le, -b);
-                    }
-                }
-                Phase::Relaxed => {
-                    // a >= z, and a <= s (z - lo) with s = hi / (hi - lo)
-                    lp.add_constraint(expr(o, -1.0, Some((v, 1.0))), ComparisonOp::Ge, b);
-                    let s = hi / (hi - lo);
-                    lp.add_constraint(expr(o, -s, Some((v, 1.0))), ComparisonOp::Le, s * (b - lo));
-                }
-            }
-            vars.push(v);
-        }
+    for k in 0..last {
+        let c: Vec<f64> = (0..net.layers[k].n_out).map(|o| objective(k + 1, o)).collect();
+        let vars = add_layer(&mut lp, net, k, pre, &phases[k], &prev, &c);
         layer_vars.push(vars.clone());
         prev = vars;
     }
-    unreachable!("the last layer returns")
+    match lp.solve() {
+        Ok(sol) => {
+            let x: Vec<f64> = inputs.iter().zip(bx).map(|(v, (lo, hi))| sol[*v].clamp(*lo, *hi)).collect();
+            let a: Vec<Vec<f64>> = layer_vars.iter().map(|vs| vs.iter().map(|v| sol[*v]).collect()).collect();
+            let z = pre_activations(net, &x, &a);
+            Ok(Some(Solved { value: sol.objective() + net.layers[last].b[0], x, z, a }))
+        }
+        Err(microlp::Error::Infeasible) => Ok(None),
+        Err(_) => Err(()),
+    }
+}
+
+/// The variables and constraints of hidden layer `k` over the previous layer's variables:
+/// each unit's activation, exact where its phase is fixed or decided by the box's bounds, its
+/// triangle relaxation where relaxed; `c` is each activation's objective coefficient.
+fn add_layer(
+    lp: &mut Problem,
+    net: &NetF64,
+    k: usize,
+    pre: &PreBounds,
+    phases: &[Phase],
+    prev: &[Variable],
+    c: &[f64],
+) -> Vec<Variable> {
+    let l = &net.layers[k];
+    // z_o = W_o · prev + b_o, as an expression over the previous layer's variables
+    let expr = |o: usize, scale: f64, extra: Option<(Variable, f64)>| {
+        let mut e = LinearExpr::empty();
+        for (i, v) in prev.iter().enumerate() {
+            let w = l.w[o * l.n_in + i];
+            if w != 0.0 {
+                e.add(*v, scale * w);
+            }
+        }
+        if let Some((v, c)) = extra {
+            e.add(v, c);
+        }
+        e
+    };
+    let mut vars = Vec::with_capacity(l.n_out);
+    for o in 0..l.n_out {
+        let (lo, hi) = (pre.lo[k][o], pre.hi[k][o]);
+        let phase = if !l.relu || lo >= 0.0 {
+            Phase::Active
+        } else if hi <= 0.0 {
+            Phase::Inactive
+        } else {
+            phases[o]
+        };
+        let v = match (l.relu, phase) {
+            // a linear layer: a = z within the box's bounds
+            (false, _) => lp.add_var(c[o], (lo, hi)),
+            (true, Phase::Active) => lp.add_var(c[o], (0.0, hi.max(0.0))),
+            (true, Phase::Inactive) => lp.add_var(c[o], (0.0, 0.0)),
+            (true, Phase::Relaxed) => lp.add_var(c[o], (0.0, hi)),
+        };
+        let b = l.b[o];
+        match phase {
+            Phase::Active => {
+                // a - W·prev = b, and z >= 0 where the phase was chosen
+                lp.add_constraint(expr(o, -1.0, Some((v, 1.0))), ComparisonOp::Eq, b);
+                if l.relu && lo < 0.0 {
+                    lp.add_constraint(expr(o, 1.0, None), ComparisonOp::Ge, -b);
+                }
+            }
+            Phase::Inactive => {
+                if hi > 0.0 {
+                    lp.add_constraint(expr(o, 1.0, None), ComparisonOp::Le, -b);
+                }
+            }
+            Phase::Relaxed => {
+                // a >= z, and a <= s (z - lo) with s = hi / (hi - lo)
+                lp.add_constraint(expr(o, -1.0, Some((v, 1.0))), ComparisonOp::Ge, b);
+                let s = hi / (hi - lo);
+                lp.add_constraint(expr(o, -s, Some((v, 1.0))), ComparisonOp::Le, s * (b - lo));
+            }
+        }
+        vars.push(v);
+    }
+    vars
 }
 
 /// Every hidden layer's pre-activation at the LP's own activation values (`z = W a_prev + b`).
@@ -145,6 +159,71 @@ fn pre_activations(net: &NetF64, x: &[f64], a: &[Vec<f64>]) -> Vec<Vec<f64>> {
             (0..l.n_out).map(|o| l.b[o] + (0..l.n_in).map(|i| l.w[o * l.n_in + i] * input[i]).sum::<f64>()).collect()
         })
         .collect()
+}
+
+/// A ReLU branch and bound in progress over one box.
+struct Bab<'a> {
+    net: &'a NetF64,
+    pre: &'a PreBounds,
+    bx: &'a InputBox,
+    floor: f64,
+    tol: &'a dyn Fn(f64) -> f64,
+    best: f64,
+    arg: Vec<f64>,
+    /// The largest bound of a node closed without being exact.
+    closed_bound: f64,
+    heap: BinaryHeap<Bounded<Vec<Vec<Phase>>>>,
+    lps: usize,
+}
+
+impl Bab<'_> {
+    /// Solve the node `phases`: keep its witness, close it, or split the ReLU its LP solution
+    /// leans on most into two children. `Err` when an LP fails.
+    fn expand(&mut self, phases: Vec<Vec<Phase>>) -> Result<(), ()> {
+        self.lps += 1;
+        let Some(s) = solve(self.net, self.pre, self.bx, &phases)? else { return Ok(()) };
+        let v = self.net.eval(&s.x);
+        if v > self.best {
+            self.best = v;
+            self.arg = s.x.clone();
+        }
+        let bound = s.value + lp_margin(s.value);
+        let known = self.best.max(self.floor);
+        if bound - known <= (self.tol)(known) {
+            self.closed_bound = self.closed_bound.max(bound);
+            return Ok(());
+        }
+        match self.most_relaxed(&phases, &s) {
+            // every ReLU honoured: the LP optimum is the network's value at its point
+            None => self.closed_bound = self.closed_bound.max(bound),
+            Some((k, o)) => {
+                for phase in [Phase::Active, Phase::Inactive] {
+                    let mut child = phases.clone();
+                    child[k][o] = phase;
+                    self.heap.push(Bounded { bound, node: child });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The relaxed unstable ReLU whose triangle the solution uses most (none above 1e-9).
+    fn most_relaxed(&self, phases: &[Vec<Phase>], s: &Solved) -> Option<(usize, usize)> {
+        let mut pick = None;
+        let mut worst = 1e-9;
+        for (k, row) in phases.iter().enumerate() {
+            for (o, p) in row.iter().enumerate() {
+                if *p == Phase::Relaxed && self.pre.lo[k][o] < 0.0 && self.pre.hi[k][o] > 0.0 {
+                    let gap = s.a[k][o] - s.z[k][o].max(0.0);
+                    if gap > worst {
+                        worst = gap;
+                        pick = Some((k, o));
+                    }
+                }
+            }
+        }
+        pick
+    }
 }
 
 /// The maximum of `net`'s single output over `bx`, by ReLU branch and bound, given `pre` (the
@@ -161,75 +240,36 @@ pub fn maximize_relu_bab(
 ) -> Option<BabResult> {
     let last = net.layers.len() - 1;
     let root: Vec<Vec<Phase>> = net.layers[..last].iter().map(|l| vec![Phase::Relaxed; l.n_out]).collect();
-    let mut best = f64::NEG_INFINITY;
-    let mut arg = Vec::new();
-    // the largest bound of a node closed without being exact
-    let mut closed_bound = f64::NEG_INFINITY;
-    let mut heap = BinaryHeap::new();
-    let lps = std::cell::Cell::new(0usize);
-    let expand = |phases: Vec<Vec<Phase>>,
-                  heap: &mut BinaryHeap<Bounded<Vec<Vec<Phase>>>>,
-                  best: &mut f64,
-                  arg: &mut Vec<f64>,
-                  closed_bound: &mut f64|
-     -> Result<(), ()> {
-        lps.set(lps.get() + 1);
-        let Some(s) = solve(net, pre, bx, &phases)? else { return Ok(()) };
-        let v = net.eval(&s.x);
-        if v > *best {
-            *best = v;
-            *arg = s.x.clone();
-        }
-        let bound = s.value + lp_margin(s.value);
-        if bound - best.max(floor) <= tol(best.max(floor)) {
-            *closed_bound = closed_bound.max(bound);
-            return Ok(());
-        }
-        // the relaxed ReLU whose triangle the solution uses most
-        let mut pick = None;
-        let mut worst = 1e-9;
-        for (k, row) in phases.iter().enumerate() {
-            for (o, p) in row.iter().enumerate() {
-                if *p == Phase::Relaxed && pre.lo[k][o] < 0.0 && pre.hi[k][o] > 0.0 {
-                    let gap = s.a[k][o] - s.z[k][o].max(0.0);
-                    if gap > worst {
-                        worst = gap;
-                        pick = Some((k, o));
-                    }
-                }
-            }
-        }
-        match pick {
-            // every ReLU honoured: the LP optimum is the network's value at its point
-            None => *closed_bound = closed_bound.max(bound),
-            Some((k, o)) => {
-                for phase in [Phase::Active, Phase::Inactive] {
-                    let mut child = phases.clone();
-                    child[k][o] = phase;
-                    heap.push(Bounded { bound, node: child });
-                }
-            }
-        }
-        Ok(())
+    let mut b = Bab {
+        net,
+        pre,
+        bx,
+        floor,
+        tol,
+        best: f64::NEG_INFINITY,
+        arg: Vec::new(),
+        closed_bound: f64::NEG_INFINITY,
+        heap: BinaryHeap::new(),
+        lps: 0,
     };
-    expand(root, &mut heap, &mut best, &mut arg, &mut closed_bound).ok()?;
-    while let Some(node) = heap.pop() {
-        let known = best.max(floor);
+    b.expand(root).ok()?;
+    while let Some(node) = b.heap.pop() {
+        let known = b.best.max(floor);
         if node.bound - known <= tol(known) {
-            closed_bound = closed_bound.max(node.bound);
+            b.closed_bound = b.closed_bound.max(node.bound);
             // every other open node is below this one
             break;
         }
-        if lps.get() >= max_lps {
-            heap.push(node);
+        if b.lps >= max_lps {
+            b.heap.push(node);
             break;
         }
-        expand(node.node, &mut heap, &mut best, &mut arg, &mut closed_bound).ok()?;
+        b.expand(node.node).ok()?;
     }
-    let open = heap.peek().map_or(f64::NEG_INFINITY, |n| n.bound);
-    let known = best.max(floor);
-    let upper = open.max(closed_bound).max(best);
+    let open = b.heap.peek().map_or(f64::NEG_INFINITY, |n| n.bound);
+    let known = b.best.max(floor);
+    let upper = open.max(b.closed_bound).max(b.best);
     // nodes closed without being exact are within tolerance, exact leaves are witnesses
     let closed = upper - known <= tol(known);
-    Some(BabResult { upper, best, arg, closed, lps: lps.get() })
+    Some(BabResult { upper, best: b.best, arg: b.arg, closed, lps: b.lps })
 }

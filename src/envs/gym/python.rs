@@ -110,42 +110,8 @@ impl PyGymEnv {
 
     fn create(py: Python<'_>, request: &GymRequest) -> Result<Self, String> {
         let py_err = |e: PyErr| describe(py, &e);
-        let sys = py.import("sys").map_err(py_err)?;
-        let version: String = sys.getattr("version").and_then(|v| v.extract()).map_err(py_err)?;
-        let version = version.split_whitespace().next().unwrap_or("?").to_string();
-        // what Python code prints goes to stderr: stdout carries our own output (JSON lines of
-        // `env serve` and `predict`, tables, a worker's protocol)
-        sys.setattr("stdout", sys.getattr("stderr").map_err(py_err)?).map_err(py_err)?;
-        let gymnasium = py
-            .import("gymnasium")
-            .map_err(|e| format!("Python {version} has no gymnasium ({}): {}", describe(py, &e), install_hint()))?;
-        let numpy =
-            py.import("numpy").map_err(|e| format!("Python {version}: {}: {}", describe(py, &e), install_hint()))?;
-        let kwargs = PyDict::new(py);
-        let ast = py.import("ast").map_err(py_err)?;
-        for (k, v) in &request.kwargs {
-            // Python literals (numbers, True/False, strings in quotes, tuples); anything else is a string.
-            let value =
-                ast.call_method1("literal_eval", (v,)).unwrap_or_else(|_| v.into_pyobject(py).expect("str").into_any());
-            kwargs.set_item(k, value).map_err(py_err)?;
-        }
-        let env = gymnasium.call_method("make", (&request.gym_id,), Some(&kwargs)).map_err(|e| {
-            let class = e.get_type(py).name().map(|n| n.to_string()).unwrap_or_default();
-            match class.as_str() {
-                "NameNotFound" | "VersionNotFound" | "NamespaceNotFound" | "UnregisteredEnv" | "DeprecatedEnv" => {
-                    format!("unknown Gymnasium id '{}' ({})", request.gym_id, describe(py, &e))
-                }
-                "DependencyNotInstalled" | "ModuleNotFoundError" | "ImportError" => {
-                    format!(
-                        "{} needs a package that is not installed ({}): {}",
-                        request.gym_id,
-                        describe(py, &e),
-                        install_hint()
-                    )
-                }
-                _ => format!("gymnasium.make('{}') failed: {}", request.gym_id, describe(py, &e)),
-            }
-        })?;
+        let (gymnasium, numpy) = import_gymnasium(py)?;
+        let env = make_env(py, &gymnasium, request)?;
         let (observation_space, _) = space_of(&env.getattr("observation_space").map_err(py_err)?, "observation")?;
         let Space::Box(observation_space) = observation_space else {
             return Err(format!(
@@ -154,31 +120,9 @@ impl PyGymEnv {
             ));
         };
         let (action_space, discrete_start) = space_of(&env.getattr("action_space").map_err(py_err)?, "action")?;
-        let gym_spec = env.getattr("spec").map_err(py_err)?;
-        let (max_episode_steps, reward_threshold) = if gym_spec.is_none() {
-            (None, None)
-        } else {
-            let steps: Option<u32> = gym_spec.getattr("max_episode_steps").and_then(|v| v.extract()).map_err(py_err)?;
-            let threshold: Option<f64> =
-                gym_spec.getattr("reward_threshold").and_then(|v| v.extract()).map_err(py_err)?;
-            (steps, threshold)
-        };
+        let (max_episode_steps, reward_threshold) = spec_limits(py, &env)?;
         let unwrapped = env.getattr("unwrapped").map_err(py_err)?;
-        let state = if unwrapped.hasattr("set_state").map_err(py_err)? && unwrapped.hasattr("data").map_err(py_err)? {
-            let data = unwrapped.getattr("data").map_err(py_err)?;
-            let len =
-                |name: &str| -> Result<usize, String> { data.getattr(name).and_then(|a| a.len()).map_err(py_err) };
-            StateAccess::Mujoco { nq: len("qpos")?, nv: len("qvel")? }
-        } else if unwrapped.hasattr("state").map_err(py_err)? {
-            // classic control envs set `state` in reset; before that it may be None
-            let dim = unwrapped
-                .getattr("state")
-                .and_then(|s| if s.is_none() { Ok(0) } else { numpy.call_method1("size", (s,))?.extract() })
-                .map_err(py_err)?;
-            StateAccess::Attribute { dim }
-        } else {
-            StateAccess::Opaque
-        };
+        let state = state_access(py, &unwrapped, &numpy)?;
         let state_layout = intern(match state {
             StateAccess::Mujoco { nq, nv } => format!("MuJoCo data.qpos[0..{nq}] then data.qvel[0..{nv}]"),
             StateAccess::Attribute { .. } => format!("{}'s env.unwrapped.state", request.gym_id),
@@ -380,4 +324,89 @@ impl Env for PyGymEnv {
         self.guard.started();
         Ok(())
     }
+}
+
+/// `gymnasium` and `numpy`, with Python's stdout sent to stderr: stdout carries our own output
+/// (JSON lines of `env serve` and `predict`, tables, a worker's protocol).
+fn import_gymnasium(py: Python<'_>) -> Result<(Bound<'_, PyModule>, Bound<'_, PyModule>), String> {
+    let py_err = |e: PyErr| describe(py, &e);
+    let sys = py.import("sys").map_err(py_err)?;
+    let version: String = sys.getattr("version").and_then(|v| v.extract()).map_err(py_err)?;
+    let version = version.split_whitespace().next().unwrap_or("?").to_string();
+    sys.setattr("stdout", sys.getattr("stderr").map_err(py_err)?).map_err(py_err)?;
+    let gymnasium = py
+        .import("gymnasium")
+        .map_err(|e| format!("Python {version} has no gymnasium ({}): {}", describe(py, &e), install_hint()))?;
+    let numpy =
+        py.import("numpy").map_err(|e| format!("Python {version}: {}: {}", describe(py, &e), install_hint()))?;
+    Ok((gymnasium, numpy))
+}
+
+/// `gymnasium.make(id, **kwargs)`, its failures told apart: an unknown id, a missing package.
+fn make_env<'py>(
+    py: Python<'py>,
+    gymnasium: &Bound<'py, PyModule>,
+    request: &GymRequest,
+) -> Result<Bound<'py, PyAny>, String> {
+    let py_err = |e: PyErr| describe(py, &e);
+    let kwargs = PyDict::new(py);
+    let ast = py.import("ast").map_err(py_err)?;
+    for (k, v) in &request.kwargs {
+        // Python literals (numbers, True/False, strings in quotes, tuples); anything else is a string.
+        let value =
+            ast.call_method1("literal_eval", (v,)).unwrap_or_else(|_| v.into_pyobject(py).expect("str").into_any());
+        kwargs.set_item(k, value).map_err(py_err)?;
+    }
+    gymnasium.call_method("make", (&request.gym_id,), Some(&kwargs)).map_err(|e| {
+        let class = e.get_type(py).name().map(|n| n.to_string()).unwrap_or_default();
+        match class.as_str() {
+            "NameNotFound" | "VersionNotFound" | "NamespaceNotFound" | "UnregisteredEnv" | "DeprecatedEnv" => {
+                format!("unknown Gymnasium id '{}' ({})", request.gym_id, describe(py, &e))
+            }
+            "DependencyNotInstalled" | "ModuleNotFoundError" | "ImportError" => {
+                format!(
+                    "{} needs a package that is not installed ({}): {}",
+                    request.gym_id,
+                    describe(py, &e),
+                    install_hint()
+                )
+            }
+            _ => format!("gymnasium.make('{}') failed: {}", request.gym_id, describe(py, &e)),
+        }
+    })
+}
+
+/// The time limit and reward threshold of the env's `spec` (none without one).
+fn spec_limits(py: Python<'_>, env: &Bound<'_, PyAny>) -> Result<(Option<u32>, Option<f64>), String> {
+    let py_err = |e: PyErr| describe(py, &e);
+    let gym_spec = env.getattr("spec").map_err(py_err)?;
+    if gym_spec.is_none() {
+        return Ok((None, None));
+    }
+    let steps: Option<u32> = gym_spec.getattr("max_episode_steps").and_then(|v| v.extract()).map_err(py_err)?;
+    let threshold: Option<f64> = gym_spec.getattr("reward_threshold").and_then(|v| v.extract()).map_err(py_err)?;
+    Ok((steps, threshold))
+}
+
+/// How the env's state can be read and set: MuJoCo's `qpos`/`qvel`, a `state` attribute, or not.
+fn state_access(
+    py: Python<'_>,
+    unwrapped: &Bound<'_, PyAny>,
+    numpy: &Bound<'_, PyModule>,
+) -> Result<StateAccess, String> {
+    let py_err = |e: PyErr| describe(py, &e);
+    if unwrapped.hasattr("set_state").map_err(py_err)? && unwrapped.hasattr("data").map_err(py_err)? {
+        let data = unwrapped.getattr("data").map_err(py_err)?;
+        let len = |name: &str| -> Result<usize, String> { data.getattr(name).and_then(|a| a.len()).map_err(py_err) };
+        return Ok(StateAccess::Mujoco { nq: len("qpos")?, nv: len("qvel")? });
+    }
+    if unwrapped.hasattr("state").map_err(py_err)? {
+        // classic control envs set `state` in reset; before that it may be None
+        let dim = unwrapped
+            .getattr("state")
+            .and_then(|s| if s.is_none() { Ok(0) } else { numpy.call_method1("size", (s,))?.extract() })
+            .map_err(py_err)?;
+        return Ok(StateAccess::Attribute { dim });
+    }
+    Ok(StateAccess::Opaque)
 }

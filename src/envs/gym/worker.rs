@@ -112,37 +112,44 @@ fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     })
 }
 
+/// The worker's envs, made as `request` asks; the first line (ready or failed) is written.
+fn make_envs(request: &str, output: &mut impl Write) -> io::Result<Option<Vec<PyGymEnv>>> {
+    let made = serde_json::from_str::<WorkerRequest>(request)
+        .map_err(|e| format!("bad worker request {request}: {e}"))
+        .and_then(|r| (0..r.count.max(1)).map(|_| PyGymEnv::new(&r.env)).collect::<Result<Vec<_>, _>>());
+    let (hello, envs) = match made {
+        Ok(envs) => {
+            let hello = Hello::Ready { spec: envs[0].spec().clone(), state_layout: envs[0].state_layout().to_string() };
+            (hello, Some(envs))
+        }
+        Err(error) => (Hello::Failed { error }, None),
+    };
+    serde_json::to_writer(&mut *output, &hello)?;
+    output.write_all(b"\n")?;
+    output.flush()?;
+    Ok(envs)
+}
+
+/// The buffers requests are read into.
+struct Scratch {
+    obs: Vec<f32>,
+    action: Vec<f32>,
+    state: Vec<f64>,
+}
+
+fn write_obs(w: &mut impl Write, obs: &[f32]) -> io::Result<()> {
+    w.write_all(&[OK])?;
+    obs.iter().try_for_each(|x| w.write_all(&x.to_le_bytes()))
+}
+
 /// Serve the envs that `request` (JSON of a [`WorkerRequest`]) names until `input` ends.
 pub fn serve_worker(request: &str, input: impl Read, mut output: impl Write) -> io::Result<()> {
     // its own buffer, whose emptiness says that no request is waiting
     let mut input = BufReader::with_capacity(1 << 16, input);
-    let made = serde_json::from_str::<WorkerRequest>(request)
-        .map_err(|e| format!("bad worker request {request}: {e}"))
-        .and_then(|r| (0..r.count.max(1)).map(|_| PyGymEnv::new(&r.env)).collect::<Result<Vec<_>, _>>());
-    let mut envs = match made {
-        Ok(envs) => {
-            let hello = Hello::Ready { spec: envs[0].spec().clone(), state_layout: envs[0].state_layout().to_string() };
-            serde_json::to_writer(&mut output, &hello)?;
-            output.write_all(b"\n")?;
-            output.flush()?;
-            envs
-        }
-        Err(error) => {
-            serde_json::to_writer(&mut output, &Hello::Failed { error })?;
-            output.write_all(b"\n")?;
-            return output.flush();
-        }
-    };
+    let Some(mut envs) = make_envs(request, &mut output)? else { return Ok(()) };
     // a quiet panic: the message goes back to the parent, which reports it
     std::panic::set_hook(Box::new(|_| {}));
-    let od = envs[0].spec().obs_dim();
-    let mut obs = vec![0f32; od];
-    let mut action = Vec::new();
-    let mut state = Vec::new();
-    let write_obs = |w: &mut dyn Write, obs: &[f32]| -> io::Result<()> {
-        w.write_all(&[OK])?;
-        obs.iter().try_for_each(|x| w.write_all(&x.to_le_bytes()))
-    };
+    let mut scratch = Scratch { obs: vec![0f32; envs[0].spec().obs_dim()], action: Vec::new(), state: Vec::new() };
     loop {
         let op = match read_u8(&mut input) {
             Ok(op) => op,
@@ -154,69 +161,83 @@ pub fn serve_worker(request: &str, input: impl Read, mut output: impl Write) -> 
         let env = envs.get_mut(index).ok_or_else(|| {
             io::Error::new(io::ErrorKind::InvalidData, format!("env index {index} of a worker with {n_envs}"))
         })?;
-        match op {
-            RESET => {
-                let has_seed = read_u8(&mut input)? != 0;
-                let seed = read_u64(&mut input)?;
-                match caught(|| env.reset_into(has_seed.then_some(seed), &mut obs)) {
-                    Ok(()) => write_obs(&mut output, &obs)?,
-                    Err(msg) => write_message(&mut output, &msg)?,
-                }
-            }
-            STEP_DISCRETE | STEP_CONTINUOUS => {
-                let autoreset = read_u8(&mut input)? != 0;
-                let result = if op == STEP_DISCRETE {
-                    let a = read_u64(&mut input)? as i64;
-                    env.step_into(Action::Discrete(a), &mut obs)
-                } else {
-                    let n = read_u32(&mut input)? as usize;
-                    action.clear();
-                    for _ in 0..n {
-                        action.push(read_f32(&mut input)?);
-                    }
-                    env.step_into(Action::Continuous(&action), &mut obs)
-                };
-                match result {
-                    Ok(out) => {
-                        write_obs(&mut output, &obs)?;
-                        output.write_all(&out.reward.to_le_bytes())?;
-                        output.write_all(&[out.terminated as u8, out.truncated as u8])?;
-                        if autoreset && (out.terminated || out.truncated) {
-                            // a failed reset cannot be answered in this reply; the env then stays
-                            // over and the parent's next step reports the episode as over
-                            if caught(|| env.reset_into(None, &mut obs)).is_err() {
-                                return Err(io::Error::other("reset after an episode's end failed"));
-                            }
-                            obs.iter().try_for_each(|x| output.write_all(&x.to_le_bytes()))?;
-                        }
-                    }
-                    Err(e) => write_message(&mut output, &e.to_string())?,
-                }
-            }
-            GET_STATE => match caught(|| env.state()) {
-                Ok(s) => {
-                    output.write_all(&[OK])?;
-                    output.write_all(&(s.len() as u32).to_le_bytes())?;
-                    s.iter().try_for_each(|x| output.write_all(&x.to_le_bytes()))?;
-                }
-                Err(msg) => write_message(&mut output, &msg)?,
-            },
-            SET_STATE => {
-                let n = read_u32(&mut input)? as usize;
-                state.clear();
-                for _ in 0..n {
-                    state.push(read_f64(&mut input)?);
-                }
-                match env.set_state_into(&state, &mut obs) {
-                    Ok(()) => write_obs(&mut output, &obs)?,
-                    Err(e) => write_message(&mut output, &e.to_string())?,
-                }
-            }
-            other => return Err(io::Error::new(io::ErrorKind::InvalidData, format!("unknown worker request {other}"))),
-        }
+        answer(op, env, &mut input, &mut output, &mut scratch)?;
         // answer a batch at once: write out only when no further request is waiting
         if input.buffer().is_empty() {
             output.flush()?;
         }
     }
+}
+
+/// Read the rest of request `op` for `env` and write its reply.
+fn answer(
+    op: u8,
+    env: &mut PyGymEnv,
+    input: &mut impl Read,
+    output: &mut impl Write,
+    s: &mut Scratch,
+) -> io::Result<()> {
+    match op {
+        RESET => {
+            let has_seed = read_u8(input)? != 0;
+            let seed = read_u64(input)?;
+            match caught(|| env.reset_into(has_seed.then_some(seed), &mut s.obs)) {
+                Ok(()) => write_obs(output, &s.obs),
+                Err(msg) => write_message(output, &msg),
+            }
+        }
+        STEP_DISCRETE | STEP_CONTINUOUS => step(op, env, input, output, s),
+        GET_STATE => match caught(|| env.state()) {
+            Ok(state) => {
+                output.write_all(&[OK])?;
+                output.write_all(&(state.len() as u32).to_le_bytes())?;
+                state.iter().try_for_each(|x| output.write_all(&x.to_le_bytes()))
+            }
+            Err(msg) => write_message(output, &msg),
+        },
+        SET_STATE => {
+            let n = read_u32(input)? as usize;
+            s.state.clear();
+            for _ in 0..n {
+                s.state.push(read_f64(input)?);
+            }
+            match env.set_state_into(&s.state, &mut s.obs) {
+                Ok(()) => write_obs(output, &s.obs),
+                Err(e) => write_message(output, &e.to_string()),
+            }
+        }
+        other => Err(io::Error::new(io::ErrorKind::InvalidData, format!("unknown worker request {other}"))),
+    }
+}
+
+/// A step request (discrete or continuous), with the reset of autoreset appended.
+fn step(op: u8, env: &mut PyGymEnv, input: &mut impl Read, output: &mut impl Write, s: &mut Scratch) -> io::Result<()> {
+    let autoreset = read_u8(input)? != 0;
+    let result = if op == STEP_DISCRETE {
+        let a = read_u64(input)? as i64;
+        env.step_into(Action::Discrete(a), &mut s.obs)
+    } else {
+        let n = read_u32(input)? as usize;
+        s.action.clear();
+        for _ in 0..n {
+            s.action.push(read_f32(input)?);
+        }
+        env.step_into(Action::Continuous(&s.action), &mut s.obs)
+    };
+    let out = match result {
+        Ok(out) => out,
+        Err(e) => return write_message(output, &e.to_string()),
+    };
+    write_obs(output, &s.obs)?;
+    output.write_all(&out.reward.to_le_bytes())?;
+    output.write_all(&[out.terminated as u8, out.truncated as u8])?;
+    if autoreset && (out.terminated || out.truncated) {
+        // a failed reset cannot be answered in this reply; the env then stays over and the
+        // parent's next step reports the episode as over
+        if caught(|| env.reset_into(None, &mut s.obs)).is_err() {
+            return Err(io::Error::other("reset after an episode's end failed"));
+        }
+        s.obs.iter().try_for_each(|x| output.write_all(&x.to_le_bytes()))?;
+    }
+    Ok(())
 }
