@@ -294,3 +294,52 @@ fn train_keeps_the_best_policy_of_the_selection_evaluations() {
     assert!(score("policy_last.json") <= best);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `verify grid` and `verify box` answer exactly as today's short forms `verify <ENV> --policy`
+/// and `verify --net ... --box`; `verify` alone says which forms exist.
+#[test]
+fn verify_subcommands_answer_as_the_short_forms() {
+    let dir = std::env::temp_dir().join(format!("magnets-verify-forms-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let policy = dir.join("p.json");
+    std::fs::write(
+        &policy,
+        r#"{"env":"CartPole-v1","kind":"original","action_space":{"type":"discrete","n":2},
+            "net":{"relu":{"layers":[{"w":[[1,2,3,4],[-1,0.5,-3,2]],"b":[0,0.1],"relu":true},
+                                     {"w":[[1,-1],[0.5,2]],"b":[0,0],"relu":false}]}}}"#,
+    )
+    .unwrap();
+    let run = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_magnets"))
+            .args(args)
+            .current_dir(&dir)
+            .stdin(Stdio::null())
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let p = policy.to_str().unwrap();
+    run(&["verify", "cartpole", "--policy", p, "--out", "short.json"]);
+    run(&["verify", "grid", "cartpole", "--policy", p, "--out", "long.json"]);
+    let read = |f: &str| -> Value { serde_json::from_str(&std::fs::read_to_string(dir.join(f)).unwrap()).unwrap() };
+    assert_eq!(read("short.json")["cubes"], read("long.json")["cubes"]);
+    assert_eq!(read("long.json")["cubes"].as_array().unwrap().len(), 1024);
+    assert!(dir.join("long.png").exists(), "the heatmap beside the report");
+    let bx = "-1:1,-0.5:0.5,-0.2:0.2,-1:1";
+    let short = run(&["verify", "--net", p, "--box", bx]);
+    let long = run(&["verify", "box", "--net", p, "--box", bx]);
+    assert_eq!(short, long);
+    let v: Value = serde_json::from_str(short.trim()).unwrap();
+    assert_eq!(v["outputs"].as_array().unwrap().len(), 2);
+    // hand-derived: output 0 = relu(h0) - relu(h1) with h0 = x·(1, 2, 3, 4), h1 = x·(-1, 0.5, -3, 2)
+    // + 0.1 is at most h0 - h1 = x·(2, 1.5, 6, 2) - 0.1 wherever h1 > 0 and at most h0 <= h0 - h1
+    // where h1 <= 0; at the upper corner both are positive, so the max is 2 + 0.75 + 1.2 + 2 - 0.1
+    assert!((v["outputs"][0]["max"].as_f64().unwrap() - 5.85).abs() < 1e-5, "{v}");
+    let out = Command::new(env!("CARGO_BIN_EXE_magnets")).arg("verify").stdin(Stdio::null()).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("grid, box, merge") && err.trim().lines().count() == 1, "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

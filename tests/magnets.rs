@@ -169,5 +169,14 @@ fn pipeline_on_a_tiny_budget_writes_a_complete_summary() {
         PolicyFile::load(&run.join(f)).unwrap();
     }
     assert!(String::from_utf8_lossy(&out.stdout).contains("| MAGNets (2x2) |"));
+    // one note per stage, numbered out of the pipeline's own count, each stage timed
+    let err = String::from_utf8_lossy(&out.stderr);
+    let notes: Vec<&str> = err.lines().filter(|l| l.starts_with('[')).collect();
+    let n = notes.len();
+    for (k, line) in notes.iter().enumerate() {
+        assert!(line.starts_with(&format!("[{}/{n}] ", k + 1)), "{line} (of {n}): {err}");
+    }
+    assert!(notes[0].contains("train original") && notes[n - 1].contains("render"), "{notes:?}");
+    assert_eq!(s["wall_s"].as_object().unwrap().len(), n, "{}", s["wall_s"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
