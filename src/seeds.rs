@@ -32,23 +32,32 @@ pub fn mix(seed: u64, index: u64) -> u64 {
 }
 
 // ---- episode seed ranges ----
+//
+// Ranges that *report* a return: `REPORT_SEED..` (the pipeline, export's rounded check, the
+// rendered episode) and `EVAL_DEFAULT_SEED..` (`magnets eval` without `--seed`). Ranges that
+// *select or stop*: `SELECTION_SEED..` (model selection) and `PERIODIC_EVAL_SEED..`
+// (`--eval-every`, `--stop-when-solved`). Each range is `RANGE` seeds long and no two overlap,
+// so a reported return is never measured on the episodes a policy was picked or stopped on.
+// (The distillation dataset's episodes start at the run's seed: they train, they do not report;
+// `magnets eval` of a MAGNets policy without `--seed` can share a few of them.)
 
-/// First reset seed of the episodes the pipeline reports (original, modified and MAGNets
-/// returns over 100 episodes), of the rounded programs' return check and of the rendered
-/// episode. Disjoint from the dataset's episodes (which start at the run's seed).
-pub const REPORT_SEED: u64 = 1_000_000;
-
-/// First reset seed of model selection's evaluations during training (`ppo.select_every`).
-/// It equals `REPORT_SEED`: the pipeline reports MountainCarContinuous's return partly on the
-/// episodes its policy was picked with (a known defect, kept here until it is fixed).
-pub const SELECTION_SEED: u64 = 1_000_000;
+/// Seeds per range: more episodes than any evaluation runs.
+pub const RANGE: u64 = 1_000_000;
 
 /// First reset seed of `magnets eval` when `--seed` is not given.
 pub const EVAL_DEFAULT_SEED: u64 = 0;
 
-/// First reset seed of `train --eval-every`'s evaluations: the same episodes `magnets eval`
-/// scores by default, so that a row of `eval.csv` and `eval --policy` agree.
-pub const PERIODIC_EVAL_SEED: u64 = EVAL_DEFAULT_SEED;
+/// First reset seed of the episodes the pipeline reports (original, modified and MAGNets
+/// returns over 100 episodes), of the rounded programs' return check and of the rendered
+/// episode.
+pub const REPORT_SEED: u64 = RANGE;
+
+/// First reset seed of model selection's evaluations during training (`ppo.select_every`).
+pub const SELECTION_SEED: u64 = 2 * RANGE;
+
+/// First reset seed of `train --eval-every`'s evaluations, which `--stop-when-solved` stops on
+/// (`eval --seed 3000000` scores the same episodes as a row of `eval.csv`).
+pub const PERIODIC_EVAL_SEED: u64 = 3 * RANGE;
 
 /// What a `VecEnv`'s env `i` is seeded with on `reset(seed)`: `mix(seed, i)`. A resumed
 /// training run restarts its envs with `reset(mix(run seed, updates + 1))`.
@@ -81,3 +90,21 @@ pub const BAYESOPT: u64 = 0xB0;
 pub const SEARCH_BENCH: u64 = 0xB1;
 /// `bench envs`' table of random actions.
 pub const BENCH_ACTIONS: u64 = u64::MAX;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_that_select_or_stop_are_apart_from_ranges_that_report() {
+        let report = [EVAL_DEFAULT_SEED, REPORT_SEED];
+        let choose = [SELECTION_SEED, PERIODIC_EVAL_SEED];
+        let overlap = |a: u64, b: u64| a < b + RANGE && b < a + RANGE;
+        for r in report {
+            for c in choose {
+                assert!(!overlap(r, c), "{r}.. and {c}.. overlap");
+            }
+        }
+        assert!(!overlap(SELECTION_SEED, PERIODIC_EVAL_SEED));
+    }
+}

@@ -240,8 +240,8 @@ fn verify_shards_merge_into_the_whole_grid() {
     assert!(!dir.join("bad.json").exists());
 }
 
-/// `train --eval-every` evaluates the policy as `magnets eval` does (same episodes, same
-/// seeds), writes eval.csv, and `--stop-when-solved` ends training at the first row at the
+/// `train --eval-every` evaluates the policy as `magnets eval` does (the same episodes, from
+/// seeds of their own: 3,000,000), writes eval.csv, and `--stop-when-solved` ends training at the first row at the
 /// threshold; without a threshold it asks for --target.
 #[test]
 fn train_evaluates_periodically_and_stops_when_solved() {
@@ -256,7 +256,8 @@ fn train_evaluates_periodically_and_stops_when_solved() {
     let last = rows.last().unwrap();
     assert!(last[2] >= 475.0 && rows[..rows.len() - 1].iter().all(|r| r[2] < 475.0), "{rows:?}");
     assert!(rows.windows(2).all(|w| w[1][0] >= w[0][0] + 2048.0), "one row per 2048 steps: {rows:?}");
-    let eval = magnets(&["eval", "cartpole", "--policy", dir.join("policy.json").to_str().unwrap(), "--json"], "");
+    let policy = dir.join("policy.json");
+    let eval = magnets(&["eval", "cartpole", "--policy", policy.to_str().unwrap(), "--seed", "3000000", "--json"], "");
     let e: Value = serde_json::from_slice(&eval.stdout).unwrap();
     assert!((e["mean"].as_f64().unwrap() - last[2]).abs() < 1e-9, "eval {} vs eval.csv {}", e["mean"], last[2]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("solved: mean"));
@@ -267,7 +268,7 @@ fn train_evaluates_periodically_and_stops_when_solved() {
 }
 
 /// With `select_every`, the saved policy is the best of the selection evaluations (episodes of
-/// their own seeds, from 1,000,000): evaluating policy.json there gives the recorded score, and
+/// their own seeds, from 2,000,000): evaluating policy.json there gives the recorded score, and
 /// the last policy (policy_last.json) scores no better.
 #[test]
 fn train_keeps_the_best_policy_of_the_selection_evaluations() {
@@ -285,7 +286,7 @@ fn train_keeps_the_best_policy_of_the_selection_evaluations() {
     let score = |file: &str| -> f64 {
         let p = run.join(file);
         let e = magnets(
-            &["eval", "cartpole", "--policy", p.to_str().unwrap(), "--episodes", "5", "--seed", "1000000", "--json"],
+            &["eval", "cartpole", "--policy", p.to_str().unwrap(), "--episodes", "5", "--seed", "2000000", "--json"],
             "",
         );
         serde_json::from_slice::<Value>(&e.stdout).unwrap()["mean"].as_f64().unwrap()
@@ -341,5 +342,48 @@ fn verify_subcommands_answer_as_the_short_forms() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("grid, box, merge") && err.trim().lines().count() == 1, "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// A network trained or written elsewhere (ONNX, NNet) is a policy of the env it is evaluated
+/// in: `eval` of the ONNX export of a policy scores exactly what the policy scores, a network
+/// of the wrong size is one line naming both sizes, and a file that is no policy says what
+/// policies are.
+#[test]
+fn eval_reads_networks_from_elsewhere_and_names_what_it_expected() {
+    let dir = std::env::temp_dir().join(format!("magnets-eval-onnx-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let policy = dir.join("p.json");
+    std::fs::write(
+        &policy,
+        r#"{"env":"CartPole-v1","kind":"original","action_space":{"type":"discrete","n":2},
+            "net":{"relu":{"layers":[{"w":[[0,0,1,0.5],[0,0,-1,-0.5]],"b":[0,0],"relu":true},
+                                     {"w":[[-1,1],[1,-1]],"b":[0,0],"relu":false}]}}}"#,
+    )
+    .unwrap();
+    let (p, out) = (policy.to_str().unwrap(), dir.join("x"));
+    let exported = magnets(&["export", "--policy", p, "--format", "onnx,nnet", "--out", out.to_str().unwrap()], "");
+    assert!(exported.status.success(), "{}", String::from_utf8_lossy(&exported.stderr));
+    let score = |file: &std::path::Path, env: &str| -> Output {
+        magnets(&["eval", env, "--policy", file.to_str().unwrap(), "--episodes", "20", "--json"], "")
+    };
+    let mean = |o: &Output| serde_json::from_slice::<Value>(&o.stdout).unwrap()["mean"].as_f64().unwrap();
+    let json = score(&policy, "cartpole");
+    for f in ["policy.onnx", "policy.nnet"] {
+        let o = score(&out.join(f), "cartpole");
+        assert!(o.status.success(), "{f}: {}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(mean(&o), mean(&json), "{f}");
+    }
+    assert!(mean(&json) > 100.0, "the hand-built controller balances: {}", mean(&json));
+    let wrong = score(&out.join("policy.onnx"), "acrobot");
+    let err = String::from_utf8_lossy(&wrong.stderr);
+    assert!(!wrong.status.success() && err.contains("reads 4 inputs") && err.contains("have 6"), "{err}");
+    let junk = dir.join("junk.bin");
+    std::fs::write(&junk, [0xffu8, 0xfe, 0x00, 0x81]).unwrap();
+    let bad = score(&junk, "cartpole");
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("junk.bin") && err.contains("ONNX (.onnx)"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -234,3 +234,33 @@ gym.register("Noisy-v0", entry_point=Noisy, max_episode_steps=100)
     let v: serde_json::Value = serde_json::from_str(vec_line).unwrap();
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
 }
+
+/// `{"reset": {"state": [...]}}` starts an episode on a bridged env that was never reset, as it
+/// does on a native one: in process, in a worker, and through `env serve`.
+#[test]
+fn a_state_starts_an_episode_on_a_fresh_bridged_env() {
+    let s = [0.0, 0.0, 0.1, 0.0];
+    let mut native = envs::make("cartpole").unwrap();
+    let want = native.set_state(&s).unwrap();
+    let mut fresh = envs::make("gym:CartPole-v1").unwrap();
+    assert_eq!(fresh.set_state(&s).unwrap(), want);
+    assert_eq!(fresh.step(Action::Discrete(1)).unwrap().obs, native.step(Action::Discrete(1)).unwrap().obs);
+    let mut in_worker = envs::gym::make_workers(&GymRequest::from_prefixed("gym:CartPole-v1").unwrap(), 1).unwrap();
+    assert_eq!(in_worker[0].set_state(&s).unwrap(), want);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_magnets"))
+        .args(["env", "serve", "gym:CartPole-v1"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write;
+            child.stdin.take().unwrap().write_all(b"{\"reset\":{\"state\":[0,0,0.1,0]}}\n{\"step\":1}\n")?;
+            child.wait_with_output()
+        })
+        .unwrap();
+    let lines: Vec<serde_json::Value> =
+        String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 2, "{lines:?}");
+    assert_eq!(lines[0]["state"], serde_json::json!([0.0, 0.0, 0.1, 0.0]), "{}", lines[0]);
+    assert!(lines[1]["reward"].as_f64().is_some(), "{}", lines[1]);
+}

@@ -281,3 +281,25 @@ fn checkpoints_restore_the_whole_training_state() {
         .contains("not a valid checkpoint"));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The checkpoint of every native env's default config survives its JSON file: statistics that
+/// are infinite in memory (the `bounds` normalizer's count) included.
+#[test]
+fn checkpoints_of_every_default_config_round_trip() {
+    let dir = std::env::temp_dir().join(format!("magnets-ckpt-assets-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for entry in magnets::envs::registered().iter().filter(|e| !e.is_bridged()) {
+        let cfg = magnets::config::RunConfig::load(entry.alias, None).unwrap();
+        let t = Trainer::new(entry.id, &cfg.ppo, 3).unwrap();
+        let c = t.checkpoint();
+        let path = dir.join(format!("{}.json", entry.alias));
+        c.save(&path).unwrap();
+        let loaded = magnets::ppo::checkpoint::Checkpoint::load(&path)
+            .unwrap_or_else(|e| panic!("{}: the checkpoint does not load back: {e}", entry.alias));
+        assert_eq!(loaded.norm, c.norm, "{}", entry.alias);
+        assert_eq!(loaded.ret_norm, c.ret_norm, "{}", entry.alias);
+        let r = Trainer::resume(loaded, None).unwrap();
+        assert_eq!(r.policy(), t.policy(), "{}", entry.alias);
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

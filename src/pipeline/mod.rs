@@ -75,13 +75,19 @@ struct Run<'a> {
     cfg: &'a RunConfig,
     seed: u64,
     dir: &'a Path,
-    started: Instant,
+    /// When the running step began.
+    step_started: Instant,
     original: Option<TrainedRun>,
     modified: Option<TrainedRun>,
     dataset: Option<Dataset>,
     distilled: Option<(Distilled, PolicyFile)>,
-    /// Returns of the original, modified and MAGNets policies.
-    returns: Option<[EvalResult; 3]>,
+    /// Reported returns of the original, modified and MAGNets policies.
+    r_original: Option<EvalResult>,
+    r_modified: Option<EvalResult>,
+    r_magnets: Option<EvalResult>,
+    /// The env's reward threshold, and the policies whose return falls short of it.
+    threshold: Option<f64>,
+    below_threshold: Vec<String>,
     /// Verified grids of the MAGNets and of the original policy.
     verified: Option<[GridReport; 2]>,
     export: Option<ExportSummary>,
@@ -105,7 +111,20 @@ impl Run<'_> {
         &need(&self.distilled, "distill").1
     }
     fn seconds(&self) -> f64 {
-        self.started.elapsed().as_secs_f64()
+        self.step_started.elapsed().as_secs_f64()
+    }
+
+    /// Say loudly when `policy`'s return misses the env's threshold (and note it for the
+    /// summary): the stages after it would work from a policy that does not solve the env.
+    fn check_threshold(&mut self, policy: &str, r: &EvalResult, progress: &dyn Progress) {
+        let Some(t) = self.threshold.filter(|t| r.mean < *t) else { return };
+        progress.note(&format!(
+            "warning: the {policy} policy returns {:.2} over {} episodes, below {}'s threshold {t}; \
+             what follows builds on a policy that does not solve the env (train longer, try another \
+             --seed, or change [ppo] in --config)",
+            r.mean, r.episodes, self.id
+        ));
+        self.below_threshold.push(policy.to_string());
     }
 }
 
@@ -119,7 +138,8 @@ pub fn run(opts: &PipelineOptions, progress: &dyn Progress) -> Result<Summary, S
             opts.env
         )));
     }
-    let id = crate::envs::make(opts.env)?.spec().id.clone();
+    let spec = crate::envs::make(opts.env)?.spec().clone();
+    let (id, threshold) = (spec.id, spec.reward_threshold);
     std::fs::create_dir_all(opts.dir).map_err(io(opts.dir))?;
     let cfg_path = opts.dir.join("config.toml");
     write_atomic(&cfg_path, opts.cfg.to_toml().as_bytes()).map_err(io(&cfg_path))?;
@@ -128,12 +148,16 @@ pub fn run(opts: &PipelineOptions, progress: &dyn Progress) -> Result<Summary, S
         cfg: opts.cfg,
         seed: opts.seed,
         dir: opts.dir,
-        started: Instant::now(),
+        step_started: Instant::now(),
         original: None,
         modified: None,
         dataset: None,
         distilled: None,
-        returns: None,
+        r_original: None,
+        r_modified: None,
+        r_magnets: None,
+        threshold,
+        below_threshold: Vec::new(),
         verified: None,
         export: None,
         render: None,
@@ -141,7 +165,7 @@ pub fn run(opts: &PipelineOptions, progress: &dyn Progress) -> Result<Summary, S
     };
     let mut wall = BTreeMap::new();
     for (k, step) in STEPS.iter().enumerate() {
-        run.started = Instant::now();
+        run.step_started = Instant::now();
         let line = (step.run)(&mut run, progress)?;
         wall.insert(step.name.to_string(), run.seconds());
         progress.note(&format!("[{}/{}] {line}", k + 1, STEPS.len()));
@@ -184,8 +208,11 @@ fn report_return(policy: &PolicyFile, id: &str, progress: &dyn Progress) -> Resu
 fn train_original(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> {
     let trained = train_policy(&run.id, run.cfg, 0, run.seed, &run.dir.join("train-original"), progress)?;
     trained.policy.save(&run.dir.join("original.json"))?;
-    let line = format!("train original: {} steps in {:.1} s", trained.steps, run.seconds());
+    let r = report_return(&trained.policy, &run.id, progress)?;
+    let line = format!("train original: {} steps in {:.1} s, return {:.2}", trained.steps, run.seconds(), r.mean);
+    run.check_threshold("original", &r, progress);
     run.original = Some(trained);
+    run.r_original = Some(r);
     Ok(line)
 }
 
@@ -193,8 +220,12 @@ fn train_modified(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
     let m = run.cfg.magnets.layer_m;
     let trained = train_policy(&run.id, run.cfg, m, run.seed, &run.dir.join("train-modified"), progress)?;
     trained.policy.save(&run.dir.join("modified.json"))?;
-    let line = format!("train modified (Layer-M {m}): {} steps in {:.1} s", trained.steps, run.seconds());
+    let r = report_return(&trained.policy, &run.id, progress)?;
+    let secs = run.seconds();
+    let line = format!("train modified (Layer-M {m}): {} steps in {secs:.1} s, return {:.2}", trained.steps, r.mean);
+    run.check_threshold("modified", &r, progress);
     run.modified = Some(trained);
+    run.r_modified = Some(r);
     let curve = run.dir.join("reward_curve.png");
     let read = |name: &str| {
         let p = run.dir.join(name).join("metrics.csv");
@@ -243,12 +274,13 @@ fn distill(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError>
     Ok(line)
 }
 
+/// The MAGNets policy's return (the trained policies' were measured as they finished).
 fn evaluate(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> {
-    let r_orig = report_return(run.original(), &run.id, progress)?;
-    let r_mod = report_return(run.modified(), &run.id, progress)?;
     let r_mag = report_return(run.magnets(), &run.id, progress)?;
+    let (r_orig, r_mod) = (need(&run.r_original, "train_original"), need(&run.r_modified, "train_modified"));
     let line = format!("evaluate: original {:.2}, modified {:.2}, MAGNets {:.2}", r_orig.mean, r_mod.mean, r_mag.mean);
-    run.returns = Some([r_orig, r_mod, r_mag]);
+    run.check_threshold("magnets", &r_mag, progress);
+    run.r_magnets = Some(r_mag);
     Ok(line)
 }
 
@@ -405,7 +437,9 @@ fn summary(run: &Run, wall: BTreeMap<String, f64>) -> Summary {
     let (original, modified) = (need(&run.original, "train_original"), need(&run.modified, "train_modified"));
     let (d, magnets) = need(&run.distilled, "distill");
     let ds = need(&run.dataset, "dataset");
-    let [r_orig, r_mod, r_mag] = need(&run.returns, "evaluate");
+    let r_orig = need(&run.r_original, "train_original");
+    let r_mod = need(&run.r_modified, "train_modified");
+    let r_mag = need(&run.r_magnets, "evaluate");
     let [v_mag, v_orig] = need(&run.verified, "verify");
     Summary {
         env: run.id.clone(),
@@ -439,5 +473,7 @@ fn summary(run: &Run, wall: BTreeMap<String, f64>) -> Summary {
         export: need(&run.export, "export").clone(),
         render: need(&run.render, "render").clone(),
         plots: run.plots.clone(),
+        reward_threshold: run.threshold,
+        below_threshold: run.below_threshold.clone(),
     }
 }

@@ -67,6 +67,11 @@ pub struct Summary {
     pub render: RenderSummary,
     /// PNG plots of the run (run-directory-relative).
     pub plots: Vec<String>,
+    /// The env's reward threshold (none for envs without one, e.g. Pendulum).
+    pub reward_threshold: Option<f64>,
+    /// The policies (`original`, `modified`, `magnets`) whose reported return is below the
+    /// threshold; the run says so in a warning as soon as each is measured.
+    pub below_threshold: Vec<String>,
 }
 
 /// The render stage: the MAGNets policy's first evaluation episode as frames and a GIF.
@@ -130,7 +135,19 @@ pub fn inference_ns(policy: &PolicyFile, ds: &Dataset) -> f64 {
 
 /// The summary as tables a person reads.
 pub fn summary_markdown(s: &Summary) -> String {
-    [returns_table(s), verification_lines(s), export_lines(s), avr_table(&s.export), timing_lines(s)].concat()
+    [returns_table(s), threshold_line(s), verification_lines(s), export_lines(s), avr_table(&s.export), timing_lines(s)]
+        .concat()
+}
+
+/// A warning when a policy misses the env's threshold.
+fn threshold_line(s: &Summary) -> String {
+    match (s.reward_threshold, s.below_threshold.is_empty()) {
+        (Some(t), false) => format!(
+            "\n**Below the env's threshold {t}: {}.** A policy that does not solve the env makes the rest of this run a study of that policy.\n\n",
+            s.below_threshold.join(", ")
+        ),
+        _ => String::new(),
+    }
 }
 
 /// The three policies: return, length, size and speed.

@@ -18,6 +18,8 @@ pub enum PolicyKind {
     Modified,
     /// The MAGNets distillation of a modified policy.
     Magnets,
+    /// A network trained elsewhere (ONNX, NNet or network JSON), read as a policy of an env.
+    Imported,
 }
 
 /// The network of a policy: a plain ReLU network or MAGNets.
@@ -141,23 +143,69 @@ impl PolicyFile {
         Ok(())
     }
 
-    /// Read and validate a policy file.
+    /// Read and validate a policy file (JSON). A file that is not one gets an error saying
+    /// what was expected; `load_for` also reads bare networks.
     pub fn load(path: &Path) -> Result<Self, PolicyError> {
         let p = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|cause| PolicyError::Io { path: p.clone(), cause })?;
+        let bytes = std::fs::read(path).map_err(|cause| PolicyError::Io { path: p.clone(), cause })?;
+        let text = String::from_utf8(bytes).map_err(|_| PolicyError::Format {
+            path: p.clone(),
+            msg: format!("not a policy file (JSON text); a policy is {}", super::NET_FORMATS),
+        })?;
         let f: PolicyFile =
             serde_json::from_str(&text).map_err(|cause| PolicyError::Json { path: p.clone(), cause })?;
         f.validate(&p)?;
         Ok(f)
     }
 
-    /// Read a policy file and check that it fits `env` (an id or alias, with options); returns
-    /// it with the env's spec.
+    /// Read a policy for `env` (an id or alias, with options) and check that it fits; returns
+    /// it with the env's spec. Any network file is read (`read_net_file`): a bare network (ONNX,
+    /// NNet, network JSON) acts as a policy of the env, its outputs the logits (or Q-values) of
+    /// a discrete space or the action means of a box.
     pub fn load_for(path: &Path, env: &str) -> Result<(Self, EnvSpec), PolicyError> {
         let spec = crate::envs::make(env)?.spec().clone();
-        let policy = PolicyFile::load(path)?;
-        policy.check_env(&spec, &path.display().to_string())?;
+        let name = path.display().to_string();
+        let policy = match super::read_net_file(path)? {
+            super::NetFile::Policy(p) => p,
+            super::NetFile::Net { net, .. } => PolicyFile::imported(net, &spec, &name)?,
+        };
+        policy.check_env(&spec, &name)?;
         Ok((policy, spec))
+    }
+
+    /// A network trained elsewhere as a policy of the env `spec`, its sizes checked.
+    pub fn imported(net: ReluNet, spec: &EnvSpec, path: &str) -> Result<Self, PolicyError> {
+        let bad = |msg: String| Err(PolicyError::Mismatch { path: path.to_string(), msg });
+        if net.in_dim() != spec.obs_dim() {
+            return bad(format!(
+                "the network reads {} inputs; {} observations have {}",
+                net.in_dim(),
+                spec.id,
+                spec.obs_dim()
+            ));
+        }
+        let want = spec.action_space.num_outputs();
+        if net.out_dim() != want {
+            return bad(format!(
+                "the network has {} outputs; {}'s action space {} needs {want} ({})",
+                net.out_dim(),
+                spec.id,
+                spec.action_space.describe(),
+                match spec.action_space {
+                    Space::Discrete(_) => "one logit or Q-value per action",
+                    Space::Box(_) => "one mean per action dimension",
+                }
+            ));
+        }
+        Ok(PolicyFile {
+            env: spec.id.clone(),
+            kind: PolicyKind::Imported,
+            action_space: spec.action_space.clone(),
+            layer_m: None,
+            net: PolicyNet::Relu(net),
+            log_std: None,
+            live_neurons: None,
+        })
     }
 
     /// Write the policy as JSON, atomically.

@@ -109,8 +109,8 @@ pub struct PpoConfig {
     #[serde(default)]
     pub sde_sample_freq: usize,
     /// Model selection: every this many steps (0: never), evaluate the deterministic policy on
-    /// `select_episodes` episodes of their own seeds (from `SELECTION_SEED`, apart from the
-    /// seeds `magnets eval` reports on) and keep the best; the saved policy is then the best
+    /// `select_episodes` episodes of their own seeds (from `seeds::SELECTION_SEED`, apart from
+    /// every range a return is reported on) and keep the best; the saved policy is then the best
     /// one (the last is saved as `policy_last.json`). For envs whose PPO can find a good
     /// policy and lose it again (MountainCarContinuous).
     #[serde(default)]
@@ -118,9 +118,6 @@ pub struct PpoConfig {
     #[serde(default = "default_select_episodes")]
     pub select_episodes: usize,
 }
-
-/// First reset seed of the selection evaluations (episode e resets with this + e).
-pub const SELECTION_SEED: u64 = 1_000_000;
 
 fn default_select_episodes() -> usize {
     10

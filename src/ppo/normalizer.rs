@@ -7,7 +7,15 @@ use serde::{Deserialize, Serialize};
 pub struct RunningMeanStd {
     pub mean: Vec<f64>,
     pub var: Vec<f64>,
+    /// Observations seen; infinite for fixed statistics (`from_bounds`). JSON has no infinity:
+    /// it is written as `null` (as unbounded space limits are) and read back as infinity.
+    #[serde(deserialize_with = "count_or_infinite")]
     pub count: f64,
+}
+
+/// A count, `null` standing for infinity (serde_json writes non-finite numbers as `null`).
+fn count_or_infinite<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 /// Added to the variance before the square root.

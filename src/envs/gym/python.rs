@@ -300,9 +300,14 @@ impl Env for PyGymEnv {
         let expected = match self.state {
             StateAccess::Mujoco { nq, nv } => nq + nv,
             StateAccess::Attribute { dim } if dim > 0 => dim,
-            // made before its first reset: the state's length is known once it has one
+            // made before its first reset: the state's length is known once it has one, so a
+            // fresh env is reset first (seeded with 0, as a native env that was never reset is);
+            // setting the state then starts the episode, as it does on native envs
             StateAccess::Attribute { .. } => match self.state().len() {
-                0 => return Err(EnvError::NotReset { env: self.spec.id.clone() }),
+                0 => {
+                    self.reset_into(Some(0), obs);
+                    self.state().len()
+                }
                 n => n,
             },
             StateAccess::Opaque => {
