@@ -28,11 +28,13 @@ def layer_m(env):
         return tomllib.load(f)["magnets"]["layer_m"]
 
 
-def run(binary, env, seed, m, out):
+def run(binary, env, seed, m, out, config=None):
     d = os.path.join(out, f"{env}-s{seed}-m{m}")
     cmd = [binary, "train", env, "--seed", str(seed), "--out", d]
     if m:
         cmd += ["--layer-m", str(m)]
+    if config:
+        cmd += ["--config", config]
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     with open(os.path.join(d, "metrics.csv")) as f:
         last = list(csv.DictReader(f))[-1]
@@ -50,6 +52,7 @@ def main():
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--out", default=os.path.join(ROOT, "runs", "thresholds"))
     p.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "magnets"))
+    p.add_argument("--config", help="a TOML file of overrides (e.g. while tuning)")
     a = p.parse_args()
     os.makedirs(a.out, exist_ok=True)
     rows = []
@@ -59,7 +62,7 @@ def main():
     for env in a.envs:
         for m in [0, layer_m(env)]:
             for seed in a.seeds:
-                r = run(a.binary, env, seed, m, a.out)
+                r = run(a.binary, env, seed, m, a.out, a.config)
                 rows.append(r)
                 policy = f"modified (Layer-M {m})" if m else "original"
                 line = (f"| {env} | {policy} | {seed} | {r['mean']:.2f} ± {r['std']:.2f} | {r['threshold']:g} | "

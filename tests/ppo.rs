@@ -3,6 +3,7 @@
 
 use burn::tensor::{Device, Tensor, TensorData};
 use magnets::ppo::gae::gae;
+use magnets::ppo::learner::LearnerState;
 use magnets::ppo::loss::{categorical_logp, clipped_surrogate, gaussian_logp, sde_logp};
 use magnets::ppo::model::{critic, to_vec, Actor, CriticNet};
 use magnets::ppo::{PpoConfig, Trainer};
@@ -236,50 +237,64 @@ fn cartpole_defaults_reach_the_threshold_for_original_and_modified_policies() {
     }
 }
 
-/// A checkpoint restores networks, statistics, counters, RNG and both Adam states.
+/// A checkpoint restores networks, statistics, counters, RNG and both Adam states, with either
+/// learning engine.
 #[test]
 fn checkpoints_restore_the_whole_training_state() {
-    let mut t = Trainer::new("acrobot", &short_config("minibatch"), 4).unwrap();
-    t.update().unwrap();
-    t.update().unwrap();
-    let c = t.checkpoint();
-    let dir = std::env::temp_dir().join(format!("magnets-ckpt-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("checkpoint.json");
-    c.save(&path).unwrap();
-    let loaded = magnets::ppo::checkpoint::Checkpoint::load(&path).unwrap();
-    let mut r1 = Trainer::resume(loaded.clone(), None).unwrap();
-    let c1 = r1.checkpoint();
-    assert_eq!(c1.actor, c.actor);
-    assert_eq!(c1.critic, c.critic);
-    assert_eq!(c1.log_std, c.log_std);
-    assert_eq!(c1.norm, c.norm);
-    assert_eq!((c1.steps, c1.updates, c1.episodes), (c.steps, c.updates, c.episodes));
-    assert_eq!(serde_json::to_string(&c1.rng).unwrap(), serde_json::to_string(&c.rng).unwrap());
-    assert_eq!(r1.policy(), t.policy());
-    // resuming is deterministic ...
-    let mut r2 = Trainer::resume(loaded.clone(), None).unwrap();
-    let (m1, m2) = (r1.update().unwrap(), r2.update().unwrap());
-    assert_eq!((m1.update, m1.steps), (3, c.steps + 512));
-    assert_eq!(
-        format!("{:?}", (m1.pi_loss, m1.v_loss, m1.approx_kl)),
-        format!("{:?}", (m2.pi_loss, m2.v_loss, m2.approx_kl))
-    );
-    assert_eq!(r1.policy(), r2.policy());
-    // ... and the saved Adam moments are what it continues with: fresh ones step differently
-    let fresh = burn::optim::AdamConfig::new().init().into_bytes().unwrap().to_vec();
-    let mut reset = loaded;
-    reset.pi_opt = fresh.clone();
-    reset.v_opt = fresh;
-    let mut r3 = Trainer::resume(reset, None).unwrap();
-    r3.update().unwrap();
-    assert_ne!(r3.policy(), r1.policy(), "the optimizer state made no difference");
-    std::fs::write(&path, "{}").unwrap();
-    assert!(magnets::ppo::checkpoint::Checkpoint::load(&path)
-        .unwrap_err()
-        .to_string()
-        .contains("not a valid checkpoint"));
-    std::fs::remove_dir_all(&dir).unwrap();
+    for engine in [magnets::ppo::Engine::Native, magnets::ppo::Engine::Burn] {
+        let mut cfg = short_config("minibatch");
+        cfg.engine = engine;
+        let mut t = Trainer::new("acrobot", &cfg, 4).unwrap();
+        t.update().unwrap();
+        t.update().unwrap();
+        let c = t.checkpoint();
+        let dir = std::env::temp_dir().join(format!("magnets-ckpt-{}-{engine:?}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("checkpoint.json");
+        c.save(&path).unwrap();
+        let loaded = magnets::ppo::checkpoint::Checkpoint::load(&path).unwrap();
+        let mut r1 = Trainer::resume(loaded.clone(), None).unwrap();
+        let c1 = r1.checkpoint();
+        assert_eq!(c1.actor, c.actor);
+        assert_eq!(c1.critic, c.critic);
+        assert_eq!(c1.log_std, c.log_std);
+        assert_eq!(c1.norm, c.norm);
+        assert_eq!((c1.steps, c1.updates, c1.episodes), (c.steps, c.updates, c.episodes));
+        assert_eq!(serde_json::to_string(&c1.rng).unwrap(), serde_json::to_string(&c.rng).unwrap());
+        assert_eq!(r1.policy(), t.policy());
+        // resuming is deterministic ...
+        let mut r2 = Trainer::resume(loaded.clone(), None).unwrap();
+        let (m1, m2) = (r1.update().unwrap(), r2.update().unwrap());
+        assert_eq!((m1.update, m1.steps), (3, c.steps + 512));
+        assert_eq!(
+            format!("{:?}", (m1.pi_loss, m1.v_loss, m1.approx_kl)),
+            format!("{:?}", (m2.pi_loss, m2.v_loss, m2.approx_kl))
+        );
+        assert_eq!(r1.policy(), r2.policy());
+        // ... and the saved Adam moments are what it continues with: fresh ones step differently
+        let mut reset = loaded;
+        reset.learner = match reset.learner {
+            LearnerState::Burn { actor_ids, log_std_id, critic_ids, .. } => {
+                let fresh = burn::optim::AdamConfig::new().init().into_bytes().unwrap().to_vec();
+                LearnerState::Burn { actor_ids, log_std_id, critic_ids, pi_opt: fresh.clone(), v_opt: fresh }
+            }
+            LearnerState::Native { pi_adam, v_adam } => {
+                let fresh = |a: &magnets::ppo::native::Adam| {
+                    magnets::ppo::native::Adam::new(a.moment_1.iter().map(|m| m.len()), a.epsilon)
+                };
+                LearnerState::Native { pi_adam: fresh(&pi_adam), v_adam: fresh(&v_adam) }
+            }
+        };
+        let mut r3 = Trainer::resume(reset, None).unwrap();
+        r3.update().unwrap();
+        assert_ne!(r3.policy(), r1.policy(), "{engine:?}: the optimizer state made no difference");
+        std::fs::write(&path, "{}").unwrap();
+        assert!(magnets::ppo::checkpoint::Checkpoint::load(&path)
+            .unwrap_err()
+            .to_string()
+            .contains("not a valid checkpoint"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
 
 /// The checkpoint of every native env's default config survives its JSON file: statistics that

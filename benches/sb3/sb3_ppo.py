@@ -35,6 +35,15 @@ ZOO = {
         kw=dict(n_steps=32, batch_size=256, gae_lambda=0.8, gamma=0.98, n_epochs=20, ent_coef=0.0,
                 learning_rate=linear(0.001), clip_range=linear(0.2)),
     ),
+    "Acrobot-v1": dict(
+        n_envs=16, steps=1e6, normalize=True,
+        kw=dict(n_steps=256, gae_lambda=0.94, gamma=0.99, n_epochs=4, ent_coef=0.0),
+    ),
+    # rl-zoo's LunarLander-v2 settings (v3 is v2 with Gymnasium's fixes)
+    "LunarLander-v3": dict(
+        n_envs=16, steps=1e6, normalize=False,
+        kw=dict(n_steps=1024, batch_size=64, gae_lambda=0.98, gamma=0.999, n_epochs=4, ent_coef=0.01),
+    ),
     "MountainCar-v0": dict(
         n_envs=16, steps=1e6, normalize=True,
         kw=dict(n_steps=16, gae_lambda=0.98, gamma=0.99, n_epochs=4, ent_coef=0.0),
@@ -70,9 +79,10 @@ def evaluate(model, env_id, episodes, obs_norm):
 
 
 class TimedEval(BaseCallback):
-    def __init__(self, env_id, every, episodes, threshold):
+    def __init__(self, env_id, every, episodes, threshold, stop_when_solved=False):
         super().__init__()
         self.env_id, self.every, self.episodes, self.threshold = env_id, every, episodes, threshold
+        self.stop_when_solved = stop_when_solved
         self.next_eval = every
         self.paused = 0.0
         self.t0 = None
@@ -96,6 +106,8 @@ class TimedEval(BaseCallback):
             self.evals.append([self.num_timesteps, round(t, 3), mean])
             if self.solved is None and mean >= self.threshold:
                 self.solved = (self.num_timesteps, t)
+                if self.stop_when_solved:
+                    return False
         return True
 
 
@@ -108,6 +120,7 @@ def main():
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--activation", choices=["tanh", "relu"], default="tanh")
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--stop-when-solved", action="store_true", help="end training at the first evaluation at the threshold")
     a = p.parse_args()
     torch.set_num_threads(a.threads)
     z = ZOO[a.env]
@@ -118,7 +131,7 @@ def main():
         venv = VecNormalize(venv, norm_obs=True, norm_reward=z.get("norm_reward", True))
     act = torch.nn.Tanh if a.activation == "tanh" else torch.nn.ReLU
     model = PPO("MlpPolicy", venv, seed=a.seed, device="cpu", policy_kwargs=dict(activation_fn=act, **z.get("policy_kwargs", {})), **z["kw"])
-    cb = TimedEval(a.env, a.eval_every, a.episodes, threshold)
+    cb = TimedEval(a.env, a.eval_every, a.episodes, threshold, a.stop_when_solved)
     model.learn(total_timesteps=steps, callback=cb)
     train_s = cb.train_s()
     norm = model.get_vec_normalize_env()
@@ -126,7 +139,7 @@ def main():
         "env": a.env, "seed": a.seed, "activation": a.activation, "steps": steps, "train_s": round(train_s, 3),
         "solved_at_steps": cb.solved[0] if cb.solved else None,
         "solved_at_s": round(cb.solved[1], 3) if cb.solved else None,
-        "final_mean": evaluate(model, a.env, a.episodes, norm),
+        "final_mean": None if a.stop_when_solved else evaluate(model, a.env, a.episodes, norm),
         "evals": cb.evals,
     }))
 

@@ -53,6 +53,32 @@ impl Dense {
         Ok(Dense { in_dim, out_dim, wt, b, relu })
     }
 
+    /// A layer from input-major weights `wt[i * out_dim + o]` (as `input_major` gives them).
+    pub fn from_input_major(
+        in_dim: usize,
+        out_dim: usize,
+        wt: Vec<f32>,
+        b: Vec<f32>,
+        relu: bool,
+    ) -> Result<Self, NnError> {
+        if in_dim == 0 || out_dim == 0 || wt.len() != in_dim * out_dim || b.len() != out_dim {
+            return Err(NnError::Shape(format!(
+                "{} weights and {} biases for a {in_dim} -> {out_dim} layer",
+                wt.len(),
+                b.len()
+            )));
+        }
+        if wt.iter().chain(&b).any(|v| !v.is_finite()) {
+            return Err(NnError::Shape("weights and biases must be finite".into()));
+        }
+        Ok(Dense { in_dim, out_dim, wt, b, relu })
+    }
+
+    /// The weights input-major: `[i * out_dim + o]` is the weight from input `i` to output `o`.
+    pub fn input_major(&self) -> &[f32] {
+        &self.wt
+    }
+
     /// Number of inputs.
     pub fn in_dim(&self) -> usize {
         self.in_dim

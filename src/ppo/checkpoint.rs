@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Format tag of checkpoint files.
-pub const CHECKPOINT_FORMAT: &str = "magnets-ppo-checkpoint/1";
+pub const CHECKPOINT_FORMAT: &str = "magnets-ppo-checkpoint/2";
 
 /// A training run frozen between two updates.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -28,20 +28,16 @@ pub struct Checkpoint {
     pub episodes: u64,
     /// Returns and lengths of the last (up to) 100 episodes.
     pub recent: Vec<(f64, u32)>,
-    /// The actor on normalized inputs (not folded), its parameter ids, its log-std.
+    /// The actor on normalized inputs (not folded), its log-std, and the critic.
     pub actor: ReluNet,
-    pub actor_ids: Vec<u64>,
     pub log_std: Option<Vec<f32>>,
-    pub log_std_id: Option<u64>,
     pub critic: ReluNet,
-    pub critic_ids: Vec<u64>,
     pub norm: Option<RunningMeanStd>,
     #[serde(default)]
     pub ret_norm: Option<RunningMeanStd>,
     pub rng: Rng,
-    /// burn's serialized Adam states.
-    pub pi_opt: Vec<u8>,
-    pub v_opt: Vec<u8>,
+    /// The engine's optimizer states (and, for burn, its parameter ids).
+    pub learner: crate::ppo::learner::LearnerState,
     pub wall_s: f64,
     /// The best policy of the selection evaluations so far (`select_every`).
     #[serde(default)]
@@ -76,18 +72,24 @@ impl Checkpoint {
             .map_err(|cause| CheckpointError::Io { path: path.display().to_string(), cause })
     }
 
-    /// Read and check the format tag.
+    /// Read and check the format tag (first, so that a checkpoint of another version says so).
     pub fn load(path: &Path) -> Result<Self, CheckpointError> {
+        #[derive(Deserialize)]
+        struct Tag {
+            format: String,
+        }
         let p = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|cause| CheckpointError::Io { path: p.clone(), cause })?;
-        let c: Checkpoint =
-            serde_json::from_str(&text).map_err(|cause| CheckpointError::Json { path: p.clone(), cause })?;
-        if c.format != CHECKPOINT_FORMAT {
+        let tag: Tag = serde_json::from_str(&text).map_err(|cause| CheckpointError::Json { path: p.clone(), cause })?;
+        if tag.format != CHECKPOINT_FORMAT {
             return Err(CheckpointError::Mismatch {
                 path: p,
-                msg: format!("format '{}', expected '{CHECKPOINT_FORMAT}'", c.format),
+                msg: format!(
+                    "format '{}', expected '{CHECKPOINT_FORMAT}': written by another version of magnets, it cannot be resumed by this one",
+                    tag.format
+                ),
             });
         }
-        Ok(c)
+        serde_json::from_str(&text).map_err(|cause| CheckpointError::Json { path: p, cause })
     }
 }

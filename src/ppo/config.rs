@@ -38,11 +38,25 @@ pub enum Activation {
     Tanh,
 }
 
+/// Which engine computes the updates.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Engine {
+    /// Hand-written forward, backward and Adam for small dense networks (`ppo::native`).
+    #[default]
+    Native,
+    /// burn's autodiff and Adam on its CPU backend (`ppo::burn_learner`), the reference.
+    Burn,
+}
+
 /// Every PPO hyper-parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PpoConfig {
     pub style: UpdateStyle,
+    /// The engine that computes the updates (`native` by default; `burn` is the reference).
+    #[serde(default)]
+    pub engine: Engine,
     /// Total env steps to train for.
     pub total_steps: u64,
     /// Parallel envs of the rollout.

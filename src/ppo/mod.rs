@@ -1,17 +1,21 @@
-//! PPO in burn: the actor-critic (with optional Layer-M), rollouts on `VecEnv`, GAE, the
-//! clipped update in two styles (Spinning Up and minibatch). The only place besides
-//! distillation that knows burn; trained actors leave as `nn` IR policy files.
+//! PPO: the actor-critic (with optional Layer-M), rollouts on `VecEnv`, GAE, the clipped
+//! update in two styles (Spinning Up and minibatch), computed by one of two engines — `native`
+//! (hand-written, the default) or `burn` (autodiff, the reference). burn appears here and in
+//! distillation only; trained actors leave as `nn` IR policy files.
 
+pub mod burn_learner;
 pub mod checkpoint;
 pub mod config;
 pub mod gae;
-mod init;
+pub mod init;
+pub mod learner;
 pub mod loss;
 pub mod model;
+pub mod native;
 pub mod normalizer;
 pub mod trainer;
 
-pub use config::{ObsNormalization, PpoConfig, UpdateStyle};
+pub use config::{Engine, ObsNormalization, PpoConfig, UpdateStyle};
 pub use trainer::{Trainer, UpdateMetrics};
 
 /// What can go wrong in training.

@@ -2,7 +2,7 @@
 //! head for discrete spaces and a diagonal Gaussian with state-independent log-std for boxes.
 //! An optional Layer-M of M ReLU units sits right before the actor's head.
 
-use super::init::orthogonal;
+use super::init::{actor_ir, critic_ir, mlp_ir};
 use crate::nn::{Dense, ReluNet};
 use crate::seeds::Rng;
 use burn::module::{Module, Param, ParamId};
@@ -41,17 +41,9 @@ pub fn to_vec<const D: usize>(t: Tensor<D>) -> Vec<f32> {
 
 impl Mlp {
     /// Sizes `[in, h1, ..., out]`; orthogonal init with gain sqrt(2) on hidden layers and
-    /// `head_gain` on the last, zero biases.
+    /// `head_gain` on the last, zero biases (`init::mlp_ir`).
     pub fn new(sizes: &[usize], head_gain: f64, rng: &mut Rng, device: &Device) -> Self {
-        let n = sizes.len() - 1;
-        let layers = (0..n)
-            .map(|k| {
-                let gain = if k + 1 == n { head_gain } else { std::f64::consts::SQRT_2 };
-                let w = orthogonal(rng, sizes[k + 1], sizes[k], gain);
-                linear_from_rows(&w, &vec![0.0; sizes[k + 1]], device)
-            })
-            .collect();
-        Mlp { layers, tanh: false }
+        Mlp::from_ir(&mlp_ir(sizes, head_gain, true, rng), device)
     }
 
     /// The same network from the IR (all hidden layers must be ReLU, the last linear).
@@ -142,9 +134,6 @@ impl Mlp {
     }
 }
 
-/// Initial bias of the Layer-M units.
-pub const LAYER_M_BIAS_INIT: f32 = 0.5;
-
 /// How a Gaussian actor explores.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GaussianNoise {
@@ -162,8 +151,23 @@ pub struct Actor {
     pub log_std: Option<Param<Tensor<1>>>,
 }
 
+impl GaussianNoise {
+    /// The initial log-std parameters for `outputs` action dimensions read from `latent`
+    /// features: `[A]` diagonal, `[L × A]` state-dependent.
+    pub fn initial_log_std(self, latent: usize, outputs: usize) -> Vec<f32> {
+        match self {
+            GaussianNoise::Diagonal(v) => vec![v as f32; outputs],
+            GaussianNoise::StateDependent(v) => vec![v as f32; latent * outputs],
+        }
+    }
+}
+
 impl Actor {
-    /// `obs -> hidden... -> [layer_m] -> outputs`; the head starts small (gain 0.01).
+    /// `obs -> hidden... -> [layer_m] -> outputs` (`init::actor_ir`); a Gaussian's log-std
+    /// per action dimension, or per (head input, action dimension) for gSDE, whose features are
+    /// the head's input (Layer-M when there is one, as SB3 takes the latent the action head
+    /// reads; drawing the noise from the last hidden layer instead made the modified
+    /// MountainCarContinuous policy fail on seeds 0-2).
     pub fn new(
         obs_dim: usize,
         hidden: &[usize],
@@ -173,41 +177,20 @@ impl Actor {
         rng: &mut Rng,
         device: &Device,
     ) -> Self {
-        let mut sizes = vec![obs_dim];
-        sizes.extend_from_slice(hidden);
-        if layer_m > 0 {
-            sizes.push(layer_m);
-        }
-        sizes.push(outputs);
-        // gSDE's features: the head's input (Layer-M when there is one, as SB3 takes the latent
-        // the action head reads; drawing the noise from the last hidden layer instead made
-        // the modified MountainCarContinuous policy fail on seeds 0-2)
-        let latent = sizes[sizes.len() - 2];
+        let net = actor_ir(obs_dim, hidden, layer_m, outputs, rng);
+        let latent = net.layers().last().expect("layers").in_dim();
         let log_std = gaussian.map(|noise| {
-            let (init, n) = match noise {
-                GaussianNoise::Diagonal(v) => (v, outputs),
-                GaussianNoise::StateDependent(v) => (v, latent * outputs),
-            };
-            Param::from_tensor(Tensor::<1>::from_data(TensorData::new(vec![init as f32; n], [n]), device))
+            let v = noise.initial_log_std(latent, outputs);
+            let n = v.len();
+            Param::from_tensor(Tensor::<1>::from_data(TensorData::new(v, [n]), device))
         });
-        let mut mlp = Mlp::new(&sizes, 0.01, rng, device);
-        if layer_m > 0 {
-            // With only M units, a Layer-M that goes dead on every state never recovers
-            // (no gradient reaches it); a positive bias starts every unit active.
-            let k = mlp.layers.len() - 2;
-            let b = Tensor::<1>::from_data(TensorData::new(vec![LAYER_M_BIAS_INIT; layer_m], [layer_m]), device);
-            mlp.layers[k].bias = Some(Param::from_tensor(b));
-        }
-        Actor { mlp, log_std }
+        Actor { mlp: Mlp::from_ir(&net, device), log_std }
     }
 }
 
-/// The value network: an MLP to one output, ReLU or tanh hidden layers.
+/// The value network: an MLP to one output, ReLU or tanh hidden layers (`init::critic_ir`).
 pub fn critic(obs_dim: usize, hidden: &[usize], tanh: bool, rng: &mut Rng, device: &Device) -> Mlp {
-    let mut sizes = vec![obs_dim];
-    sizes.extend_from_slice(hidden);
-    sizes.push(1);
-    let mut mlp = Mlp::new(&sizes, 1.0, rng, device);
+    let mut mlp = Mlp::from_ir(&critic_ir(obs_dim, hidden, tanh, rng), device);
     mlp.tanh = tanh;
     mlp
 }

@@ -1,5 +1,6 @@
 //! Running mean and variance of observations (parallel Welford, as SB3's RunningMeanStd).
 
+use crate::nn::{Dense, ReluNet};
 use serde::{Deserialize, Serialize};
 
 /// Running per-dimension mean and variance.
@@ -77,4 +78,22 @@ impl RunningMeanStd {
             *v = ((*v as f64 - self.mean[d]) / std[d]) as f32;
         }
     }
+}
+
+/// `net` (which reads normalized inputs) with the normalization `(x - mean) / std` folded into
+/// its first layer, so that it reads raw inputs: `w' = w / std`, `b' = b - Σ w' mean`, in f64.
+pub fn fold_into(net: &ReluNet, mean: &[f64], std: &[f64]) -> ReluNet {
+    let mut layers = net.layers().to_vec();
+    let first = &layers[0];
+    let mut rows: Vec<Vec<f64>> = first.rows().iter().map(|r| r.iter().map(|v| *v as f64).collect()).collect();
+    let mut bias: Vec<f64> = first.biases().iter().map(|v| *v as f64).collect();
+    for (row, bo) in rows.iter_mut().zip(bias.iter_mut()) {
+        for i in 0..row.len() {
+            row[i] /= std[i];
+            *bo -= row[i] * mean[i];
+        }
+    }
+    let rows32 = rows.iter().map(|r| r.iter().map(|v| *v as f32).collect()).collect();
+    layers[0] = Dense::new(rows32, bias.iter().map(|v| *v as f32).collect(), first.relu).expect("a finite layer");
+    ReluNet::new(layers).expect("consecutive layers fit")
 }

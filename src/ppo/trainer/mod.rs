@@ -1,21 +1,23 @@
 //! The PPO trainer: rollouts on a `VecEnv` with the policy in the plain-Rust IR (fast,
-//! allocation-free inference), updates with burn.
+//! allocation-free inference), updates by a learning engine (`native` or `burn`).
 
 mod learn;
 mod rollout;
 mod sde;
 
+use super::burn_learner::BurnLearner;
 use super::checkpoint::{Checkpoint, CHECKPOINT_FORMAT};
-use super::config::{ObsNormalization, PpoConfig};
-use super::model::{critic, to_vec, Actor, GaussianNoise, Mlp};
+use super::config::{Engine, ObsNormalization, PpoConfig};
+use super::init::{actor_ir, critic_ir};
+use super::learner::{Learner, LearnerState, MiniBatch};
+use super::model::GaussianNoise;
+use super::native::{ActorHead, Hidden, NativeActor, NativeCritic, NativeLearner};
 use super::normalizer::RunningMeanStd;
 use super::PpoError;
 use crate::envs::{EnvSpec, Space, VecEnv};
+use crate::nn::ReluNet;
 use crate::policy::{PolicyFile, PolicyKind, PolicyNet};
 use crate::seeds::{self, Rng};
-use burn::module::ParamId;
-use burn::optim::AdamConfig;
-use burn::tensor::{Device, Tensor, TensorData};
 use rollout::Rollout;
 use serde::Serialize;
 use std::collections::VecDeque;
@@ -46,11 +48,7 @@ pub struct Trainer {
     cfg: PpoConfig,
     spec: EnvSpec,
     venv: VecEnv,
-    device: Device,
-    actor: Actor,
-    critic: Mlp,
-    pi_opt: burn::optim::ModuleOptimizer,
-    v_opt: burn::optim::ModuleOptimizer,
+    learner: Box<dyn Learner>,
     rng: Rng,
     norm: Option<RunningMeanStd>,
     /// Running statistics of the discounted return, for reward normalization.
@@ -72,6 +70,59 @@ pub struct Trainer {
     wall_offset: f64,
     /// gSDE noise matrices, one `[L × A]` per env (empty without `use_sde`).
     sde_theta: Vec<f32>,
+    /// The minibatch the update gathers rows into (reused).
+    batch: MiniBatch,
+}
+
+/// The initial networks of a run: the actor (and its log-std), the critic.
+struct InitialNets {
+    actor: ReluNet,
+    log_std: Option<Vec<f32>>,
+    critic: ReluNet,
+}
+
+/// The learning engine `cfg` asks for, over these networks (and a checkpoint's optimizer state).
+fn make_learner(
+    cfg: &PpoConfig,
+    space: &Space,
+    nets: InitialNets,
+    state: Option<LearnerState>,
+) -> Result<Box<dyn Learner>, PpoError> {
+    let discrete = match space {
+        Space::Discrete(n) => Some(*n),
+        Space::Box(_) => None,
+    };
+    match cfg.engine {
+        Engine::Burn => Ok(Box::new(BurnLearner::new(
+            &nets.actor,
+            nets.log_std,
+            &nets.critic,
+            cfg.critic_tanh(),
+            discrete,
+            cfg.use_sde,
+            state,
+        )?)),
+        Engine::Native => {
+            let (pi_adam, v_adam) = match state {
+                None => (None, None),
+                Some(LearnerState::Native { pi_adam, v_adam }) => (Some(pi_adam), Some(v_adam)),
+                Some(LearnerState::Burn { .. }) => {
+                    return Err(PpoError::Config(
+                        "the checkpoint was trained with ppo.engine = \"burn\"; resume it with that engine".into(),
+                    ))
+                }
+            };
+            let head = match (discrete, cfg.use_sde) {
+                (Some(_), _) => ActorHead::Categorical,
+                (None, false) => ActorHead::Gaussian,
+                (None, true) => ActorHead::StateDependent,
+            };
+            let hidden = if cfg.critic_tanh() { Hidden::Tanh } else { Hidden::Relu };
+            let actor = NativeActor::new(&nets.actor, head, nets.log_std.unwrap_or_default(), pi_adam);
+            let critic = NativeCritic::new(&nets.critic, hidden, v_adam);
+            Ok(Box::new(NativeLearner::new(actor, critic)))
+        }
+    }
 }
 
 impl Trainer {
@@ -80,7 +131,6 @@ impl Trainer {
         cfg.validate().map_err(PpoError::Config)?;
         let mut venv = VecEnv::new(env_id, cfg.n_envs)?;
         let spec = venv.spec().clone();
-        let device = Device::flex().autodiff();
         let mut rng = seeds::stream(seed, seeds::TRAINER);
         let od = spec.obs_dim();
         let outputs = spec.action_space.num_outputs();
@@ -95,9 +145,11 @@ impl Trainer {
                 spec.id
             )));
         }
-        let actor = Actor::new(od, &cfg.hidden, cfg.layer_m, outputs, gaussian, &mut rng, &device);
-        let critic = critic(od, &cfg.hidden, cfg.critic_tanh(), &mut rng, &device);
-        let adam = AdamConfig::new().with_epsilon(1e-5);
+        let actor = actor_ir(od, &cfg.hidden, cfg.layer_m, outputs, &mut rng);
+        let latent = actor.layers().last().expect("layers").in_dim();
+        let log_std = gaussian.map(|g| g.initial_log_std(latent, outputs));
+        let critic = critic_ir(od, &cfg.hidden, cfg.critic_tanh(), &mut rng);
+        let learner = make_learner(cfg, &spec.action_space, InitialNets { actor, log_std, critic }, None)?;
         venv.reset(seed);
         let n = cfg.steps_per_update();
         let ad = match &spec.action_space {
@@ -118,11 +170,7 @@ impl Trainer {
             cfg: cfg.clone(),
             spec,
             venv,
-            device,
-            actor,
-            critic,
-            pi_opt: adam.init(),
-            v_opt: adam.init(),
+            learner,
             rng,
             buf,
             env_actions_d: vec![0; cfg.n_envs],
@@ -137,6 +185,7 @@ impl Trainer {
             started: Instant::now(),
             wall_offset: 0.0,
             sde_theta: Vec::new(),
+            batch: MiniBatch::default(),
         })
     }
 
@@ -151,17 +200,13 @@ impl Trainer {
             updates: self.updates,
             episodes: self.episodes,
             recent: self.recent.iter().copied().collect(),
-            actor: self.actor.mlp.to_ir(None),
-            actor_ids: self.actor.mlp.param_ids(),
-            log_std: self.actor.log_std.as_ref().map(|p| to_vec(p.val())),
-            log_std_id: self.actor.log_std.as_ref().map(|p| p.id.val()),
-            critic: self.critic.to_ir(None),
-            critic_ids: self.critic.param_ids(),
+            actor: self.learner.actor_ir(),
+            log_std: self.learner.log_std(),
+            critic: self.learner.critic_ir(),
             norm: self.norm.clone(),
             ret_norm: self.ret_norm.clone(),
             rng: self.rng.clone(),
-            pi_opt: self.pi_opt.into_bytes().expect("optimizer state serializes").to_vec(),
-            v_opt: self.v_opt.into_bytes().expect("optimizer state serializes").to_vec(),
+            learner: self.learner.state(),
             wall_s: self.wall_s(),
             selected: None,
         }
@@ -178,23 +223,8 @@ impl Trainer {
             return Err(PpoError::Config(format!("checkpoint networks do not fit {}", c.env)));
         }
         t.venv.reset(seeds::mix(c.seed, c.updates as u64 + 1));
-        t.actor.mlp = Mlp::from_ir_with_ids(&c.actor, &c.actor_ids, &t.device);
-        if let (Some(ls), Some(id)) = (&c.log_std, c.log_std_id) {
-            let v = Tensor::<1>::from_data(TensorData::new(ls.clone(), [ls.len()]), &t.device);
-            let mut p = burn::module::Param::from_tensor(v);
-            p.id = ParamId::from(id);
-            t.actor.log_std = Some(p);
-        }
-        t.critic = Mlp::from_ir_with_ids(&c.critic, &c.critic_ids, &t.device);
-        t.critic.tanh = cfg.critic_tanh();
-        let adam = AdamConfig::new().with_epsilon(1e-5);
-        let load = |bytes: Vec<u8>| {
-            adam.init()
-                .from_bytes(burn::tensor::Bytes::from_bytes_vec(bytes))
-                .map_err(|e| PpoError::Config(format!("checkpoint optimizer state: {e:?}")))
-        };
-        t.pi_opt = load(c.pi_opt)?;
-        t.v_opt = load(c.v_opt)?;
+        let nets = InitialNets { actor: c.actor, log_std: c.log_std, critic: c.critic };
+        t.learner = make_learner(&cfg, &t.spec.action_space, nets, Some(c.learner))?;
         t.norm = c.norm;
         t.ret_norm = c.ret_norm;
         t.rng = c.rng;
@@ -240,22 +270,21 @@ impl Trainer {
 
     /// The current actor as a policy file: the IR reads raw states (normalization folded in).
     pub fn policy(&self) -> PolicyFile {
-        let norm = self.norm.as_ref().map(|n| (n.mean.clone(), n.std()));
-        let net = self.actor.mlp.to_ir(norm.as_ref().map(|(m, s)| (m.as_slice(), s.as_slice())));
+        let actor = self.learner.actor_ir();
+        let net = match &self.norm {
+            Some(n) => super::normalizer::fold_into(&actor, &n.mean, &n.std()),
+            None => actor,
+        };
         PolicyFile {
             env: self.spec.id.clone(),
             kind: if self.cfg.layer_m > 0 { PolicyKind::Modified } else { PolicyKind::Original },
             action_space: self.spec.action_space.clone(),
             layer_m: (self.cfg.layer_m > 0).then_some(self.cfg.layer_m),
             net: PolicyNet::Relu(net),
-            log_std: self.actor.log_std.as_ref().map(|p| {
-                let ls = to_vec(p.val());
-                if self.cfg.use_sde {
-                    self.sde_effective_log_std(&ls)
-                } else {
-                    ls
-                }
-            }),
+            log_std: self
+                .learner
+                .log_std()
+                .map(|ls| if self.cfg.use_sde { self.sde_effective_log_std(&ls) } else { ls }),
             live_neurons: None,
         }
     }
@@ -264,8 +293,12 @@ impl Trainer {
     pub fn update(&mut self) -> Result<UpdateMetrics, PpoError> {
         let progress = self.steps as f64 / self.cfg.total_steps as f64;
         let frac = if self.cfg.linear_schedule { (1.0 - progress).max(0.0) } else { 1.0 };
-        self.rollout()?;
-        let metrics = self.learn(frac);
+        // inside the rayon pool, so that the envs' steps and the engine's side-by-side steps
+        // are not handed across threads from outside it every time (tens of µs each)
+        let metrics = rayon::scope(|_| -> Result<UpdateMetrics, PpoError> {
+            self.rollout()?;
+            Ok(self.learn(frac))
+        })?;
         self.updates += 1;
         let (mean_return, mean_length) = if self.recent.is_empty() {
             (f64::NAN, f64::NAN)

@@ -9,7 +9,7 @@ use crate::nn::{ReluNet, Workspace};
 use crate::policy::{sample_categorical, sample_gaussian};
 use crate::ppo::config::ObsNormalization;
 use crate::ppo::gae::gae;
-use crate::ppo::model::{to_vec, CriticNet};
+use crate::ppo::model::CriticNet;
 use crate::ppo::normalizer::{RunningMeanStd, NORM_EPS};
 use crate::ppo::PpoError;
 
@@ -124,14 +124,14 @@ impl Trainer {
     }
 
     fn rollout_nets(&self) -> RolloutNets {
-        let actor = self.actor.mlp.to_ir(None);
+        let actor = self.learner.actor_ir();
         let workspace = actor.workspace();
         let out = vec![0.0f32; actor.out_dim()];
         RolloutNets {
-            critic: CriticNet::new(self.critic.to_ir(None), self.critic.tanh),
+            critic: CriticNet::new(self.learner.critic_ir(), self.cfg.critic_tanh()),
             sde: self.cfg.use_sde.then(|| SdeNets::new(self.sde_split())),
             norm: self.norm.as_ref().map(|n| (n.clone(), n.std())),
-            log_std: self.actor.log_std.as_ref().map(|p| to_vec(p.val())),
+            log_std: self.learner.log_std(),
             obs_n: vec![0.0f32; self.spec.obs_dim()],
             actor,
             workspace,

@@ -46,7 +46,7 @@ impl Trainer {
     /// The actor in the IR cut before its head: (the features gSDE draws its noise from,
     /// the head).
     pub(super) fn sde_split(&self) -> (ReluNet, ReluNet) {
-        let layers = self.actor.mlp.to_ir(None).layers().to_vec();
+        let layers = self.learner.actor_ir().layers().to_vec();
         let (feat, rest) = layers.split_at(layers.len() - 1);
         (ReluNet::new(feat.to_vec()).expect("valid layers"), ReluNet::new(rest.to_vec()).expect("valid layers"))
     }
