@@ -205,8 +205,11 @@ pub(crate) fn uniform(rng: &mut Rng, low: f64, high: f64) -> f64 {
 }
 
 /// `x ** 2` as Python and numpy scalars compute it: libm `pow(x, 2.0)`, which is not
-/// always the correctly rounded `x * x` (about 1 in 1000 inputs differ by one ulp).
+/// always the correctly rounded `x * x` (about 1 in 1200 inputs differ by one ulp).
 /// The exponent is hidden from the optimizer so that it is not rewritten into `x * x`.
+/// (A fast path returning `x * x` wherever the rounding error, found by a fused multiply-add,
+/// is far from a midpoint was measured slower: the branch and the `fma` call cost more than
+/// the `pow` calls they save.)
 #[inline]
 pub(crate) fn py_square(x: f64) -> f64 {
     x.powf(std::hint::black_box(2.0))

@@ -19,8 +19,13 @@ use super::{make, make_group, Action, Env, EnvError, EnvSpec, Space};
 use crate::seeds;
 use rayon::prelude::*;
 
-/// Fewest envs one rayon task steps (a CartPole step is ~40 ns, a rayon task ~1 µs).
-const MIN_ENVS_PER_TASK: usize = 32;
+/// Work one rayon task should carry at the least: a task costs ~1 µs to hand out, so tasks of
+/// less would spend more on scheduling than on stepping (a CartPole step is ~40 ns, a
+/// LunarLander step ~13 µs).
+const MIN_TASK_NS: f64 = 20_000.0;
+
+/// Steps timed, one thread stepping every env, before the batch is split by that cost.
+const CALIBRATION_STEPS: u32 = 8;
 
 /// One action per env: discrete indices (`[N]`) or continuous vectors (`[N × act_dim]`).
 #[derive(Clone, Copy, Debug)]
@@ -41,6 +46,9 @@ pub struct VecEnv {
     is_reset: bool,
     /// The envs run in worker processes: step them split-phase from this thread.
     pipelined: bool,
+    /// Nanoseconds of one env step, as measured over the first `CALIBRATION_STEPS` steps.
+    step_ns: f64,
+    calibration_steps: u32,
 }
 
 impl VecEnv {
@@ -68,6 +76,8 @@ impl VecEnv {
             truncated: vec![false; n],
             is_reset: false,
             pipelined,
+            step_ns: 0.0,
+            calibration_steps: 0,
         }
     }
 
@@ -136,10 +146,17 @@ impl VecEnv {
         self.is_reset = true;
     }
 
-    /// Envs per rayon task: the batch split evenly, two tasks per thread, but never tasks so
-    /// small that scheduling them costs more than stepping them.
+    /// Envs per rayon task: the batch split evenly, two tasks per thread, but never tasks of
+    /// less than `MIN_TASK_NS` of work at the measured cost of a step (while that is being
+    /// measured, one task: every env on one thread). Only how the work is spread depends on it;
+    /// each env steps the same whatever the chunking.
     fn chunk_len(&self) -> usize {
-        self.envs.len().div_ceil(2 * rayon::current_num_threads()).max(MIN_ENVS_PER_TASK)
+        let n = self.envs.len();
+        if self.calibration_steps < CALIBRATION_STEPS {
+            return n;
+        }
+        let per_task = (MIN_TASK_NS / self.step_ns.max(1.0)).ceil() as usize;
+        n.div_ceil(2 * rayon::current_num_threads()).max(per_task).clamp(1, n)
     }
 
     fn check_actions(&self, actions: ActionBatch<'_>) -> Result<(), EnvError> {
@@ -172,6 +189,20 @@ impl VecEnv {
         if self.pipelined {
             return self.step_pipelined(actions, od, ad);
         }
+        let calibrating = self.calibration_steps < CALIBRATION_STEPS;
+        let started = calibrating.then(std::time::Instant::now);
+        let result = self.step_chunks(actions, od, ad);
+        if let Some(t) = started {
+            let ns = t.elapsed().as_nanos() as f64 / self.envs.len() as f64;
+            let k = self.calibration_steps as f64;
+            self.step_ns = (self.step_ns * k + ns) / (k + 1.0);
+            self.calibration_steps += 1;
+        }
+        result
+    }
+
+    /// Step every env in rayon tasks of `chunk_len` envs.
+    fn step_chunks(&mut self, actions: ActionBatch<'_>, od: usize, ad: usize) -> Result<(), EnvError> {
         let chunk = self.chunk_len();
         self.envs
             .par_chunks_mut(chunk)
