@@ -44,7 +44,7 @@ fn minibatch(c: &mut Criterion) {
             adv: (0..rows).map(|_| u(-1.0, 1.0)).collect(),
             returns: (0..rows).map(|_| u(-1.0, 1.0)).collect(),
         };
-        let s = PiSettings { lr: 1e-4, clip: 0.2, ent_coef: 0.0, kl_stop: None, max_grad_norm: 0.5 };
+        let s = PiSettings { lr: 1e-4, clip: 0.2, ent_coef: 0.0, kl_stop: None, max_grad_norm: 0.5, joint_clip: None };
         let mut native = NativeLearner::new(
             NativeActor::new(&actor, ActorHead::Categorical, vec![], None),
             NativeCritic::new(&critic, Hidden::Relu, None),

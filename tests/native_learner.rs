@@ -38,7 +38,7 @@ fn batch(rows: usize, od: usize, head: ActorHead, outputs: usize, rng: &mut Rng)
 }
 
 fn settings() -> PiSettings {
-    PiSettings { lr: 1e-3, clip: 0.2, ent_coef: 0.01, kl_stop: None, max_grad_norm: 0.5 }
+    PiSettings { lr: 1e-3, clip: 0.2, ent_coef: 0.01, kl_stop: None, max_grad_norm: 0.5, joint_clip: None }
 }
 
 /// burn's loss and gradients of the actor `net` (+ log-std) on `b`, flattened as the native
@@ -182,4 +182,33 @@ fn steps_of_both_engines_move_the_networks_alike() {
             }
         }
     }
+}
+
+/// SB3's joint clip: with `vf_coef` 1 and a norm that never binds it is exactly the separate
+/// steps; with a tight norm it differs from clipping each network on its own, because the
+/// critic's gradient then shrinks the actor's step.
+#[test]
+fn the_joint_clip_is_the_separate_steps_until_the_norm_binds() {
+    let mut rng = stream(14, 0);
+    let (od, outputs) = (4, 2);
+    let actor = actor_ir(od, &[16, 16], 0, outputs, &mut rng);
+    let critic = critic_ir(od, &[16, 16], false, &mut rng);
+    let learner = || {
+        NativeLearner::new(
+            NativeActor::new(&actor, ActorHead::Categorical, vec![], None),
+            NativeCritic::new(&critic, Hidden::Relu, None),
+        )
+    };
+    let batches: Vec<MiniBatch> = (0..5).map(|_| batch(64, od, ActorHead::Categorical, outputs, &mut rng)).collect();
+    let run = |s: PiSettings| {
+        let mut l = learner();
+        for b in &batches {
+            l.pi_v_step(b, &s, 1e-3);
+        }
+        (l.actor_ir(), l.critic_ir())
+    };
+    let loose = PiSettings { max_grad_norm: 1e9, ..settings() };
+    assert_eq!(run(loose), run(PiSettings { joint_clip: Some(1.0), ..loose }));
+    let tight = PiSettings { max_grad_norm: 0.05, ..settings() };
+    assert_ne!(run(tight).0, run(PiSettings { joint_clip: Some(0.5), ..tight }).0);
 }

@@ -49,6 +49,18 @@ pub enum Engine {
     Burn,
 }
 
+/// How gradients are clipped to `max_grad_norm`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GradClip {
+    /// Each network's gradient to `max_grad_norm` on its own.
+    #[default]
+    PerNetwork,
+    /// The actor's and the critic's (times `vf_coef`) gradients together, as one parameter
+    /// vector: SB3's and CleanRL's `clip_grad_norm_` over all parameters.
+    Joint,
+}
+
 /// Every PPO hyper-parameter.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -85,8 +97,18 @@ pub struct PpoConfig {
     #[serde(default)]
     pub linear_schedule: bool,
     pub ent_coef: f64,
-    /// Global gradient-norm clip per network (0: off).
+    /// Global gradient-norm clip (0: off), per network or over both (`clip_grad`).
     pub max_grad_norm: f64,
+    /// How `max_grad_norm` clips: `per_network` (each network's gradient on its own, the
+    /// default) or `joint` (as SB3 and CleanRL: the norm of the actor's gradient and the
+    /// critic's scaled by `vf_coef` together; minibatch style, native engine).
+    #[serde(default)]
+    pub clip_grad: GradClip,
+    /// The value loss's weight in the joint loss (`clip_grad = "joint"`; SB3's `vf_coef`). With
+    /// separate networks and Adam (invariant to the scale of a gradient) it matters only
+    /// through the joint clip.
+    #[serde(default = "default_vf_coef")]
+    pub vf_coef: f64,
     /// Stop a policy update early once the approximate KL passes 1.5 x this (0: off).
     pub target_kl: f64,
     /// Minibatch: passes over the rollout.
@@ -131,6 +153,10 @@ pub struct PpoConfig {
     pub select_every: u64,
     #[serde(default = "default_select_episodes")]
     pub select_episodes: usize,
+}
+
+fn default_vf_coef() -> f64 {
+    0.5
 }
 
 fn default_select_episodes() -> usize {
@@ -196,6 +222,12 @@ impl PpoConfig {
         }
         if self.ent_coef < 0.0 || self.max_grad_norm < 0.0 || self.target_kl < 0.0 {
             return Err("ppo.ent_coef, ppo.max_grad_norm and ppo.target_kl must be >= 0".into());
+        }
+        if self.clip_grad == GradClip::Joint {
+            if self.style != UpdateStyle::Minibatch || self.engine != Engine::Native {
+                return Err("ppo.clip_grad = \"joint\" needs style = \"minibatch\" and engine = \"native\"".into());
+            }
+            pos(self.vf_coef, "vf_coef")?;
         }
         Ok(())
     }

@@ -29,6 +29,9 @@ pub struct PiSettings {
     /// Skip the step when the approximate KL already passed this (1.5 × target; none: never).
     pub kl_stop: Option<f64>,
     pub max_grad_norm: f64,
+    /// Clip the actor's and the critic's gradients together, the critic's weighted by this
+    /// (`vf_coef`), in `pi_v_step`; none: each on its own.
+    pub joint_clip: Option<f64>,
 }
 
 /// What one policy step measured (before the step).

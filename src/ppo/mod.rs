@@ -15,7 +15,7 @@ pub mod native;
 pub mod normalizer;
 pub mod trainer;
 
-pub use config::{Engine, ObsNormalization, PpoConfig, UpdateStyle};
+pub use config::{Engine, GradClip, ObsNormalization, PpoConfig, UpdateStyle};
 pub use trainer::{Trainer, UpdateMetrics};
 
 /// What can go wrong in training.

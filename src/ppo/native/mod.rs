@@ -98,14 +98,23 @@ impl NativeActor {
         }
     }
 
-    /// Backpropagate the last `evaluate`, clip the gradient's norm, take an Adam step.
-    fn step(&mut self, batch: &MiniBatch, lr: f64, max_grad_norm: f64) {
+    /// Backpropagate the last `evaluate`; returns the gradient's squared norm.
+    fn backward(&mut self, batch: &MiniBatch) -> f64 {
         self.mlp.backward(&batch.obs, &mut self.tape, &mut self.grads);
-        let norm_sq = self.grads.norm_sq() + self.d_log_std.iter().map(|g| (*g as f64).powi(2)).sum::<f64>();
-        let scale = clip_scale(norm_sq, max_grad_norm);
+        self.grads.norm_sq() + self.d_log_std.iter().map(|g| (*g as f64).powi(2)).sum::<f64>()
+    }
+
+    /// An Adam step with the gradients times `scale`.
+    fn apply(&mut self, lr: f64, scale: f32) {
         let params = self.mlp.params_mut().chain(std::iter::once(self.log_std.as_mut_slice()));
         let grads = self.grads.slices().chain(std::iter::once(self.d_log_std.as_slice()));
         self.adam.step(lr, scale, params, grads);
+    }
+
+    /// Backpropagate the last `evaluate`, clip the gradient's norm, take an Adam step.
+    fn step(&mut self, batch: &MiniBatch, lr: f64, max_grad_norm: f64) {
+        let norm_sq = self.backward(batch);
+        self.apply(lr, clip_scale(norm_sq, max_grad_norm));
     }
 
     /// The loss on `batch` and its gradient with respect to every parameter, flattened in
@@ -113,7 +122,7 @@ impl NativeActor {
     /// step would apply before clipping; the tests hold it against burn's autodiff.)
     pub fn gradients(&mut self, batch: &MiniBatch, s: &PiSettings) -> (PiStep, Vec<f32>) {
         let pi = pi_step_of(self.evaluate(batch, s), s);
-        self.mlp.backward(&batch.obs, &mut self.tape, &mut self.grads);
+        self.backward(batch);
         let flat = self.grads.slices().chain(std::iter::once(self.d_log_std.as_slice())).flatten().copied().collect();
         (pi, flat)
     }
@@ -140,20 +149,23 @@ impl NativeCritic {
 
     /// The value loss on `batch` and its gradient, flattened as `NativeActor::gradients`.
     pub fn gradients(&mut self, batch: &MiniBatch) -> (f64, Vec<f32>) {
+        let (loss, _) = self.loss_and_backward(batch);
+        (loss, self.grads.slices().flatten().copied().collect())
+    }
+
+    /// The value loss on `batch` and its gradient; returns the loss and the squared norm.
+    fn loss_and_backward(&mut self, batch: &MiniBatch) -> (f64, f64) {
         self.mlp.forward(&batch.obs, batch.rows, &mut self.tape);
         let (values, _, d_values) = self.tape.for_loss(&self.mlp);
         let loss = loss::value(values, &batch.returns, d_values);
         self.mlp.backward(&batch.obs, &mut self.tape, &mut self.grads);
-        (loss, self.grads.slices().flatten().copied().collect())
+        (loss, self.grads.norm_sq())
     }
 
     /// One value step on `batch`; returns the loss before it.
     fn v_step(&mut self, batch: &MiniBatch, lr: f64, max_grad_norm: f64) -> f64 {
-        self.mlp.forward(&batch.obs, batch.rows, &mut self.tape);
-        let (values, _, d_values) = self.tape.for_loss(&self.mlp);
-        let loss = loss::value(values, &batch.returns, d_values);
-        self.mlp.backward(&batch.obs, &mut self.tape, &mut self.grads);
-        let scale = clip_scale(self.grads.norm_sq(), max_grad_norm);
+        let (loss, norm_sq) = self.loss_and_backward(batch);
+        let scale = clip_scale(norm_sq, max_grad_norm);
         self.adam.step(lr, scale, self.mlp.params_mut(), self.grads.slices());
         loss
     }
@@ -173,6 +185,27 @@ impl Learner for NativeLearner {
 
     fn v_step(&mut self, batch: &MiniBatch, lr: f64, max_grad_norm: f64) -> f64 {
         self.critic.v_step(batch, lr, max_grad_norm)
+    }
+
+    /// With `joint_clip`, SB3's step: the actor's gradient and the critic's times `vf_coef` are
+    /// clipped together to `max_grad_norm`, then each network takes its Adam step (one Adam
+    /// over both networks' parameters is the same, parameter by parameter, when the learning
+    /// rates are equal).
+    fn pi_v_step(&mut self, batch: &MiniBatch, s: &PiSettings, v_lr: f64) -> (PiStep, f64) {
+        let pi = pi_step_of(self.actor.evaluate(batch, s), s);
+        if !pi.stepped {
+            return (pi, f64::NAN);
+        }
+        let Some(vf_coef) = s.joint_clip else {
+            self.actor.step(batch, s.lr, s.max_grad_norm);
+            return (pi, self.critic.v_step(batch, v_lr, s.max_grad_norm));
+        };
+        let actor_sq = self.actor.backward(batch);
+        let (v_loss, critic_sq) = self.critic.loss_and_backward(batch);
+        let scale = clip_scale(actor_sq + vf_coef * vf_coef * critic_sq, s.max_grad_norm);
+        self.actor.apply(s.lr, scale);
+        self.critic.adam.step(v_lr, scale * vf_coef as f32, self.critic.mlp.params_mut(), self.critic.grads.slices());
+        (pi, v_loss)
     }
 
     fn actor_ir(&self) -> ReluNet {

@@ -8,13 +8,36 @@ use crate::ppo::config::UpdateStyle;
 use crate::ppo::learner::{PiSettings, PiStep};
 use rand::seq::SliceRandom;
 
-impl PiStep {
-    /// Put the step's statistics into the update's metrics.
+/// Sums of the statistics of an update's steps, for their means.
+#[derive(Default)]
+struct StepSums {
+    pi: PiStep,
+    pi_count: usize,
+    v_loss: f64,
+    v_count: usize,
+}
+
+impl StepSums {
+    fn add_pi(&mut self, s: &PiStep) {
+        self.pi.loss += s.loss;
+        self.pi.approx_kl += s.approx_kl;
+        self.pi.entropy += s.entropy;
+        self.pi.clip_frac += s.clip_frac;
+        self.pi_count += 1;
+    }
+    fn add_v(&mut self, loss: f64) {
+        self.v_loss += loss;
+        self.v_count += 1;
+    }
+    /// The means into the update's metrics: over every policy step evaluated (the one the
+    /// KL early stop refused included) and every value step taken.
     fn record(&self, m: &mut UpdateMetrics) {
-        m.pi_loss = self.loss;
-        m.approx_kl = self.approx_kl;
-        m.entropy = self.entropy;
-        m.clip_frac = self.clip_frac;
+        let (p, v) = (self.pi_count.max(1) as f64, self.v_count.max(1) as f64);
+        m.pi_loss = self.pi.loss / p;
+        m.approx_kl = self.pi.approx_kl / p;
+        m.entropy = self.pi.entropy / p;
+        m.clip_frac = self.pi.clip_frac / p;
+        m.v_loss = self.v_loss / v;
     }
 }
 
@@ -80,22 +103,24 @@ impl Trainer {
             ent_coef: self.cfg.ent_coef,
             kl_stop: (self.cfg.target_kl > 0.0).then_some(1.5 * self.cfg.target_kl),
             max_grad_norm: self.cfg.max_grad_norm,
+            joint_clip: (self.cfg.clip_grad == crate::ppo::GradClip::Joint).then_some(self.cfg.vf_coef),
         };
         let mut m = UpdateMetrics::empty(pi_lr);
+        let mut sums = StepSums::default();
         let mut idx: Vec<usize> = (0..n).collect();
         match self.cfg.style {
             UpdateStyle::Spinup => {
                 self.gather(&idx);
                 for _ in 0..self.cfg.train_pi_iters {
                     let step = self.learner.pi_step(&self.batch, &settings);
-                    step.record(&mut m);
+                    sums.add_pi(&step);
                     if !step.stepped {
                         break;
                     }
                     m.pi_steps += 1;
                 }
                 for _ in 0..self.cfg.train_v_iters {
-                    m.v_loss = self.learner.v_step(&self.batch, v_lr, self.cfg.max_grad_norm);
+                    sums.add_v(self.learner.v_step(&self.batch, v_lr, self.cfg.max_grad_norm));
                 }
             }
             UpdateStyle::Minibatch => {
@@ -104,16 +129,17 @@ impl Trainer {
                     for chunk in idx.chunks(self.cfg.batch_size) {
                         self.gather(chunk);
                         let (step, v_loss) = self.learner.pi_v_step(&self.batch, &settings, v_lr);
-                        step.record(&mut m);
+                        sums.add_pi(&step);
                         if !step.stepped {
                             break 'epochs;
                         }
                         m.pi_steps += 1;
-                        m.v_loss = v_loss;
+                        sums.add_v(v_loss);
                     }
                 }
             }
         }
+        sums.record(&mut m);
         m
     }
 }

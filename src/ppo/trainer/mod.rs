@@ -33,7 +33,9 @@ pub struct UpdateMetrics {
     pub mean_return: f64,
     pub mean_length: f64,
     pub episodes: u64,
+    /// Means over the update's policy steps (the one the KL early stop refused included) ...
     pub pi_loss: f64,
+    /// ... and over its value steps.
     pub v_loss: f64,
     pub approx_kl: f64,
     pub entropy: f64,
