@@ -1,13 +1,15 @@
 #!/usr/bin/env python3
-"""The PPO threshold table: every env's default settings (assets/<env>.toml), seeds 0-2, the
-original policy and the modified one (Layer-M of the env's default size), each evaluated over
-100 deterministic episodes with `magnets eval`.
+"""The threshold table: every env's default settings (assets/<env>.toml) on the given seeds —
+the original policy, the modified one (Layer-M of the env's default size) and its MAGNets
+(`magnets distill`), each scored over 100 deterministic episodes on the seeds the pipeline
+reports on (1,000,000..) with `magnets eval`.
 
     cargo build --release
-    python3 benches/ppo_thresholds.py [--envs cartpole acrobot ...] [--seeds 0 1 2] [--out runs/thresholds]
+    python3 benches/ppo_thresholds.py [--envs cartpole acrobot ...] [--seeds 10 11 ... 19] [--out runs/thresholds]
 
-Writes OUT/thresholds.json and OUT/thresholds.md and prints the table: per run the mean and std
-of the return, pass/fail against the threshold, env steps and training wall time.
+A run passes when the original and the modified policy reach the env's threshold and the MAGNets
+return is within 5 % of the modified policy's (Pendulum has no Gymnasium threshold: -200 here).
+Writes OUT/thresholds.json and OUT/thresholds.md and prints the table as it goes.
 """
 import argparse
 import csv
@@ -21,6 +23,7 @@ THRESHOLDS = {
     "cartpole": 475.0, "acrobot": -100.0, "mountaincar-continuous": 90.0, "pendulum": -200.0,
     "mountaincar": -110.0, "lunarlander": 200.0, "lunarlander-continuous": 200.0,
 }
+REPORT_SEED = 1_000_000
 
 
 def layer_m(env):
@@ -28,8 +31,14 @@ def layer_m(env):
         return tomllib.load(f)["magnets"]["layer_m"]
 
 
-def run(binary, env, seed, m, out, config=None):
-    d = os.path.join(out, f"{env}-s{seed}-m{m}")
+def score(binary, env, policy):
+    r = json.loads(subprocess.run(
+        [binary, "eval", env, "--policy", policy, "--episodes", "100", "--seed", str(REPORT_SEED), "--json"],
+        check=True, capture_output=True, text=True).stdout)
+    return r["mean"]
+
+
+def train(binary, env, seed, m, d, config):
     cmd = [binary, "train", env, "--seed", str(seed), "--out", d]
     if m:
         cmd += ["--layer-m", str(m)]
@@ -38,42 +47,62 @@ def run(binary, env, seed, m, out, config=None):
     subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     with open(os.path.join(d, "metrics.csv")) as f:
         last = list(csv.DictReader(f))[-1]
-    r = json.loads(subprocess.run(
-        [binary, "eval", env, "--policy", os.path.join(d, "policy.json"), "--episodes", "100", "--json"],
-        check=True, capture_output=True, text=True).stdout)
-    return {"env": env, "seed": seed, "layer_m": m, "mean": r["mean"], "std": r["std"],
-            "threshold": THRESHOLDS[env], "passed": r["mean"] >= THRESHOLDS[env],
-            "steps": int(last["steps"]), "wall_s": float(last["wall_s"])}
+    return int(last["steps"]), float(last["wall_s"])
+
+
+def run(binary, env, seed, out, config=None):
+    base = os.path.join(out, f"{env}-s{seed}")
+    m = layer_m(env)
+    steps, secs = train(binary, env, seed, 0, base + "-original", config)
+    _, secs_mod = train(binary, env, seed, m, base + "-modified", config)
+    distill = [binary, "distill", env, "--policy", os.path.join(base + "-modified", "policy.json"),
+               "--seed", str(seed), "--out", base + "-magnets"]
+    if config:
+        distill += ["--config", config]
+    subprocess.run(distill, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    r = {
+        "env": env, "seed": seed, "layer_m": m, "threshold": THRESHOLDS[env], "steps": steps,
+        "wall_s": secs + secs_mod,
+        "original": score(binary, env, os.path.join(base + "-original", "policy.json")),
+        "modified": score(binary, env, os.path.join(base + "-modified", "policy.json")),
+        "magnets": score(binary, env, os.path.join(base + "-magnets", "magnets.json")),
+    }
+    r["magnets_within_5pct"] = abs(r["magnets"] - r["modified"]) <= 0.05 * abs(r["modified"])
+    r["passed"] = r["original"] >= r["threshold"] and r["modified"] >= r["threshold"] and r["magnets_within_5pct"]
+    return r
 
 
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--envs", nargs="+", default=list(THRESHOLDS))
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--seeds", type=int, nargs="+", default=list(range(10, 20)))
     p.add_argument("--out", default=os.path.join(ROOT, "runs", "thresholds"))
     p.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "magnets"))
     p.add_argument("--config", help="a TOML file of overrides (e.g. while tuning)")
     a = p.parse_args()
     os.makedirs(a.out, exist_ok=True)
     rows = []
-    lines = ["| env | policy | seed | mean ± std (100 episodes) | threshold | passed | steps | wall s |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = ["| env | seed | original | modified | MAGNets | threshold | passed | steps | train s (both) |",
+             "|---|---|---|---|---|---|---|---|---|"]
     print("\n".join(lines), flush=True)
     for env in a.envs:
-        for m in [0, layer_m(env)]:
-            for seed in a.seeds:
-                r = run(a.binary, env, seed, m, a.out, a.config)
-                rows.append(r)
-                policy = f"modified (Layer-M {m})" if m else "original"
-                line = (f"| {env} | {policy} | {seed} | {r['mean']:.2f} ± {r['std']:.2f} | {r['threshold']:g} | "
-                        f"{'yes' if r['passed'] else 'NO'} | {r['steps']} | {r['wall_s']:.1f} |")
-                lines.append(line)
-                print(line, flush=True)
-                with open(os.path.join(a.out, "thresholds.json"), "w") as f:
-                    json.dump(rows, f, indent=1)
+        for seed in a.seeds:
+            r = run(a.binary, env, seed, a.out, a.config)
+            rows.append(r)
+            mark = "yes" if r["passed"] else "NO" + ("" if r["magnets_within_5pct"] else " (MAGNets)")
+            line = (f"| {env} | {seed} | {r['original']:.2f} | {r['modified']:.2f} | {r['magnets']:.2f} | "
+                    f"{r['threshold']:g} | {mark} | {r['steps']} | {r['wall_s']:.1f} |")
+            lines.append(line)
+            print(line, flush=True)
+            with open(os.path.join(a.out, "thresholds.json"), "w") as f:
+                json.dump(rows, f, indent=1)
+        done = [r for r in rows if r["env"] == env]
+        summary = f"| {env} | all | | | | | {sum(r['passed'] for r in done)} of {len(done)} | | |"
+        lines.append(summary)
+        print(summary, flush=True)
     with open(os.path.join(a.out, "thresholds.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
-    print(f"{sum(r['passed'] for r in rows)} of {len(rows)} runs reach their threshold")
+    print(f"{sum(r['passed'] for r in rows)} of {len(rows)} runs pass")
 
 
 if __name__ == "__main__":
