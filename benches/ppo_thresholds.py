@@ -8,7 +8,8 @@ reports on (1,000,000..) with `magnets eval`.
     python3 benches/ppo_thresholds.py [--envs cartpole acrobot ...] [--seeds 10 11 ... 19] [--out runs/thresholds]
 
 A run passes when the original and the modified policy reach the env's threshold and the MAGNets
-return is within 5 % of the modified policy's (Pendulum has no Gymnasium threshold: -200 here).
+return is within 5 % of the modified policy's: at most 5 % of |modified| below it (a MAGNets policy
+that returns more keeps the return). Pendulum has no Gymnasium threshold: -200 here.
 Writes OUT/thresholds.json and OUT/thresholds.md and prints the table as it goes.
 """
 import argparse
@@ -67,7 +68,7 @@ def run(binary, env, seed, out, config=None):
         "modified": score(binary, env, os.path.join(base + "-modified", "policy.json")),
         "magnets": score(binary, env, os.path.join(base + "-magnets", "magnets.json")),
     }
-    r["magnets_within_5pct"] = abs(r["magnets"] - r["modified"]) <= 0.05 * abs(r["modified"])
+    r["magnets_within_5pct"] = r["magnets"] >= r["modified"] - 0.05 * abs(r["modified"])
     r["passed"] = r["original"] >= r["threshold"] and r["modified"] >= r["threshold"] and r["magnets_within_5pct"]
     return r
 

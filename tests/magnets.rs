@@ -1,7 +1,7 @@
 //! MAGNets: dead-neuron removal and distillation against a hand-built modified policy whose
 //! Layer-M neurons are known functions; the pipeline's summary on a tiny budget.
 
-use magnets::distill::{collect, fit_magnets, magnets_policy, MagnetsConfig};
+use magnets::distill::{aggregate, collect, fit_magnets, magnets_policy, Episodes, MagnetsConfig};
 use magnets::envs::{make, Space};
 use magnets::nn::{Dense, ReluNet};
 use magnets::policy::{PolicyFile, PolicyKind, PolicyNet};
@@ -37,13 +37,16 @@ fn config() -> MagnetsConfig {
         epochs: 300,
         batch_size: 256,
         val_fraction: 0.2,
+        min_states: 0,
+        dagger_rounds: 0,
+        dagger_episodes: 20,
     }
 }
 
 #[test]
 fn dead_neurons_are_dropped_and_magnets_reproduce_the_policy() {
     let modified = hand_built_modified();
-    let ds = collect(&modified, "CartPole-v1", 30, 30, 0).unwrap();
+    let ds = collect(&modified, "CartPole-v1", Episodes::exactly(30, 30), 0).unwrap();
     assert!(ds.len() > 500, "{} states", ds.len());
     assert_eq!(ds.dead_neurons(), vec![1]);
     let d = fit_magnets(&modified, &ds, &config(), 0, |_, _| {}).unwrap();
@@ -75,11 +78,87 @@ fn dead_neurons_are_dropped_and_magnets_reproduce_the_policy() {
     assert!(agreement > 0.95, "action agreement {agreement}");
 }
 
+/// A CartPole policy that always pushes right (action 1): logits [0, 1].
+fn always_right() -> PolicyFile {
+    let head = Dense::new(vec![vec![0.0; 4], vec![0.0; 4]], vec![0.0, 1.0], false).unwrap();
+    PolicyFile {
+        kind: PolicyKind::Original,
+        layer_m: None,
+        net: PolicyNet::Relu(ReluNet::new(vec![head]).unwrap()),
+        ..hand_built_modified()
+    }
+}
+
+#[test]
+fn the_dataset_grows_by_whole_episodes_until_it_has_min_states() {
+    let modified = hand_built_modified();
+    let episodes = Episodes { deterministic: 1, stochastic: 0, min_states: 3000 };
+    let grown = collect(&modified, "CartPole-v1", episodes, 0).unwrap();
+    // the reference: episodes e = 0, 1, ... stepped by hand with the hand-written policy
+    // (argmax of [h0 - h2, -h0 + h2 + 0.1]) until one ends with 3000 states or more
+    let mut env = make("cartpole").unwrap();
+    let mut want: Vec<f32> = Vec::new();
+    let mut e = 0;
+    while want.len() < 4 * 3000 {
+        let mut o = env.reset(Some(e));
+        loop {
+            want.extend_from_slice(&o);
+            let h0 = (o[2] + 0.5 * o[3] + 0.3).max(0.0);
+            let h2 = (0.5 * o[0] + 0.2 * o[1] + 0.5).max(0.0);
+            let a = if -h0 + h2 + 0.1 > h0 - h2 { 1 } else { 0 };
+            let s = env.step(magnets::envs::Action::Discrete(a)).unwrap();
+            if s.terminated || s.truncated {
+                break;
+            }
+            o = s.obs;
+        }
+        e += 1;
+    }
+    assert!(e > 1, "the test needs more than one episode to reach 3000 states");
+    assert_eq!(grown.len(), want.len() / 4, "whole episodes, and none after the one that reached 3000");
+    assert_eq!(grown.states, want);
+}
+
+#[test]
+fn dagger_records_the_drivers_states_with_the_modified_policys_labels() {
+    let modified = hand_built_modified();
+    let driver = always_right();
+    let mut ds = collect(&modified, "CartPole-v1", Episodes::exactly(1, 0), 0).unwrap();
+    let before = ds.len();
+    aggregate(&modified, &driver, "CartPole-v1", 2, 77, &mut ds).unwrap();
+    // the reference: CartPole stepped by hand with action 1 from reset(77) and reset(78)
+    let mut env = make("cartpole").unwrap();
+    let mut want: Vec<[f32; 4]> = Vec::new();
+    for seed in [77, 78] {
+        let mut o = env.reset(Some(seed));
+        loop {
+            want.push([o[0], o[1], o[2], o[3]]);
+            let s = env.step(magnets::envs::Action::Discrete(1)).unwrap();
+            if s.terminated || s.truncated {
+                break;
+            }
+            o = s.obs;
+        }
+    }
+    assert_eq!(ds.len() - before, want.len());
+    for (k, w) in want.iter().enumerate() {
+        let r = before + k;
+        assert_eq!(&ds.states[r * 4..r * 4 + 4], &w[..], "state {k}");
+        // labels: the hand-written Layer-M formulas
+        let h0 = (w[2] + 0.5 * w[3] + 0.3).max(0.0);
+        let h2 = (0.5 * w[0] + 0.2 * w[1] + 0.5).max(0.0);
+        let got = &ds.activations[r * 3..r * 3 + 3];
+        assert!((got[0] - h0).abs() < 1e-6 && got[1] == 0.0 && (got[2] - h2).abs() < 1e-6, "{got:?}");
+        let out = &ds.action_outputs[r * 2..r * 2 + 2];
+        assert!((out[0] - (h0 - h2)).abs() < 1e-5 && (out[1] - (-h0 + h2 + 0.1)).abs() < 1e-5, "{out:?}");
+    }
+}
+
 #[test]
 fn distilling_a_policy_without_layer_m_is_a_clear_error() {
     let mut p = hand_built_modified();
     p.layer_m = None;
-    let e = collect(&p, "CartPole-v1", 1, 0, 0).unwrap_err().to_string();
+    let e = collect(&p, "CartPole-v1", Episodes::exactly(1, 0), 0).unwrap_err().to_string();
     assert!(e.contains("no Layer-M"), "{e}");
 }
 

@@ -49,6 +49,7 @@ pub fn run(args: Args) -> Result<()> {
     let (path, plot) = (dir.join("magnets.json"), dir.join("distill_fit.png"));
     let d_opts = DistillOptions {
         modified: &modified,
+        env: &spec.id,
         dataset: &ds,
         cfg: &cfg.magnets,
         seed: args.seed,
@@ -65,6 +66,14 @@ pub fn run(args: Args) -> Result<()> {
     }
     if let Some(e) = d.mean_abs_error {
         println!("mean |difference| of the action means from the modified policy's on held-out states: {e:.4}");
+    }
+    if let Some(kept) = d.dagger_kept {
+        let returns: Vec<String> = d.dagger_selection.iter().map(|r| format!("{r:.2}")).collect();
+        println!(
+            "DAgger: selection returns per fit [{}]; kept fit {kept} (+{} states of the MAGNets policy's episodes)",
+            returns.join(", "),
+            d.dagger_rows
+        );
     }
     println!("fit plot: {}", plot.display());
     println!("MAGNets policy: {} ({} parameters)", path.display(), policy.num_params());

@@ -22,6 +22,22 @@ pub struct MagnetsConfig {
     pub batch_size: usize,
     /// Share of the dataset held out for validation.
     pub val_fraction: f64,
+    /// More episodes, in the same deterministic : sampled mix, until the dataset holds at
+    /// least this many states (0: the episodes above only). Envs whose solved episodes are
+    /// short (Acrobot: ~80 steps) need it to fill the MAGNets' inputs.
+    #[serde(default)]
+    pub min_states: usize,
+    /// DAgger rounds after the first fit: run the MAGNets policy, label the states it visits
+    /// with the modified policy, add them to the dataset and fit again (0: the paper's method).
+    #[serde(default)]
+    pub dagger_rounds: usize,
+    /// Deterministic MAGNets episodes per DAgger round.
+    #[serde(default = "default_dagger_episodes")]
+    pub dagger_episodes: usize,
+}
+
+fn default_dagger_episodes() -> usize {
+    20
 }
 
 impl MagnetsConfig {
@@ -38,6 +54,9 @@ impl MagnetsConfig {
         }
         if self.epochs == 0 || self.batch_size == 0 {
             return Err("magnets.epochs and magnets.batch_size must be at least 1".into());
+        }
+        if self.dagger_rounds > 0 && self.dagger_episodes == 0 {
+            return Err("magnets.dagger_episodes must be at least 1 when magnets.dagger_rounds > 0".into());
         }
         if !(0.0..0.9).contains(&self.val_fraction) {
             return Err(format!("magnets.val_fraction must be in [0, 0.9), got {}", self.val_fraction));

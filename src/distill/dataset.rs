@@ -1,10 +1,10 @@
 //! The distillation dataset: states visited by the modified policy, with its Layer-M
 //! activations and action outputs there.
 
-use crate::envs::{make, Action, EnvError, Space};
-use crate::nn::{Dense, ReluNet};
-use crate::policy::{argmax, sample_categorical, sample_gaussian, PolicyFile, PolicyNet};
-use crate::seeds;
+use crate::envs::{make, Action, Env, EnvError, Space};
+use crate::nn::{Dense, ReluNet, Workspace};
+use crate::policy::{argmax, sample_categorical, sample_gaussian, ActionOut, PolicyFile, PolicyNet, PolicyRunner};
+use crate::seeds::{self, Rng};
 
 /// Rows of visited states with the policy's Layer-M activations and outputs.
 #[derive(Clone, Debug, Default)]
@@ -61,54 +61,154 @@ pub fn split_modified(policy: &PolicyFile) -> Result<(ReluNet, Dense), DatasetEr
     Ok((body, head))
 }
 
-/// Run `det` deterministic and `stoch` sampled episodes of the modified `policy` (episode e
-/// from `reset(seed + e)`) and record every visited state.
-pub fn collect(
-    policy: &PolicyFile,
-    env_id: &str,
-    det: usize,
-    stoch: usize,
-    seed: u64,
-) -> Result<Dataset, DatasetError> {
-    let (body, head) = split_modified(policy)?;
-    let mut env = make(env_id)?;
-    let spec = env.spec().clone();
-    let (mut wb, mut h, mut out) = (body.workspace(), vec![0.0f32; body.out_dim()], vec![0.0f32; head.out_dim()]);
-    let mut ds =
-        Dataset { state_dim: spec.obs_dim(), layer_m: body.out_dim(), outputs: head.out_dim(), ..Default::default() };
-    let mut rng = seeds::stream(seed, seeds::DATASET);
-    let mut act = vec![0.0f32; spec.action_space.num_outputs()];
-    for e in 0..det + stoch {
-        let sample = e >= det;
-        let mut obs = env.reset(Some(seed + e as u64));
+/// How the modified policy's episodes are run: `deterministic` then `stochastic` (sampled)
+/// episodes, repeated in that mix until the dataset holds at least `min_states` states.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Episodes {
+    pub deterministic: usize,
+    pub stochastic: usize,
+    pub min_states: usize,
+}
+
+impl Episodes {
+    /// Exactly these episodes, however many states they visit.
+    pub fn exactly(deterministic: usize, stochastic: usize) -> Self {
+        Episodes { deterministic, stochastic, min_states: 0 }
+    }
+}
+
+/// Who acts in a recorded episode; the modified policy labels every state either way.
+enum Driver<'p, 'r> {
+    /// The modified policy: its argmax / mean, or a sample of its distribution.
+    Modified { sample: bool },
+    /// Another policy's deterministic action (DAgger: the MAGNets policy).
+    Other(&'r mut PolicyRunner<'p>),
+}
+
+/// The modified policy cut at Layer-M, with buffers: labels states with its activations and
+/// outputs.
+struct Labeler {
+    body: ReluNet,
+    head: Dense,
+    ws: Workspace,
+    h: Vec<f32>,
+    out: Vec<f32>,
+}
+
+impl Labeler {
+    fn new(policy: &PolicyFile) -> Result<Self, DatasetError> {
+        let (body, head) = split_modified(policy)?;
+        let (ws, h, out) = (body.workspace(), vec![0.0f32; body.out_dim()], vec![0.0f32; head.out_dim()]);
+        Ok(Labeler { body, head, ws, h, out })
+    }
+
+    fn empty_dataset(&self, state_dim: usize) -> Dataset {
+        Dataset { state_dim, layer_m: self.body.out_dim(), outputs: self.head.out_dim(), ..Default::default() }
+    }
+
+    /// Record `obs` with its labels into `ds`.
+    fn record(&mut self, obs: &[f32], ds: &mut Dataset) {
+        self.body.forward(obs, &mut self.ws, &mut self.h);
+        self.head.forward(&self.h, &mut self.out);
+        ds.states.extend_from_slice(obs);
+        ds.activations.extend_from_slice(&self.h);
+        ds.action_outputs.extend_from_slice(&self.out);
+    }
+}
+
+/// Runs episodes and records them: the env, the modified policy as labeler, the sampling RNG.
+struct Recorder {
+    env: Box<dyn Env>,
+    labeler: Labeler,
+    log_std: Option<Vec<f32>>,
+    rng: Rng,
+    act: Vec<f32>,
+}
+
+impl Recorder {
+    fn new(policy: &PolicyFile, env_id: &str, seed: u64) -> Result<Self, DatasetError> {
+        let labeler = Labeler::new(policy)?;
+        let env = make(env_id)?;
+        let act = vec![0.0f32; env.spec().action_space.num_outputs()];
+        let rng = seeds::stream(seed, seeds::DATASET);
+        Ok(Recorder { env, labeler, log_std: policy.log_std.clone(), rng, act })
+    }
+
+    fn empty_dataset(&self) -> Dataset {
+        self.labeler.empty_dataset(self.env.spec().obs_dim())
+    }
+
+    /// One episode from `reset(seed)`, every visited state recorded with the modified policy's
+    /// labels.
+    fn episode(&mut self, mut driver: Driver, seed: u64, ds: &mut Dataset) -> Result<(), DatasetError> {
+        let Recorder { env, labeler, log_std, rng, act } = self;
+        let space = env.spec().action_space.clone();
+        let mut obs = env.reset(Some(seed));
         loop {
-            body.forward(&obs, &mut wb, &mut h);
-            head.forward(&h, &mut out);
-            ds.states.extend_from_slice(&obs);
-            ds.activations.extend_from_slice(&h);
-            ds.action_outputs.extend_from_slice(&out);
-            let step = match &spec.action_space {
-                Space::Discrete(_) => {
-                    let a = if sample { sample_categorical(&out, &mut rng).0 } else { argmax(&out) };
-                    env.step_into(Action::Discrete(a as i64), &mut obs)?
+            labeler.record(&obs, ds);
+            let out = &labeler.out;
+            let action = match (&mut driver, &space) {
+                (Driver::Other(runner), _) => match runner.act(&obs) {
+                    ActionOut::Discrete(a) => Action::Discrete(a as i64),
+                    ActionOut::Continuous(v) => {
+                        act.copy_from_slice(v);
+                        Action::Continuous(act)
+                    }
+                },
+                (Driver::Modified { sample }, Space::Discrete(_)) => {
+                    let a = if *sample { sample_categorical(out, rng).0 } else { argmax(out) };
+                    Action::Discrete(a as i64)
                 }
-                Space::Box(b) => {
-                    match (&policy.log_std, sample) {
+                (Driver::Modified { sample }, Space::Box(b)) => {
+                    match (log_std.as_deref(), *sample) {
                         (Some(ls), true) => {
-                            sample_gaussian(&out, ls, &mut rng, &mut act);
+                            sample_gaussian(out, ls, rng, act);
                         }
-                        _ => act.copy_from_slice(&out),
+                        _ => act.copy_from_slice(out),
                     }
                     for ((v, lo), hi) in act.iter_mut().zip(&b.low).zip(&b.high) {
                         *v = v.clamp(*lo, *hi);
                     }
-                    env.step_into(Action::Continuous(&act), &mut obs)?
+                    Action::Continuous(act)
                 }
             };
+            let step = env.step_into(action, &mut obs)?;
             if step.terminated || step.truncated {
-                break;
+                return Ok(());
             }
         }
     }
+}
+
+/// Run the modified `policy`'s `episodes` (episode e from `reset(seed + e)`) and record every
+/// visited state.
+pub fn collect(policy: &PolicyFile, env_id: &str, episodes: Episodes, seed: u64) -> Result<Dataset, DatasetError> {
+    let mut rec = Recorder::new(policy, env_id, seed)?;
+    let mut ds = rec.empty_dataset();
+    let per_round = episodes.deterministic + episodes.stochastic;
+    let mut e = 0;
+    while per_round > 0 && (e < per_round || ds.len() < episodes.min_states) {
+        let driver = Driver::Modified { sample: e % per_round >= episodes.deterministic };
+        rec.episode(driver, seed + e as u64, &mut ds)?;
+        e += 1;
+    }
     Ok(ds)
+}
+
+/// DAgger's step: run `episodes` deterministic episodes of `driver` (episode e from
+/// `reset(seed + e)`) and add the states it visits, labelled by the modified `policy`, to `ds`.
+pub fn aggregate(
+    policy: &PolicyFile,
+    driver: &PolicyFile,
+    env_id: &str,
+    episodes: usize,
+    seed: u64,
+    ds: &mut Dataset,
+) -> Result<(), DatasetError> {
+    let mut rec = Recorder::new(policy, env_id, seed)?;
+    let mut runner = driver.runner();
+    for e in 0..episodes {
+        rec.episode(Driver::Other(&mut runner), seed + e as u64, ds)?;
+    }
+    Ok(())
 }

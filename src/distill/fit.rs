@@ -42,6 +42,12 @@ pub struct Distilled {
     pub mean_abs_error: Option<f64>,
     pub train_rows: usize,
     pub val_rows: usize,
+    /// Of those rows, the states DAgger added (the MAGNets policy's own episodes).
+    pub dagger_rows: usize,
+    /// With DAgger: the selection return of each fit (the first, then one per round).
+    pub dagger_selection: Vec<f64>,
+    /// With DAgger: which of those fits this is (the best).
+    pub dagger_kept: Option<usize>,
 }
 
 #[derive(Module, Debug)]
@@ -155,6 +161,9 @@ pub fn fit_magnets(
         mean_abs_error: (!discrete).then_some(score),
         train_rows: train_idx.len(),
         val_rows: val_idx.len(),
+        dagger_rows: 0,
+        dagger_selection: Vec::new(),
+        dagger_kept: None,
     })
 }
 

@@ -7,7 +7,7 @@ pub mod dataset;
 pub mod fit;
 
 pub use config::MagnetsConfig;
-pub use dataset::{collect, split_modified, Dataset, DatasetError};
+pub use dataset::{aggregate, collect, split_modified, Dataset, DatasetError, Episodes};
 pub use fit::{fit_magnets, DistillError, Distilled, NeuronFit};
 
 use crate::policy::{PolicyFile, PolicyKind, PolicyNet};

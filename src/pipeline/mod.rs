@@ -254,6 +254,7 @@ fn distill(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError>
     let (policy_path, plot_path) = (run.dir.join("magnets.json"), run.dir.join("distill_fit.png"));
     let opts = stages::distill::DistillOptions {
         modified: run.modified(),
+        env: &run.id,
         dataset: need(&run.dataset, "dataset"),
         cfg: &run.cfg.magnets,
         seed: run.seed,
@@ -268,7 +269,10 @@ fn distill(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError>
         (None, Some(e)) => format!("mean |difference| of the action means {e:.4}"),
         (None, None) => String::new(),
     };
-    let line = format!("distill: {} MAGNets of {k}x{k}, validation R² {r2:?}, {fidelity}", d.live.len());
+    let mut line = format!("distill: {} MAGNets of {k}x{k}, validation R² {r2:?}, {fidelity}", d.live.len());
+    if let Some(kept) = d.dagger_kept {
+        line += &format!(" (DAgger: fit {kept} of {} kept, +{} states)", d.dagger_selection.len() - 1, d.dagger_rows);
+    }
     run.distilled = Some((d, magnets));
     run.plots.push("distill_fit.png".into());
     Ok(line)
@@ -462,6 +466,8 @@ fn summary(run: &Run, wall: BTreeMap<String, f64>) -> Summary {
         action_mean_abs_error: d.mean_abs_error,
         magnet_fits: d.fits.clone(),
         dataset_rows: ds.len(),
+        dagger_rows: d.dagger_rows,
+        dagger_selection_returns: d.dagger_selection.clone(),
         train_steps_original: original.steps,
         train_steps_modified: modified.steps,
         wall_s: wall,

@@ -48,7 +48,13 @@ pub struct Summary {
     /// action means on held-out states (`null` for discrete actions).
     pub action_mean_abs_error: Option<f64>,
     pub magnet_fits: Vec<crate::distill::NeuronFit>,
+    /// States of the modified policy's episodes (the dataset stage).
     pub dataset_rows: usize,
+    /// States DAgger added to the dataset the kept MAGNets were fitted on (0 without DAgger).
+    pub dagger_rows: usize,
+    /// With DAgger (`magnets.dagger_rounds`): the MAGNets policy's return on the selection seeds
+    /// after each fit (the first, then one per round); the kept fit is the best of them.
+    pub dagger_selection_returns: Vec<f64>,
     pub train_steps_original: u64,
     pub train_steps_modified: u64,
     /// Seconds per stage.

@@ -56,6 +56,7 @@ pub fn sweep(
             let path = dir.join(format!("magnets-m{lm}-k{k}.json"));
             let d_opts = DistillOptions {
                 modified: &modified.policy,
+                env: &id,
                 dataset: &ds,
                 cfg: &m,
                 seed,

@@ -2,7 +2,7 @@
 //! action outputs there — what distillation learns from.
 
 use super::StageError;
-use crate::distill::{collect, Dataset, MagnetsConfig};
+use crate::distill::{collect, Dataset, Episodes, MagnetsConfig};
 use crate::policy::PolicyFile;
 use crate::progress::Progress;
 
@@ -12,7 +12,8 @@ pub struct DatasetOptions<'a> {
     pub modified: &'a PolicyFile,
     /// Env id with options.
     pub env: &'a str,
-    /// Deterministic and sampled episodes (`magnets.episodes_deterministic` / `_stochastic`).
+    /// Deterministic and sampled episodes (`magnets.episodes_deterministic` / `_stochastic`,
+    /// repeated until `magnets.min_states`).
     pub cfg: &'a MagnetsConfig,
     /// Episode `e` resets with `seed + e`.
     pub seed: u64,
@@ -22,7 +23,12 @@ pub struct DatasetOptions<'a> {
 pub fn run(opts: &DatasetOptions, progress: &dyn Progress) -> Result<Dataset, StageError> {
     let m = opts.cfg;
     progress.begin("dataset", None, "episodes");
-    let ds = collect(opts.modified, opts.env, m.episodes_deterministic, m.episodes_stochastic, opts.seed);
+    let episodes = Episodes {
+        deterministic: m.episodes_deterministic,
+        stochastic: m.episodes_stochastic,
+        min_states: m.min_states,
+    };
+    let ds = collect(opts.modified, opts.env, episodes, opts.seed);
     progress.end();
     Ok(ds?)
 }

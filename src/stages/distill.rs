@@ -2,18 +2,22 @@
 //! policy file, and the plot of the fit.
 
 use super::{io, StageError};
-use crate::distill::{fit_magnets, magnets_policy, Dataset, Distilled, MagnetsConfig};
-use crate::policy::PolicyFile;
+use crate::distill::{aggregate, fit_magnets, magnets_policy, Dataset, Distilled, MagnetsConfig};
+use crate::policy::{evaluate, PolicyFile};
 use crate::progress::Progress;
+use crate::seeds;
 use std::path::Path;
 
 /// What to distil, and where the results go.
 pub struct DistillOptions<'a> {
     pub modified: &'a PolicyFile,
+    /// Env id with options (DAgger runs the MAGNets policy in it).
+    pub env: &'a str,
     pub dataset: &'a Dataset,
     /// MAGNet size and the regression's settings.
     pub cfg: &'a MagnetsConfig,
-    /// Seeds the MAGNets' initialization, the validation split and the minibatches.
+    /// Seeds the MAGNets' initialization, the validation split and the minibatches; DAgger
+    /// round r runs its episodes from `seed + (r + 1) · DAGGER_ROUND_SEEDS`.
     pub seed: u64,
     /// Where to write the MAGNets policy file, if anywhere.
     pub policy_path: Option<&'a Path>,
@@ -21,21 +25,67 @@ pub struct DistillOptions<'a> {
     pub plot_path: Option<&'a Path>,
 }
 
-/// Distil; returns the distillation and its policy file.
+/// Seeds between the first episodes of consecutive DAgger rounds (and of the dataset's own).
+pub const DAGGER_ROUND_SEEDS: u64 = 100_000;
+
+/// Distil; with `cfg.dagger_rounds` > 0, DAgger: after each fit, run the MAGNets policy, label
+/// the states it visits with the modified policy and fit again on the grown dataset, and keep
+/// the fit whose MAGNets policy returns most over `dagger_episodes` episodes on the selection
+/// seeds (as DAgger picks its best policy; rounds do not improve monotonically). Returns the
+/// kept fit and its policy file.
 pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled, PolicyFile), StageError> {
-    progress.begin("distill", Some(opts.cfg.epochs as u64), "epochs");
-    let d = fit_magnets(opts.modified, opts.dataset, opts.cfg, opts.seed, |_, loss| {
-        progress.tick();
-        progress.status(&format!("mse {loss:.3e}"));
-    });
-    progress.end();
-    let d = d?;
-    let policy = magnets_policy(opts.modified, &d);
+    let cfg = opts.cfg;
+    let mut best = fit(opts, opts.dataset, "distill", progress)?;
+    if cfg.dagger_rounds > 0 {
+        let mut ds = opts.dataset.clone();
+        let mut scores = vec![selection_return(opts, &best.1)?];
+        let (mut kept, mut driver) = (0, best.1.clone());
+        for r in 1..=cfg.dagger_rounds {
+            // each round runs the latest MAGNets policy, as DAgger does
+            let seed = opts.seed + r as u64 * DAGGER_ROUND_SEEDS;
+            aggregate(opts.modified, &driver, opts.env, cfg.dagger_episodes, seed, &mut ds)?;
+            let next = fit(opts, &ds, &format!("DAgger {r}/{}", cfg.dagger_rounds), progress)?;
+            scores.push(selection_return(opts, &next.1)?);
+            progress.note(&format!("DAgger round {r}: {} states, selection return {:.2}", ds.len(), scores[r]));
+            driver = next.1.clone();
+            if scores[r] > scores[kept] {
+                (best, kept) = (next, r);
+            }
+        }
+        best.0.dagger_rows = ds.len() - opts.dataset.len();
+        best.0.dagger_selection = scores;
+        best.0.dagger_kept = Some(kept);
+    }
+    let (d, policy) = best;
     if let Some(p) = opts.policy_path {
         policy.save(p)?;
     }
     if let Some(p) = opts.plot_path {
         crate::render::plots::distill_fit(p, &policy.env, &d.fits).map_err(io(p))?;
     }
+    Ok((d, policy))
+}
+
+/// The MAGNets policy's deterministic return on the selection seeds, which no reported
+/// number is measured on.
+fn selection_return(opts: &DistillOptions, policy: &PolicyFile) -> Result<f64, StageError> {
+    Ok(evaluate(policy, opts.env, opts.cfg.dagger_episodes, seeds::SELECTION_SEED)?.mean)
+}
+
+/// One fit of the MAGNets on `ds`.
+fn fit(
+    opts: &DistillOptions,
+    ds: &Dataset,
+    label: &str,
+    progress: &dyn Progress,
+) -> Result<(Distilled, PolicyFile), StageError> {
+    progress.begin(label, Some(opts.cfg.epochs as u64), "epochs");
+    let d = fit_magnets(opts.modified, ds, opts.cfg, opts.seed, |_, loss| {
+        progress.tick();
+        progress.status(&format!("mse {loss:.3e}"));
+    });
+    progress.end();
+    let d = d?;
+    let policy = magnets_policy(opts.modified, &d);
     Ok((d, policy))
 }
