@@ -70,7 +70,7 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(kept) = d.dagger_kept {
         let returns: Vec<String> = d.dagger_selection.iter().map(|r| format!("{r:.2}")).collect();
         println!(
-            "DAgger: selection returns per fit [{}]; kept fit {kept} (+{} states of the MAGNets policy's episodes)",
+            "DAgger: selection returns per round [{}] (round 0: before DAgger); kept round {kept} (+{} states of the MAGNets policy's episodes)",
             returns.join(", "),
             d.dagger_rows
         );

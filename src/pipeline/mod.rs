@@ -271,7 +271,11 @@ fn distill(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError>
     };
     let mut line = format!("distill: {} MAGNets of {k}x{k}, validation R² {r2:?}, {fidelity}", d.live.len());
     if let Some(kept) = d.dagger_kept {
-        line += &format!(" (DAgger: fit {kept} of {} kept, +{} states)", d.dagger_selection.len() - 1, d.dagger_rows);
+        line += &format!(
+            " (DAgger: kept round {kept} of {}, 0 = before DAgger; +{} states)",
+            d.dagger_selection.len() - 1,
+            d.dagger_rows
+        );
     }
     run.distilled = Some((d, magnets));
     run.plots.push("distill_fit.png".into());
