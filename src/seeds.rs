@@ -38,7 +38,8 @@ pub fn mix(seed: u64, index: u64) -> u64 {
 // *select or stop*: `SELECTION_SEED..` (model selection) and `PERIODIC_EVAL_SEED..`
 // (`--eval-every`, `--stop-when-solved`). Each range is `RANGE` seeds long and no two overlap,
 // so a reported return is never measured on the episodes a policy was picked or stopped on.
-// (The distillation dataset's episodes start at the run's seed: they train, they do not report;
+// (The distillation dataset's episodes start at the run's seed, DAgger round r's at seed +
+// r * 100,000 (`stages::distill::DAGGER_ROUND_SEEDS`): they train, they do not report;
 // `magnets eval` of a MAGNets policy without `--seed` can share a few of them.)
 
 /// Seeds per range: more episodes than any evaluation runs.
@@ -52,7 +53,8 @@ pub const EVAL_DEFAULT_SEED: u64 = 0;
 /// episode.
 pub const REPORT_SEED: u64 = RANGE;
 
-/// First reset seed of model selection's evaluations during training (`ppo.select_every`).
+/// First reset seed of model selection's evaluations during training (`ppo.select_every`) and
+/// of DAgger's choice among its fits (`magnets.dagger_rounds`).
 pub const SELECTION_SEED: u64 = 2 * RANGE;
 
 /// First reset seed of `train --eval-every`'s evaluations, which `--stop-when-solved` stops on
