@@ -67,6 +67,13 @@ pub fn vec_env_seed(seed: u64, index: u64) -> u64 {
     mix(seed, index)
 }
 
+/// The seed of the attempt after the one seeded with `seed`, when a training run restarts
+/// (`ppo.restart_at`): attempt 0 has the run's own seed, each later one is mixed from the one
+/// before, far from any seed a user types.
+pub fn restart_seed(seed: u64) -> u64 {
+    mix(seed ^ RESTARTS, 1)
+}
+
 // ---- RNG stream tags ----
 
 /// An env's own generator: `stream(reset seed, ENV)` (`TimeLimited`; seed 0 before the first
@@ -74,6 +81,8 @@ pub fn vec_env_seed(seed: u64, index: u64) -> u64 {
 pub const ENV: u64 = 0;
 /// The PPO trainer's sampling, initialization and minibatch shuffling.
 pub const TRAINER: u64 = 0xACE;
+/// Mixed into the seeds of a restarted training run's later attempts.
+pub const RESTARTS: u64 = 0x2E57;
 /// The sampled actions of the distillation dataset's stochastic episodes.
 pub const DATASET: u64 = 0xDA7A;
 /// MAGNets initialization, the train/validation split and minibatch shuffling.

@@ -318,3 +318,55 @@ fn checkpoints_of_every_default_config_round_trip() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Train through the train stage into a fresh directory; returns the run and its directory.
+fn train_stage(cfg: PpoConfig, seed: u64, tag: &str) -> (magnets::stages::train::TrainedRun, std::path::PathBuf) {
+    use magnets::stages::train::{run, Start, TrainOptions};
+    let dir = std::env::temp_dir().join(format!("magnets-restart-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut rc = magnets::config::RunConfig::load("cartpole", None).unwrap();
+    rc.ppo = cfg;
+    let opts =
+        TrainOptions { env: "cartpole", cfg: &rc, seed, dir: &dir, start: Start::Fresh, steps: None, periodic: None };
+    (run(&opts, &magnets::progress::Silent).unwrap(), dir)
+}
+
+#[test]
+fn a_run_that_fails_its_restart_check_continues_as_a_fresh_run_from_the_next_seed() {
+    let mut cfg = short_config("minibatch");
+    cfg.restart_at = 1024;
+    cfg.restarts = 1;
+    cfg.select_episodes = 2;
+    // a bar no CartPole policy reaches: attempt 0 fails its check at 1024 steps
+    cfg.restart_below = 1e9;
+    let (restarted, dir) = train_stage(cfg.clone(), 5, "fail");
+    assert_eq!(restarted.attempt, 1);
+    // the reference: a plain trainer from the next attempt's seed, no restart rule
+    let mut plain_cfg = cfg.clone();
+    plain_cfg.restart_at = 0;
+    let mut t = Trainer::new("cartpole", &plain_cfg, magnets::seeds::restart_seed(5)).unwrap();
+    let mut steps = Vec::new();
+    while !t.done() {
+        steps.push(t.update().unwrap().steps);
+    }
+    assert_eq!(serde_json::to_string(&restarted.policy.net).unwrap(), serde_json::to_string(&t.policy().net).unwrap());
+    // metrics.csv holds the kept attempt's rows only, from its first update
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let rows: Vec<u64> = csv.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+    assert_eq!(rows, steps);
+    // and the checkpoint says which attempt it is, so a resume does not restart it again
+    let c = magnets::ppo::checkpoint::Checkpoint::load(&dir.join("checkpoint.json")).unwrap();
+    assert_eq!(c.attempt, 1);
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // a bar every policy clears: no restart, the run is the seed's own
+    cfg.restart_below = -1e9;
+    let (kept, dir) = train_stage(cfg, 5, "pass");
+    assert_eq!(kept.attempt, 0);
+    let mut t = Trainer::new("cartpole", &plain_cfg, 5).unwrap();
+    while !t.done() {
+        t.update().unwrap();
+    }
+    assert_eq!(serde_json::to_string(&kept.policy.net).unwrap(), serde_json::to_string(&t.policy().net).unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -42,6 +42,9 @@ pub struct Checkpoint {
     /// The best policy of the selection evaluations so far (`select_every`).
     #[serde(default)]
     pub selected: Option<SelectedPolicy>,
+    /// Which attempt of a restarted run this is (0: the first; `ppo.restart_at`).
+    #[serde(default)]
+    pub attempt: usize,
 }
 
 /// The policy a selection evaluation scored best, and when.

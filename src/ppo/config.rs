@@ -153,6 +153,17 @@ pub struct PpoConfig {
     pub select_every: u64,
     #[serde(default = "default_select_episodes")]
     pub select_episodes: usize,
+    /// Restart on a failed start: at `restart_at` steps (0: never) the deterministic policy is
+    /// scored on `select_episodes` selection episodes; below `restart_below` the run starts
+    /// again from the next seed of its own (`seeds::restart_seed`), at most `restarts` times;
+    /// the clock keeps running across attempts. For envs whose PPO sometimes never finds the
+    /// goal (MountainCar, MountainCarContinuous) or settles in a poor optimum (Acrobot).
+    #[serde(default)]
+    pub restart_at: u64,
+    #[serde(default)]
+    pub restart_below: f64,
+    #[serde(default)]
+    pub restarts: usize,
 }
 
 fn default_vf_coef() -> f64 {
@@ -208,6 +219,20 @@ impl PpoConfig {
         }
         if self.select_every > 0 && self.select_episodes == 0 {
             return Err("ppo.select_episodes must be at least 1 when ppo.select_every is set".into());
+        }
+        if self.restart_at > 0 {
+            if self.restarts == 0 || self.select_episodes == 0 || !self.restart_below.is_finite() {
+                return Err(
+                    "ppo.restart_at needs ppo.restarts >= 1, ppo.select_episodes >= 1 and a finite ppo.restart_below"
+                        .into(),
+                );
+            }
+            if self.restart_at >= self.total_steps {
+                return Err(format!(
+                    "ppo.restart_at ({}) must be below ppo.total_steps ({})",
+                    self.restart_at, self.total_steps
+                ));
+            }
         }
         if self.style == UpdateStyle::Minibatch && (self.batch_size == 0 || self.n_epochs == 0) {
             return Err("ppo.batch_size and ppo.n_epochs must be at least 1".into());

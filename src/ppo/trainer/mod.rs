@@ -211,6 +211,7 @@ impl Trainer {
             learner: self.learner.state(),
             wall_s: self.wall_s(),
             selected: None,
+            attempt: 0,
         }
     }
 
@@ -246,6 +247,16 @@ impl Trainer {
     /// Leave `seconds` (spent on something else, e.g. a periodic evaluation) out of `wall_s`.
     pub fn exclude_from_clock(&mut self, seconds: f64) {
         self.wall_offset -= seconds;
+    }
+
+    /// Count `seconds` of earlier training (a restarted run's failed attempts) in `wall_s`.
+    pub fn carry_clock(&mut self, seconds: f64) {
+        self.wall_offset += seconds;
+    }
+
+    /// The seed everything random in this run derives from.
+    pub fn seed(&self) -> u64 {
+        self.seed
     }
 
     /// Updates done so far.

@@ -1,5 +1,6 @@
 //! The files of a training directory and the CSV rows written into them.
 
+use super::super::{io, StageError};
 use crate::atomic_file::write_atomic;
 use crate::ppo::UpdateMetrics;
 use std::io::Write;
@@ -38,6 +39,22 @@ impl TrainFiles {
             policy_last: dir.join("policy_last.json"),
             reward_curve: dir.join("reward_curve.png"),
         }
+    }
+
+    /// `metrics.csv` (and with periodic evaluation `eval.csv`) as a fresh run starts them: the
+    /// header alone.
+    pub fn start_tables(&self, periodic: bool) -> Result<(), StageError> {
+        std::fs::write(&self.metrics, format!("{METRICS_HEADER}\n")).map_err(io(&self.metrics))?;
+        if periodic {
+            std::fs::write(&self.evals, format!("{EVAL_HEADER}\n")).map_err(io(&self.evals))?;
+        }
+        Ok(())
+    }
+
+    /// `metrics.csv` open for appending rows.
+    pub fn metrics_writer(&self) -> Result<std::io::BufWriter<std::fs::File>, StageError> {
+        let f = std::fs::OpenOptions::new().append(true).open(&self.metrics).map_err(io(&self.metrics))?;
+        Ok(std::io::BufWriter::new(f))
     }
 }
 

@@ -9,6 +9,7 @@
 
 mod files;
 mod periodic;
+mod restart;
 
 pub use files::{keep_rows_up_to, read_return_curve, TrainFiles, CHECKPOINT_FILE, EVAL_HEADER, METRICS_HEADER};
 pub use periodic::{PeriodicEval, PeriodicEvalRow};
@@ -22,6 +23,7 @@ use crate::ppo::{Trainer, UpdateMetrics};
 use crate::progress::Progress;
 use files::metrics_row;
 use periodic::{PeriodicEvals, Selection};
+use restart::Restarts;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -68,6 +70,8 @@ pub struct TrainedRun {
     pub selected: Option<Selected>,
     /// Episodes of each periodic evaluation.
     pub eval_episodes: usize,
+    /// Which attempt this policy comes from (0 unless `ppo.restart_at` restarted the run).
+    pub attempt: usize,
 }
 
 /// The policy model selection kept: when, and its score.
@@ -103,8 +107,8 @@ fn periodic_target(opts: &TrainOptions) -> Result<Option<f64>, StageError> {
 }
 
 /// The trainer, fresh or from the checkpoint, with the files set up for it to write; and the
-/// resumed run's selected policy.
-fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<SelectedPolicy>), StageError> {
+/// resumed run's selected policy and attempt.
+fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<SelectedPolicy>, usize), StageError> {
     match opts.start {
         Start::Fresh => {
             let mut ppo = opts.cfg.ppo.clone();
@@ -114,11 +118,8 @@ fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<Sel
             let trainer = Trainer::new(opts.env, &ppo, opts.seed)?;
             let cfg = RunConfig { ppo, ..opts.cfg.clone() };
             write_atomic(&files.config, cfg.to_toml().as_bytes()).map_err(io(&files.config))?;
-            std::fs::write(&files.metrics, format!("{METRICS_HEADER}\n")).map_err(io(&files.metrics))?;
-            if opts.periodic.is_some() {
-                std::fs::write(&files.evals, format!("{EVAL_HEADER}\n")).map_err(io(&files.evals))?;
-            }
-            Ok((trainer, None))
+            files.start_tables(opts.periodic.is_some())?;
+            Ok((trainer, None, 0))
         }
         Start::Resume => {
             if !files.checkpoint.exists() {
@@ -136,12 +137,12 @@ fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<Sel
                     opts.env
                 )));
             }
-            let selected = c.selected.take();
+            let (selected, attempt) = (c.selected.take(), c.attempt);
             keep_rows_up_to(&files.metrics, METRICS_HEADER, c.updates as u64).map_err(io(&files.metrics))?;
             if opts.periodic.is_some() {
                 keep_rows_up_to(&files.evals, EVAL_HEADER, c.steps).map_err(io(&files.evals))?;
             }
-            Ok((Trainer::resume(c, opts.steps)?, selected))
+            Ok((Trainer::resume(c, opts.steps)?, selected, attempt))
         }
     }
 }
@@ -151,12 +152,11 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
     let target = periodic_target(opts)?;
     std::fs::create_dir_all(opts.dir).map_err(io(opts.dir))?;
     let files = TrainFiles::in_dir(opts.dir);
-    let (mut trainer, selected) = start(opts, &files)?;
-    let mut csv = std::io::BufWriter::new(
-        std::fs::OpenOptions::new().append(true).open(&files.metrics).map_err(io(&files.metrics))?,
-    );
+    let (mut trainer, selected, attempt) = start(opts, &files)?;
+    let mut csv = files.metrics_writer()?;
     let mut evals = opts.periodic.clone().map(|p| PeriodicEvals::new(p, target, trainer.steps()));
     let mut selection = Selection::new(&trainer, selected);
+    let mut restarts = Restarts::new(opts.env, &trainer, attempt);
     let total = trainer.cfg().total_steps;
     progress.begin(&trainer.spec().id, Some(total), "steps");
     progress.set(trainer.steps().min(total));
@@ -185,10 +185,25 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
             }
         }
         selection.maybe_run(&mut trainer)?;
+        if let Some(r) = restarts.maybe_restart(&mut trainer)? {
+            progress.note(&format!(
+                "attempt {} returns {:.2} at {} steps (below ppo.restart_below): attempt {} starts from a fresh seed",
+                restarts.attempt - 1,
+                r.score,
+                r.steps,
+                restarts.attempt
+            ));
+            (trainer, metrics) = (r.trainer, Vec::new());
+            drop(csv);
+            files.start_tables(opts.periodic.is_some())?;
+            csv = files.metrics_writer()?;
+            evals = opts.periodic.clone().map(|p| PeriodicEvals::new(p, target, 0));
+            selection = Selection::new(&trainer, None);
+        }
         let stop = progress.stop_requested();
         if stop || trainer.wall_s() - last_checkpoint >= CHECKPOINT_EVERY_S {
             csv.flush().map_err(io(&files.metrics))?;
-            save_checkpoint(&trainer, &selection, &files)?;
+            save_checkpoint(&trainer, &selection, restarts.attempt, &files)?;
             last_checkpoint = trainer.wall_s();
         }
         if stop {
@@ -201,11 +216,16 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
     }
     progress.end();
     csv.flush().map_err(io(&files.metrics))?;
-    finish(trainer, selection, evals, metrics, &files)
+    finish(trainer, selection, evals, metrics, restarts.attempt, &files)
 }
 
-fn save_checkpoint(trainer: &Trainer, selection: &Selection, files: &TrainFiles) -> Result<(), StageError> {
-    let c = Checkpoint { selected: selection.best.clone(), ..trainer.checkpoint() };
+fn save_checkpoint(
+    trainer: &Trainer,
+    selection: &Selection,
+    attempt: usize,
+    files: &TrainFiles,
+) -> Result<(), StageError> {
+    let c = Checkpoint { selected: selection.best.clone(), attempt, ..trainer.checkpoint() };
     c.save(&files.checkpoint).map_err(crate::ppo::PpoError::from)?;
     Ok(())
 }
@@ -216,9 +236,10 @@ fn finish(
     selection: Selection,
     evals: Option<PeriodicEvals>,
     metrics: Vec<UpdateMetrics>,
+    attempt: usize,
     files: &TrainFiles,
 ) -> Result<TrainedRun, StageError> {
-    save_checkpoint(&trainer, &selection, files)?;
+    save_checkpoint(&trainer, &selection, attempt, files)?;
     let points = read_return_curve(&files.metrics).map_err(io(&files.metrics))?;
     crate::render::plots::reward_curve(&files.reward_curve, &trainer.spec().id, &[("PPO", points)])
         .map_err(io(&files.reward_curve))?;
@@ -249,5 +270,6 @@ fn finish(
         solved,
         selected,
         eval_episodes,
+        attempt,
     })
 }

@@ -44,7 +44,7 @@ fn next_multiple(steps: u64, every: u64) -> u64 {
 }
 
 /// Evaluate `policy` deterministically, leaving the time it takes out of the trainer's clock.
-fn evaluate_off_the_clock(
+pub(super) fn evaluate_off_the_clock(
     trainer: &mut Trainer,
     policy: &PolicyFile,
     episodes: usize,
