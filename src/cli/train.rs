@@ -81,6 +81,12 @@ pub fn run(args: Args) -> Result<()> {
         run.metrics.last().map_or(f64::NAN, |m| m.mean_return)
     );
     eprintln!("policy: {}", run.policy_path.display());
+    if run.attempt > 0 {
+        eprintln!(
+            "  from attempt {} (ppo.restart_at restarted the run {} time(s); steps and metrics.csv are the kept attempt's, the seconds all attempts')",
+            run.attempt, run.attempt
+        );
+    }
     if let Some(s) = run.selected {
         eprintln!(
             "  the best of the selection evaluations: step {} (mean {:.2} over {} episodes); the last policy is policy_last.json",

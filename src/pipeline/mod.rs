@@ -474,6 +474,8 @@ fn summary(run: &Run, wall: BTreeMap<String, f64>) -> Summary {
         dagger_selection_returns: d.dagger_selection.clone(),
         train_steps_original: original.steps,
         train_steps_modified: modified.steps,
+        train_attempt_original: original.attempt,
+        train_attempt_modified: modified.attempt,
         wall_s: wall,
         verify_cubes: run.cfg.verify.grid.len(),
         verify_s_magnets: v_mag.seconds,

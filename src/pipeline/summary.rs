@@ -57,6 +57,9 @@ pub struct Summary {
     pub dagger_selection_returns: Vec<f64>,
     pub train_steps_original: u64,
     pub train_steps_modified: u64,
+    /// Which attempt each trained policy comes from (0 unless `ppo.restart_at` restarted it).
+    pub train_attempt_original: usize,
+    pub train_attempt_modified: usize,
     /// Seconds per stage.
     pub wall_s: std::collections::BTreeMap<String, f64>,
     /// Hypercubes of the env's verification grid.

@@ -154,7 +154,8 @@ pub struct PpoConfig {
     #[serde(default = "default_select_episodes")]
     pub select_episodes: usize,
     /// Restart on a failed start: at `restart_at` steps (0: never) the deterministic policy is
-    /// scored on `select_episodes` selection episodes; below `restart_below` the run starts
+    /// scored on `select_episodes` selection episodes (an attempt whose model-selection best
+    /// already clears the bar passes); below `restart_below` the run starts
     /// again from the next seed of its own (`seeds::restart_seed`), at most `restarts` times;
     /// the clock keeps running across attempts. For envs whose PPO sometimes never finds the
     /// goal (MountainCar, MountainCarContinuous) or settles in a poor optimum (Acrobot).

@@ -185,7 +185,7 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
             }
         }
         selection.maybe_run(&mut trainer)?;
-        if let Some(r) = restarts.maybe_restart(&mut trainer)? {
+        if let Some(r) = restarts.maybe_restart(&mut trainer, selection.best.as_ref().map(|b| b.mean))? {
             progress.note(&format!(
                 "attempt {} returns {:.2} at {} steps (below ppo.restart_below): attempt {} starts from a fresh seed",
                 restarts.attempt - 1,

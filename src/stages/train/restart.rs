@@ -44,12 +44,14 @@ impl Restarts {
     }
 
     /// Check the attempt if its check is due: the next attempt when it fails and one is left.
-    pub fn maybe_restart(&mut self, trainer: &mut Trainer) -> Result<Option<Restart>, PpoError> {
+    /// `selected` is model selection's best score so far: an attempt whose selected policy
+    /// clears the bar has passed, whatever its policy of the moment returns.
+    pub fn maybe_restart(&mut self, trainer: &mut Trainer, selected: Option<f64>) -> Result<Option<Restart>, PpoError> {
         if self.checked || trainer.steps() < self.at {
             return Ok(None);
         }
         self.checked = true;
-        if self.attempt >= self.max {
+        if self.attempt >= self.max || selected.is_some_and(|m| m >= self.below) {
             return Ok(None);
         }
         let policy = trainer.policy();
