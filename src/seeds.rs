@@ -39,7 +39,7 @@ pub fn mix(seed: u64, index: u64) -> u64 {
 // (`--eval-every`, `--stop-when-solved`). Each range is `RANGE` seeds long and no two overlap,
 // so a reported return is never measured on the episodes a policy was picked or stopped on.
 // (The distillation dataset's episodes start at the run's seed, DAgger round r's at seed +
-// r * 100,000 (`stages::distill::DAGGER_ROUND_SEEDS`): they train, they do not report;
+// r * `DAGGER_ROUND_SEEDS`: they train, they do not report;
 // `magnets eval` of a MAGNets policy without `--seed` can share a few of them.)
 
 /// Seeds per range: more episodes than any evaluation runs.
@@ -60,6 +60,10 @@ pub const SELECTION_SEED: u64 = 2 * RANGE;
 /// First reset seed of `train --eval-every`'s evaluations, which `--stop-when-solved` stops on
 /// (`eval --seed 3000000` scores the same episodes as a row of `eval.csv`).
 pub const PERIODIC_EVAL_SEED: u64 = 3 * RANGE;
+
+/// Seeds between the first episodes of consecutive DAgger rounds (round 0: the dataset's own
+/// episodes, from the run's seed).
+pub const DAGGER_ROUND_SEEDS: u64 = 100_000;
 
 /// What a `VecEnv`'s env `i` is seeded with on `reset(seed)`: `mix(seed, i)`. A resumed
 /// training run restarts its envs with `reset(mix(run seed, updates + 1))`.

@@ -17,16 +17,13 @@ pub struct DistillOptions<'a> {
     /// MAGNet size and the regression's settings.
     pub cfg: &'a MagnetsConfig,
     /// Seeds the MAGNets' initialization, the validation split and the minibatches; DAgger
-    /// round r runs its episodes from `seed + (r + 1) · DAGGER_ROUND_SEEDS`.
+    /// round r runs its episodes from `seed + r · seeds::DAGGER_ROUND_SEEDS`.
     pub seed: u64,
     /// Where to write the MAGNets policy file, if anywhere.
     pub policy_path: Option<&'a Path>,
     /// Where to draw the fit (train and validation MSE per MAGNet), if anywhere.
     pub plot_path: Option<&'a Path>,
 }
-
-/// Seeds between the first episodes of consecutive DAgger rounds (and of the dataset's own).
-pub const DAGGER_ROUND_SEEDS: u64 = 100_000;
 
 /// Distil; with `cfg.dagger_rounds` > 0, DAgger: after each fit, run the MAGNets policy, label
 /// the states it visits with the modified policy and fit again on the grown dataset, and keep
@@ -42,7 +39,7 @@ pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled,
         let (mut kept, mut driver) = (0, best.1.clone());
         for r in 1..=cfg.dagger_rounds {
             // each round runs the latest MAGNets policy, as DAgger does
-            let seed = opts.seed + r as u64 * DAGGER_ROUND_SEEDS;
+            let seed = opts.seed + r as u64 * seeds::DAGGER_ROUND_SEEDS;
             aggregate(opts.modified, &driver, opts.env, cfg.dagger_episodes, seed, &mut ds)?;
             let next = fit(opts, &ds, &format!("DAgger {r}/{}", cfg.dagger_rounds), progress)?;
             scores.push(selection_return(opts, &next.1)?);
