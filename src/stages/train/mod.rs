@@ -2,7 +2,7 @@
 //! config), `metrics.csv` (one row per update), `checkpoint.json` (every 30 s, when a stop is
 //! requested and at the end), `eval.csv` (with periodic evaluation), `reward_curve.png`, and
 //! `policy.json` (the actor in the IR; under model selection the best one, with the last as
-//! `policy_last.json`).
+//! `policy_last.json`, except after `--stop-when-solved` stopped it: then the policy that solved).
 //!
 //! The loop reads as the algorithm does: update, log, evaluate when due, select when due,
 //! checkpoint when due.
@@ -180,6 +180,8 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
                     e.episodes()
                 ));
                 if done.stop {
+                    // the policy that solved the task is the one to keep, whatever selection kept
+                    selection.best = None;
                     break;
                 }
             }
