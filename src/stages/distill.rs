@@ -36,7 +36,7 @@ pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled,
     if cfg.dagger_rounds > 0 {
         let mut ds = opts.dataset.clone();
         let mut scores = vec![selection_return(opts, &best.1)?];
-        let (mut kept, mut driver) = (0, best.1.clone());
+        let (mut kept, mut kept_rows, mut driver) = (0, ds.len(), best.1.clone());
         for r in 1..=cfg.dagger_rounds {
             // each round runs the latest MAGNets policy, as DAgger does
             let seed = opts.seed + r as u64 * seeds::DAGGER_ROUND_SEEDS;
@@ -46,10 +46,10 @@ pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled,
             progress.note(&format!("DAgger round {r}: {} states, selection return {:.2}", ds.len(), scores[r]));
             driver = next.1.clone();
             if scores[r] > scores[kept] {
-                (best, kept) = (next, r);
+                (best, kept, kept_rows) = (next, r, ds.len());
             }
         }
-        best.0.dagger_rows = ds.len() - opts.dataset.len();
+        best.0.dagger_rows = kept_rows - opts.dataset.len();
         best.0.dagger_selection = scores;
         best.0.dagger_kept = Some(kept);
     }
