@@ -201,6 +201,10 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
             csv = files.metrics_writer()?;
             evals = opts.periodic.clone().map(|p| PeriodicEvals::new(p, target, 0));
             selection = Selection::new(&trainer, None);
+            // the tables were just restarted: the checkpoint must be the new attempt's too, or a
+            // resume would continue the failed attempt past its check
+            save_checkpoint(&trainer, &selection, restarts.attempt, &files)?;
+            last_checkpoint = trainer.wall_s();
         }
         let stop = progress.stop_requested();
         if stop || trainer.wall_s() - last_checkpoint >= CHECKPOINT_EVERY_S {
