@@ -5,6 +5,7 @@ pub mod config;
 pub mod distill;
 pub mod envs;
 pub mod export;
+pub mod file_bytes;
 pub mod nn;
 pub mod pipeline;
 pub mod policy;

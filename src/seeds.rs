@@ -99,6 +99,9 @@ pub const RANDOM_ACTIONS: u64 = 0x7A4D;
 pub const EXPORT_STATES: u64 = 0xE4B0;
 /// Uniform samples of the `random` verification method (cube `i` uses seed `i`).
 pub const RANDOM_RANGES: u64 = 0x5A3;
+/// Samples and gradient restarts of a VNN-LIB property's falsification (disjunct `k` uses
+/// seed `k`).
+pub const FALSIFY: u64 = 0xFA15;
 /// The `bayesopt` verification method's initial design and candidates.
 pub const BAYESOPT: u64 = 0xB0;
 /// `bench search`'s BayesOpt runs.

@@ -1,7 +1,8 @@
 //! `magnets verify`: `grid` (a policy over every hypercube of its env's grid, or one slice),
 //! `box` (any network over one box) and `merge` (the slices into the whole report). Today's
 //! spellings keep working: `verify <ENV> --policy FILE ...` is `verify grid`, and
-//! `verify --net FILE --box ...` is `verify box`.
+//! `verify --net FILE --box ...` is `verify box`; `vnnlib` (or `verify --net FILE --vnnlib
+//! PROP`) decides a VNN-LIB property the way VNN-COMP asks.
 
 use super::progress::Bars;
 use anyhow::{bail, Result};
@@ -12,7 +13,9 @@ use magnets::policy::{read_net_file, PolicyFile};
 use magnets::stages::verify::{self, GridOptions, MethodChoice};
 use magnets::verify::grid::{GridReport, Shard};
 use magnets::verify::parse_box;
+use magnets::stages::property::PropertyOptions;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
 /// Output ranges of a policy over every hypercube of the env's grid (`verify grid`, or
 /// `verify <ENV> --policy FILE`), of any network over one box (`verify box`, or `verify --net
@@ -37,6 +40,29 @@ enum Command {
     /// Join the slice reports of one grid (from --shard K/N) into the whole report and its
     /// heatmap; a missing or doubled hypercube is an error.
     Merge(MergeArgs),
+    /// Decide a VNN-LIB property on a network: is there an input in the property's box whose
+    /// outputs satisfy its output constraints? Writes VNN-COMP's result (sat and the
+    /// counterexample, unsat, timeout or unknown).
+    Vnnlib(VnnlibArgs),
+}
+
+#[derive(clap::Args)]
+struct VnnlibArgs {
+    /// Network file: ONNX (.onnx, .onnx.gz), NNet, a policy JSON, or a network JSON.
+    #[arg(long)]
+    net: PathBuf,
+    /// The property (.vnnlib, .vnnlib.gz).
+    #[arg(long)]
+    vnnlib: PathBuf,
+    /// Seconds for the whole run, reading the files included (answer `timeout` after them).
+    #[arg(long)]
+    timeout: Option<f64>,
+    /// The result file (default: printed on standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Boxes the branch and bound may bound per objective before answering `unknown`.
+    #[arg(long, default_value_t = 10_000_000)]
+    max_boxes: usize,
 }
 
 /// How ranges are computed.
@@ -130,9 +156,10 @@ struct ShortForm {
     /// A TOML file with [verify] keys overriding the env's defaults (a grid).
     #[arg(long)]
     grid: Option<PathBuf>,
-    /// Output file of a grid.
-    #[arg(long, default_value = "verify.json")]
-    out: PathBuf,
+    /// Output file: a grid's report (default verify.json), or a property's result (default:
+    /// standard output).
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Verify only slice K of N of the grid (0 <= K < N).
     #[arg(long)]
     shard: Option<String>,
@@ -142,29 +169,43 @@ struct ShortForm {
     /// The box, "lo:hi,lo:hi,...".
     #[arg(long = "box", allow_hyphen_values = true)]
     bx: Option<String>,
+    /// A VNN-LIB property to decide on --net (as `verify vnnlib`).
+    #[arg(long)]
+    vnnlib: Option<PathBuf>,
+    /// Seconds for the whole property run (with --vnnlib).
+    #[arg(long)]
+    timeout: Option<f64>,
     #[command(flatten)]
     method: MethodArgs,
 }
 
 /// Run the chosen form.
 pub fn run(args: Args) -> Result<()> {
+    let started = Instant::now();
     match args.command {
         Some(Command::Grid(g)) => grid(g),
         Some(Command::Box(b)) => one_box(b),
         Some(Command::Merge(m)) => merge(&m.files, &m.out),
+        Some(Command::Vnnlib(v)) => property(v, started),
         None => {
             let s = args.short;
             match (s.env, s.net) {
                 (Some(env), None) => {
                     let policy = s.policy.ok_or_else(|| anyhow::anyhow!("verify <ENV> needs --policy FILE"))?;
-                    grid(GridArgs { env, policy, grid: s.grid, out: s.out, shard: s.shard, method: s.method })
+                    let out = s.out.unwrap_or_else(|| PathBuf::from("verify.json"));
+                    grid(GridArgs { env, policy, grid: s.grid, out, shard: s.shard, method: s.method })
+                }
+                (None, Some(net)) if s.vnnlib.is_some() => {
+                    let max_boxes = s.method.max_boxes.unwrap_or(10_000_000);
+                    let v = VnnlibArgs { net, vnnlib: s.vnnlib.expect("checked"), timeout: s.timeout, out: s.out, max_boxes };
+                    property(v, started)
                 }
                 (None, Some(net)) => {
                     let bx = s.bx.ok_or_else(|| anyhow::anyhow!("verify --net needs --box \"lo:hi,...\""))?;
                     one_box(BoxArgs { net, bx, method: s.method })
                 }
                 _ => bail!(
-                    "verify takes either <ENV> --policy FILE (a grid) or --net FILE --box \"lo:hi,...\" (one box), or a subcommand: grid, box, merge"
+                    "verify takes <ENV> --policy FILE (a grid), --net FILE --box \"lo:hi,...\" (one box) or --net FILE --vnnlib PROP (a property), or a subcommand: grid, box, merge, vnnlib"
                 ),
             }
         }
@@ -224,6 +265,30 @@ fn one_box(a: BoxArgs) -> Result<()> {
     let method = a.method.choice().method(Default::default(), a.method.max_boxes.unwrap_or(200_000))?;
     let ranges = verify::one_box(&net, &bx, method)?;
     println!("{}", serde_json::json!({ "outputs": ranges }));
+    Ok(())
+}
+
+fn property(a: VnnlibArgs, started: Instant) -> Result<()> {
+    let deadline = match a.timeout {
+        Some(t) if !(t.is_finite() && t > 0.0) => bail!("--timeout must be a positive number of seconds, got {t}"),
+        Some(t) => started + Duration::from_secs_f64(t),
+        // no limit: a deadline far beyond any run
+        None => started + Duration::from_secs(100 * 365 * 24 * 3600),
+    };
+    let opts = PropertyOptions { net: &a.net, property: &a.vnnlib, deadline, max_boxes: a.max_boxes, out: a.out.as_deref() };
+    let done = magnets::stages::property::run(&opts)?;
+    if a.out.is_none() {
+        print!("{}", done.text);
+    }
+    eprintln!(
+        "{}: {} in {:.3} s ({}; {} disjunct{})",
+        a.vnnlib.display(),
+        done.decided.answer.word(),
+        started.elapsed().as_secs_f64(),
+        done.decided.how,
+        done.disjuncts,
+        if done.disjuncts == 1 { "" } else { "s" }
+    );
     Ok(())
 }
 

@@ -3,12 +3,14 @@
 
 mod dense;
 mod magnets;
+mod net_f64;
 pub mod nnet;
 pub mod onnx;
 mod relu_net;
 
 pub use dense::Dense;
 pub use magnets::Magnets;
+pub use net_f64::{LayerF64, NetF64};
 pub use relu_net::{ReluNet, Workspace};
 
 /// What can be wrong with a network or its file.
@@ -18,6 +20,8 @@ pub enum NnError {
     Shape(String),
     #[error("{path}: line {line}: {msg}")]
     Parse { path: String, line: usize, msg: String },
+    #[error("{path}: {msg}")]
+    Format { path: String, msg: String },
     #[error("{path}: {cause}")]
     Io { path: String, cause: std::io::Error },
     #[error("{path}: not a valid network JSON file: {cause}")]

@@ -17,7 +17,7 @@ pub enum NetFile {
 
 /// The formats `read_net_file` reads, for error messages.
 pub const NET_FORMATS: &str =
-    "a policy JSON (from train, distill or pipeline), a network JSON, NNet (.nnet) or ONNX (.onnx)";
+    "a policy JSON (from train, distill or pipeline), a network JSON, NNet (.nnet) or ONNX (.onnx), each possibly gzipped (.gz)";
 
 fn has_ext(path: &Path, ext: &str) -> bool {
     path.extension().is_some_and(|e| e.eq_ignore_ascii_case(ext))
@@ -27,20 +27,24 @@ fn unbounded(n: usize) -> BoxSpace {
     BoxSpace::new(vec![f32::NEG_INFINITY; n], vec![f32::INFINITY; n])
 }
 
-/// Read an NNet (`.nnet`), ONNX (`.onnx`), policy JSON or network JSON file.
+/// Read an NNet (`.nnet`), ONNX (`.onnx`), policy JSON or network JSON file, each also
+/// gzipped (`.onnx.gz`, ...).
 pub fn read_net_file(path: &Path) -> Result<NetFile, PolicyError> {
     let name = path.display().to_string();
-    if has_ext(path, "nnet") {
-        let n = crate::nn::nnet::read(path)?;
+    let plain = crate::file_bytes::plain_name(path);
+    let bytes = crate::file_bytes::read(path).map_err(|cause| PolicyError::Io { path: name.clone(), cause })?;
+    if has_ext(&plain, "nnet") {
+        let text = String::from_utf8(bytes)
+            .map_err(|_| PolicyError::Format { path: name.clone(), msg: "an NNet file must be text".into() })?;
+        let n = crate::nn::nnet::parse(&text, &name)?;
         return Ok(NetFile::Net { net: n.net, domain: BoxSpace::new(n.input_min, n.input_max) });
     }
-    if has_ext(path, "onnx") {
-        let bytes = std::fs::read(path).map_err(|cause| PolicyError::Io { path: name.clone(), cause })?;
+    if has_ext(&plain, "onnx") || bytes.first() == Some(&0x08) {
+        // an ONNX model starts with field 1 (ir_version) as a varint: byte 0x08
         let net = crate::nn::onnx::read(&bytes, &name)?;
         let n = net.in_dim();
         return Ok(NetFile::Net { net, domain: unbounded(n) });
     }
-    let bytes = std::fs::read(path).map_err(|cause| PolicyError::Io { path: name.clone(), cause })?;
     let text = String::from_utf8(bytes).map_err(|_| PolicyError::Format {
         path: name.clone(),
         msg: format!("not a text file; expected {NET_FORMATS}"),

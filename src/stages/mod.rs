@@ -9,6 +9,7 @@ pub mod distill;
 pub mod evaluate;
 pub mod export;
 pub mod profile;
+pub mod property;
 pub mod render;
 pub mod train;
 pub mod verify;

@@ -9,6 +9,16 @@ use super::relu_bab::maximize_relu_bab;
 use super::{Bounded, InputBox, Range};
 use crate::nn::ReluNet;
 use std::collections::BinaryHeap;
+use std::time::Instant;
+
+/// What a search is after.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Goal {
+    /// The maximum within tolerance.
+    Maximize,
+    /// Only whether the maximum is >= 0: stop at a point >= 0, or once every bound is < 0.
+    Decide,
+}
 
 /// Tolerances and limits of the exact method.
 #[derive(Clone, Copy, Debug)]
@@ -80,6 +90,8 @@ struct Search<'a> {
     lps_left: usize,
     /// Boxes in a row that ReLU branch and bound failed to close.
     failures: u32,
+    goal: Goal,
+    deadline: Option<Instant>,
 }
 
 impl Search<'_> {
@@ -104,6 +116,15 @@ impl Search<'_> {
         self.opts.abs_tol + self.opts.rel_tol * best.abs()
     }
 
+    /// Whether a box with bound `ub` can be dropped: it cannot beat the best point by more than
+    /// the tolerance (maximizing), or it holds no point >= 0 (deciding).
+    fn prune(&self, ub: f64) -> bool {
+        match self.goal {
+            Goal::Maximize => ub - self.best <= self.tol(self.best),
+            Goal::Decide => ub + margin(ub) < 0.0,
+        }
+    }
+
     /// The pre-activation bounds to keep for ReLU branch and bound, if it may take the box.
     fn few_unstable(&self, pre: PreBounds) -> Option<PreBounds> {
         (self.opts.relu_split && count_unstable(&self.obj, &pre) <= MAX_UNSTABLE).then_some(pre)
@@ -117,7 +138,7 @@ impl Search<'_> {
         let corner = bx.iter().zip(&coef).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
         self.try_point(center);
         self.try_point(corner);
-        if ub - self.best <= self.tol(self.best) {
+        if self.prune(ub) {
             self.pruned_ub = self.pruned_ub.max(ub);
         } else {
             let pre = self.few_unstable(pre);
@@ -133,8 +154,14 @@ impl Search<'_> {
         let lp_cap = (MAX_LPS_PER_BOX >> self.failures.min(16)).min(self.lps_left);
         let pre = node.pre.take().filter(|_| self.boxes >= RELU_SPLIT_AFTER && lp_cap >= MIN_LPS_PER_BOX)?;
         let (best, opts) = (self.best, *self.opts);
-        let tol = move |b: f64| opts.abs_tol + opts.rel_tol * b.abs();
-        let r = maximize_relu_bab(&self.obj, &pre, &node.bx, best, &tol, lp_cap)?;
+        let tol_max = move |b: f64| opts.abs_tol + opts.rel_tol * b.abs();
+        // deciding: a node closes once its bound is below 0 (its LP margin included)
+        let tol_decide = |_: f64| -f64::MIN_POSITIVE;
+        let (floor, tol): (f64, &dyn Fn(f64) -> f64) = match self.goal {
+            Goal::Maximize => (best, &tol_max),
+            Goal::Decide => (0.0, &tol_decide),
+        };
+        let r = maximize_relu_bab(&self.obj, &pre, &node.bx, floor, tol, lp_cap, self.deadline)?;
         self.lps_left = self.lps_left.saturating_sub(r.lps);
         self.failures = if r.closed { 0 } else { self.failures + 1 };
         if !r.arg.is_empty() {
@@ -162,29 +189,57 @@ impl Search<'_> {
     }
 }
 
+impl<'a> Search<'a> {
+    fn start(obj: NetF64, bx: &InputBox, opts: &'a ExactOptions, goal: Goal, deadline: Option<Instant>) -> Self {
+        let mut s = Search {
+            obj,
+            opts,
+            best: f64::NEG_INFINITY,
+            arg: Vec::new(),
+            heap: BinaryHeap::new(),
+            pruned_ub: f64::NEG_INFINITY,
+            boxes: 1,
+            // linear programs have a budget of their own (input splitting still gets all of its
+            // boxes), and every box they fail to close halves what the next box may spend: where
+            // they close nothing (LunarLander's wide 8-D cubes) they stop soon
+            lps_left: LPS_PER_BOX_BUDGET * opts.max_boxes,
+            failures: 0,
+            goal,
+            deadline,
+        };
+        let (ub0, coef0, pre0) = s.bound(bx);
+        let center = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
+        let corner = bx.iter().zip(&coef0).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
+        s.try_point(center);
+        s.try_point(corner);
+        if s.prune(ub0) && goal == Goal::Decide {
+            s.pruned_ub = ub0;
+        } else {
+            let pre0 = s.few_unstable(pre0);
+            s.heap.push(Bounded { bound: ub0, node: Node { bx: bx.clone(), coef: coef0, pre: pre0 } });
+        }
+        s
+    }
+
+    /// Work on the box with the largest bound.
+    fn step(&mut self) {
+        let Bounded { bound: ub, mut node } = self.heap.pop().expect("an open box");
+        match self.relu_bab(ub, &mut node) {
+            Some(ub) if self.prune(ub) => self.pruned_ub = self.pruned_ub.max(ub),
+            // not closed within its LP budget: back to input splitting
+            Some(ub) => self.heap.push(Bounded { bound: ub, node }),
+            None => self.split(node),
+        }
+    }
+
+    fn out_of_time(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+}
+
 /// The maximum of `c · net(x)` over `bx`: (sound upper bound, best value found, its point, closed within tolerance).
 pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) -> (f64, f64, Vec<f64>, bool) {
-    let mut s = Search {
-        obj: NetF64::with_objective(net, c),
-        opts,
-        best: f64::NEG_INFINITY,
-        arg: Vec::new(),
-        heap: BinaryHeap::new(),
-        pruned_ub: f64::NEG_INFINITY,
-        boxes: 1,
-        // linear programs have a budget of their own (input splitting still gets all of its
-        // boxes), and every box they fail to close halves what the next box may spend: where
-        // they close nothing (LunarLander's wide 8-D cubes) they stop soon
-        lps_left: LPS_PER_BOX_BUDGET * opts.max_boxes,
-        failures: 0,
-    };
-    let (ub0, coef0, pre0) = s.bound(bx);
-    let center = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
-    let corner = bx.iter().zip(&coef0).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
-    s.try_point(center);
-    s.try_point(corner);
-    let pre0 = s.few_unstable(pre0);
-    s.heap.push(Bounded { bound: ub0, node: Node { bx: bx.clone(), coef: coef0, pre: pre0 } });
+    let mut s = Search::start(NetF64::with_objective(net, c), bx, opts, Goal::Maximize, None);
     while let Some(top) = s.heap.peek() {
         let global = top.bound.max(s.pruned_ub);
         if global - s.best <= s.tol(s.best) {
@@ -193,16 +248,44 @@ pub fn maximize(net: &ReluNet, c: &[f64], bx: &InputBox, opts: &ExactOptions) ->
         if s.boxes >= opts.max_boxes {
             return (global + margin(global), s.best, s.arg, false);
         }
-        let Bounded { bound: ub, mut node } = s.heap.pop().expect("peeked");
-        match s.relu_bab(ub, &mut node) {
-            Some(ub) if ub - s.best <= s.tol(s.best) => s.pruned_ub = s.pruned_ub.max(ub),
-            // not closed within its LP budget: back to input splitting
-            Some(ub) => s.heap.push(Bounded { bound: ub, node }),
-            None => s.split(node),
-        }
+        s.step();
     }
     let global = s.pruned_ub.max(s.best);
     (global + margin(global), s.best, s.arg, true)
+}
+
+/// Whether a single-output network reaches 0 over a box.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Decision {
+    /// A point of the box where the output (in f64) is >= 0, and that value.
+    Reached { x: Vec<f64>, value: f64 },
+    /// Proved: the output is below `upper` < 0 everywhere in the box.
+    Below { upper: f64 },
+    /// Neither within the budget (`timed_out`: the deadline passed first); `upper` is the sound
+    /// bound reached, `best` the largest value seen.
+    Open { upper: f64, best: f64, timed_out: bool },
+}
+
+/// Decide whether `obj` (one output) reaches 0 somewhere in `bx`: a witness, a proof that it
+/// does not, or neither within `opts.max_boxes` and the deadline.
+pub fn decide_nonnegative(obj: NetF64, bx: &InputBox, opts: &ExactOptions, deadline: Option<Instant>) -> Decision {
+    assert_eq!(obj.layers.last().map(|l| l.n_out), Some(1), "one output");
+    let mut s = Search::start(obj, bx, opts, Goal::Decide, deadline);
+    loop {
+        if s.best >= 0.0 {
+            return Decision::Reached { x: s.arg, value: s.best };
+        }
+        let open = s.heap.peek().map_or(f64::NEG_INFINITY, |t| t.bound);
+        let global = open.max(s.pruned_ub);
+        if s.heap.is_empty() {
+            return Decision::Below { upper: global + margin(global) };
+        }
+        let timed_out = s.out_of_time();
+        if timed_out || s.boxes >= opts.max_boxes {
+            return Decision::Open { upper: global + margin(global), best: s.best, timed_out };
+        }
+        s.step();
+    }
 }
 
 /// The exact range of output `j` of `net` over `bx`.

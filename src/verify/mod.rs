@@ -7,8 +7,10 @@ pub mod bounds;
 pub mod exact;
 pub mod grid;
 pub mod input_box;
+pub mod property;
 pub mod relu_bab;
 pub mod search_compare;
+pub mod vnnlib;
 
 pub use exact::{exact_range, ExactOptions};
 pub use input_box::{parse_box, InputBox};

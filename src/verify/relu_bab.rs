@@ -237,6 +237,7 @@ pub fn maximize_relu_bab(
     floor: f64,
     tol: &dyn Fn(f64) -> f64,
     max_lps: usize,
+    deadline: Option<std::time::Instant>,
 ) -> Option<BabResult> {
     let last = net.layers.len() - 1;
     let root: Vec<Vec<Phase>> = net.layers[..last].iter().map(|l| vec![Phase::Relaxed; l.n_out]).collect();
@@ -260,7 +261,7 @@ pub fn maximize_relu_bab(
             // every other open node is below this one
             break;
         }
-        if b.lps >= max_lps {
+        if b.lps >= max_lps || deadline.is_some_and(|d| std::time::Instant::now() >= d) {
             b.heap.push(node);
             break;
         }

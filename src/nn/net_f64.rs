@@ -1,0 +1,68 @@
+//! A network in f64: the exact values of a `ReluNet`'s f32 weights, or the layers the ONNX reader
+//! folds in f64 (normalization and scaling folded without rounding to f32). What verification
+//! bounds and what it evaluates witnesses on.
+
+use super::ReluNet;
+
+/// A dense layer in f64, row-major `w[o * n_in + i]`.
+#[derive(Clone, Debug)]
+pub struct LayerF64 {
+    pub n_in: usize,
+    pub n_out: usize,
+    pub w: Vec<f64>,
+    pub b: Vec<f64>,
+    pub relu: bool,
+}
+
+/// A network in f64 whose last layer is linear (a final ReLU is followed by an identity).
+#[derive(Clone, Debug)]
+pub struct NetF64 {
+    pub layers: Vec<LayerF64>,
+}
+
+impl NetF64 {
+    /// The network's layers in f64 (the exact values of its f32 weights).
+    pub fn from_net(net: &ReluNet) -> Self {
+        let layers = net
+            .layers()
+            .iter()
+            .map(|d| LayerF64 {
+                n_in: d.in_dim(),
+                n_out: d.out_dim(),
+                w: (0..d.out_dim())
+                    .flat_map(|o| (0..d.in_dim()).map(move |i| (o, i)))
+                    .map(|(o, i)| d.weight(o, i) as f64)
+                    .collect(),
+                b: d.biases().iter().map(|v| *v as f64).collect(),
+                relu: d.relu,
+            })
+            .collect();
+        NetF64 { layers }
+    }
+
+    /// The network followed by the linear objective `c · y` (one output).
+    pub fn with_objective(net: &ReluNet, c: &[f64]) -> Self {
+        let mut f = NetF64::from_net(net);
+        f.layers.push(LayerF64 { n_in: net.out_dim(), n_out: 1, w: c.to_vec(), b: vec![0.0], relu: false });
+        f
+    }
+
+    /// All outputs at `x`.
+    pub fn eval_all(&self, x: &[f64]) -> Vec<f64> {
+        let mut a = x.to_vec();
+        for l in &self.layers {
+            let mut z: Vec<f64> =
+                (0..l.n_out).map(|o| l.b[o] + (0..l.n_in).map(|i| l.w[o * l.n_in + i] * a[i]).sum::<f64>()).collect();
+            if l.relu {
+                z.iter_mut().for_each(|v| *v = v.max(0.0));
+            }
+            a = z;
+        }
+        a
+    }
+
+    /// The first output at `x` (the objective's value for `with_objective`).
+    pub fn eval(&self, x: &[f64]) -> f64 {
+        self.eval_all(x)[0]
+    }
+}

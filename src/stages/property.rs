@@ -1,0 +1,78 @@
+//! The property stage: decide a VNN-LIB property on a network (`verify --net --vnnlib`), with
+//! the answer in VNN-COMP's result format. Any network file reads; ONNX keeps its exact f64
+//! folding for the bounds.
+
+use super::{io, StageError};
+use crate::atomic_file::write_atomic;
+use crate::nn::{NetF64, ReluNet};
+use crate::policy::read_net_file;
+use crate::verify::exact::ExactOptions;
+use crate::verify::property::{decide, Answer, Decided, Network};
+use crate::verify::vnnlib;
+use std::path::Path;
+use std::time::Instant;
+
+/// A property to decide.
+pub struct PropertyOptions<'a> {
+    pub net: &'a Path,
+    pub property: &'a Path,
+    /// The whole run's deadline (reading the files included).
+    pub deadline: Instant,
+    /// Boxes the branch and bound may bound per objective.
+    pub max_boxes: usize,
+    /// The result file (written atomically); `None`: the caller prints the text.
+    pub out: Option<&'a Path>,
+}
+
+/// The decision and the result file's text.
+pub struct PropertyOutput {
+    pub decided: Decided,
+    pub text: String,
+    pub disjuncts: usize,
+    pub seconds: f64,
+}
+
+/// The network's exact f64 layers and its f32 IR.
+fn read_network(path: &Path) -> Result<(NetF64, ReluNet), StageError> {
+    let plain = crate::file_bytes::plain_name(path);
+    if plain.extension().is_some_and(|e| e.eq_ignore_ascii_case("onnx")) {
+        let bytes = crate::file_bytes::read(path).map_err(io(path))?;
+        let n = crate::nn::onnx::import(&bytes, &path.display().to_string())
+            .map_err(|e| StageError::Invalid(e.to_string()))?;
+        return Ok((n.exact, n.net));
+    }
+    let net = read_net_file(path)?.into_net();
+    Ok((NetF64::from_net(&net), net))
+}
+
+/// Read the property, decide it, write the answer.
+pub fn run(opts: &PropertyOptions) -> Result<PropertyOutput, StageError> {
+    let t = Instant::now();
+    let (exact, net) = read_network(opts.net)?;
+    let p = opts.property;
+    let bytes = crate::file_bytes::read(p).map_err(io(p))?;
+    let text = String::from_utf8(bytes).map_err(|_| StageError::Invalid(format!("{}: not a text file", p.display())))?;
+    let prop = vnnlib::parse(&text).map_err(|e| StageError::Invalid(format!("{}: {e}", p.display())))?;
+    if prop.n_inputs != net.in_dim() || prop.n_outputs != net.out_dim() {
+        return Err(StageError::Invalid(format!(
+            "{} declares {} inputs and {} outputs, but {} has {} inputs and {} outputs",
+            p.display(),
+            prop.n_inputs,
+            prop.n_outputs,
+            opts.net.display(),
+            net.in_dim(),
+            net.out_dim()
+        )));
+    }
+    let eopts = ExactOptions { max_boxes: opts.max_boxes, ..Default::default() };
+    let decided = if Instant::now() >= opts.deadline {
+        Decided { answer: Answer::Timeout, how: "deadline while reading the files" }
+    } else {
+        decide(&Network { exact: &exact, f32: &net }, &prop, &eopts, Some(opts.deadline), 0)
+    };
+    let result = decided.answer.result_text();
+    if let Some(out) = opts.out {
+        write_atomic(out, result.as_bytes()).map_err(io(out))?;
+    }
+    Ok(PropertyOutput { decided, text: result, disjuncts: prop.disjuncts.len(), seconds: t.elapsed().as_secs_f64() })
+}
