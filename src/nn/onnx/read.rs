@@ -541,7 +541,10 @@ impl Folder {
                     return Err(format!("A {:?} must be 2-D with {k} columns against B {:?} (a column)", w.shape, x.shape));
                 }
                 let m = w.shape[0];
-                let shape = if x.shape.len() == 1 { vec![m] } else { vec![m, 1] };
+                // [k] -> [m]; [..., k, 1] -> [..., m, 1] (numpy's matmul keeps the batch dims)
+                let mut shape = x.shape.clone();
+                let r = shape.len();
+                shape[if r == 1 { 0 } else { r - 2 }] = m;
                 Ok(Value::Var(x.map(&w.data, m, &vec![0.0; m], shape)))
             }
             (Value::Var(_), Value::Var(_)) => Err("a product of two values that depend on the input is not linear".into()),

@@ -1,0 +1,133 @@
+#!/usr/bin/env python3
+"""Run a folder of VNN-COMP-style instances end to end, as the competition does.
+
+Usage:  python3 benches/vnncomp/run_benchmark.py DIR [--tool magnets|marabou] [--out RESULTS.csv]
+
+DIR holds instances.csv (onnx,vnnlib,timeout rows, paths relative to DIR). For each row the tool
+runs once with the row's timeout:
+  magnets  prepare_instance.sh then run_instance.sh (this folder), one process per instance; the
+           time is the process's wall time, reading the files included
+  marabou  maraboupy 2.0 (pip install maraboupy), the network read from the row's ONNX (or the
+           reference.csv's `marabou_onnx` column where Marabou's reader lacks an op), the
+           property through MarabouCore.loadProperty, the time from reading the network to the
+           answer (Python's start-up left out, in Marabou's favour)
+Writes RESULTS.csv (default DIR/results_<tool>.csv: onnx,vnnlib,result,seconds), the result
+files under DIR/results_<tool>/, and prints a summary (answers, total time).
+"""
+import argparse
+import csv
+import os
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def result_name(vnnlib):
+    return os.path.basename(vnnlib).replace(".gz", "") + ".txt"
+
+
+def run_magnets(root, onnx, vnnlib, timeout, out_file):
+    args = ["v1", os.path.basename(root), os.path.join(root, onnx), os.path.join(root, vnnlib)]
+    subprocess.run([os.path.join(HERE, "prepare_instance.sh"), *args], check=True)
+    t = time.perf_counter()
+    p = subprocess.run([os.path.join(HERE, "run_instance.sh"), *args, out_file, str(timeout)],
+                       capture_output=True, text=True, timeout=timeout + 30)
+    seconds = time.perf_counter() - t
+    if p.returncode != 0 or not os.path.exists(out_file):
+        return "error", seconds, p.stderr.strip()
+    return open(out_file).readline().strip(), seconds, ""
+
+
+MARABOU_SNIPPET = r"""
+import sys, time, warnings
+warnings.filterwarnings("ignore")
+from maraboupy import Marabou
+onnx, vnnlib, timeout, out = sys.argv[1], sys.argv[2], int(float(sys.argv[3])), sys.argv[4]
+t = time.perf_counter()
+net = Marabou.read_onnx(onnx)
+opts = Marabou.createOptions(verbosity=0, timeoutInSeconds=timeout)
+res, vals, stats = net.solve(verbose=False, options=opts, propertyFilename=vnnlib)
+sec = time.perf_counter() - t
+word = {"sat": "sat", "unsat": "unsat", "TIMEOUT": "timeout"}.get(res, "unknown")
+with open(out, "w") as f:
+    f.write(word + "\n")
+    if word == "sat":
+        ins = [vals[v] for v in net.inputVars[0].flatten()]
+        outs = [vals[v] for v in net.outputVars[0].flatten()]
+        items = [f"(X_{i} {v!r})" for i, v in enumerate(ins)] + [f"(Y_{j} {v!r})" for j, v in enumerate(outs)]
+        f.write("(" + "\n ".join(items) + ")\n")
+print(sec)
+"""
+
+
+def plain_copy(root, rel):
+    """Marabou reads neither .onnx.gz nor .vnnlib.gz: a decompressed copy in DIR/results_marabou/plain."""
+    path = os.path.join(root, rel)
+    if not path.endswith(".gz"):
+        return path
+    import gzip
+    os.makedirs(os.path.join(root, "results_marabou", "plain"), exist_ok=True)
+    plain = os.path.join(root, "results_marabou", "plain", os.path.basename(path)[:-3])
+    if not os.path.exists(plain):
+        with gzip.open(path, "rb") as f, open(plain + ".tmp", "wb") as g:
+            g.write(f.read())
+        os.replace(plain + ".tmp", plain)
+    return plain
+
+
+def run_marabou(root, onnx, vnnlib, timeout, out_file, marabou_onnx):
+    net = plain_copy(root, marabou_onnx.get((onnx, vnnlib), onnx))
+    prop = plain_copy(root, vnnlib)
+    try:
+        p = subprocess.run([sys.executable, "-c", MARABOU_SNIPPET, net, prop, str(timeout), out_file],
+                           capture_output=True, text=True, timeout=timeout + 60)
+    except subprocess.TimeoutExpired:
+        with open(out_file, "w") as f:
+            f.write("timeout\n")
+        return "timeout", float(timeout), "killed"
+    if p.returncode != 0 or not os.path.exists(out_file):
+        return "error", float("nan"), p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "failed"
+    seconds = float(p.stdout.strip().splitlines()[-1])
+    return open(out_file).readline().strip(), seconds, ""
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("dir")
+    ap.add_argument("--tool", default="magnets", choices=["magnets", "marabou"])
+    ap.add_argument("--out")
+    args = ap.parse_args()
+    root = args.dir
+    rows = [r for r in csv.reader(open(os.path.join(root, "instances.csv"))) if r]
+    marabou_onnx = {}
+    ref = os.path.join(root, "reference.csv")
+    if os.path.exists(ref):
+        for r in csv.DictReader(open(ref)):
+            marabou_onnx[(r["onnx"], r["vnnlib"])] = r["marabou_onnx"]
+    res_dir = os.path.join(root, f"results_{args.tool}")
+    os.makedirs(res_dir, exist_ok=True)
+    out = args.out or os.path.join(root, f"results_{args.tool}.csv")
+    results, counts, total = [], {}, 0.0
+    for k, (onnx, vnnlib, timeout) in enumerate(rows):
+        out_file = os.path.join(res_dir, result_name(vnnlib))
+        if args.tool == "magnets":
+            word, sec, why = run_magnets(root, onnx, vnnlib, float(timeout), out_file)
+        else:
+            word, sec, why = run_marabou(root, onnx, vnnlib, float(timeout), out_file, marabou_onnx)
+        results.append((onnx, vnnlib, word, f"{sec:.4f}"))
+        counts[word] = counts.get(word, 0) + 1
+        total += sec if sec == sec else 0.0
+        print(f"[{k + 1}/{len(rows)}] {os.path.basename(vnnlib)}: {word} {sec:.3f} s {why}", flush=True)
+    with open(out + ".tmp", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["onnx", "vnnlib", "result", "seconds"])
+        w.writerows(results)
+    os.replace(out + ".tmp", out)
+    summary = ", ".join(f"{n} {w}" for w, n in sorted(counts.items()))
+    print(f"{args.tool}: {len(rows)} instances: {summary}; total {total:.2f} s; {out}")
+
+
+if __name__ == "__main__":
+    main()
