@@ -49,7 +49,9 @@ from make_verify_milp import encode  # noqa: E402
 
 MARGIN = 1e-3
 TIMEOUT = 60
-MILP_TIME_LIMIT = 120.0
+MILP_TIME_LIMIT = 30.0
+# MILP seconds one network may use before the generator moves on to the next
+NET_MILP_BUDGET = 90.0
 
 
 def random_layers(rng, sizes):
@@ -332,7 +334,11 @@ def main():
         made = 0
         tries = 0
         width_total = sum(hidden)
+        net_t0 = time.time()
         while made < args.per_net and tries < 4 * args.per_net and len(instances) < args.count:
+            if time.time() - net_t0 > NET_MILP_BUDGET:
+                print(f"{name}: MILP budget spent after {made} instances", flush=True)
+                break
             tries += 1
             center = rng.uniform(-1.5, 1.5, size=n_in)
             # boxes from tiny to wide; wide boxes only on small networks (the MILP must finish)

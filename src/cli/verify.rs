@@ -55,7 +55,7 @@ struct VnnlibArgs {
     #[arg(long)]
     vnnlib: PathBuf,
     /// Seconds for the whole run, reading the files included (answer `timeout` after them).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     timeout: Option<f64>,
     /// The result file (default: printed on standard output).
     #[arg(long)]
@@ -173,7 +173,7 @@ struct ShortForm {
     #[arg(long)]
     vnnlib: Option<PathBuf>,
     /// Seconds for the whole property run (with --vnnlib).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     timeout: Option<f64>,
     #[command(flatten)]
     method: MethodArgs,
