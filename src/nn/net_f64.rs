@@ -40,10 +40,19 @@ impl NetF64 {
         NetF64 { layers }
     }
 
-    /// The network followed by the linear objective `c · y` (one output).
+    /// The network followed by the linear objective `c · y` (one output), folded into the last
+    /// layer when that layer is linear (one layer fewer to bound).
     pub fn with_objective(net: &ReluNet, c: &[f64]) -> Self {
         let mut f = NetF64::from_net(net);
-        f.layers.push(LayerF64 { n_in: net.out_dim(), n_out: 1, w: c.to_vec(), b: vec![0.0], relu: false });
+        match f.layers.last_mut() {
+            Some(l) if !l.relu => {
+                let n = l.n_in;
+                let w: Vec<f64> = (0..n).map(|i| (0..l.n_out).map(|o| c[o] * l.w[o * n + i]).sum()).collect();
+                let b = (0..l.n_out).map(|o| c[o] * l.b[o]).sum();
+                *l = LayerF64 { n_in: n, n_out: 1, w, b: vec![b], relu: false };
+            }
+            _ => f.layers.push(LayerF64 { n_in: net.out_dim(), n_out: 1, w: c.to_vec(), b: vec![0.0], relu: false }),
+        }
         f
     }
 

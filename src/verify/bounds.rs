@@ -42,9 +42,34 @@ pub fn backward_upper(
     bx: &InputBox,
 ) -> (Vec<f64>, Vec<f64>) {
     let lk = &net.layers[k];
-    let mut cst: Vec<f64> = (0..m).map(|r| (0..lk.n_out).map(|o| lam[r * lk.n_out + o] * lk.b[o]).sum()).collect();
+    let cst: Vec<f64> = (0..m).map(|r| (0..lk.n_out).map(|o| lam[r * lk.n_out + o] * lk.b[o]).sum()).collect();
     // coefficients over the input of layer k (= output a_{k-1})
-    let mut coef = matmul(lam, m, lk.n_out, &lk.w, lk.n_in);
+    let coef = matmul(lam, m, lk.n_out, &lk.w, lk.n_in);
+    backward_from(net, k, coef, cst, m, pre, bx)
+}
+
+/// `backward_upper` for the rows `sign · e_o`, `o` in `units` (those units of layer `k`,
+/// bounded above for `sign = 1`, below as `-bound` for `sign = -1`) without forming the
+/// identity product.
+fn backward_unit_rows(net: &NetF64, k: usize, sign: f64, units: &[usize], pre: &PreBounds, bx: &InputBox) -> Vec<f64> {
+    let lk = &net.layers[k];
+    let n = lk.n_in;
+    let coef: Vec<f64> = units.iter().flat_map(|o| lk.w[o * n..(o + 1) * n].iter().map(|w| sign * w)).collect();
+    let cst: Vec<f64> = units.iter().map(|o| sign * lk.b[*o]).collect();
+    backward_from(net, k, coef, cst, units.len(), pre, bx).0
+}
+
+/// Carry `m` rows with coefficients `coef` over layer `k`'s input and constants `cst` back
+/// through the layers below `k` to the input box.
+fn backward_from(
+    net: &NetF64,
+    k: usize,
+    mut coef: Vec<f64>,
+    mut cst: Vec<f64>,
+    m: usize,
+    pre: &PreBounds,
+    bx: &InputBox,
+) -> (Vec<f64>, Vec<f64>) {
     for j in (0..k).rev() {
         let lj = &net.layers[j];
         if lj.relu {
@@ -87,16 +112,27 @@ pub fn backward_upper(
 /// `a (m × p) · b (p × q)`, row-major.
 fn matmul(a: &[f64], m: usize, p: usize, b: &[f64], q: usize) -> Vec<f64> {
     let mut out = vec![0.0; m * q];
-    for r in 0..m {
-        for k in 0..p {
-            let x = a[r * p + k];
-            if x == 0.0 {
-                continue;
-            }
-            for c in 0..q {
-                out[r * q + c] += x * b[k * q + c];
-            }
-        }
+    if m == 0 || p == 0 || q == 0 {
+        return out;
+    }
+    // SAFETY: the slices hold m·p, p·q and m·q values in row-major order, as the strides say
+    unsafe {
+        matrixmultiply::dgemm(
+            m,
+            p,
+            q,
+            1.0,
+            a.as_ptr(),
+            p as isize,
+            1,
+            b.as_ptr(),
+            q as isize,
+            1,
+            0.0,
+            out.as_mut_ptr(),
+            q as isize,
+            1,
+        );
     }
     out
 }
@@ -104,10 +140,28 @@ fn matmul(a: &[f64], m: usize, p: usize, b: &[f64], q: usize) -> Vec<f64> {
 /// Pre-activation bounds of every layer over `bx`: interval arithmetic intersected with
 /// backward linear bounds (each layer's bounds use the relaxations of the layers before it).
 pub fn pre_bounds(net: &NetF64, bx: &InputBox) -> PreBounds {
+    pre_bounds_upto(net, bx, net.layers.len(), true)
+}
+
+/// The upper bound of a one-output network over `bx`, the bound's input coefficients, and the
+/// pre-activation bounds (the last layer's lower bound by interval arithmetic only).
+pub fn objective_upper(net: &NetF64, bx: &InputBox) -> (f64, Vec<f64>, PreBounds) {
+    let last = net.layers.len() - 1;
+    let mut pre = pre_bounds_upto(net, bx, last + 1, false);
+    let (ub, coef) = backward_upper(net, last, &[1.0], 1, &pre, bx);
+    let hi = pre.hi[last][0].min(ub[0]);
+    pre.hi[last][0] = hi;
+    (hi, coef, pre)
+}
+
+/// The bounds of layers `< upto`; `all_linear`: tighten linear layers by backward passes too
+/// (else only ReLU layers, whose relaxations use them; a linear layer's interval bounds stay
+/// sound for the linear programs, and the objective is bounded by `objective_upper`).
+fn pre_bounds_upto(net: &NetF64, bx: &InputBox, upto: usize, all_linear: bool) -> PreBounds {
     let mut pre = PreBounds { lo: Vec::new(), hi: Vec::new() };
     // interval arithmetic, layer by layer
     let (mut alo, mut ahi): (Vec<f64>, Vec<f64>) = (bx.iter().map(|b| b.0).collect(), bx.iter().map(|b| b.1).collect());
-    for (k, l) in net.layers.iter().enumerate() {
+    for (k, l) in net.layers.iter().enumerate().take(upto) {
         let mut lo = vec![0.0; l.n_out];
         let mut hi = vec![0.0; l.n_out];
         for o in 0..l.n_out {
@@ -125,15 +179,18 @@ pub fn pre_bounds(net: &NetF64, bx: &InputBox) -> PreBounds {
             lo[o] = a;
             hi[o] = b;
         }
-        if k > 0 {
-            let n = l.n_out;
-            let eye: Vec<f64> = (0..n * n).map(|x| if x / n == x % n { 1.0 } else { 0.0 }).collect();
-            let neg: Vec<f64> = eye.iter().map(|v| -v).collect();
-            let (u, _) = backward_upper(net, k, &eye, n, &pre, bx);
-            let (nl, _) = backward_upper(net, k, &neg, n, &pre, bx);
-            for o in 0..n {
-                hi[o] = hi[o].min(u[o]);
-                lo[o] = lo[o].max(-nl[o]);
+        if k > 0 && (l.relu || all_linear) {
+            // a ReLU whose interval bounds already fix its phase is relaxed exactly whatever
+            // its bounds: only the unstable ones (and every unit of a linear layer) are
+            // tightened by the backward pass
+            let units: Vec<usize> = (0..l.n_out).filter(|&o| !l.relu || (lo[o] < 0.0 && hi[o] > 0.0)).collect();
+            if !units.is_empty() {
+                let u = backward_unit_rows(net, k, 1.0, &units, &pre, bx);
+                let nl = backward_unit_rows(net, k, -1.0, &units, &pre, bx);
+                for (r, o) in units.iter().enumerate() {
+                    hi[*o] = hi[*o].min(u[r]);
+                    lo[*o] = lo[*o].max(-nl[r]);
+                }
             }
         }
         if l.relu {

@@ -4,7 +4,7 @@
 //! closed box by box by ReLU branch and bound with linear programs (`relu_bab.rs`), in boxes
 //! where at most `MAX_UNSTABLE` ReLUs are unstable.
 
-use super::bounds::{backward_upper, pre_bounds, NetF64, PreBounds};
+use super::bounds::{objective_upper, NetF64, PreBounds};
 use super::relu_bab::maximize_relu_bab;
 use super::{Bounded, InputBox, Range};
 use crate::nn::ReluNet;
@@ -98,10 +98,7 @@ impl Search<'_> {
     /// A sound upper bound of the objective over `b`, the bound's input coefficients, and the
     /// box's pre-activation bounds.
     fn bound(&self, b: &InputBox) -> (f64, Vec<f64>, PreBounds) {
-        let last = self.obj.layers.len() - 1;
-        let pre = pre_bounds(&self.obj, b);
-        let (ub, coef) = backward_upper(&self.obj, last, &[1.0], 1, &pre, b);
-        (ub[0].min(pre.hi[last][0]), coef, pre)
+        objective_upper(&self.obj, b)
     }
 
     fn try_point(&mut self, x: Vec<f64>) {

@@ -57,6 +57,8 @@ impl fmt::Display for VnnlibError {
 
 /// Most disjuncts the normal form may have (a product of `or`s grows fast).
 pub const MAX_DISJUNCTS: usize = 100_000;
+/// Deepest nesting of parentheses read (the readers recurse over it).
+pub const MAX_DEPTH: usize = 200;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Pos {
@@ -113,6 +115,9 @@ fn parse_sexps(text: &str) -> Result<Vec<Sexp>, VnnlibError> {
             '(' => {
                 chars.next();
                 col += 1;
+                if stack.len() >= MAX_DEPTH {
+                    return Err(err(here, format!("parentheses nested deeper than {MAX_DEPTH}")));
+                }
                 stack.push((Vec::new(), here));
             }
             ')' => {

@@ -65,8 +65,22 @@ enum Value {
     Var(Affine),
 }
 
+/// Most values a tensor (or a pending affine map) may hold, and most values a network's input
+/// or a layer may have: bounds that keep a malformed file from asking for absurd allocations.
+pub const MAX_VALUES: usize = 1 << 24;
+pub const MAX_WIDTH: usize = 4096;
+
 fn numel(shape: &[usize]) -> usize {
     shape.iter().product()
+}
+
+/// The element count of `shape`, refused beyond `MAX_VALUES`.
+fn checked_numel(shape: &[usize]) -> Result<usize, String> {
+    shape
+        .iter()
+        .try_fold(1usize, |a, d| a.checked_mul(*d))
+        .filter(|n| *n <= MAX_VALUES)
+        .ok_or_else(|| format!("shape {shape:?} holds more than {MAX_VALUES} values"))
 }
 
 impl Affine {
@@ -160,7 +174,7 @@ fn tensor(t: &TensorProto) -> Result<Tensor, String> {
         .iter()
         .map(|d| usize::try_from(*d).map_err(|_| format!("tensor '{name}' has a negative dimension {d}")))
         .collect::<Result<_, _>>()?;
-    let n = numel(&shape);
+    let n = checked_numel(&shape)?;
     let raw = |size: usize| -> Result<Vec<&[u8]>, String> {
         if t.raw_data.len() != n * size {
             return Err(format!("tensor '{name}' has {} bytes of data for {n} values", t.raw_data.len()));
@@ -227,7 +241,10 @@ impl Folder {
                 _ => return Err(format!("input '{}' has an unknown dimension {k} (only the batch dimension may be)", input.name)),
             }
         }
-        let d = numel(&shape);
+        let d = checked_numel(&shape)?;
+        if d > MAX_WIDTH {
+            return Err(format!("input '{}' has {d} values; at most {MAX_WIDTH} are read", input.name));
+        }
         values.insert(input.name.clone(), Value::Var(Affine::identity(d, shape, 0)));
         Ok(Folder { values, layers: Vec::new(), input_name: input.name.clone() })
     }
@@ -474,6 +491,9 @@ impl Folder {
             return Ok(v); // relu(relu(x)) = relu(x)
         }
         let n = v.n();
+        if n > MAX_WIDTH {
+            return Err(format!("a layer of {n} units; at most {MAX_WIDTH} are read"));
+        }
         self.layers.push(LayerF64 { n_in: v.d, n_out: n, w: v.w, b: v.b, relu: true });
         Ok(Affine::identity(n, v.shape, self.layers.len()))
     }
@@ -496,6 +516,9 @@ impl Folder {
         let (bk, m) = if tb { (b.shape[1], b.shape[0]) } else { (b.shape[0], b.shape[1]) };
         if bk != k {
             return Err(format!("A has {k} columns but B has {bk} rows"));
+        }
+        if m > MAX_WIDTH {
+            return Err(format!("{m} outputs; at most {MAX_WIDTH} are read"));
         }
         // y_j = alpha Σ_i a_i B'[i, j] + beta C_j, B' = B or Bᵀ
         let mut w = vec![0.0; m * k];
@@ -529,6 +552,9 @@ impl Folder {
                     return Err(format!("A {:?} holds more than one row; one sample (batch 1) is read", a.shape));
                 }
                 let m = b.shape[1];
+                if m > MAX_WIDTH {
+                    return Err(format!("{m} outputs; at most {MAX_WIDTH} are read"));
+                }
                 let w: Vec<f64> = (0..m).flat_map(|j| (0..k).map(move |i| (i, j))).map(|(i, j)| b.data[i * m + j]).collect();
                 let mut shape = a.shape.clone();
                 *shape.last_mut().expect("rank >= 1") = m;
@@ -541,6 +567,9 @@ impl Folder {
                     return Err(format!("A {:?} must be 2-D with {k} columns against B {:?} (a column)", w.shape, x.shape));
                 }
                 let m = w.shape[0];
+                if m > MAX_WIDTH {
+                    return Err(format!("{m} outputs; at most {MAX_WIDTH} are read"));
+                }
                 // [k] -> [m]; [..., k, 1] -> [..., m, 1] (numpy's matmul keeps the batch dims)
                 let mut shape = x.shape.clone();
                 let r = shape.len();
@@ -563,6 +592,7 @@ impl Folder {
         match (x, y) {
             (Value::Const(a), Value::Const(b)) => {
                 let s = broadcast(&a.shape, &b.shape)?;
+                checked_numel(&s)?;
                 let (va, vb) = (broadcast_to(&a, &s), broadcast_to(&b, &s));
                 Ok(Value::Const(Tensor { data: va.iter().zip(&vb).map(|(p, q)| apply(*p, *q)).collect(), shape: s }))
             }
@@ -640,7 +670,7 @@ fn reshape_target(s: &[usize], target: &[f64], allowzero: bool) -> Result<Vec<us
             d => return Err(format!("target dimension {d} is not read")),
         }
     }
-    let known = numel(&out);
+    let known = checked_numel(&out)?;
     if let Some(k) = infer {
         if known == 0 || total % known != 0 {
             return Err(format!("cannot reshape {s:?} to {target:?}"));
