@@ -45,7 +45,7 @@ fn margin(v: f64) -> f64 {
 }
 
 /// Boxes bounded (per extreme) before boxes start to be closed by ReLU splitting.
-const RELU_SPLIT_AFTER: usize = 64;
+const RELU_SPLIT_AFTER: usize = 256;
 
 /// Most unstable ReLUs of a box handed to ReLU branch and bound.
 pub const MAX_UNSTABLE: usize = 48;
