@@ -436,7 +436,7 @@ fn vnnlib_claims_hold_on_samples() {
     use magnets::verify::grid::{verify_policy, Grid, GridAxis, Method};
     let policy = magnets_cartpole();
     let (names, space) = cartpole_space();
-    let axis = |min: f64, max: f64, step: f64| GridAxis { min, max, step };
+    let axis = |min: f64, max: f64, step: f64| GridAxis { min, max, step, values: None };
     let grid =
         Grid { axes: vec![axis(-2.4, 2.4, 2.4), axis(-2.0, 2.0, 2.0), axis(-0.2, 0.2, 0.2), axis(-2.0, 2.0, 2.0)] };
     let report = verify_policy(&policy, &grid, Method::Exact(Default::default()), &|| {});

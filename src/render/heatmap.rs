@@ -74,6 +74,10 @@ fn radix(ks: &[usize], sizes: &[usize], dims: &[usize]) -> usize {
 /// Where everything goes: panels of `inner_x` x `inner_y` cells in `cols` x `rows`, once for a
 /// discrete report and twice side by side (lower and upper bounds) for a continuous one.
 struct Layout {
+    /// The dimensions in drawing order: `order[0]` across each panel, `order[1]` up it, then
+    /// the panels' columns and rows; the most decisive dimensions first.
+    order: Vec<usize>,
+    /// Cells per axis, in drawing order.
     sizes: Vec<usize>,
     inner_y: usize,
     col_dims: Vec<usize>,
@@ -90,8 +94,9 @@ struct Layout {
 }
 
 impl Layout {
-    fn new(report: &GridReport, continuous: bool) -> Self {
-        let sizes: Vec<usize> = report.grid.axes.iter().map(|a| a.cells()).collect();
+    fn new(report: &GridReport, continuous: bool, label_chars: usize) -> Self {
+        let order = decisive_order(report, continuous);
+        let sizes: Vec<usize> = order.iter().map(|d| report.grid.axes[*d].cells()).collect();
         let nd = sizes.len();
         let inner_y = if nd > 1 { sizes[1] } else { 1 };
         let col_dims: Vec<usize> = (2..nd).step_by(2).collect();
@@ -100,7 +105,7 @@ impl Layout {
         let rows: usize = row_dims.iter().map(|d| sizes[*d]).product();
         let panel_title_h = PANEL_LINE_H * (nd.saturating_sub(2)) as u32 + 3;
         // wide enough for the panel titles (one line per outer dimension) however few the cells
-        let panel_w = (sizes[0] as u32 * CELL).max(if nd > 2 { 170 } else { 0 });
+        let panel_w = (sizes[0] as u32 * CELL).max(if nd > 2 { 6 * label_chars as u32 + 8 } else { 0 });
         let panel_h = inner_y as u32 * CELL + panel_title_h;
         let halves = if continuous { 2 } else { 1 };
         let half_w = cols as u32 * (panel_w + GAP) + GAP;
@@ -108,6 +113,7 @@ impl Layout {
         let legend_h = if continuous { 40 + 11 * 14 + 20 } else { 8 * 22 };
         let height = TITLE_H + (rows as u32 * (panel_h + GAP) + GAP).max(legend_h) + 40;
         Layout {
+            order,
             sizes,
             inner_y,
             col_dims,
@@ -131,17 +137,57 @@ impl Layout {
         (px, py)
     }
 
-    /// The cell of every axis of cube `index` (axis 0 fastest).
-    fn cell_of(&self, mut index: usize) -> Vec<usize> {
-        self.sizes
-            .iter()
-            .map(|n| {
-                let k = index % n;
-                index /= n;
-                k
-            })
-            .collect()
+    /// The cell of every axis of cube `index`, in drawing order.
+    fn cell_of(&self, report: &GridReport, index: usize) -> Vec<usize> {
+        let ks = grid_cell(report, index);
+        self.order.iter().map(|d| ks[*d]).collect()
     }
+}
+
+/// The cell of every axis of cube `index` (axis 0 fastest, the grid's own order).
+fn grid_cell(report: &GridReport, mut index: usize) -> Vec<usize> {
+    report
+        .grid
+        .axes
+        .iter()
+        .map(|a| {
+            let n = a.cells();
+            let k = index % n;
+            index /= n;
+            k
+        })
+        .collect()
+}
+
+/// The dimensions ordered by how much the policy's answer changes along them: for each
+/// dimension, the neighbouring cube pairs along it whose shown action sets differ (discrete),
+/// or the summed change of the first output's range midpoint (continuous). Ties keep the
+/// grid's order.
+fn decisive_order(report: &GridReport, continuous: bool) -> Vec<usize> {
+    let axes = &report.grid.axes;
+    let by_index: std::collections::HashMap<usize, &CubeResult> = report.cubes.iter().map(|c| (c.index, c)).collect();
+    let mut score = vec![0.0f64; axes.len()];
+    let mut stride = 1usize;
+    for (d, a) in axes.iter().enumerate() {
+        for c in &report.cubes {
+            let k = grid_cell(report, c.index)[d];
+            if k + 1 >= a.cells() {
+                continue;
+            }
+            if let Some(n) = by_index.get(&(c.index + stride)) {
+                score[d] += if continuous {
+                    let mid = |c: &CubeResult| c.ranges.first().map_or(0.0, |r| 0.5 * (r.min + r.max));
+                    (mid(c) - mid(n)).abs()
+                } else {
+                    (shown_set(c) != shown_set(n)) as u8 as f64
+                };
+            }
+        }
+        stride *= a.cells();
+    }
+    let mut order: Vec<usize> = (0..axes.len()).collect();
+    order.sort_by(|a, b| score[*b].total_cmp(&score[*a]).then(a.cmp(b)));
+    order
 }
 
 /// What a heatmap is drawn from.
@@ -179,9 +225,10 @@ impl Heatmap<'_> {
         let title =
             format!("{} {:?} policy: {what} ({} hypercubes, {})", r.env, r.policy_kind, r.cubes.len(), r.method);
         root.draw_text(&title, &font(15.0), (GAP as i32, 8)).map_err(err)?;
-        let mut inner = format!("in each panel: x = {}", self.name(0));
+        let o = &self.layout.order;
+        let mut inner = format!("in each panel: x = {}", self.name(o[0]));
         if self.layout.sizes.len() > 1 {
-            inner += &format!(", y = {} (up)", self.name(1));
+            inner += &format!(", y = {} (up)", self.name(o[1]));
         }
         root.draw_text(&inner, &font(12.0), (GAP as i32, 24)).map_err(err)
     }
@@ -189,7 +236,7 @@ impl Heatmap<'_> {
     fn draw_cells(&self, root: &Area) -> std::io::Result<()> {
         let l = &self.layout;
         for c in &self.report.cubes {
-            let ks = l.cell_of(c.index);
+            let ks = l.cell_of(self.report, c.index);
             let (col, row) = (radix(&ks, &l.sizes, &l.col_dims), radix(&ks, &l.sizes, &l.row_dims));
             let ky = if l.sizes.len() > 1 { ks[1] } else { 0 };
             for half in 0..l.halves {
@@ -218,9 +265,9 @@ impl Heatmap<'_> {
                 let mut parts = Vec::new();
                 for (dims, mut rest) in [(&l.col_dims, col), (&l.row_dims, row)] {
                     for &d in dims {
-                        let (lo, hi) = axes[d].cell(rest % l.sizes[d]);
+                        let (lo, hi) = axes[l.order[d]].cell(rest % l.sizes[d]);
                         rest /= l.sizes[d];
-                        parts.push(format!("{} [{lo:.2}, {hi:.2}]", self.name(d)));
+                        parts.push(cell_label(&self.name(l.order[d]), lo, hi));
                     }
                 }
                 for half in 0..l.halves {
@@ -270,12 +317,21 @@ impl Heatmap<'_> {
             if dims.is_empty() {
                 "-".to_string()
             } else {
-                dims.iter().map(|d| self.name(*d)).collect::<Vec<_>>().join(", ")
+                dims.iter().map(|d| self.name(self.layout.order[*d])).collect::<Vec<_>>().join(", ")
             }
         };
         let l = &self.layout;
         let foot = format!("panels: columns by {}, rows by {} (up)", list(&l.col_dims), list(&l.row_dims));
         root.draw_text(&foot, &font(12.0), (GAP as i32, l.height as i32 - 24)).map_err(err)
+    }
+}
+
+/// A panel title's part for one outer dimension: its interval, or its value on a discrete axis.
+fn cell_label(name: &str, lo: f64, hi: f64) -> String {
+    if lo == hi {
+        format!("{name} = {lo}")
+    } else {
+        format!("{name} [{lo:.2}, {hi:.2}]")
     }
 }
 
@@ -288,7 +344,16 @@ pub fn verify_heatmap(path: &Path, report: &GridReport, space: &Space, names: &[
         .iter()
         .filter_map(|c| c.ranges.first())
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), r| (a.min(r.min), b.max(r.max)));
-    let layout = Layout::new(report, continuous);
+    let name = |d: usize| names.get(d).cloned().unwrap_or_else(|| format!("x{d}"));
+    let label_chars = (0..report.grid.axes.len())
+        .flat_map(|d| (0..report.grid.axes[d].cells()).map(move |k| (d, k)))
+        .map(|(d, k)| {
+            let (lo, hi) = report.grid.axes[d].cell(k);
+            cell_label(&name(d), lo, hi).chars().count()
+        })
+        .max()
+        .unwrap_or(0);
+    let layout = Layout::new(report, continuous, label_chars);
     let (width, height) = (layout.width, layout.height);
     let map = Heatmap { report, names, continuous, layout, lo_all, span: (hi_all - lo_all).max(1e-12) };
     let mut buf = vec![255u8; (width * height * 3) as usize];

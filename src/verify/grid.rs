@@ -6,12 +6,19 @@ use crate::nn::ReluNet;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// One axis of a grid: cells of width `step` from `min` to `max`.
+/// One axis of a grid: cells of width `step` from `min` to `max`, or — for a dimension that
+/// takes only some values, such as LunarLander's leg contacts (0 or 1) — one point cell per
+/// value of `values` (`min`, `max` and `step` are then left out).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GridAxis {
+    #[serde(default)]
     pub min: f64,
+    #[serde(default)]
     pub max: f64,
+    #[serde(default)]
     pub step: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub values: Option<Vec<f64>>,
 }
 
 /// A grid: one axis per state dimension.
@@ -24,10 +31,16 @@ pub struct Grid {
 impl GridAxis {
     /// Number of cells (the last one may be narrower when `step` does not divide the span).
     pub fn cells(&self) -> usize {
-        (((self.max - self.min) / self.step) - 1e-9).ceil().max(1.0) as usize
+        match &self.values {
+            Some(v) => v.len(),
+            None => (((self.max - self.min) / self.step) - 1e-9).ceil().max(1.0) as usize,
+        }
     }
-    /// The interval of cell `k`.
+    /// The interval of cell `k` (a point for a discrete axis).
     pub fn cell(&self, k: usize) -> (f64, f64) {
+        if let Some(v) = &self.values {
+            return (v[k], v[k]);
+        }
         let lo = self.min + k as f64 * self.step;
         (lo, (lo + self.step).min(self.max))
     }
@@ -40,6 +53,12 @@ impl Grid {
             return Err(format!("grid has {} axes, the state has {dims} dimensions", self.axes.len()));
         }
         for (d, a) in self.axes.iter().enumerate() {
+            if let Some(v) = &a.values {
+                if v.is_empty() || v.iter().any(|x| !x.is_finite()) || v.windows(2).any(|w| w[0] >= w[1]) {
+                    return Err(format!("grid axis {d}: values must be finite and increasing, got {v:?}"));
+                }
+                continue;
+            }
             if !(a.min.is_finite() && a.max.is_finite() && a.step.is_finite()) || a.max <= a.min || a.step <= 0.0 {
                 return Err(format!("grid axis {d}: need finite min < max and step > 0, got {a:?}"));
             }
