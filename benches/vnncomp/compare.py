@@ -125,11 +125,12 @@ def main():
     milp_total = sum(float(r["milp_seconds"]) for r in ref.values())
     for t in tools:
         answers = {"sat": 0, "unsat": 0, "timeout": 0, "unknown": 0, "error": 0}
-        wrong, cex_ok, cex_bad, total = 0, 0, 0, 0.0
+        wrong, cex_ok, cex_bad, total, total_proc = 0, 0, 0, 0.0, 0.0
         for key, r in res[t].items():
             word = r["result"]
             answers[word] = answers.get(word, 0) + 1
             total += float(r["seconds"]) if r["seconds"] != "nan" else 0.0
+            total_proc = None if total_proc is None or not r.get("process_seconds") else total_proc + float(r["process_seconds"])
             want = ref[key]["milp"]
             if word in ("sat", "unsat") and word != want:
                 wrong += 1
@@ -144,7 +145,7 @@ def main():
                     print(f"BAD COUNTEREXAMPLE {t}: {key[1]}: {why}")
         # agreement between the tools where both answer
         bad += wrong + (cex_bad if t == "magnets" else 0)
-        rows.append((t, answers, wrong, cex_ok, cex_bad, total))
+        rows.append((t, answers, wrong, cex_ok, cex_bad, total, total_proc))
     if len(tools) == 2:
         a, b = tools
         both = [k for k in res[a] if k in res[b] and res[a][k]["result"] in ("sat", "unsat")
@@ -156,12 +157,13 @@ def main():
     print(f"{len(ref)} instances ({sum(r['milp'] == 'sat' for r in ref.values())} sat, "
           f"{sum(r['milp'] == 'unsat' for r in ref.values())} unsat by the MILP, {milp_total:.1f} s of MILP)")
     print()
-    print("| tool | sat | unsat | timeout | unknown | error | wrong | counterexamples checked in onnxruntime | total s |")
-    print("|---|---|---|---|---|---|---|---|---|")
-    for t, ans, wrong, ok, nok, total in rows:
+    print("| tool | sat | unsat | timeout | unknown | error | wrong | counterexamples that hold in onnxruntime "
+          "| total s | total s as processes |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for t, ans, wrong, ok, nok, total, proc in rows:
         print(f"| {t} | {ans['sat']} | {ans['unsat']} | {ans['timeout']} | {ans['unknown']} | {ans['error']} | "
-              f"{wrong} | {ok} ok, {nok} failed | {total:.2f} |")
-    print(f"| big-M MILP (scipy/HiGHS) | | | | | | | | {milp_total:.2f} |")
+              f"{wrong} | {ok} of {ok + nok} | {total:.2f} | {'-' if proc is None else f'{proc:.2f}'} |")
+    print(f"| big-M MILP (scipy/HiGHS) | | | | | | | | {milp_total:.2f} | |")
     if len(rows) == 2 and rows[0][5] > 0:
         print(f"\n{rows[1][0]} / {rows[0][0]} total time: {rows[1][5] / rows[0][5]:.1f}x")
     sys.exit(1 if bad else 0)

@@ -6,17 +6,20 @@ Usage:  python3 benches/vnncomp/run_benchmark.py DIR [--tool magnets|marabou] [-
 DIR holds instances.csv (onnx,vnnlib,timeout rows, paths relative to DIR). For each row the tool
 runs once with the row's timeout:
   magnets  prepare_instance.sh then run_instance.sh (this folder), one process per instance; the
-           time is the process's wall time, reading the files included
+           time is the run's own (from the start of `verify` to the answer, reading the files
+           included), the process's wall time beside it
   marabou  maraboupy 2.0 (pip install maraboupy), the network read from the row's ONNX (or the
            reference.csv's `marabou_onnx` column where Marabou's reader lacks an op), the
            property through MarabouCore.loadProperty, the time from reading the network to the
            answer (Python's start-up left out, in Marabou's favour)
-Writes RESULTS.csv (default DIR/results_<tool>.csv: onnx,vnnlib,result,seconds), the result
-files under DIR/results_<tool>/, and prints a summary (answers, total time).
+Writes RESULTS.csv (default DIR/results_<tool>.csv: onnx,vnnlib,result,seconds,process_seconds;
+`seconds` is the tool's own time as above, `process_seconds` the whole process's wall time), the
+result files under DIR/results_<tool>/, and prints a summary (answers, total time).
 """
 import argparse
 import csv
 import os
+import re
 import subprocess
 import sys
 import time
@@ -36,8 +39,10 @@ def run_magnets(root, onnx, vnnlib, timeout, out_file):
                        capture_output=True, text=True, timeout=timeout + 30)
     seconds = time.perf_counter() - t
     if p.returncode != 0 or not os.path.exists(out_file):
-        return "error", seconds, p.stderr.strip()
-    return open(out_file).readline().strip(), seconds, ""
+        return "error", seconds, seconds, p.stderr.strip()
+    # the run's own time (from its start to the answer, reading the files included), printed last
+    m = re.search(r" in ([0-9.]+) s \(", p.stderr)
+    return open(out_file).readline().strip(), seconds, float(m.group(1)) if m else seconds, ""
 
 
 MARABOU_SNIPPET = r"""
@@ -80,17 +85,19 @@ def plain_copy(root, rel):
 def run_marabou(root, onnx, vnnlib, timeout, out_file, marabou_onnx):
     net = plain_copy(root, marabou_onnx.get((onnx, vnnlib), onnx))
     prop = plain_copy(root, vnnlib)
+    t = time.perf_counter()
     try:
         p = subprocess.run([sys.executable, "-c", MARABOU_SNIPPET, net, prop, str(timeout), out_file],
                            capture_output=True, text=True, timeout=timeout + 60)
     except subprocess.TimeoutExpired:
         with open(out_file, "w") as f:
             f.write("timeout\n")
-        return "timeout", float(timeout), "killed"
+        return "timeout", time.perf_counter() - t, float(timeout), "killed"
+    wall = time.perf_counter() - t
     if p.returncode != 0 or not os.path.exists(out_file):
-        return "error", float("nan"), p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "failed"
-    seconds = float(p.stdout.strip().splitlines()[-1])
-    return open(out_file).readline().strip(), seconds, ""
+        return "error", wall, float("nan"), p.stderr.strip().splitlines()[-1] if p.stderr.strip() else "failed"
+    solver = float(p.stdout.strip().splitlines()[-1])
+    return open(out_file).readline().strip(), wall, solver, ""
 
 
 def main():
@@ -109,24 +116,26 @@ def main():
     res_dir = os.path.join(root, f"results_{args.tool}")
     os.makedirs(res_dir, exist_ok=True)
     out = args.out or os.path.join(root, f"results_{args.tool}.csv")
-    results, counts, total = [], {}, 0.0
+    results, counts, total, total_wall = [], {}, 0.0, 0.0
     for k, (onnx, vnnlib, timeout) in enumerate(rows):
         out_file = os.path.join(res_dir, result_name(vnnlib))
         if args.tool == "magnets":
-            word, sec, why = run_magnets(root, onnx, vnnlib, float(timeout), out_file)
+            word, wall, sec, why = run_magnets(root, onnx, vnnlib, float(timeout), out_file)
         else:
-            word, sec, why = run_marabou(root, onnx, vnnlib, float(timeout), out_file, marabou_onnx)
-        results.append((onnx, vnnlib, word, f"{sec:.4f}"))
+            word, wall, sec, why = run_marabou(root, onnx, vnnlib, float(timeout), out_file, marabou_onnx)
+        results.append((onnx, vnnlib, word, f"{sec:.4f}", f"{wall:.4f}"))
         counts[word] = counts.get(word, 0) + 1
         total += sec if sec == sec else 0.0
-        print(f"[{k + 1}/{len(rows)}] {os.path.basename(vnnlib)}: {word} {sec:.3f} s {why}", flush=True)
+        total_wall += wall
+        print(f"[{k + 1}/{len(rows)}] {os.path.basename(vnnlib)}: {word} {sec:.3f} s ({wall:.3f} s process) {why}",
+              flush=True)
     with open(out + ".tmp", "w", newline="") as f:
         w = csv.writer(f)
-        w.writerow(["onnx", "vnnlib", "result", "seconds"])
+        w.writerow(["onnx", "vnnlib", "result", "seconds", "process_seconds"])
         w.writerows(results)
     os.replace(out + ".tmp", out)
     summary = ", ".join(f"{n} {w}" for w, n in sorted(counts.items()))
-    print(f"{args.tool}: {len(rows)} instances: {summary}; total {total:.2f} s; {out}")
+    print(f"{args.tool}: {len(rows)} instances: {summary}; total {total:.2f} s ({total_wall:.2f} s as processes); {out}")
 
 
 if __name__ == "__main__":

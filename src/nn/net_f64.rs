@@ -60,12 +60,19 @@ impl NetF64 {
     pub fn eval_all(&self, x: &[f64]) -> Vec<f64> {
         let mut a = x.to_vec();
         for l in &self.layers {
-            let mut z: Vec<f64> =
-                (0..l.n_out).map(|o| l.b[o] + (0..l.n_in).map(|i| l.w[o * l.n_in + i] * a[i]).sum::<f64>()).collect();
-            if l.relu {
-                z.iter_mut().for_each(|v| *v = v.max(0.0));
-            }
-            a = z;
+            a = l
+                .w
+                .chunks_exact(l.n_in)
+                .zip(&l.b)
+                .map(|(row, b)| {
+                    let v = b + row.iter().zip(&a).map(|(w, x)| w * x).sum::<f64>();
+                    if l.relu {
+                        v.max(0.0)
+                    } else {
+                        v
+                    }
+                })
+                .collect();
         }
         a
     }

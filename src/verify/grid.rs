@@ -107,35 +107,45 @@ pub struct CubeResult {
     pub argmax_exact: bool,
 }
 
-/// The actions that are the (weak) argmax of `net` somewhere in `bx`: `a` is out when some
-/// `f_a − f_b` is negative over the whole box (a sound bound); it is in, shown, when a witness
-/// state makes it the argmax; otherwise it stays in, unshown (the second value is then false).
+/// The actions that are the (weak) argmax of `net` somewhere in `bx`, decided exactly: `a` is
+/// out when no state of the box has `f_a >= f_b` for every other `b` (a sound proof: first one
+/// pair at a time, then jointly); it is in, shown, when a witness state makes it the argmax;
+/// otherwise (the box budget ran out) it stays in, unshown (the second value is then false).
 pub fn argmax_set(net: &ReluNet, bx: &InputBox, opts: &ExactOptions) -> (Vec<usize>, bool) {
+    use super::exact::{decide_nonnegative, Decision};
+    use super::property::objective;
+    use super::vnnlib::Constraint;
     let n = net.out_dim();
-    let f = super::bounds::NetF64::from_net(net);
-    let is_argmax = |x: &[f64], a: usize| {
-        let y = f.eval_all(x);
-        y.iter().all(|v| y[a] >= *v)
+    let f = crate::nn::NetF64::from_net(net);
+    // f_b - f_a <= 0
+    let beats = |a: usize, b: usize| {
+        let mut coef = vec![0.0; n];
+        coef[b] = 1.0;
+        coef[a] = -1.0;
+        Constraint { coef, constant: 0.0 }
     };
     let (mut set, mut all_shown) = (Vec::new(), true);
     for a in 0..n {
-        let (mut excluded, mut shown) = (false, false);
-        for b in (0..n).filter(|b| *b != a) {
-            let mut c = vec![0.0; n];
-            c[a] = 1.0;
-            c[b] = -1.0;
-            let (ub, best, arg, _) = super::exact::maximize(net, &c, bx, opts);
-            if ub < 0.0 {
-                excluded = true;
-                break;
-            }
-            if best >= 0.0 && !arg.is_empty() && is_argmax(&arg, a) {
-                shown = true;
+        let cons: Vec<Constraint> = (0..n).filter(|b| *b != a).map(|b| beats(a, b)).collect();
+        let mut decided = None;
+        for c in &cons {
+            match decide_nonnegative(objective(&f, std::slice::from_ref(c)), bx, opts, None) {
+                Decision::Below { .. } => {
+                    decided = Some(Decision::Below { upper: 0.0 });
+                    break;
+                }
+                d if cons.len() == 1 => decided = Some(d),
+                _ => {}
             }
         }
-        if !excluded {
-            set.push(a);
-            all_shown &= shown;
+        let d = decided.unwrap_or_else(|| decide_nonnegative(objective(&f, &cons), bx, opts, None));
+        match d {
+            Decision::Below { .. } => {}
+            Decision::Reached { .. } => set.push(a),
+            Decision::Open { .. } => {
+                set.push(a);
+                all_shown = false;
+            }
         }
     }
     (set, all_shown)

@@ -258,24 +258,43 @@ fn min_pairs(cur: &LayerF64) -> (LayerF64, LayerF64) {
 /// The value of a one-output network and its gradient at `x` (a subgradient at kinks).
 fn value_and_grad(g: &NetF64, x: &[f64]) -> (f64, Vec<f64>) {
     let mut acts: Vec<Vec<f64>> = vec![x.to_vec()];
-    let mut masks: Vec<Vec<bool>> = Vec::new();
     for l in &g.layers {
         let a = acts.last().expect("input");
-        let mut z: Vec<f64> = (0..l.n_out).map(|o| l.b[o] + (0..l.n_in).map(|i| l.w[o * l.n_in + i] * a[i]).sum::<f64>()).collect();
-        let mask: Vec<bool> = z.iter().map(|v| !l.relu || *v > 0.0).collect();
-        if l.relu {
-            z.iter_mut().for_each(|v| *v = v.max(0.0));
-        }
-        masks.push(mask);
+        let z: Vec<f64> = l
+            .w
+            .chunks_exact(l.n_in)
+            .zip(&l.b)
+            .map(|(row, b)| {
+                let v = b + row.iter().zip(a).map(|(w, x)| w * x).sum::<f64>();
+                if l.relu {
+                    v.max(0.0)
+                } else {
+                    v
+                }
+            })
+            .collect();
         acts.push(z);
     }
     let value = acts.last().expect("output")[0];
     let mut delta = vec![1.0];
-    for (l, mask) in g.layers.iter().zip(&masks).rev() {
-        let d: Vec<f64> = delta.iter().zip(mask).map(|(v, m)| if *m { *v } else { 0.0 }).collect();
-        delta = (0..l.n_in).map(|i| (0..l.n_out).map(|o| d[o] * l.w[o * l.n_in + i]).sum()).collect();
+    for (k, l) in g.layers.iter().enumerate().rev() {
+        let out = &acts[k + 1];
+        let mut next = vec![0.0; l.n_in];
+        for ((row, d), a) in l.w.chunks_exact(l.n_in).zip(&delta).zip(out) {
+            // a ReLU passes the gradient where it is active (its output > 0)
+            if *d == 0.0 || (l.relu && *a <= 0.0) {
+                continue;
+            }
+            next.iter_mut().zip(row).for_each(|(n, w)| *n += d * w);
+        }
+        delta = next;
     }
     (value, delta)
+}
+
+/// The value of a one-output network at `x`.
+fn value(g: &NetF64, x: &[f64]) -> f64 {
+    g.eval_all(x)[0]
 }
 
 /// Look for a witness of disjunct `d` by sampling and projected gradient ascent on `g`.
@@ -289,7 +308,7 @@ fn falsify(net: &Network, d: &Disjunct, g: &NetF64, seed: u64) -> Option<Answer>
         pool.push((0.0, sample(&mut rng)));
     }
     for p in pool.iter_mut() {
-        p.0 = value_and_grad(g, &p.1).0;
+        p.0 = value(g, &p.1);
         if p.0 >= 0.0 {
             if let Some(a) = confirm(net, d, g, &p.1) {
                 return Some(a);
