@@ -9,14 +9,24 @@ use std::path::PathBuf;
 /// Answer observations read as JSON lines on stdin with {"outputs": [...], "action": ...}.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Policy JSON file.
+    /// Policy JSON file, or (with --env) any network file: ONNX (.onnx, .onnx.gz), NNet, a
+    /// network JSON.
     #[arg(long)]
     policy: PathBuf,
+    /// The env the policy acts in (id or alias): needed for a bare network, whose file does not
+    /// say its action space; checked against a policy file's own.
+    #[arg(long)]
+    env: Option<String>,
 }
 
 /// Answer every line; a bad line gets {"error": ...} and the next one is read.
 pub fn run(args: Args) -> Result<()> {
-    let policy = PolicyFile::load(&args.policy)?;
+    let policy = match &args.env {
+        Some(env) => PolicyFile::load_for(&args.policy, env)?.0,
+        None => PolicyFile::load(&args.policy).map_err(|e| {
+            anyhow::anyhow!("{e} (a bare network file such as ONNX needs --env ENV to know its actions)")
+        })?,
+    };
     let mut runner = policy.runner();
     let dim = policy.in_dim();
     let mut out = BufWriter::new(std::io::stdout().lock());
