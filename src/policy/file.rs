@@ -101,6 +101,12 @@ impl PolicyFile {
     /// Check the file's internal consistency; `path` names it in errors.
     pub fn validate(&self, path: &str) -> Result<(), PolicyError> {
         let bad = |msg: String| Err(PolicyError::Mismatch { path: path.to_string(), msg });
+        if let PolicyNet::Magnets(m) = &self.net {
+            // verification and export take the MAGNets as one network: they must stack
+            if let Err(e) = m.flatten() {
+                return bad(format!("the MAGNets do not stack into one network ({e})"));
+            }
+        }
         if self.out_dim() != self.action_space.num_outputs() {
             return bad(format!(
                 "network has {} outputs but the action space {} needs {}",
