@@ -73,6 +73,9 @@ fn instances_agree_with_the_milp_and_marabou_and_counterexamples_run_in_onnxrunt
                 .output()
                 .unwrap();
             match c.status.code() {
+                Some(3) if std::env::var_os("MAGNETS_REQUIRE_ONNXRUNTIME").is_some() => {
+                    panic!("onnxruntime is required (MAGNETS_REQUIRE_ONNXRUNTIME) but missing")
+                }
                 Some(3) => eprintln!("onnxruntime missing: counterexamples not run"),
                 Some(0) => checked += 1,
                 _ => panic!("{}: counterexample fails in onnxruntime: {}", r["vnnlib"], String::from_utf8_lossy(&c.stderr)),
@@ -108,6 +111,7 @@ fn onnx_reader_matches_onnxruntime_on_every_export_style() {
         std::fs::write(&pts, serde_json::to_string(&points).unwrap()).unwrap();
         let out = Command::new("python3").arg(helper("onnx_eval.py")).arg(&path).arg(&pts).output().unwrap();
         if out.status.code() == Some(3) {
+            assert!(std::env::var_os("MAGNETS_REQUIRE_ONNXRUNTIME").is_none(), "onnxruntime is required but missing");
             eprintln!("onnxruntime missing: skipped");
             return;
         }
@@ -213,4 +217,34 @@ fn vnnlib_reads_disjunctions_sums_and_comments() {
     assert_eq!(p.disjuncts.iter().map(|d| d.bx.clone()).collect::<Vec<_>>(), vec![vec![(0.0, 1.0)], vec![(2.0, 3.0)]]);
     let e = vnnlib::parse("(declare-const X_0 Real)\n  (declare-const Z_0 Real)").unwrap_err();
     assert_eq!((e.line, e.col), (2, 18), "{e}");
+}
+
+#[test]
+fn a_stable_baselines3_policy_exported_to_onnx_acts_as_it_does_in_sb3() {
+    let dir = scratch("sb3");
+    let onnx = dir.join("sb3_actor.onnx");
+    let points: Vec<Vec<f32>> =
+        (0..16).map(|k| (0..4).map(|i| ((k * 5 + i * 7) % 13) as f32 / 6.0 - 1.0).collect()).collect();
+    let pts = dir.join("points.json");
+    std::fs::write(&pts, serde_json::to_string(&points).unwrap()).unwrap();
+    let out = Command::new("python3").arg(helper("sb3_policy_onnx.py")).arg(&onnx).arg(&pts).output().unwrap();
+    if out.status.code() == Some(3) {
+        eprintln!("stable-baselines3 missing: skipped");
+        return;
+    }
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let (policy, _) = magnets::policy::PolicyFile::load_for(&onnx, "cartpole").unwrap();
+    let net = policy.relu_net();
+    for (x, line) in points.iter().zip(String::from_utf8_lossy(&out.stdout).lines()) {
+        let (raw, _log_probs) = line.split_once(" | ").unwrap();
+        let want: Vec<f32> = raw.split(' ').map(|v| v.parse().unwrap()).collect();
+        let got = net.eval(x);
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() <= 1e-5 * (1.0 + w.abs()), "at {x:?}: ours {got:?}, SB3 {want:?}");
+        }
+    }
+    // and the command line takes it as a policy
+    let p = onnx.to_str().unwrap();
+    let eval = magnets(&["eval", "cartpole", "--policy", p, "--episodes", "3", "--json"]);
+    assert!(eval.status.success(), "{}", String::from_utf8_lossy(&eval.stderr));
 }
