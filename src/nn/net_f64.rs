@@ -77,6 +77,44 @@ impl NetF64 {
         a
     }
 
+    /// The value of a one-output network and its gradient at `x` (a subgradient at kinks).
+    pub fn value_and_grad(&self, x: &[f64]) -> (f64, Vec<f64>) {
+            let g = self;
+        let mut acts: Vec<Vec<f64>> = vec![x.to_vec()];
+        for l in &g.layers {
+            let a = acts.last().expect("input");
+            let z: Vec<f64> = l
+                .w
+                .chunks_exact(l.n_in)
+                .zip(&l.b)
+                .map(|(row, b)| {
+                    let v = b + row.iter().zip(a).map(|(w, x)| w * x).sum::<f64>();
+                    if l.relu {
+                        v.max(0.0)
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+            acts.push(z);
+        }
+        let value = acts.last().expect("output")[0];
+        let mut delta = vec![1.0];
+        for (k, l) in g.layers.iter().enumerate().rev() {
+            let out = &acts[k + 1];
+            let mut next = vec![0.0; l.n_in];
+            for ((row, d), a) in l.w.chunks_exact(l.n_in).zip(&delta).zip(out) {
+                // a ReLU passes the gradient where it is active (its output > 0)
+                if *d == 0.0 || (l.relu && *a <= 0.0) {
+                    continue;
+                }
+                next.iter_mut().zip(row).for_each(|(n, w)| *n += d * w);
+            }
+            delta = next;
+        }
+        (value, delta)
+    }
+
     /// The first output at `x` (the objective's value for `with_objective`).
     pub fn eval(&self, x: &[f64]) -> f64 {
         self.eval_all(x)[0]

@@ -115,6 +115,17 @@ fn matmul(a: &[f64], m: usize, p: usize, b: &[f64], q: usize) -> Vec<f64> {
     if m == 0 || p == 0 || q == 0 {
         return out;
     }
+    if m <= 4 || q <= 8 {
+        // too small for dgemm's packing to pay: rows of `b` added into rows of `out`
+        for (r, row) in out.chunks_exact_mut(q).enumerate() {
+            for (x, brow) in a[r * p..(r + 1) * p].iter().zip(b.chunks_exact(q)) {
+                if *x != 0.0 {
+                    row.iter_mut().zip(brow).for_each(|(o, v)| *o += x * v);
+                }
+            }
+        }
+        return out;
+    }
     // SAFETY: the slices hold m·p, p·q and m·q values in row-major order, as the strides say
     unsafe {
         matrixmultiply::dgemm(
@@ -164,20 +175,14 @@ fn pre_bounds_upto(net: &NetF64, bx: &InputBox, upto: usize, all_linear: bool) -
     for (k, l) in net.layers.iter().enumerate().take(upto) {
         let mut lo = vec![0.0; l.n_out];
         let mut hi = vec![0.0; l.n_out];
-        for o in 0..l.n_out {
-            let (mut a, mut b) = (l.b[o], l.b[o]);
-            for i in 0..l.n_in {
-                let w = l.w[o * l.n_in + i];
-                if w >= 0.0 {
-                    a += w * alo[i];
-                    b += w * ahi[i];
-                } else {
-                    a += w * ahi[i];
-                    b += w * alo[i];
-                }
-            }
-            lo[o] = a;
-            hi[o] = b;
+        // centre and radius: branch-free, so the loop vectorizes
+        let mid: Vec<f64> = alo.iter().zip(&ahi).map(|(a, b)| 0.5 * (a + b)).collect();
+        let rad: Vec<f64> = alo.iter().zip(&ahi).map(|(a, b)| 0.5 * (b - a)).collect();
+        for (o, row) in l.w.chunks_exact(l.n_in).enumerate() {
+            let c: f64 = row.iter().zip(&mid).map(|(w, x)| w * x).sum();
+            let r: f64 = row.iter().zip(&rad).map(|(w, x)| w.abs() * x).sum();
+            lo[o] = l.b[o] + c - r;
+            hi[o] = l.b[o] + c + r;
         }
         if k > 0 && (l.relu || all_linear) {
             // a ReLU whose interval bounds already fix its phase is relaxed exactly whatever

@@ -255,43 +255,6 @@ fn min_pairs(cur: &LayerF64) -> (LayerF64, LayerF64) {
     (relu, LayerF64 { n_in: units, n_out: out_n, w: nw, b: vec![0.0; out_n], relu: false })
 }
 
-/// The value of a one-output network and its gradient at `x` (a subgradient at kinks).
-fn value_and_grad(g: &NetF64, x: &[f64]) -> (f64, Vec<f64>) {
-    let mut acts: Vec<Vec<f64>> = vec![x.to_vec()];
-    for l in &g.layers {
-        let a = acts.last().expect("input");
-        let z: Vec<f64> = l
-            .w
-            .chunks_exact(l.n_in)
-            .zip(&l.b)
-            .map(|(row, b)| {
-                let v = b + row.iter().zip(a).map(|(w, x)| w * x).sum::<f64>();
-                if l.relu {
-                    v.max(0.0)
-                } else {
-                    v
-                }
-            })
-            .collect();
-        acts.push(z);
-    }
-    let value = acts.last().expect("output")[0];
-    let mut delta = vec![1.0];
-    for (k, l) in g.layers.iter().enumerate().rev() {
-        let out = &acts[k + 1];
-        let mut next = vec![0.0; l.n_in];
-        for ((row, d), a) in l.w.chunks_exact(l.n_in).zip(&delta).zip(out) {
-            // a ReLU passes the gradient where it is active (its output > 0)
-            if *d == 0.0 || (l.relu && *a <= 0.0) {
-                continue;
-            }
-            next.iter_mut().zip(row).for_each(|(n, w)| *n += d * w);
-        }
-        delta = next;
-    }
-    (value, delta)
-}
-
 /// The value of a one-output network at `x`.
 fn value(g: &NetF64, x: &[f64]) -> f64 {
     g.eval_all(x)[0]
@@ -320,7 +283,7 @@ fn falsify(net: &Network, d: &Disjunct, g: &NetF64, seed: u64) -> Option<Answer>
         let mut x = start;
         let mut step = 0.25;
         for _ in 0..ASCENT_STEPS {
-            let (v, grad) = value_and_grad(g, &x);
+            let (v, grad) = g.value_and_grad(&x);
             if v >= 0.0 {
                 if let Some(a) = confirm(net, d, g, &x) {
                     return Some(a);
@@ -365,7 +328,7 @@ fn confirm(net: &Network, d: &Disjunct, g: &NetF64, x: &[f64]) -> Option<Answer>
     let mut x = x.to_vec();
     let mut step = 1e-6;
     for _ in 0..20 {
-        let (_, grad) = value_and_grad(g, &x);
+        let (_, grad) = g.value_and_grad(&x);
         for (i, (l, h)) in d.bx.iter().enumerate() {
             x[i] = (x[i] + step * (h - l).max(1e-30) * grad[i].signum()).clamp(*l, *h);
         }
