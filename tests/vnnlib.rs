@@ -191,6 +191,10 @@ fn bad_input_gets_one_clear_line() {
     assert_one_clear_error(&run(&good_net, &nonbox, &[]), "not a box bound");
     let dims = write("dims.vnnlib", format!("(declare-const X_2 Real)\n(assert (>= X_2 0))\n(assert (<= X_2 1))\n{PROP}").as_bytes());
     assert_one_clear_error(&run(&good_net, &dims, &[]), "declares 3 inputs and 1 outputs, but");
+    // a deadline that passes while the files are read: the answer is `timeout`, exit 0
+    let late = run(&good_net, &good_prop, &["--timeout", "0.000001"]);
+    assert!(late.status.success(), "{}", String::from_utf8_lossy(&late.stderr));
+    assert_eq!(String::from_utf8_lossy(&late.stdout), "timeout\n");
     for t in ["0", "-5", "nan"] {
         assert_one_clear_error(&run(&good_net, &good_prop, &["--timeout", t]), "--timeout must be a positive number");
     }
