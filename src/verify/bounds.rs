@@ -48,15 +48,22 @@ pub fn backward_upper(
     backward_from(net, k, coef, cst, m, pre, bx)
 }
 
-/// `backward_upper` for the rows `sign · e_o`, `o` in `units` (those units of layer `k`,
-/// bounded above for `sign = 1`, below as `-bound` for `sign = -1`) without forming the
-/// identity product.
-fn backward_unit_rows(net: &NetF64, k: usize, sign: f64, units: &[usize], pre: &PreBounds, bx: &InputBox) -> Vec<f64> {
+/// Upper and lower bounds of the units `units` of layer `k` by one backward pass over the
+/// rows `e_o` and `-e_o` (no identity product formed).
+fn backward_unit_bounds(net: &NetF64, k: usize, units: &[usize], pre: &PreBounds, bx: &InputBox) -> (Vec<f64>, Vec<f64>) {
     let lk = &net.layers[k];
     let n = lk.n_in;
-    let coef: Vec<f64> = units.iter().flat_map(|o| lk.w[o * n..(o + 1) * n].iter().map(|w| sign * w)).collect();
-    let cst: Vec<f64> = units.iter().map(|o| sign * lk.b[*o]).collect();
-    backward_from(net, k, coef, cst, units.len(), pre, bx).0
+    let u = units.len();
+    let mut coef = Vec::with_capacity(2 * u * n);
+    let mut cst = Vec::with_capacity(2 * u);
+    for sign in [1.0, -1.0] {
+        for o in units {
+            coef.extend(lk.w[o * n..(o + 1) * n].iter().map(|w| sign * w));
+            cst.push(sign * lk.b[*o]);
+        }
+    }
+    let (b, _) = backward_from(net, k, coef, cst, 2 * u, pre, bx);
+    (b[..u].to_vec(), b[u..].iter().map(|v| -v).collect())
 }
 
 /// Carry `m` rows with coefficients `coef` over layer `k`'s input and constants `cst` back
@@ -72,23 +79,43 @@ fn backward_from(
 ) -> (Vec<f64>, Vec<f64>) {
     for j in (0..k).rev() {
         let lj = &net.layers[j];
-        if lj.relu {
+        let n = lj.n_out;
+        if lj.relu && m > 8 {
+            // many rows share the layer: each unit's two lines (upper: the chord; lower:
+            // CROWN's) once, chosen per row by the sign of the row's coefficient
+            let lines: Vec<[f64; 4]> = (0..n)
+                .map(|i| {
+                    let (su, tu) = relax(pre.lo[j][i], pre.hi[j][i], true);
+                    let (sl, tl) = relax(pre.lo[j][i], pre.hi[j][i], false);
+                    [su, tu, sl, tl]
+                })
+                .collect();
+            for (row, c_r) in coef.chunks_exact_mut(n).zip(cst.iter_mut()) {
+                let mut add = 0.0;
+                for (c, l) in row.iter_mut().zip(&lines) {
+                    let (s, t) = if *c >= 0.0 { (l[0], l[1]) } else { (l[2], l[3]) };
+                    add += *c * t;
+                    *c *= s;
+                }
+                *c_r += add;
+            }
+        } else if lj.relu {
             for r in 0..m {
-                for i in 0..lj.n_out {
-                    let c = coef[r * lj.n_out + i];
+                for i in 0..n {
+                    let c = coef[r * n + i];
                     if c == 0.0 {
                         continue;
                     }
                     let (s, t) = relax(pre.lo[j][i], pre.hi[j][i], c >= 0.0);
-                    coef[r * lj.n_out + i] = c * s;
+                    coef[r * n + i] = c * s;
                     cst[r] += c * t;
                 }
             }
         }
-        for r in 0..m {
-            cst[r] += (0..lj.n_out).map(|o| coef[r * lj.n_out + o] * lj.b[o]).sum::<f64>();
+        for (row, c_r) in coef.chunks_exact(n).zip(cst.iter_mut()) {
+            *c_r += row.iter().zip(&lj.b).map(|(c, b)| c * b).sum::<f64>();
         }
-        coef = matmul(&coef, m, lj.n_out, &lj.w, lj.n_in);
+        coef = matmul(&coef, m, n, &lj.w, lj.n_in);
     }
     let n_in = bx.len();
     let ub = (0..m)
@@ -190,11 +217,10 @@ fn pre_bounds_upto(net: &NetF64, bx: &InputBox, upto: usize, all_linear: bool) -
             // tightened by the backward pass
             let units: Vec<usize> = (0..l.n_out).filter(|&o| !l.relu || (lo[o] < 0.0 && hi[o] > 0.0)).collect();
             if !units.is_empty() {
-                let u = backward_unit_rows(net, k, 1.0, &units, &pre, bx);
-                let nl = backward_unit_rows(net, k, -1.0, &units, &pre, bx);
+                let (u, l) = backward_unit_bounds(net, k, &units, &pre, bx);
                 for (r, o) in units.iter().enumerate() {
                     hi[*o] = hi[*o].min(u[r]);
-                    lo[*o] = lo[*o].max(-nl[r]);
+                    lo[*o] = lo[*o].max(l[r]);
                 }
             }
         }
