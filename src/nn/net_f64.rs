@@ -115,6 +115,26 @@ impl NetF64 {
         (value, delta)
     }
 
+    /// The first output at `x`, through the caller's two scratch buffers (no allocation once
+    /// they are as wide as the widest layer).
+    pub fn eval_first(&self, x: &[f64], a: &mut Vec<f64>, b: &mut Vec<f64>) -> f64 {
+        a.clear();
+        a.extend_from_slice(x);
+        for l in &self.layers {
+            b.clear();
+            b.extend(l.w.chunks_exact(l.n_in).zip(&l.b).map(|(row, bias)| {
+                let v = bias + row.iter().zip(a.iter()).map(|(w, x)| w * x).sum::<f64>();
+                if l.relu {
+                    v.max(0.0)
+                } else {
+                    v
+                }
+            }));
+            std::mem::swap(a, b);
+        }
+        a[0]
+    }
+
     /// The first output at `x` (the objective's value for `with_objective`).
     pub fn eval(&self, x: &[f64]) -> f64 {
         self.eval_all(x)[0]

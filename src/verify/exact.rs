@@ -92,6 +92,8 @@ struct Search<'a> {
     failures: u32,
     goal: Goal,
     deadline: Option<Instant>,
+    /// Buffers for evaluating candidate points.
+    scratch: (Vec<f64>, Vec<f64>),
 }
 
 impl Search<'_> {
@@ -102,7 +104,7 @@ impl Search<'_> {
     }
 
     fn try_point(&mut self, x: Vec<f64>) {
-        let v = self.obj.eval(&x);
+        let v = self.obj.eval_first(&x, &mut self.scratch.0, &mut self.scratch.1);
         if v > self.best {
             self.best = v;
             self.arg = x;
@@ -203,6 +205,7 @@ impl<'a> Search<'a> {
             failures: 0,
             goal,
             deadline,
+            scratch: (Vec::new(), Vec::new()),
         };
         let (ub0, coef0, pre0) = s.bound(bx);
         let center = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
