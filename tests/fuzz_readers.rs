@@ -32,9 +32,40 @@ impl Rng {
 }
 
 const TOKENS: &[&[u8]] = &[
-    b"(", b")", b"0", b"-1", b"1e308", b"-1e-308", b"nan", b"inf", b"4294967296", b"-9223372036854775808", b"X_0",
-    b"Y_0", b"X_99999", b"(assert", b"(or", b"(and", b"(<=", b"(declare-const", b"Real", b"{", b"}", b"[", b"]",
-    b"\"", b",", b":", b"null", b"\"relu\"", b"\"magnets\"", b"1e999", b"\n", b";", b"\xff\xfe", b"\x00",
+    b"(",
+    b")",
+    b"0",
+    b"-1",
+    b"1e308",
+    b"-1e-308",
+    b"nan",
+    b"inf",
+    b"4294967296",
+    b"-9223372036854775808",
+    b"X_0",
+    b"Y_0",
+    b"X_99999",
+    b"(assert",
+    b"(or",
+    b"(and",
+    b"(<=",
+    b"(declare-const",
+    b"Real",
+    b"{",
+    b"}",
+    b"[",
+    b"]",
+    b"\"",
+    b",",
+    b":",
+    b"null",
+    b"\"relu\"",
+    b"\"magnets\"",
+    b"1e999",
+    b"\n",
+    b";",
+    b"\xff\xfe",
+    b"\x00",
 ];
 
 fn mutate(rng: &mut Rng, data: &mut Vec<u8>, seeds: &[Vec<u8>]) {
@@ -147,14 +178,16 @@ fn small_net() -> ReluNet {
 
 #[test]
 fn onnx_reader_never_panics() {
-    fuzz("onnx", fixture_files("tests/fixtures/vnncomp/onnx", ".onnx"), |b| match magnets::nn::onnx::import(b, "fuzz") {
-        Ok(n) => {
-            let x = vec![0.5f32; n.net.in_dim()];
-            let _ = n.net.eval(&x);
-            let _ = n.exact.eval_all(&vec![0.5; n.net.in_dim()]);
-            true
+    fuzz("onnx", fixture_files("tests/fixtures/vnncomp/onnx", ".onnx"), |b| {
+        match magnets::nn::onnx::import(b, "fuzz") {
+            Ok(n) => {
+                let x = vec![0.5f32; n.net.in_dim()];
+                let _ = n.net.eval(&x);
+                let _ = n.exact.eval_all(&vec![0.5; n.net.in_dim()]);
+                true
+            }
+            Err(_) => false,
         }
-        Err(_) => false,
     });
 }
 
@@ -209,11 +242,13 @@ fn policy_json_reader_never_panics() {
         kind: PolicyKind::Original,
         action_space: Space::Discrete(2),
         layer_m: None,
-        net: PolicyNet::Relu(ReluNet::new(vec![
-            Dense::new(vec![vec![0.1, 0.2, 0.3, 0.4]; 3], vec![0.0; 3], true).unwrap(),
-            Dense::new(vec![vec![1.0, -1.0, 0.5]; 2], vec![0.0; 2], false).unwrap(),
-        ])
-        .unwrap()),
+        net: PolicyNet::Relu(
+            ReluNet::new(vec![
+                Dense::new(vec![vec![0.1, 0.2, 0.3, 0.4]; 3], vec![0.0; 3], true).unwrap(),
+                Dense::new(vec![vec![1.0, -1.0, 0.5]; 2], vec![0.0; 2], false).unwrap(),
+            ])
+            .unwrap(),
+        ),
         log_std: None,
         live_neurons: None,
     };

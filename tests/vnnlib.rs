@@ -39,8 +39,10 @@ fn read_csv(path: &Path) -> Vec<HashMap<String, String>> {
 fn instances_agree_with_the_milp_and_marabou_and_counterexamples_run_in_onnxruntime() {
     let root = fixtures();
     let reference = read_csv(&root.join("reference.csv"));
-    let marabou: HashMap<String, String> =
-        read_csv(&root.join("results_marabou.csv")).into_iter().map(|r| (r["vnnlib"].clone(), r["result"].clone())).collect();
+    let marabou: HashMap<String, String> = read_csv(&root.join("results_marabou.csv"))
+        .into_iter()
+        .map(|r| (r["vnnlib"].clone(), r["result"].clone()))
+        .collect();
     let out_dir = scratch("instances");
     let (mut sat, mut unsat, mut checked, mut with_marabou) = (0, 0, 0, 0);
     for r in &reference {
@@ -78,7 +80,11 @@ fn instances_agree_with_the_milp_and_marabou_and_counterexamples_run_in_onnxrunt
                 }
                 Some(3) => eprintln!("onnxruntime missing: counterexamples not run"),
                 Some(0) => checked += 1,
-                _ => panic!("{}: counterexample fails in onnxruntime: {}", r["vnnlib"], String::from_utf8_lossy(&c.stderr)),
+                _ => panic!(
+                    "{}: counterexample fails in onnxruntime: {}",
+                    r["vnnlib"],
+                    String::from_utf8_lossy(&c.stderr)
+                ),
             }
         } else {
             unsat += 1;
@@ -104,9 +110,8 @@ fn onnx_reader_matches_onnxruntime_on_every_export_style() {
             magnets::policy::NetFile::Net { net, .. } => net,
             _ => panic!("{name}: read as a policy"),
         };
-        let points: Vec<Vec<f32>> = (0..8)
-            .map(|k| (0..net.in_dim()).map(|i| ((k * 7 + i * 3) % 11) as f32 / 5.0 - 1.0).collect())
-            .collect();
+        let points: Vec<Vec<f32>> =
+            (0..8).map(|k| (0..net.in_dim()).map(|i| ((k * 7 + i * 3) % 11) as f32 / 5.0 - 1.0).collect()).collect();
         let pts = dir.join(format!("{name}.json"));
         std::fs::write(&pts, serde_json::to_string(&points).unwrap()).unwrap();
         let out = Command::new("python3").arg(helper("onnx_eval.py")).arg(&path).arg(&pts).output().unwrap();
@@ -176,7 +181,8 @@ fn bad_input_gets_one_clear_line() {
 
     let junk = write("junk.onnx", b"\x08\x07this is not a protobuf \xff\xff\xff");
     assert_one_clear_error(&run(&junk, &good_prop, &[]), "not an ONNX model");
-    let sigmoid = write("sigmoid.onnx", &edited_model(|m| m.graph.as_mut().unwrap().node[1].op_type = "Sigmoid".into()));
+    let sigmoid =
+        write("sigmoid.onnx", &edited_model(|m| m.graph.as_mut().unwrap().node[1].op_type = "Sigmoid".into()));
     assert_one_clear_error(&run(&sigmoid, &good_prop, &[]), "op Sigmoid is not read");
     let conv = write("conv.onnx", &edited_model(|m| m.graph.as_mut().unwrap().node[0].op_type = "Conv".into()));
     assert_one_clear_error(&run(&conv, &good_prop, &[]), "node 'layer0_gemm' (Conv)");
@@ -189,7 +195,10 @@ fn bad_input_gets_one_clear_line() {
     assert_one_clear_error(&run(&good_net, &missing, &[]), "X_1 has no upper bound");
     let nonbox = write("nonbox.vnnlib", PROP.replace("(<= X_1 1)", "(<= (+ X_0 X_1) 1)").as_bytes());
     assert_one_clear_error(&run(&good_net, &nonbox, &[]), "not a box bound");
-    let dims = write("dims.vnnlib", format!("(declare-const X_2 Real)\n(assert (>= X_2 0))\n(assert (<= X_2 1))\n{PROP}").as_bytes());
+    let dims = write(
+        "dims.vnnlib",
+        format!("(declare-const X_2 Real)\n(assert (>= X_2 0))\n(assert (<= X_2 1))\n{PROP}").as_bytes(),
+    );
     assert_one_clear_error(&run(&good_net, &dims, &[]), "declares 3 inputs and 1 outputs, but");
     // a deadline that passes while the files are read: the answer is `timeout`, exit 0
     let late = run(&good_net, &good_prop, &["--timeout", "0.000001"]);

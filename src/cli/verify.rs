@@ -10,10 +10,10 @@ use clap::Subcommand;
 use magnets::config::RunConfig;
 use magnets::envs::Space;
 use magnets::policy::{read_net_file, PolicyFile};
+use magnets::stages::property::PropertyOptions;
 use magnets::stages::verify::{self, GridOptions, MethodChoice};
 use magnets::verify::grid::{GridReport, Shard};
 use magnets::verify::parse_box;
-use magnets::stages::property::PropertyOptions;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -275,7 +275,8 @@ fn property(a: VnnlibArgs, started: Instant) -> Result<()> {
         // no limit: a deadline far beyond any run
         None => started + Duration::from_secs(100 * 365 * 24 * 3600),
     };
-    let opts = PropertyOptions { net: &a.net, property: &a.vnnlib, deadline, max_boxes: a.max_boxes, out: a.out.as_deref() };
+    let opts =
+        PropertyOptions { net: &a.net, property: &a.vnnlib, deadline, max_boxes: a.max_boxes, out: a.out.as_deref() };
     let done = magnets::stages::property::run(&opts)?;
     if a.out.is_none() {
         print!("{}", done.text);

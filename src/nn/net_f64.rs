@@ -60,42 +60,40 @@ impl NetF64 {
     pub fn eval_all(&self, x: &[f64]) -> Vec<f64> {
         let mut a = x.to_vec();
         for l in &self.layers {
-            a = l
-                .w
-                .chunks_exact(l.n_in)
-                .zip(&l.b)
-                .map(|(row, b)| {
-                    let v = b + row.iter().zip(&a).map(|(w, x)| w * x).sum::<f64>();
-                    if l.relu {
-                        v.max(0.0)
-                    } else {
-                        v
-                    }
-                })
-                .collect();
+            a =
+                l.w.chunks_exact(l.n_in)
+                    .zip(&l.b)
+                    .map(|(row, b)| {
+                        let v = b + row.iter().zip(&a).map(|(w, x)| w * x).sum::<f64>();
+                        if l.relu {
+                            v.max(0.0)
+                        } else {
+                            v
+                        }
+                    })
+                    .collect();
         }
         a
     }
 
     /// The value of a one-output network and its gradient at `x` (a subgradient at kinks).
     pub fn value_and_grad(&self, x: &[f64]) -> (f64, Vec<f64>) {
-            let g = self;
+        let g = self;
         let mut acts: Vec<Vec<f64>> = vec![x.to_vec()];
         for l in &g.layers {
             let a = acts.last().expect("input");
-            let z: Vec<f64> = l
-                .w
-                .chunks_exact(l.n_in)
-                .zip(&l.b)
-                .map(|(row, b)| {
-                    let v = b + row.iter().zip(a).map(|(w, x)| w * x).sum::<f64>();
-                    if l.relu {
-                        v.max(0.0)
-                    } else {
-                        v
-                    }
-                })
-                .collect();
+            let z: Vec<f64> =
+                l.w.chunks_exact(l.n_in)
+                    .zip(&l.b)
+                    .map(|(row, b)| {
+                        let v = b + row.iter().zip(a).map(|(w, x)| w * x).sum::<f64>();
+                        if l.relu {
+                            v.max(0.0)
+                        } else {
+                            v
+                        }
+                    })
+                    .collect();
             acts.push(z);
         }
         let value = acts.last().expect("output")[0];

@@ -51,7 +51,8 @@ pub fn run(opts: &PropertyOptions) -> Result<PropertyOutput, StageError> {
     let (exact, net) = read_network(opts.net)?;
     let p = opts.property;
     let bytes = crate::file_bytes::read(p).map_err(io(p))?;
-    let text = String::from_utf8(bytes).map_err(|_| StageError::Invalid(format!("{}: not a text file", p.display())))?;
+    let text =
+        String::from_utf8(bytes).map_err(|_| StageError::Invalid(format!("{}: not a text file", p.display())))?;
     let prop = vnnlib::parse(&text).map_err(|e| StageError::Invalid(format!("{}: {e}", p.display())))?;
     if prop.n_inputs != net.in_dim() || prop.n_outputs != net.out_dim() {
         return Err(StageError::Invalid(format!(

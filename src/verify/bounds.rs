@@ -50,7 +50,13 @@ pub fn backward_upper(
 
 /// Upper and lower bounds of the units `units` of layer `k` by one backward pass over the
 /// rows `e_o` and `-e_o` (no identity product formed).
-fn backward_unit_bounds(net: &NetF64, k: usize, units: &[usize], pre: &PreBounds, bx: &InputBox) -> (Vec<f64>, Vec<f64>) {
+fn backward_unit_bounds(
+    net: &NetF64,
+    k: usize,
+    units: &[usize],
+    pre: &PreBounds,
+    bx: &InputBox,
+) -> (Vec<f64>, Vec<f64>) {
     let lk = &net.layers[k];
     let n = lk.n_in;
     let u = units.len();

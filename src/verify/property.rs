@@ -29,7 +29,10 @@ use std::time::Instant;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Answer {
     /// A counterexample: the input (f32 values) and the network's f32 outputs there.
-    Sat { x: Vec<f32>, y: Vec<f32> },
+    Sat {
+        x: Vec<f32>,
+        y: Vec<f32>,
+    },
     /// Proved: no input of any disjunct satisfies its constraints.
     Unsat,
     Timeout,
@@ -113,7 +116,11 @@ pub fn decide(net: &Network, prop: &Property, opts: &ExactOptions, deadline: Opt
         return Decided { answer: a.clone(), how: "branch and bound" };
     }
     if outcomes.iter().all(|o| matches!(o, Outcome::Proved(_))) {
-        let how = if outcomes.iter().all(|o| matches!(o, Outcome::Proved(true))) { "constraint bounds" } else { "branch and bound" };
+        let how = if outcomes.iter().all(|o| matches!(o, Outcome::Proved(true))) {
+            "constraint bounds"
+        } else {
+            "branch and bound"
+        };
         return Decided { answer: Answer::Unsat, how };
     }
     if outcomes.iter().any(|o| matches!(o, Outcome::TimedOut)) {
@@ -264,7 +271,8 @@ fn value(g: &NetF64, x: &[f64]) -> f64 {
 fn falsify(net: &Network, d: &Disjunct, g: &NetF64, seed: u64) -> Option<Answer> {
     let mut rng = seeds::stream(seed, seeds::FALSIFY);
     let bx = &d.bx;
-    let sample = |rng: &mut seeds::Rng| -> Vec<f64> { bx.iter().map(|(l, h)| l + (h - l) * rng.random::<f64>()).collect() };
+    let sample =
+        |rng: &mut seeds::Rng| -> Vec<f64> { bx.iter().map(|(l, h)| l + (h - l) * rng.random::<f64>()).collect() };
     let mut pool: Vec<(f64, Vec<f64>)> = Vec::with_capacity(SAMPLES + 1);
     pool.push((0.0, bx.iter().map(|(l, h)| 0.5 * (l + h)).collect()));
     for _ in 0..SAMPLES {

@@ -205,7 +205,8 @@ impl Reader {
                     }
                     return Ok(l);
                 }
-                let v: f64 = s.parse().map_err(|_| err(*p, format!("'{s}' is neither a number nor a declared X_i / Y_j")))?;
+                let v: f64 =
+                    s.parse().map_err(|_| err(*p, format!("'{s}' is neither a number nor a declared X_i / Y_j")))?;
                 if !v.is_finite() {
                     return Err(err(*p, format!("'{s}' is not a finite number")));
                 }
@@ -246,7 +247,9 @@ impl Reader {
                             match (constant, &out) {
                                 (true, _) => scale *= t.c,
                                 (false, None) => out = Some(t.clone()),
-                                (false, Some(_)) => return Err(err(a.pos(), "a product of two variables is not linear")),
+                                (false, Some(_)) => {
+                                    return Err(err(a.pos(), "a product of two variables is not linear"))
+                                }
                             }
                         }
                         let mut o = out.unwrap_or_else(|| Lin { c: 1.0, ..zero() });
@@ -278,7 +281,8 @@ impl Reader {
                     if acc.len().saturating_mul(d.len()) > MAX_DISJUNCTS {
                         return Err(err(*p, format!("the property has more than {MAX_DISJUNCTS} disjuncts")));
                     }
-                    acc = acc.iter().flat_map(|c| d.iter().map(move |e| c.iter().chain(e).cloned().collect())).collect();
+                    acc =
+                        acc.iter().flat_map(|c| d.iter().map(move |e| c.iter().chain(e).cloned().collect())).collect();
                 }
                 Ok(acc)
             }
@@ -337,7 +341,9 @@ pub fn parse(text: &str) -> Result<Property, VnnlibError> {
                 [one] => asserts.push(one),
                 _ => return Err(err(*p, "expected (assert FORMULA)")),
             },
-            Some(Sexp::Atom(h, hp)) => return Err(err(*hp, format!("'{h}' is not read (declare-const and assert are)"))),
+            Some(Sexp::Atom(h, hp)) => {
+                return Err(err(*hp, format!("'{h}' is not read (declare-const and assert are)")))
+            }
             _ => return Err(err(*p, "expected (declare-const ...) or (assert ...)")),
         }
     }
@@ -398,7 +404,10 @@ fn disjunct(atoms: &[Atom], n_x: usize) -> Result<Option<Disjunct>, VnnlibError>
                 }
             }
             (_, false) => {
-                return Err(err(a.pos, "an input constraint over several inputs is not a box bound (only X_i <= c and X_i >= c are read)"))
+                return Err(err(
+                    a.pos,
+                    "an input constraint over several inputs is not a box bound (only X_i <= c and X_i >= c are read)",
+                ))
             }
             (_, true) => return Err(err(a.pos, "a comparison that mixes inputs and outputs is not read")),
         }

@@ -94,7 +94,9 @@ impl Affine {
     }
     fn is_identity(&self) -> bool {
         let (n, d) = (self.n(), self.d);
-        n == d && self.b.iter().all(|v| *v == 0.0) && (0..n * d).all(|k| self.w[k] == if k / d == k % d { 1.0 } else { 0.0 })
+        n == d
+            && self.b.iter().all(|v| *v == 0.0)
+            && (0..n * d).all(|k| self.w[k] == if k / d == k % d { 1.0 } else { 0.0 })
     }
     /// `m (rows × n) · self + c`, with the new shape.
     fn map(&self, m: &[f64], rows: usize, c: &[f64], shape: Vec<usize>) -> Affine {
@@ -167,7 +169,9 @@ fn broadcast_to(t: &Tensor, shape: &[usize]) -> Vec<f64> {
 fn tensor(t: &TensorProto) -> Result<Tensor, String> {
     let name = &t.name;
     if t.data_location == 1 {
-        return Err(format!("tensor '{name}' keeps its data in an external file (not read; save the model with its data inside)"));
+        return Err(format!(
+            "tensor '{name}' keeps its data in an external file (not read; save the model with its data inside)"
+        ));
     }
     let shape: Vec<usize> = t
         .dims
@@ -182,15 +186,25 @@ fn tensor(t: &TensorProto) -> Result<Tensor, String> {
         Ok(t.raw_data.chunks_exact(size).collect())
     };
     let data: Vec<f64> = match t.data_type {
-        FLOAT if !t.raw_data.is_empty() => raw(4)?.iter().map(|c| f32::from_le_bytes((*c).try_into().unwrap()) as f64).collect(),
+        FLOAT if !t.raw_data.is_empty() => {
+            raw(4)?.iter().map(|c| f32::from_le_bytes((*c).try_into().unwrap()) as f64).collect()
+        }
         FLOAT => t.float_data.iter().map(|v| *v as f64).collect(),
-        DOUBLE if !t.raw_data.is_empty() => raw(8)?.iter().map(|c| f64::from_le_bytes((*c).try_into().unwrap())).collect(),
+        DOUBLE if !t.raw_data.is_empty() => {
+            raw(8)?.iter().map(|c| f64::from_le_bytes((*c).try_into().unwrap())).collect()
+        }
         DOUBLE => t.double_data.clone(),
-        INT64 if !t.raw_data.is_empty() => raw(8)?.iter().map(|c| i64::from_le_bytes((*c).try_into().unwrap()) as f64).collect(),
+        INT64 if !t.raw_data.is_empty() => {
+            raw(8)?.iter().map(|c| i64::from_le_bytes((*c).try_into().unwrap()) as f64).collect()
+        }
         INT64 => t.int64_data.iter().map(|v| *v as f64).collect(),
-        INT32 if !t.raw_data.is_empty() => raw(4)?.iter().map(|c| i32::from_le_bytes((*c).try_into().unwrap()) as f64).collect(),
+        INT32 if !t.raw_data.is_empty() => {
+            raw(4)?.iter().map(|c| i32::from_le_bytes((*c).try_into().unwrap()) as f64).collect()
+        }
         INT32 => t.int32_data.iter().map(|v| *v as f64).collect(),
-        other => return Err(format!("tensor '{name}' has data type {other} (float, double, int32 and int64 are read)")),
+        other => {
+            return Err(format!("tensor '{name}' has data type {other} (float, double, int32 and int64 are read)"))
+        }
     };
     if data.len() != n {
         return Err(format!("tensor '{name}' has {} values for shape {shape:?}", data.len()));
@@ -220,7 +234,11 @@ impl Folder {
             [] => return Err("the graph has no input".into()),
             many => {
                 let names: Vec<&str> = many.iter().map(|i| i.name.as_str()).collect();
-                return Err(format!("the graph has {} inputs ({}); a feed-forward network has one", many.len(), names.join(", ")));
+                return Err(format!(
+                    "the graph has {} inputs ({}); a feed-forward network has one",
+                    many.len(),
+                    names.join(", ")
+                ));
             }
         };
         let tt = input.r#type.as_ref().and_then(|t| t.tensor_type.as_ref());
@@ -238,7 +256,12 @@ impl Folder {
                 Some(DimValue::DimValue(v)) if *v > 0 => shape.push(*v as usize),
                 // a batch dimension: 0, -1, symbolic or absent
                 _ if k == 0 => shape.push(1),
-                _ => return Err(format!("input '{}' has an unknown dimension {k} (only the batch dimension may be)", input.name)),
+                _ => {
+                    return Err(format!(
+                        "input '{}' has an unknown dimension {k} (only the batch dimension may be)",
+                        input.name
+                    ))
+                }
             }
         }
         let d = checked_numel(&shape)?;
@@ -251,7 +274,8 @@ impl Folder {
 
     fn run(mut self, g: &GraphProto) -> Result<OnnxNet, String> {
         for node in &g.node {
-            let label = if node.name.is_empty() { node.output.first().cloned().unwrap_or_default() } else { node.name.clone() };
+            let label =
+                if node.name.is_empty() { node.output.first().cloned().unwrap_or_default() } else { node.name.clone() };
             let out = self.node(node).map_err(|e| format!("node '{label}' ({}): {e}", node.op_type))?;
             let name = node.output.first().ok_or_else(|| format!("node '{label}' ({}) has no output", node.op_type))?;
             self.values.insert(name.clone(), out);
@@ -273,13 +297,20 @@ impl Folder {
             .layers
             .iter()
             .map(|l| {
-                let rows = (0..l.n_out).map(|o| l.w[o * l.n_in..(o + 1) * l.n_in].iter().map(|v| *v as f32).collect()).collect();
+                let rows = (0..l.n_out)
+                    .map(|o| l.w[o * l.n_in..(o + 1) * l.n_in].iter().map(|v| *v as f32).collect())
+                    .collect();
                 Dense::new(rows, l.b.iter().map(|v| *v as f32).collect(), l.relu)
             })
             .collect::<Result<Vec<_>, _>>()
             .map_err(|e| e.to_string())?;
         let net = ReluNet::new(dense).map_err(|e| e.to_string())?;
-        Ok(OnnxNet { exact: NetF64 { layers: self.layers }, net, input_name: self.input_name, output_name: output.name.clone() })
+        Ok(OnnxNet {
+            exact: NetF64 { layers: self.layers },
+            net,
+            input_name: self.input_name,
+            output_name: output.name.clone(),
+        })
     }
 
     fn get(&self, n: &NodeProto, k: usize) -> Result<&Value, String> {
@@ -555,7 +586,8 @@ impl Folder {
                 if m > MAX_WIDTH {
                     return Err(format!("{m} outputs; at most {MAX_WIDTH} are read"));
                 }
-                let w: Vec<f64> = (0..m).flat_map(|j| (0..k).map(move |i| (i, j))).map(|(i, j)| b.data[i * m + j]).collect();
+                let w: Vec<f64> =
+                    (0..m).flat_map(|j| (0..k).map(move |i| (i, j))).map(|(i, j)| b.data[i * m + j]).collect();
                 let mut shape = a.shape.clone();
                 *shape.last_mut().expect("rank >= 1") = m;
                 Ok(Value::Var(a.map(&w, m, &vec![0.0; m], shape)))
@@ -564,7 +596,10 @@ impl Folder {
                 let k = x.n();
                 let ok_shape = x.shape.len() == 1 || (x.shape.len() >= 2 && x.shape[x.shape.len() - 1] == 1);
                 if w.shape.len() != 2 || w.shape[1] != k || !ok_shape {
-                    return Err(format!("A {:?} must be 2-D with {k} columns against B {:?} (a column)", w.shape, x.shape));
+                    return Err(format!(
+                        "A {:?} must be 2-D with {k} columns against B {:?} (a column)",
+                        w.shape, x.shape
+                    ));
                 }
                 let m = w.shape[0];
                 if m > MAX_WIDTH {
@@ -576,7 +611,9 @@ impl Folder {
                 shape[if r == 1 { 0 } else { r - 2 }] = m;
                 Ok(Value::Var(x.map(&w.data, m, &vec![0.0; m], shape)))
             }
-            (Value::Var(_), Value::Var(_)) => Err("a product of two values that depend on the input is not linear".into()),
+            (Value::Var(_), Value::Var(_)) => {
+                Err("a product of two values that depend on the input is not linear".into())
+            }
             (Value::Const(_), Value::Const(_)) => Err("MatMul of two constants is not read".into()),
         }
     }
@@ -620,7 +657,9 @@ impl Folder {
                     return Err(format!("{op} of two values that depend on the input is not linear"));
                 }
                 if a.base != b.base || a.shape != b.shape {
-                    return Err("the two operands come from different layers or shapes: the network is not a chain".into());
+                    return Err(
+                        "the two operands come from different layers or shapes: the network is not a chain".into()
+                    );
                 }
                 let mut out = a.clone();
                 out.w.iter_mut().zip(&b.w).for_each(|(p, q)| *p = apply(*p, *q));
@@ -725,7 +764,9 @@ fn constant(n: &NodeProto) -> Result<Tensor, String> {
     match a.name.as_str() {
         "value" => tensor(a.t.as_ref().ok_or("value holds no tensor")?),
         "value_float" => Ok(Tensor { shape: vec![], data: vec![a.f as f64] }),
-        "value_floats" => Ok(Tensor { shape: vec![a.floats.len()], data: a.floats.iter().map(|v| *v as f64).collect() }),
+        "value_floats" => {
+            Ok(Tensor { shape: vec![a.floats.len()], data: a.floats.iter().map(|v| *v as f64).collect() })
+        }
         "value_int" => Ok(Tensor { shape: vec![], data: vec![a.i as f64] }),
         "value_ints" => Ok(Tensor { shape: vec![a.ints.len()], data: a.ints.iter().map(|v| *v as f64).collect() }),
         other => Err(format!("a Constant's {other} is not read")),
