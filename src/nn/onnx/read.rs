@@ -355,6 +355,17 @@ impl Folder {
                 }
                 Value::Var(v) => Ok(Value::Var(v.rows_with(&vec![-1.0; v.n()], |w, c| w * c, |b, c| b * c))),
             },
+            "Flatten" | "Reshape" | "Squeeze" | "Unsqueeze" | "Transpose" => self.reshape_op(n, op),
+            "Shape" | "Gather" | "Concat" | "Cast" => self.shape_arith(n, op),
+            other => Err(format!(
+                "op {other} is not read (a feed-forward ReLU network is Gemm, MatMul, Add, Sub, Mul, Div, Relu, Flatten, Reshape, Squeeze, Unsqueeze, Identity and Constant nodes)"
+            )),
+        }
+    }
+
+    /// The ops that only reshape a value (its element order unchanged).
+    fn reshape_op(&self, n: &NodeProto, op: &str) -> Result<Value, String> {
+        match op {
             "Flatten" => {
                 let v = self.get(n, 0)?.clone();
                 let s = shape_of(&v);
@@ -403,7 +414,9 @@ impl Folder {
                 let mut axes: Vec<usize> = raw
                     .iter()
                     .map(|a| if *a < 0 { a + r } else { *a })
-                    .map(|a| usize::try_from(a).ok().filter(|a| (*a as i64) < r).ok_or(format!("axis {a} is out of range")))
+                    .map(|a| {
+                        usize::try_from(a).ok().filter(|a| (*a as i64) < r).ok_or(format!("axis {a} is out of range"))
+                    })
                     .collect::<Result<_, _>>()?;
                 axes.sort_unstable();
                 let mut new = s.clone();
@@ -412,6 +425,38 @@ impl Folder {
                 }
                 Ok(reshaped(v, new))
             }
+            "Transpose" => {
+                let v = self.get(n, 0)?.clone();
+                let s = shape_of(&v);
+                let perm: Vec<usize> = match attr_ints(n, "perm") {
+                    p if p.is_empty() => (0..s.len()).rev().collect(),
+                    p => p.iter().map(|x| *x as usize).collect(),
+                };
+                let mut sorted = perm.clone();
+                sorted.sort_unstable();
+                if sorted != (0..s.len()).collect::<Vec<_>>() {
+                    return Err(format!("perm {perm:?} is not a permutation of rank {}", s.len()));
+                }
+                let new: Vec<usize> = perm.iter().map(|p| s[*p]).collect();
+                match v {
+                    Value::Const(t) => Ok(Value::Const(transpose(&t, &perm))),
+                    Value::Var(a) => {
+                        // a transpose that only moves size-1 dimensions keeps the element order
+                        let order: Vec<usize> = perm.iter().copied().filter(|p| s[*p] != 1).collect();
+                        if order.windows(2).any(|w| w[0] > w[1]) {
+                            return Err("a Transpose that reorders the network's values is not read".into());
+                        }
+                        Ok(Value::Var(Affine { shape: new, ..a }))
+                    }
+                }
+            }
+            _ => unreachable!("dispatched by node"),
+        }
+    }
+
+    /// Shape arithmetic on constants (what `x.view(x.size(0), -1)` exports).
+    fn shape_arith(&self, n: &NodeProto, op: &str) -> Result<Value, String> {
+        match op {
             "Shape" => {
                 let s = shape_of(self.get(n, 0)?);
                 let r = s.len() as i64;
@@ -440,7 +485,9 @@ impl Folder {
             "Concat" => {
                 let mut data = Vec::new();
                 for k in 0..n.input.len() {
-                    let t = self.konst(n, k).map_err(|_| "only Concat of constants (shape arithmetic) is read".to_string())?;
+                    let t = self
+                        .konst(n, k)
+                        .map_err(|_| "only Concat of constants (shape arithmetic) is read".to_string())?;
                     if t.shape.len() > 1 {
                         return Err("only Concat of 1-D constants is read".into());
                     }
@@ -464,37 +511,9 @@ impl Folder {
                     Value::Var(_) => Err(format!("the network's values must stay float32 (Cast to {to})")),
                 }
             }
-            "Transpose" => {
-                let v = self.get(n, 0)?.clone();
-                let s = shape_of(&v);
-                let perm: Vec<usize> = match attr_ints(n, "perm") {
-                    p if p.is_empty() => (0..s.len()).rev().collect(),
-                    p => p.iter().map(|x| *x as usize).collect(),
-                };
-                let mut sorted = perm.clone();
-                sorted.sort_unstable();
-                if sorted != (0..s.len()).collect::<Vec<_>>() {
-                    return Err(format!("perm {perm:?} is not a permutation of rank {}", s.len()));
-                }
-                let new: Vec<usize> = perm.iter().map(|p| s[*p]).collect();
-                match v {
-                    Value::Const(t) => Ok(Value::Const(transpose(&t, &perm))),
-                    Value::Var(a) => {
-                        // a transpose that only moves size-1 dimensions keeps the element order
-                        let order: Vec<usize> = perm.iter().copied().filter(|p| s[*p] != 1).collect();
-                        if order.windows(2).any(|w| w[0] > w[1]) {
-                            return Err("a Transpose that reorders the network's values is not read".into());
-                        }
-                        Ok(Value::Var(Affine { shape: new, ..a }))
-                    }
-                }
-            }
-            other => Err(format!(
-                "op {other} is not read (a feed-forward ReLU network is Gemm, MatMul, Add, Sub, Mul, Div, Relu, Flatten, Reshape, Squeeze, Unsqueeze, Identity and Constant nodes)"
-            )),
+            _ => unreachable!("dispatched by node"),
         }
     }
-
     /// Squeeze's axes (an input from opset 13, an attribute before), normalized; `None`: all.
     fn axes(&self, n: &NodeProto, rank: usize) -> Result<Option<Vec<usize>>, String> {
         let raw: Vec<i64> = match self.opt_const(n, 1)? {
