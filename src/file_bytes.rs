@@ -6,6 +6,8 @@ use std::io::Read;
 use std::path::Path;
 
 const GZIP_MAGIC: [u8; 2] = [0x1f, 0x8b];
+/// Most bytes a gzip file may expand to (a guard against decompression bombs).
+pub const MAX_EXPANDED: u64 = 1 << 31;
 
 /// The file's contents, decompressed if it is gzip.
 pub fn read(path: &Path) -> std::io::Result<Vec<u8>> {
@@ -15,8 +17,12 @@ pub fn read(path: &Path) -> std::io::Result<Vec<u8>> {
     }
     let mut out = Vec::new();
     GzDecoder::new(bytes.as_slice())
+        .take(MAX_EXPANDED + 1)
         .read_to_end(&mut out)
         .map_err(|e| std::io::Error::new(e.kind(), format!("not a valid gzip file: {e}")))?;
+    if out.len() as u64 > MAX_EXPANDED {
+        return Err(std::io::Error::other(format!("expands beyond {MAX_EXPANDED} bytes")));
+    }
     Ok(out)
 }
 

@@ -93,10 +93,12 @@ pub fn decide(net: &Network, prop: &Property, opts: &ExactOptions, deadline: Opt
     if prop.disjuncts.is_empty() {
         return Decided { answer: Answer::Unsat, how: "no disjunct can hold" };
     }
-    let objectives: Vec<NetF64> = prop.disjuncts.iter().map(|d| objective(net.exact, &d.constraints)).collect();
+    // each disjunct's objective is built where it is used (a property may have thousands of
+    // disjuncts, and each objective holds a copy of the network)
     // 1. falsification
-    for (k, (d, g)) in prop.disjuncts.iter().zip(&objectives).enumerate() {
-        if let Some(w) = falsify(net, d, g, seed.wrapping_add(k as u64)) {
+    for (k, d) in prop.disjuncts.iter().enumerate() {
+        let g = objective(net.exact, &d.constraints);
+        if let Some(w) = falsify(net, d, &g, seed.wrapping_add(k as u64)) {
             return Decided { answer: w, how: "falsification" };
         }
         if deadline.is_some_and(|t| Instant::now() >= t) {
@@ -109,8 +111,7 @@ pub fn decide(net: &Network, prop: &Property, opts: &ExactOptions, deadline: Opt
     let outcomes: Vec<Outcome> = prop
         .disjuncts
         .par_iter()
-        .zip(&objectives)
-        .map(|(d, g)| if stop() { Outcome::Cancelled } else { decide_disjunct(net, d, g, opts, deadline, &found) })
+        .map(|d| if stop() { Outcome::Cancelled } else { decide_disjunct(net, d, opts, deadline, &found) })
         .collect();
     if let Some(Outcome::Witness(a)) = outcomes.iter().find(|o| matches!(o, Outcome::Witness(_))) {
         return Decided { answer: a.clone(), how: "branch and bound" };
@@ -141,7 +142,6 @@ enum Outcome {
 fn decide_disjunct(
     net: &Network,
     d: &Disjunct,
-    g: &NetF64,
     opts: &ExactOptions,
     deadline: Option<Instant>,
     found: &AtomicBool,
@@ -157,9 +157,10 @@ fn decide_disjunct(
             }
         }
     }
+    let g = objective(net.exact, &d.constraints);
     match decide_nonnegative(g.clone(), &d.bx, opts, deadline) {
         Decision::Below { .. } => Outcome::Proved(d.constraints.len() <= 1),
-        Decision::Reached { x, .. } => match confirm(net, d, g, &x) {
+        Decision::Reached { x, .. } => match confirm(net, d, &g, &x) {
             Some(a) => {
                 found.store(true, Ordering::Relaxed);
                 Outcome::Witness(a)
