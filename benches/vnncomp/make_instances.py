@@ -45,22 +45,13 @@ from onnx import TensorProto, helper, numpy_helper
 from scipy.optimize import Bounds, LinearConstraint, milp
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tests", "fixtures"))
-from make_verify_milp import encode  # noqa: E402
+from make_verify_milp import encode, random_layers  # noqa: E402
 
 MARGIN = 1e-3
 TIMEOUT = 60
 MILP_TIME_LIMIT = 30.0
 # MILP seconds one network may use before the generator moves on to the next
 NET_MILP_BUDGET = 90.0
-
-
-def random_layers(rng, sizes):
-    layers = []
-    for k in range(len(sizes) - 1):
-        w = (rng.normal(size=(sizes[k + 1], sizes[k])) / np.sqrt(sizes[k])).astype(np.float32)
-        b = (rng.normal(size=sizes[k + 1]) * 0.3).astype(np.float32)
-        layers.append({"w": w, "b": b, "relu": k + 1 < len(sizes) - 1})
-    return layers
 
 
 def trained_layers(rng, sizes, seed):

@@ -58,21 +58,8 @@ impl NetF64 {
 
     /// All outputs at `x`.
     pub fn eval_all(&self, x: &[f64]) -> Vec<f64> {
-        let mut a = x.to_vec();
-        for l in &self.layers {
-            a =
-                l.w.chunks_exact(l.n_in)
-                    .zip(&l.b)
-                    .map(|(row, b)| {
-                        let v = b + row.iter().zip(&a).map(|(w, x)| w * x).sum::<f64>();
-                        if l.relu {
-                            v.max(0.0)
-                        } else {
-                            v
-                        }
-                    })
-                    .collect();
-        }
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        self.eval_into(x, &mut a, &mut b);
         a
     }
 
@@ -113,9 +100,9 @@ impl NetF64 {
         (value, delta)
     }
 
-    /// The first output at `x`, through the caller's two scratch buffers (no allocation once
-    /// they are as wide as the widest layer).
-    pub fn eval_first(&self, x: &[f64], a: &mut Vec<f64>, b: &mut Vec<f64>) -> f64 {
+    /// All outputs at `x`, left in `a` (`b` is scratch): no allocation once both are as wide
+    /// as the widest layer.
+    pub fn eval_into(&self, x: &[f64], a: &mut Vec<f64>, b: &mut Vec<f64>) {
         a.clear();
         a.extend_from_slice(x);
         for l in &self.layers {
@@ -130,6 +117,11 @@ impl NetF64 {
             }));
             std::mem::swap(a, b);
         }
+    }
+
+    /// The first output at `x`, through the caller's scratch buffers (see `eval_into`).
+    pub fn eval_first(&self, x: &[f64], a: &mut Vec<f64>, b: &mut Vec<f64>) -> f64 {
+        self.eval_into(x, a, b);
         a[0]
     }
 

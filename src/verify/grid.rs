@@ -127,18 +127,16 @@ pub fn argmax_set(net: &ReluNet, bx: &InputBox, opts: &ExactOptions) -> (Vec<usi
     let (mut set, mut all_shown) = (Vec::new(), true);
     for a in 0..n {
         let cons: Vec<Constraint> = (0..n).filter(|b| *b != a).map(|b| beats(a, b)).collect();
-        let mut decided = None;
+        // one pair that a never beats rules a out; with one other action that pair decides all
+        let mut pair = None;
         for c in &cons {
-            match decide_nonnegative(objective(&f, std::slice::from_ref(c)), bx, opts, None) {
-                Decision::Below { .. } => {
-                    decided = Some(Decision::Below { upper: 0.0 });
-                    break;
-                }
-                d if cons.len() == 1 => decided = Some(d),
-                _ => {}
+            let d = decide_nonnegative(objective(&f, std::slice::from_ref(c)), bx, opts, None);
+            if matches!(d, Decision::Below { .. }) || cons.len() == 1 {
+                pair = Some(d);
+                break;
             }
         }
-        let d = decided.unwrap_or_else(|| decide_nonnegative(objective(&f, &cons), bx, opts, None));
+        let d = pair.unwrap_or_else(|| decide_nonnegative(objective(&f, &cons), bx, opts, None));
         match d {
             Decision::Below { .. } => {}
             Decision::Reached { .. } => set.push(a),
