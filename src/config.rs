@@ -16,6 +16,10 @@ pub struct RunConfig {
     pub verify: VerifyConfig,
     #[serde(default)]
     pub export: ExportConfig,
+    /// Closed-loop reachability (`[reach]`): the env's default property and the tube's
+    /// settings; envs without dynamics over boxes have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reach: Option<ReachConfig>,
     /// Env options (`[env]`), as Gymnasium's `make` takes them, e.g. LunarLander's
     /// `enable_wind = true`, `gravity = -5.0`; they become part of the env id
     /// (`LunarLander-v3:enable_wind=true,gravity=-5`, see `RunConfig::env_id`).
@@ -38,6 +42,38 @@ impl Default for ExportConfig {
     fn default() -> Self {
         ExportConfig { decimals: 2, avr_profile: true }
     }
+}
+
+/// Closed-loop reachability settings (`[reach]`): the default property (`init`, `safe`,
+/// `goal` as `"lo:hi,..."` over the env's state; `inf` allowed in `safe` and `goal`) and how
+/// the tube is computed (see `reach::ReachSettings`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReachConfig {
+    pub init: String,
+    #[serde(default)]
+    pub safe: Option<String>,
+    #[serde(default)]
+    pub goal: Option<String>,
+    pub steps: usize,
+    pub split: usize,
+    pub resolution: Vec<f64>,
+    pub refine_depth: usize,
+    pub max_boxes: usize,
+    pub max_init_boxes: usize,
+    pub budget_s: f64,
+    pub report_boxes: usize,
+    /// Initial states simulated (counterexample search and drawn trajectories).
+    pub simulations: usize,
+    /// Search an invariant for all time first (`--invariant`).
+    #[serde(default)]
+    pub invariant: bool,
+    /// Cells per dimension of the invariant's grid, and the region's margin around the
+    /// simulated states (a fraction of their span per dimension).
+    pub invariant_cells: usize,
+    pub invariant_pad: f64,
+    /// Boxes the exact verifier may bound per action decision.
+    pub action_max_boxes: usize,
 }
 
 /// Verification settings (`[verify]`): the grid of hypercubes and the exact method's budget.

@@ -11,6 +11,7 @@ pub mod pipeline;
 pub mod policy;
 pub mod ppo;
 pub mod progress;
+pub mod reach;
 pub mod render;
 pub mod scene;
 pub mod seeds;

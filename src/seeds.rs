@@ -104,6 +104,8 @@ pub const RANDOM_RANGES: u64 = 0x5A3;
 pub const FALSIFY: u64 = 0xFA15;
 /// The `bayesopt` verification method's initial design and candidates.
 pub const BAYESOPT: u64 = 0xB0;
+/// Initial states simulated by `reach` (counterexample search, drawn trajectories).
+pub const REACH_SAMPLES: u64 = 0x4EAC;
 /// `bench search`'s BayesOpt runs.
 pub const SEARCH_BENCH: u64 = 0xB1;
 /// `bench envs`' table of random actions.

@@ -13,6 +13,7 @@ pub mod pipeline;
 pub mod predict;
 pub mod profile;
 pub mod progress;
+pub mod reach;
 pub mod render;
 pub mod train;
 pub mod verify;

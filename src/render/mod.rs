@@ -6,3 +6,4 @@ pub mod gpu;
 pub mod heatmap;
 pub mod plots;
 pub mod png_file;
+pub mod reach_plot;

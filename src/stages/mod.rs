@@ -10,6 +10,7 @@ pub mod evaluate;
 pub mod export;
 pub mod profile;
 pub mod property;
+pub mod reach;
 pub mod render;
 pub mod train;
 pub mod verify;

@@ -1,0 +1,221 @@
+//! The reachable tube of one initial box: step by step, every box's observations through the
+//! policy's action sets and every action through the env's step over boxes; boxes of one
+//! resolution cell merged, boxes whose action is ambiguous bisected first.
+
+use super::dynamics::{ActionSet, BoxDynamics, Termination};
+use super::interval::{box_hull, box_within, Iv, IvBox};
+use super::policy_sets::PolicySets;
+use super::{Property, ReachSettings};
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// Why a tube stopped short of a proof.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Failure {
+    /// A box of step `t` is not inside the safe set.
+    LeavesSafe,
+    /// A box ends its episode (the env terminates) outside the goal, or the horizon ended
+    /// before every box reached the goal.
+    MissesGoal,
+    /// The refinement's time budget ran out before the horizon.
+    OutOfTime,
+}
+
+impl Failure {
+    pub fn describe(self) -> &'static str {
+        match self {
+            Failure::LeavesSafe => "a reachable box leaves the safe set",
+            Failure::MissesGoal => "a reachable box is not inside the goal (or ends its episode outside it)",
+            Failure::OutOfTime => "the time budget ran out (--budget)",
+        }
+    }
+}
+
+/// The tube of one initial box.
+#[derive(Clone, Debug)]
+pub struct Tube {
+    /// Boxes per step (`steps[0]` the initial box), coarsened to the report's size; up to and
+    /// including a failing step.
+    pub steps: Vec<Vec<IvBox>>,
+    /// `Some((t, why))`: the property could not be shown at step `t`.
+    pub failure: Option<(usize, Failure)>,
+    /// The step by which every box was inside the goal (goal properties).
+    pub goal_reached_by: Option<usize>,
+    /// Boxes stepped in all (the work done).
+    pub box_steps: u64,
+    /// The most boxes one step held.
+    pub peak_boxes: usize,
+}
+
+impl Tube {
+    /// Steps shown to satisfy the safety part of the property.
+    pub fn safe_steps(&self, horizon: usize) -> usize {
+        match self.failure {
+            Some((t, Failure::LeavesSafe)) => t - 1,
+            _ => horizon,
+        }
+    }
+}
+
+/// The tube from `init` for `settings.steps` steps (or until the property fails).
+pub fn tube(
+    dynamics: &dyn BoxDynamics,
+    policy: &PolicySets,
+    init: &[Iv],
+    prop: &Property,
+    settings: &ReachSettings,
+) -> Tube {
+    let mut cur = vec![init.to_vec()];
+    let mut out = Tube { steps: vec![cur.clone()], failure: None, goal_reached_by: None, box_steps: 0, peak_boxes: 1 };
+    for t in 1..=settings.steps {
+        if settings.deadline.is_some_and(|d| Instant::now() >= d) {
+            out.failure = Some((t, Failure::OutOfTime));
+            return out;
+        }
+        let images = advance(dynamics, policy, &cur, settings);
+        out.box_steps += cur.len() as u64;
+        let mut next = Vec::with_capacity(images.len());
+        let mut failure = None;
+        for img in images {
+            if prop.safe.as_ref().is_some_and(|s| !box_within(&img, s)) {
+                // kept in the report: where the tube left the safe set
+                failure = Some(Failure::LeavesSafe);
+                next.push(img);
+                continue;
+            }
+            if prop.goal.as_ref().is_some_and(|g| box_within(&img, g)) {
+                continue;
+            }
+            match dynamics.continuing(&img) {
+                Some(c) if dynamics.termination(&img) != Termination::Always => next.push(c),
+                // every state of the box ends its episode here
+                _ if prop.goal.is_some() => {
+                    failure = failure.or(Some(Failure::MissesGoal));
+                    next.push(img);
+                }
+                _ => {}
+            }
+        }
+        if failure.is_none() && t == settings.steps && prop.goal.is_some() && !next.is_empty() {
+            failure = Some(Failure::MissesGoal);
+        }
+        let merged = merge(next, &settings.resolution, settings.max_boxes);
+        out.peak_boxes = out.peak_boxes.max(merged.len());
+        out.steps.push(coarsen(&merged, settings.report_boxes));
+        if let Some(why) = failure {
+            out.failure = Some((t, why));
+            return out;
+        }
+        if merged.is_empty() {
+            if prop.goal.is_some() {
+                out.goal_reached_by = Some(t);
+            }
+            return out;
+        }
+        cur = merged;
+    }
+    out
+}
+
+/// The images of every box of `boxes` under one closed-loop step.
+fn advance(dynamics: &dyn BoxDynamics, policy: &PolicySets, boxes: &[IvBox], settings: &ReachSettings) -> Vec<IvBox> {
+    boxes
+        .par_iter()
+        .flat_map_iter(|b| {
+            let mut pieces = Vec::new();
+            for wide in split_wide(b.clone(), &settings.resolution, MAX_PIECES) {
+                refine(dynamics, policy, wide, settings.refine_depth, &settings.resolution, &mut pieces);
+            }
+            pieces.into_iter().flat_map(|(piece, actions)| {
+                actions.into_iter().map(move |a| dynamics.step(&piece, &a)).collect::<Vec<_>>()
+            })
+        })
+        .collect()
+}
+
+/// Most pieces one box is cut into for being wider than twice the resolution.
+const MAX_PIECES: usize = 16;
+
+/// `b` bisected until no dimension is wider than twice `resolution` (at most `max` pieces).
+fn split_wide(b: IvBox, resolution: &[f64], max: usize) -> Vec<IvBox> {
+    let mut out = vec![b];
+    while out.len() < max {
+        let Some(k) = out.iter().position(|b| b.iter().zip(resolution).any(|(v, r)| v.width() > 2.0 * r)) else {
+            break;
+        };
+        let (lo, hi) = bisect(&out[k], resolution);
+        out[k] = lo;
+        out.push(hi);
+    }
+    out
+}
+
+/// `b` with its action sets, bisected (up to `depth` times) where the policy may take more
+/// than one action, so that fewer states are stepped with an action they do not take.
+pub fn refine(
+    dynamics: &dyn BoxDynamics,
+    policy: &PolicySets,
+    b: IvBox,
+    depth: usize,
+    resolution: &[f64],
+    out: &mut Vec<(IvBox, Vec<ActionSet>)>,
+) {
+    let actions = policy.actions(&dynamics.observe(&b));
+    let ambiguous = actions.len() > 1 || matches!(actions.first(), Some(ActionSet::Continuous(_)));
+    if depth == 0 || !ambiguous {
+        out.push((b, actions));
+        return;
+    }
+    let (lo, hi) = bisect(&b, resolution);
+    refine(dynamics, policy, lo, depth - 1, resolution, out);
+    refine(dynamics, policy, hi, depth - 1, resolution, out);
+}
+
+/// The two halves of `b` across its widest dimension relative to `scale`.
+pub fn bisect(b: &[Iv], scale: &[f64]) -> (IvBox, IvBox) {
+    let d = (0..b.len()).max_by(|i, j| (b[*i].width() / scale[*i]).total_cmp(&(b[*j].width() / scale[*j]))).expect("a dim");
+    let m = b[d].mid();
+    let (mut lo, mut hi) = (b.to_vec(), b.to_vec());
+    lo[d] = Iv::new(b[d].lo, m);
+    hi[d] = Iv::new(m, b[d].hi);
+    (lo, hi)
+}
+
+/// Boxes whose centres share a cell of `resolution` merged into their hull; the cells doubled
+/// until at most `max_boxes` remain.
+pub fn merge(boxes: Vec<IvBox>, resolution: &[f64], max_boxes: usize) -> Vec<IvBox> {
+    let mut res = resolution.to_vec();
+    let mut boxes = boxes;
+    loop {
+        let mut cells: HashMap<Vec<i64>, IvBox> = HashMap::with_capacity(boxes.len());
+        for b in boxes {
+            let key: Vec<i64> = b.iter().zip(&res).map(|(v, r)| (v.mid() / r).floor() as i64).collect();
+            cells.entry(key).and_modify(|h| *h = box_hull(h, &b)).or_insert(b);
+        }
+        let mut merged: Vec<(Vec<i64>, IvBox)> = cells.into_iter().collect();
+        if merged.len() <= max_boxes.max(1) {
+            // a fixed order, whatever the hash: results do not depend on it
+            merged.sort_by(|a, b| a.0.cmp(&b.0));
+            return merged.into_iter().map(|(_, b)| b).collect();
+        }
+        boxes = merged.into_iter().map(|(_, b)| b).collect();
+        for r in &mut res {
+            *r *= 2.0;
+        }
+    }
+}
+
+/// At most `limit` boxes covering `boxes` (hulls of neighbours), for reports and plots.
+pub fn coarsen(boxes: &[IvBox], limit: usize) -> Vec<IvBox> {
+    if boxes.len() <= limit {
+        return boxes.to_vec();
+    }
+    let dims = boxes[0].len();
+    let mut hull = boxes[0].clone();
+    for b in &boxes[1..] {
+        hull = box_hull(&hull, b);
+    }
+    let res: Vec<f64> = (0..dims).map(|d| (hull[d].width() / 4.0).max(f64::MIN_POSITIVE)).collect();
+    merge(boxes.to_vec(), &res, limit)
+}
