@@ -47,6 +47,9 @@ pub struct Args {
     /// Cells of one box per state dimension, "a,b,...".
     #[arg(long)]
     resolution: Option<String>,
+    /// Bisections of a box where the policy's action is ambiguous.
+    #[arg(long)]
+    refine_depth: Option<usize>,
     /// Seconds the best-first refinement of the initial box may take.
     #[arg(long)]
     budget: Option<f64>,
@@ -94,6 +97,9 @@ pub fn run(args: Args) -> Result<()> {
     }
     if let Some(v) = args.invariant_cells {
         r.invariant_cells = v;
+    }
+    if let Some(v) = args.refine_depth {
+        r.refine_depth = v;
     }
     if let Some(v) = args.budget {
         r.budget_s = v;

@@ -10,6 +10,7 @@ use super::dynamics::ActionSet;
 use super::interval::Iv;
 use crate::envs::Space;
 use crate::nn::{NetF64, ReluNet};
+use crate::verify::bounds::objective_upper;
 use crate::verify::exact::{decide_nonnegative, Decision};
 use crate::verify::property::objective;
 use crate::verify::vnnlib::Constraint;
@@ -21,38 +22,96 @@ pub struct PolicySets {
     f: NetF64,
     space: Space,
     opts: ExactOptions,
+    /// Discrete: `pair[a][b]` the one-output network `f_a - f_b`.
+    pair: Vec<Vec<NetF64>>,
+    /// Continuous: `(f_j, -f_j)` as one-output networks.
+    output: Vec<(NetF64, NetF64)>,
+}
+
+/// Outward margin for the rounding of f64 bound arithmetic (as the exact method uses).
+fn margin(v: f64) -> f64 {
+    1e-12 * (1.0 + v.abs())
 }
 
 impl PolicySets {
-    /// The sets of `net` acting in `space`, decided with `opts`.
+    /// The sets of `net` acting in `space`, decided with `opts` where bounds alone do not.
     pub fn new(net: ReluNet, space: Space, opts: ExactOptions) -> Self {
         let f = NetF64::from_net(&net);
-        PolicySets { net, f, space, opts }
+        let n = net.out_dim();
+        let unit = |j: usize, v: f64| {
+            let mut coef = vec![0.0; n];
+            coef[j] = v;
+            coef
+        };
+        // objective() builds min_k -(a_k . y + c_k): one constraint a = e_b - e_a gives f_a - f_b
+        let diff = |a: usize, b: usize| {
+            let mut coef = unit(b, 1.0);
+            coef[a] = -1.0;
+            objective(&f, &[Constraint { coef, constant: 0.0 }])
+        };
+        let (pair, output) = match &space {
+            Space::Discrete(_) => ((0..n).map(|a| (0..n).map(|b| diff(a, b)).collect()).collect(), Vec::new()),
+            Space::Box(_) => (
+                Vec::new(),
+                (0..n)
+                    .map(|j| {
+                        let up = objective(&f, &[Constraint { coef: unit(j, -1.0), constant: 0.0 }]);
+                        let down = objective(&f, &[Constraint { coef: unit(j, 1.0), constant: 0.0 }]);
+                        (up, down)
+                    })
+                    .collect(),
+            ),
+        };
+        PolicySets { net, f, space, opts, pair, output }
     }
 
     /// The actions the runner may take at some observation of `obs`: every possible discrete
-    /// action, or one box of continuous actions clipped to the action space.
-    pub fn actions(&self, obs: &[Iv]) -> Vec<ActionSet> {
+    /// action, or one box of continuous actions clipped to the action space. Interval and
+    /// linear bounds decide; with `exact`, discrete actions they leave open are decided by
+    /// the exact method's branch and bound (a witness or a proof), continuous ranges closed
+    /// to its tolerance.
+    pub fn actions(&self, obs: &[Iv], exact: bool) -> Vec<ActionSet> {
         let bx: InputBox = obs.iter().map(|v| (v.lo, v.hi)).collect();
         let (ibp, err) = bounds_and_f32_error(&self.f, &bx);
         match &self.space {
             Space::Discrete(n) => {
-                // interval bounds settle most boxes (those away from a decision boundary)
-                // without the verifier: a is out when some b's lowest f32 output beats a's highest
+                // interval bounds settle most boxes (those away from a decision boundary): a is
+                // out when some b's lowest f32 output beats a's highest
                 let low = |b: usize| ibp[b].0 - err[b];
                 let high = |a: usize| ibp[a].1 + err[a];
                 let best_low = (0..*n).map(low).fold(f64::NEG_INFINITY, f64::max);
-                let candidates: Vec<usize> = (0..*n).filter(|a| high(*a) >= best_low).collect();
-                if candidates.len() == 1 {
-                    return vec![ActionSet::Discrete(candidates[0])];
+                let mut candidates: Vec<usize> = (0..*n).filter(|a| high(*a) >= best_low).collect();
+                if candidates.len() > 1 {
+                    // linear bounds of f_a - f_b: a is out when some b beats it everywhere
+                    let beaten = |a: usize| {
+                        (0..*n).any(|b| {
+                            b != a && {
+                                let (ub, _, _) = objective_upper(&self.pair[a][b], &bx);
+                                ub + margin(ub) + err[a] + err[b] < 0.0
+                            }
+                        })
+                    };
+                    candidates.retain(|a| !beaten(*a));
                 }
-                candidates.into_iter().filter(|a| self.may_be_argmax(*a, &bx, &err)).map(ActionSet::Discrete).collect()
+                if exact && candidates.len() > 1 {
+                    candidates.retain(|a| self.may_be_argmax(*a, &bx, &err));
+                }
+                candidates.into_iter().map(ActionSet::Discrete).collect()
             }
             Space::Box(b) => {
                 let ranges = (0..self.net.out_dim()).map(|j| {
-                    let r = exact_range(&self.net, &bx, j, &self.opts);
-                    let (lo, hi) = (b.low[j] as f64, b.high[j] as f64);
-                    Iv::new((r.min - err[j]).clamp(lo, hi), (r.max + err[j]).clamp(lo, hi))
+                    let (mut lo, mut hi) = ibp[j];
+                    if exact {
+                        let r = exact_range(&self.net, &bx, j, &self.opts);
+                        (lo, hi) = (lo.max(r.min), hi.min(r.max));
+                    } else {
+                        let (up, down) = (&self.output[j].0, &self.output[j].1);
+                        let u = objective_upper(up, &bx).0;
+                        let d = objective_upper(down, &bx).0;
+                        (lo, hi) = (lo.max(-d - margin(d)), hi.min(u + margin(u)));
+                    }
+                    let (a, c) = (b.low[j] as f64, b.high[j] as f64);
+                    Iv::new((lo - err[j]).clamp(a, c), (hi + err[j]).clamp(a, c))
                 });
                 vec![ActionSet::Continuous(ranges.collect())]
             }

@@ -5,7 +5,7 @@
 use super::dynamics::BoxDynamics;
 use super::interval::{box_hull, Iv, IvBox};
 use super::policy_sets::PolicySets;
-use super::tube::{bisect, coarsen, tube, Failure, Tube};
+use super::tube::{bisect, coarsen, Failure, Tube, TubeRun};
 use super::{Property, ReachSettings};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -83,7 +83,12 @@ pub fn split_box(init: &[Iv], split: usize) -> Vec<IvBox> {
 /// A piece is not cut further once it is this small relative to the resolution.
 const SMALLEST_PIECE: f64 = 1e-4;
 
-/// Refine best-first from `init`; `tick(pieces done, pieces failing)` reports progress.
+/// Refine best-first from `init`: every piece's tube advances in lockstep, one step at a
+/// time; a piece whose tube fails at step t is bisected and its halves computed up to t (and
+/// bisected again where they fail), until every piece reaches the horizon, the budget
+/// (pieces or seconds) is spent, or the failing pieces are too small to cut. Lockstep makes
+/// an exhausted budget cost every piece the same steps: `safe_steps` is then the step reached.
+/// `tick(step, pieces)` reports progress.
 pub fn refine(
     dynamics: &dyn BoxDynamics,
     policy: &PolicySets,
@@ -93,56 +98,62 @@ pub fn refine(
     tick: &(dyn Fn(usize, usize) + Sync),
 ) -> Refined {
     let start = Instant::now();
-    let mut timed = settings.clone();
-    timed.deadline = Some(settings.deadline.unwrap_or(start + std::time::Duration::from_secs_f64(settings.budget_s.max(0.0))));
-    let settings = &timed;
-    let mut pending = split_box(init, settings.split);
-    let mut pieces = pending.len();
-    let (mut leaves, mut failing): (Vec<Leaf>, Vec<Leaf>) = (Vec::new(), Vec::new());
+    let deadline = settings.deadline.unwrap_or(start + std::time::Duration::from_secs_f64(settings.budget_s.max(0.0)));
+    let timed_out = || Instant::now() >= deadline;
+    let mut runs: Vec<(IvBox, TubeRun)> =
+        split_box(init, settings.split).into_iter().map(|b| (b.clone(), TubeRun::new(&b))).collect();
+    let mut pieces = runs.len();
+    let mut done: Vec<Leaf> = Vec::new();
     let mut budget_spent = false;
-    loop {
-        let computed: Vec<Leaf> = pending
-            .par_iter()
-            .map(|b| Leaf { init: b.clone(), tube: tube(dynamics, policy, b, prop, settings) })
-            .collect();
-        for leaf in computed {
-            if leaf.tube.failure.is_some() {
-                failing.push(leaf);
-            } else {
-                leaves.push(leaf);
-            }
-        }
-        tick(leaves.len(), failing.len());
-        // earliest failure last, to pop first
-        failing.sort_by_key(|l| std::cmp::Reverse(l.tube.failure.map_or(usize::MAX, |f| f.0)));
-        pending = Vec::new();
-        let batch = rayon::current_num_threads().max(1);
-        while pending.len() < 2 * batch {
-            let Some(leaf) = failing.pop() else { break };
-            // a piece out of time is not cut: its halves would be out of time too
-            if matches!(leaf.tube.failure, Some((_, Failure::OutOfTime))) {
-                budget_spent = true;
-                leaves.push(leaf);
-                continue;
-            }
-            let small = leaf.init.iter().zip(&settings.resolution).all(|(v, r)| v.width() <= SMALLEST_PIECE * r);
-            let out_of_budget =
-                pieces + 1 > settings.max_init_boxes || start.elapsed().as_secs_f64() > settings.budget_s;
-            if small || out_of_budget {
-                budget_spent |= out_of_budget;
-                leaves.push(leaf);
-                continue;
-            }
-            let (a, b) = bisect(&leaf.init, &settings.resolution);
-            pending.push(a);
-            pending.push(b);
-            pieces += 1;
-        }
-        if pending.is_empty() {
-            leaves.append(&mut failing);
+    for t in 1..=settings.steps {
+        if runs.iter().all(|(_, r)| r.finished(settings.steps)) {
             break;
         }
+        if timed_out() {
+            budget_spent = true;
+            runs.iter_mut().filter(|(_, r)| !r.finished(settings.steps)).for_each(|(_, r)| r.out_of_time());
+            break;
+        }
+        runs.par_iter_mut().for_each(|(_, r)| r.step(dynamics, policy, prop, settings));
+        let (mut failing, ok): (Vec<_>, Vec<_>) = runs.into_iter().partition(|(_, r)| r.tube.failure.is_some());
+        runs = ok;
+        while let Some((b, run)) = failing.pop() {
+            let small = b.iter().zip(&settings.resolution).all(|(v, r)| v.width() <= SMALLEST_PIECE * r);
+            let out_of_budget = pieces + 1 > settings.max_init_boxes || timed_out();
+            let no_time = matches!(run.tube.failure, Some((_, Failure::OutOfTime)));
+            if small || out_of_budget || no_time {
+                budget_spent |= out_of_budget || no_time;
+                done.push(Leaf { init: b, tube: run.tube });
+                continue;
+            }
+            pieces += 1;
+            let (lo, hi) = bisect(&b, &settings.resolution);
+            let halves: Vec<(IvBox, TubeRun)> = [lo, hi]
+                .into_par_iter()
+                .map(|h| {
+                    let mut r = TubeRun::new(&h);
+                    while r.t() < t && !r.finished(settings.steps) {
+                        if timed_out() {
+                            r.out_of_time();
+                            break;
+                        }
+                        r.step(dynamics, policy, prop, settings);
+                    }
+                    (h, r)
+                })
+                .collect();
+            for h in halves {
+                if h.1.tube.failure.is_some() {
+                    failing.push(h);
+                } else {
+                    runs.push(h);
+                }
+            }
+        }
+        tick(t, pieces);
     }
+    let mut leaves = done;
+    leaves.extend(runs.into_iter().map(|(init, r)| Leaf { init, tube: r.tube }));
     Refined { leaves, budget_spent }
 }
 

@@ -52,29 +52,47 @@ impl Tube {
     /// Steps shown to satisfy the safety part of the property.
     pub fn safe_steps(&self, horizon: usize) -> usize {
         match self.failure {
-            Some((t, Failure::LeavesSafe)) => t - 1,
+            Some((t, Failure::LeavesSafe | Failure::OutOfTime)) => t - 1,
             _ => horizon,
         }
     }
 }
 
-/// The tube from `init` for `settings.steps` steps (or until the property fails).
-pub fn tube(
-    dynamics: &dyn BoxDynamics,
-    policy: &PolicySets,
-    init: &[Iv],
-    prop: &Property,
-    settings: &ReachSettings,
-) -> Tube {
-    let mut cur = vec![init.to_vec()];
-    let mut out = Tube { steps: vec![cur.clone()], failure: None, goal_reached_by: None, box_steps: 0, peak_boxes: 1 };
-    for t in 1..=settings.steps {
-        if settings.deadline.is_some_and(|d| Instant::now() >= d) {
-            out.failure = Some((t, Failure::OutOfTime));
-            return out;
+/// A tube being computed, one step at a time.
+#[derive(Clone, Debug)]
+pub struct TubeRun {
+    /// The boxes of the last step computed.
+    cur: Vec<IvBox>,
+    pub tube: Tube,
+}
+
+impl TubeRun {
+    /// A tube at step 0: the initial box.
+    pub fn new(init: &[Iv]) -> Self {
+        let cur = vec![init.to_vec()];
+        let tube = Tube { steps: vec![cur.clone()], failure: None, goal_reached_by: None, box_steps: 0, peak_boxes: 1 };
+        TubeRun { cur, tube }
+    }
+
+    /// Steps computed so far.
+    pub fn t(&self) -> usize {
+        self.tube.steps.len() - 1
+    }
+
+    /// Whether the tube has ended: failed, every branch in the goal (or ended), or at the horizon.
+    pub fn finished(&self, horizon: usize) -> bool {
+        self.tube.failure.is_some() || self.cur.is_empty() || self.t() >= horizon
+    }
+
+    /// Compute the next step (nothing once finished).
+    pub fn step(&mut self, dynamics: &dyn BoxDynamics, policy: &PolicySets, prop: &Property, settings: &ReachSettings) {
+        if self.finished(settings.steps) {
+            return;
         }
-        let images = advance(dynamics, policy, &cur, settings);
-        out.box_steps += cur.len() as u64;
+        let t = self.t() + 1;
+        let out = &mut self.tube;
+        let images = advance(dynamics, policy, &self.cur, settings);
+        out.box_steps += self.cur.len() as u64;
         let mut next = Vec::with_capacity(images.len());
         let mut failure = None;
         for img in images {
@@ -105,17 +123,37 @@ pub fn tube(
         out.steps.push(coarsen(&merged, settings.report_boxes));
         if let Some(why) = failure {
             out.failure = Some((t, why));
-            return out;
+        } else if merged.is_empty() && prop.goal.is_some() {
+            out.goal_reached_by = Some(t);
         }
-        if merged.is_empty() {
-            if prop.goal.is_some() {
-                out.goal_reached_by = Some(t);
-            }
-            return out;
-        }
-        cur = merged;
+        self.cur = merged;
     }
-    out
+
+    /// Mark the tube as stopped by the time budget at its next step.
+    pub fn out_of_time(&mut self) {
+        let t = self.t() + 1;
+        self.tube.failure = Some((t, Failure::OutOfTime));
+    }
+}
+
+/// The tube from `init` for `settings.steps` steps (or until the property fails or the
+/// deadline passes).
+pub fn tube(
+    dynamics: &dyn BoxDynamics,
+    policy: &PolicySets,
+    init: &[Iv],
+    prop: &Property,
+    settings: &ReachSettings,
+) -> Tube {
+    let mut run = TubeRun::new(init);
+    while !run.finished(settings.steps) {
+        if settings.deadline.is_some_and(|d| Instant::now() >= d) {
+            run.out_of_time();
+            break;
+        }
+        run.step(dynamics, policy, prop, settings);
+    }
+    run.tube
 }
 
 /// The images of every box of `boxes` under one closed-loop step.
@@ -135,7 +173,7 @@ fn advance(dynamics: &dyn BoxDynamics, policy: &PolicySets, boxes: &[IvBox], set
 }
 
 /// Most pieces one box is cut into for being wider than twice the resolution.
-const MAX_PIECES: usize = 16;
+const MAX_PIECES: usize = 4;
 
 /// `b` bisected until no dimension is wider than twice `resolution` (at most `max` pieces).
 fn split_wide(b: IvBox, resolution: &[f64], max: usize) -> Vec<IvBox> {
@@ -161,9 +199,16 @@ pub fn refine(
     resolution: &[f64],
     out: &mut Vec<(IvBox, Vec<ActionSet>)>,
 ) {
-    let actions = policy.actions(&dynamics.observe(&b));
+    let obs = dynamics.observe(&b);
+    let actions = policy.actions(&obs, false);
     let ambiguous = actions.len() > 1 || matches!(actions.first(), Some(ActionSet::Continuous(_)));
-    if depth == 0 || !ambiguous {
+    if !ambiguous {
+        out.push((b, actions));
+        return;
+    }
+    if depth == 0 {
+        // the last piece: discrete actions the bounds leave open, the exact method decides
+        let actions = if actions.len() > 1 { policy.actions(&obs, true) } else { actions };
         out.push((b, actions));
         return;
     }

@@ -190,10 +190,10 @@ fn blank_report(opts: &ReachOptions, q: &Question) -> ReachReport {
 
 /// The tube, refined best-first, with a progress bar over the initial pieces.
 fn run_tube(q: &Question, sets: &PolicySets, progress: &dyn Progress) -> Refined {
-    progress.begin("reach", None, "initial boxes");
-    let tick = |done: usize, failing: usize| {
-        progress.set(done as u64);
-        progress.status(&format!("{failing} failing"));
+    progress.begin("reach", Some(q.settings.steps as u64), "steps");
+    let tick = |t: usize, pieces: usize| {
+        progress.set(t as u64);
+        progress.status(&format!("{pieces} initial pieces"));
     };
     let refined = refine(q.dynamics.as_ref(), sets, &q.init, &q.prop, &q.settings, &tick);
     progress.end();
