@@ -62,6 +62,8 @@ pub struct ReachConfig {
     pub max_boxes: usize,
     pub max_init_boxes: usize,
     pub budget_s: f64,
+    /// The time budget of the pipeline's reach stage (it runs on every `pipeline` call).
+    pub pipeline_budget_s: f64,
     pub report_boxes: usize,
     /// Initial states simulated (counterexample search and drawn trajectories).
     pub simulations: usize,

@@ -8,7 +8,7 @@
 mod summary;
 mod sweep;
 
-pub use summary::{inference_ns, summary_markdown, ExportSummary, RenderSummary, ReturnStats, Summary};
+pub use summary::{inference_ns, summary_markdown, ExportSummary, ReachSummary, RenderSummary, ReturnStats, Summary};
 pub use sweep::{sweep, sweep_markdown, Sweep, SweepRow};
 
 use crate::atomic_file::write_atomic;
@@ -56,13 +56,14 @@ struct Step {
 }
 
 /// The pipeline, in order.
-const STEPS: [Step; 8] = [
+const STEPS: [Step; 9] = [
     Step { name: "train_original", run: train_original },
     Step { name: "train_modified", run: train_modified },
     Step { name: "dataset", run: dataset },
     Step { name: "distill", run: distill },
     Step { name: "evaluate", run: evaluate },
     Step { name: "verify", run: verify },
+    Step { name: "reach", run: reach },
     Step { name: "export", run: export },
     Step { name: "render", run: render },
 ];
@@ -90,6 +91,9 @@ struct Run<'a> {
     below_threshold: Vec<String>,
     /// Verified grids of the MAGNets and of the original policy.
     verified: Option<[GridReport; 2]>,
+    /// The closed-loop property of the env's `[reach]` on the MAGNets policy (none for envs
+    /// without dynamics over boxes).
+    reached: Option<ReachSummary>,
     export: Option<ExportSummary>,
     render: Option<RenderSummary>,
     plots: Vec<String>,
@@ -159,6 +163,7 @@ pub fn run(opts: &PipelineOptions, progress: &dyn Progress) -> Result<Summary, S
         threshold,
         below_threshold: Vec::new(),
         verified: None,
+        reached: None,
         export: None,
         render: None,
         plots: Vec::new(),
@@ -313,6 +318,30 @@ fn verify(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> 
     run.plots.extend(["verify_magnets.png".to_string(), "verify_original.png".to_string()]);
     run.verified = Some([v_mag, v_orig]);
     Ok(line)
+}
+
+/// The env's default closed-loop property on the MAGNets policy, within the pipeline's budget.
+fn reach(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> {
+    let Some(cfg) = run.cfg.reach.clone() else {
+        return Ok("reach: skipped (no dynamics over boxes for this env)".into());
+    };
+    let cfg = crate::config::ReachConfig { budget_s: cfg.pipeline_budget_s, ..cfg };
+    let (policy, out_dir) = (run.dir.join("magnets.json"), run.dir.join("reach"));
+    let opts = stages::reach::ReachOptions { env: &run.id, policy: &policy, cfg: &cfg, seed: run.seed, out_dir: &out_dir };
+    let done = stages::reach::run(&opts, progress)?;
+    let r = &done.report;
+    run.reached = Some(ReachSummary {
+        answer: r.answer.clone(),
+        proved_steps: r.proved_steps,
+        steps: cfg.steps,
+        goal_reached_by: r.goal_reached_by,
+        failed_step: r.failed_step,
+        counterexample_step: r.counterexample.as_ref().map(|c| c.step),
+        seconds: r.seconds,
+        report: "reach/reach.json".into(),
+    });
+    run.plots.push("reach/reach.png".into());
+    Ok(format!("reach (MAGNets): {}", r.summary()))
 }
 
 /// Export both policies in every format and the rounded MAGNets programs; profile on the AVR.
@@ -482,6 +511,7 @@ fn summary(run: &Run, wall: BTreeMap<String, f64>) -> Summary {
         verify_s_original: v_orig.seconds,
         verify_exact_cubes_magnets: v_mag.exact_cubes,
         verify_exact_cubes_original: v_orig.exact_cubes,
+        reach: run.reached.clone(),
         export: need(&run.export, "export").clone(),
         render: need(&run.render, "render").clone(),
         plots: run.plots.clone(),

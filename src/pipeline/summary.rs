@@ -70,6 +70,10 @@ pub struct Summary {
     /// Cubes where every range closed within tolerance.
     pub verify_exact_cubes_magnets: usize,
     pub verify_exact_cubes_original: usize,
+    /// The env's default closed-loop property on the MAGNets policy (`reach/reach.json`);
+    /// absent for envs without dynamics over boxes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reach: Option<ReachSummary>,
     /// What the export stage wrote and measured.
     pub export: ExportSummary,
     /// The rendered evaluation episode of the MAGNets policy.
@@ -81,6 +85,21 @@ pub struct Summary {
     /// The policies (`original`, `modified`, `magnets`) whose reported return is below the
     /// threshold; the run says so in a warning as soon as each is measured.
     pub below_threshold: Vec<String>,
+}
+
+/// The pipeline's reach stage: the answer on the MAGNets policy and where the report is.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReachSummary {
+    /// `proved`, `falsified` or `unknown`.
+    pub answer: String,
+    pub proved_steps: usize,
+    /// The horizon asked for.
+    pub steps: usize,
+    pub goal_reached_by: Option<usize>,
+    pub failed_step: Option<usize>,
+    pub counterexample_step: Option<usize>,
+    pub seconds: f64,
+    pub report: String,
 }
 
 /// The render stage: the MAGNets policy's first evaluation episode as frames and a GIF.
@@ -144,7 +163,7 @@ pub fn inference_ns(policy: &PolicyFile, ds: &Dataset) -> f64 {
 
 /// The summary as tables a person reads.
 pub fn summary_markdown(s: &Summary) -> String {
-    [returns_table(s), threshold_line(s), verification_lines(s), export_lines(s), avr_table(&s.export), timing_lines(s)]
+    [returns_table(s), threshold_line(s), verification_lines(s), reach_line(s), export_lines(s), avr_table(&s.export), timing_lines(s)]
         .concat()
 }
 
@@ -207,6 +226,23 @@ fn verification_lines(s: &Summary) -> String {
         s.verify_s_original,
         s.verify_exact_cubes_original,
     )
+}
+
+/// The closed-loop property's answer on the MAGNets policy.
+fn reach_line(s: &Summary) -> String {
+    let Some(r) = &s.reach else { return String::new() };
+    let what = match (r.answer.as_str(), r.goal_reached_by, r.counterexample_step) {
+        ("proved", Some(g), _) => format!("proved: every branch reaches the goal by step {g}"),
+        ("proved", None, _) => format!("proved for {} of {} steps", r.proved_steps, r.steps),
+        ("falsified", _, Some(t)) => format!("falsified: a simulated trajectory breaks it at step {t}"),
+        _ => format!(
+            "unknown: proved for {} of {} steps (the over-approximation failed at step {})",
+            r.proved_steps,
+            r.steps,
+            r.failed_step.map_or("?".into(), |t| t.to_string())
+        ),
+    };
+    format!("Closed-loop property (the env's [reach]) on the MAGNets policy: {what}, {:.1} s ({}).\n", r.seconds, r.report)
 }
 
 /// Where the exported files are and what the rounded program returns.
