@@ -52,7 +52,11 @@ pub fn draw(path: &Path, report: &ReachReport, names: &[&str], trajs: &[Trajecto
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
         root.fill(&WHITE).map_err(std::io::Error::other)?;
-        let title = format!("{}: {} ({} steps proved)", report.env, report.answer, report.proved_steps);
+        let title = match (report.answer.as_str(), report.goal_reached_by) {
+            ("proved", Some(g)) => format!("{}: proved, every branch in the goal by step {g}", report.env),
+            ("falsified", _) => format!("{}: falsified (the counterexample in black)", report.env),
+            _ => format!("{}: {} ({} steps proved)", report.env, report.answer, report.proved_steps),
+        };
         let (top, rest) = root.split_vertically(40);
         top.titled(&title, (FONT, 20)).map_err(std::io::Error::other)?;
         let (over_time, planes) = rest.split_vertically(PANEL);
@@ -120,7 +124,14 @@ fn time_panel(area: &Area, drawn: &Drawn, k: usize, name: &str) -> DrawResult {
         .x_label_area_size(28)
         .y_label_area_size(52)
         .build_cartesian_2d(0.0..t_max, lo..hi)?;
-    chart.configure_mesh().x_desc("step").label_style((FONT, 11)).max_light_lines(0).draw()?;
+    chart
+        .configure_mesh()
+        .x_desc("step")
+        .x_labels(6)
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .label_style((FONT, 11))
+        .max_light_lines(0)
+        .draw()?;
     for (t, boxes) in &drawn.steps {
         let t = *t as f64;
         chart.draw_series(boxes.iter().map(|b| {
@@ -155,7 +166,14 @@ fn plane_panel(area: &Area, drawn: &Drawn, i: usize, j: usize, names: &[&str]) -
         .x_label_area_size(28)
         .y_label_area_size(52)
         .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart.configure_mesh().x_desc(names[i]).y_desc(names[j]).label_style((FONT, 11)).max_light_lines(0).draw()?;
+    chart
+        .configure_mesh()
+        .x_desc(names[i])
+        .y_desc(names[j])
+        .x_labels(6)
+        .label_style((FONT, 11))
+        .max_light_lines(0)
+        .draw()?;
     let rect = |b: &IvBox| [(b[i].lo.max(x0), b[j].lo.max(y0)), (b[i].hi.min(x1), b[j].hi.min(y1))];
     chart.draw_series(drawn.invariant.iter().map(|b| Rectangle::new(rect(b), INVARIANT.filled())))?;
     for (_, boxes) in &drawn.steps {
