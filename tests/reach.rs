@@ -56,7 +56,10 @@ fn cartpole_controller(dir: &Path) -> PathBuf {
     let neg: Vec<f32> = k.iter().map(|v| -v).collect();
     policy(
         "CartPole-v1",
-        vec![layer(vec![k, neg], vec![0.0, 0.0], true), layer(vec![vec![0.0, 1.0], vec![1.0, 0.0]], vec![0.0, 0.0], false)],
+        vec![
+            layer(vec![k, neg], vec![0.0, 0.0], true),
+            layer(vec![vec![0.0, 1.0], vec![1.0, 0.0]], vec![0.0, 0.0], false),
+        ],
         dir,
     )
 }
@@ -77,7 +80,8 @@ fn reach(env: &str, policy: &Path, cfg: &ReachConfig, dir: &Path) -> ReachReport
 fn assert_tube_holds_simulations(env: &str, policy_path: &Path, report: &ReachReport, n: usize) -> usize {
     let policy = PolicyFile::load_for(policy_path, env).unwrap().0;
     let init = box_from_json(&report.init);
-    let steps: Vec<Vec<IvBox>> = report.steps.iter().map(|s| s.boxes.iter().map(|b| box_from_json(b)).collect()).collect();
+    let steps: Vec<Vec<IvBox>> =
+        report.steps.iter().map(|s| s.boxes.iter().map(|b| box_from_json(b)).collect()).collect();
     assert!(!steps.is_empty(), "a tube");
     let mut rng = rand::rngs::StdRng::seed_from_u64(99);
     let mut checked = 0;
@@ -234,7 +238,8 @@ fn linear_system_tube_contains_the_exact_reachable_set_within_a_factor() {
     let tube = refined.steps(steps, usize::MAX);
     // exact: the reachable set at t is M^t applied to the box (M = A + B K, computed in f64;
     // the policy's f32 weights are exact in f64), its interval hull centre M^t c, radius |M^t| r
-    let m = [[A[0][0] + B[0] * K[0] as f64, A[0][1] + B[0] * K[1] as f64], [B[1] * K[0] as f64, 1.0 + B[1] * K[1] as f64]];
+    let m =
+        [[A[0][0] + B[0] * K[0] as f64, A[0][1] + B[0] * K[1] as f64], [B[1] * K[0] as f64, 1.0 + B[1] * K[1] as f64]];
     let mut mt: [[f64; 2]; 2] = [[1.0, 0.0], [0.0, 1.0]];
     let (c, r): ([f64; 2], [f64; 2]) = ([1.0, 0.0], [0.1, 0.1]);
     let mut worst_ratio = 0.0f64;
@@ -245,14 +250,25 @@ fn linear_system_tube_contains_the_exact_reachable_set_within_a_factor() {
             let lo = boxes.iter().map(|b| b[d].lo).fold(f64::INFINITY, f64::min);
             let hi = boxes.iter().map(|b| b[d].hi).fold(f64::NEG_INFINITY, f64::max);
             let tol = 1e-12 * (1.0 + centre.abs() + radius);
-            assert!(lo <= centre - radius + tol && hi >= centre + radius - tol, "step {t} dim {d}: tube [{lo}, {hi}] misses the exact [{}, {}]", centre - radius, centre + radius);
+            assert!(
+                lo <= centre - radius + tol && hi >= centre + radius - tol,
+                "step {t} dim {d}: tube [{lo}, {hi}] misses the exact [{}, {}]",
+                centre - radius,
+                centre + radius
+            );
             worst_ratio = worst_ratio.max((hi - lo) / (2.0 * radius));
         }
         // the corners of the box map to the extremes of the exact set: each lies in some box
         for (sp, sv) in [(-1.0, -1.0), (-1.0, 1.0), (1.0, -1.0), (1.0, 1.0)] {
             let x0 = [c[0] + sp * r[0], c[1] + sv * r[1]];
             let x = [mt[0][0] * x0[0] + mt[0][1] * x0[1], mt[1][0] * x0[0] + mt[1][1] * x0[1]];
-            assert!(boxes.iter().any(|b| b[0].lo <= x[0] + 1e-12 && x[0] - 1e-12 <= b[0].hi && b[1].lo <= x[1] + 1e-12 && x[1] - 1e-12 <= b[1].hi), "step {t}: corner image {x:?} outside the tube");
+            assert!(
+                boxes.iter().any(|b| b[0].lo <= x[0] + 1e-12
+                    && x[0] - 1e-12 <= b[0].hi
+                    && b[1].lo <= x[1] + 1e-12
+                    && x[1] - 1e-12 <= b[1].hi),
+                "step {t}: corner image {x:?} outside the tube"
+            );
         }
         mt = [
             [m[0][0] * mt[0][0] + m[0][1] * mt[1][0], m[0][0] * mt[0][1] + m[0][1] * mt[1][1]],

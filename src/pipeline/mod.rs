@@ -327,7 +327,8 @@ fn reach(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> {
     };
     let cfg = crate::config::ReachConfig { budget_s: cfg.pipeline_budget_s, ..cfg };
     let (policy, out_dir) = (run.dir.join("magnets.json"), run.dir.join("reach"));
-    let opts = stages::reach::ReachOptions { env: &run.id, policy: &policy, cfg: &cfg, seed: run.seed, out_dir: &out_dir };
+    let opts =
+        stages::reach::ReachOptions { env: &run.id, policy: &policy, cfg: &cfg, seed: run.seed, out_dir: &out_dir };
     let done = stages::reach::run(&opts, progress)?;
     let r = &done.report;
     run.reached = Some(ReachSummary {

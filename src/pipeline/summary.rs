@@ -163,8 +163,16 @@ pub fn inference_ns(policy: &PolicyFile, ds: &Dataset) -> f64 {
 
 /// The summary as tables a person reads.
 pub fn summary_markdown(s: &Summary) -> String {
-    [returns_table(s), threshold_line(s), verification_lines(s), reach_line(s), export_lines(s), avr_table(&s.export), timing_lines(s)]
-        .concat()
+    [
+        returns_table(s),
+        threshold_line(s),
+        verification_lines(s),
+        reach_line(s),
+        export_lines(s),
+        avr_table(&s.export),
+        timing_lines(s),
+    ]
+    .concat()
 }
 
 /// A warning when a policy misses the env's threshold.
@@ -242,7 +250,10 @@ fn reach_line(s: &Summary) -> String {
             r.failed_step.map_or("?".into(), |t| t.to_string())
         ),
     };
-    format!("Closed-loop property (the env's [reach]) on the MAGNets policy: {what}, {:.1} s ({}).\n", r.seconds, r.report)
+    format!(
+        "Closed-loop property (the env's [reach]) on the MAGNets policy: {what}, {:.1} s ({}).\n",
+        r.seconds, r.report
+    )
 }
 
 /// Where the exported files are and what the rounded program returns.

@@ -79,7 +79,9 @@ pub fn parse_region(text: &str, dims: usize, names: &[&str], name: &str, unbound
                 .split_once(':')
                 .ok_or_else(|| format!("{name} dimension {d} ({}): '{part}' is not lo:hi", names[d]))?;
             let parse = |s: &str| {
-                s.trim().parse::<f64>().map_err(|_| format!("{name} dimension {d} ({}): '{s}' is not a number", names[d]))
+                s.trim()
+                    .parse::<f64>()
+                    .map_err(|_| format!("{name} dimension {d} ({}): '{s}' is not a number", names[d]))
             };
             let (lo, hi) = (parse(lo)?, parse(hi)?);
             let finite = lo.is_finite() && hi.is_finite();

@@ -57,7 +57,8 @@ impl Refined {
             .unwrap_or(0);
         (0..=last)
             .map(|t| {
-                let all: Vec<IvBox> = self.leaves.iter().filter_map(|l| l.tube.steps.get(t)).flatten().cloned().collect();
+                let all: Vec<IvBox> =
+                    self.leaves.iter().filter_map(|l| l.tube.steps.get(t)).flatten().cloned().collect();
                 coarsen(&all, limit)
             })
             .collect()

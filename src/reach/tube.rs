@@ -219,7 +219,8 @@ pub fn refine(
 
 /// The two halves of `b` across its widest dimension relative to `scale`.
 pub fn bisect(b: &[Iv], scale: &[f64]) -> (IvBox, IvBox) {
-    let d = (0..b.len()).max_by(|i, j| (b[*i].width() / scale[*i]).total_cmp(&(b[*j].width() / scale[*j]))).expect("a dim");
+    let d =
+        (0..b.len()).max_by(|i, j| (b[*i].width() / scale[*i]).total_cmp(&(b[*j].width() / scale[*j]))).expect("a dim");
     let m = b[d].mid();
     let (mut lo, mut hi) = (b.to_vec(), b.to_vec());
     lo[d] = Iv::new(b[d].lo, m);

@@ -134,9 +134,11 @@ fn time_panel(area: &Area, drawn: &Drawn, k: usize, name: &str) -> DrawResult {
         .draw()?;
     for (t, boxes) in &drawn.steps {
         let t = *t as f64;
-        chart.draw_series(boxes.iter().map(|b| {
-            Rectangle::new([(t - 0.5, b[k].lo.max(lo)), (t + 0.5, b[k].hi.min(hi))], TUBE.filled())
-        }))?;
+        chart.draw_series(
+            boxes
+                .iter()
+                .map(|b| Rectangle::new([(t - 0.5, b[k].lo.max(lo)), (t + 0.5, b[k].hi.min(hi))], TUBE.filled())),
+        )?;
     }
     for t in drawn.trajs {
         let pts = t.states.iter().enumerate().map(|(i, s)| (i as f64, s[k]));

@@ -57,13 +57,17 @@ fn question(opts: &ReachOptions) -> Result<Question, StageError> {
     let cfg = opts.cfg;
     let (dims, names) = (dynamics.state_dim(), dynamics.state_names());
     let init = parse_region(&cfg.init, dims, names, "--init", false).map_err(invalid)?;
-    let safe = cfg.safe.as_deref().map(|s| parse_region(s, dims, names, "--safe", true)).transpose().map_err(invalid)?;
-    let goal = cfg.goal.as_deref().map(|s| parse_region(s, dims, names, "--goal", true)).transpose().map_err(invalid)?;
+    let safe =
+        cfg.safe.as_deref().map(|s| parse_region(s, dims, names, "--safe", true)).transpose().map_err(invalid)?;
+    let goal =
+        cfg.goal.as_deref().map(|s| parse_region(s, dims, names, "--goal", true)).transpose().map_err(invalid)?;
     if safe.is_none() && goal.is_none() {
         return Err(invalid("nothing to prove: give --safe \"lo:hi,...\" and/or --goal \"lo:hi,...\"".into()));
     }
     if cfg.invariant && goal.is_some() {
-        return Err(invalid("--invariant proves that states stay in --safe; a --goal needs the tube (drop --invariant)".into()));
+        return Err(invalid(
+            "--invariant proves that states stay in --safe; a --goal needs the tube (drop --invariant)".into(),
+        ));
     }
     let limit = dynamics.max_steps();
     if cfg.steps == 0 || cfg.steps > limit {
@@ -258,16 +262,10 @@ fn find_invariant(
         region = region.iter().zip(safe).map(|(r, s)| r.intersect(*s).unwrap_or(*r)).collect();
     }
     progress.begin("invariant", Some(total.div_ceil(1024) as u64), "x1024 cells");
-    let inv = invariant::search(
-        q.dynamics.as_ref(),
-        sets,
-        &q.init,
-        q.prop.safe.as_ref(),
-        region,
-        n,
-        &q.settings,
-        &|| progress.tick(),
-    );
+    let inv =
+        invariant::search(q.dynamics.as_ref(), sets, &q.init, q.prop.safe.as_ref(), region, n, &q.settings, &|| {
+            progress.tick()
+        });
     progress.end();
     Ok((inv, t.elapsed().as_secs_f64()))
 }
