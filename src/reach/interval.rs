@@ -175,11 +175,9 @@ mod tests {
 
     #[test]
     fn trig_bounds_hold_sampled_values_and_reach_the_extremes() {
-        let mut seed = 7u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        use rand::RngExt;
+        let mut rng = crate::seeds::stream(7, 0);
+        let mut next = || rng.random::<f64>();
         for _ in 0..2000 {
             let lo = -10.0 + 20.0 * next();
             let hi = lo + 3.0 * next() * next();

@@ -196,11 +196,9 @@ mod tests {
 
     #[test]
     fn f32_error_bound_holds_on_sampled_points() {
-        let mut seed = 3u64;
-        let mut next = || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        use rand::RngExt;
+        let mut rng = crate::seeds::stream(3, 0);
+        let mut next = || rng.random::<f64>();
         let mut layer = |i: usize, o: usize, relu: bool, next: &mut dyn FnMut() -> f64| {
             let w = (0..o).map(|_| (0..i).map(|_| (next() * 2.0 - 1.0) as f32 * 3.0).collect()).collect();
             Dense::new(w, (0..o).map(|_| (next() * 2.0 - 1.0) as f32).collect(), relu).unwrap()

@@ -51,23 +51,6 @@ pub struct InvariantJson {
     pub seconds: f64,
 }
 
-/// The settings a run used (what repeats it).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct SettingsJson {
-    pub steps: usize,
-    pub split: usize,
-    pub resolution: Vec<f64>,
-    pub refine_depth: usize,
-    pub max_boxes: usize,
-    pub max_init_boxes: usize,
-    pub budget_s: f64,
-    pub report_boxes: usize,
-    pub simulations: usize,
-    pub invariant: bool,
-    pub invariant_cells: usize,
-    pub seed: u64,
-}
-
 /// What `reach.json` holds.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ReachReport {
@@ -95,7 +78,10 @@ pub struct ReachReport {
     pub box_steps: u64,
     pub peak_boxes: usize,
     pub seconds: f64,
-    pub settings: SettingsJson,
+    /// The settings the run used (what repeats it: the env's `[reach]` with the flags applied)
+    /// and the seed of its simulated initial states.
+    pub settings: crate::config::ReachConfig,
+    pub seed: u64,
 }
 
 impl ReachReport {

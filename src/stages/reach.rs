@@ -8,7 +8,7 @@ use crate::policy::PolicyFile;
 use crate::progress::Progress;
 use crate::reach::invariant::{self, Invariant};
 use crate::reach::policy_sets::PolicySets;
-use crate::reach::report::{box_json, Counterexample, InvariantJson, ReachReport, SettingsJson, StepBoxes};
+use crate::reach::report::{box_json, Counterexample, InvariantJson, ReachReport, StepBoxes};
 use crate::reach::search::{refine, Refined};
 use crate::reach::simulate::{initial_states, simulate_all, Simulated};
 use crate::reach::{for_env, parse_region, BoxDynamics, Iv, IvBox, Property, ReachSettings};
@@ -45,6 +45,9 @@ struct Question {
     prop: Property,
     settings: ReachSettings,
 }
+
+/// The most pieces `--split` may cut the initial box into.
+const MAX_INITIAL_PIECES: usize = 1_000_000;
 
 fn invalid(msg: String) -> StageError {
     StageError::Invalid(msg)
@@ -87,13 +90,16 @@ fn question(opts: &ReachOptions) -> Result<Question, StageError> {
     if cfg.split == 0 || cfg.simulations == 0 || cfg.report_boxes == 0 || cfg.max_boxes == 0 {
         return Err(invalid("--split, simulations, report_boxes and max_boxes must be at least 1".into()));
     }
+    let pieces = cfg.split.checked_pow(dims as u32).filter(|p| *p <= MAX_INITIAL_PIECES).ok_or_else(|| {
+        invalid(format!("--split {}: {}^{dims} initial pieces is more than {MAX_INITIAL_PIECES}", cfg.split, cfg.split))
+    })?;
     let settings = ReachSettings {
         steps: cfg.steps,
         resolution: cfg.resolution.clone(),
         refine_depth: cfg.refine_depth,
         max_boxes: cfg.max_boxes,
         split: cfg.split,
-        max_init_boxes: cfg.max_init_boxes.max(cfg.split.pow(dims as u32)),
+        max_init_boxes: cfg.max_init_boxes.max(pieces),
         budget_s: cfg.budget_s,
         report_boxes: cfg.report_boxes,
         exact: ExactOptions { max_boxes: cfg.action_max_boxes, ..ExactOptions::default() },
@@ -175,20 +181,8 @@ fn blank_report(opts: &ReachOptions, q: &Question) -> ReachReport {
         box_steps: 0,
         peak_boxes: 0,
         seconds: 0.0,
-        settings: SettingsJson {
-            steps: cfg.steps,
-            split: cfg.split,
-            resolution: cfg.resolution.clone(),
-            refine_depth: cfg.refine_depth,
-            max_boxes: cfg.max_boxes,
-            max_init_boxes: q.settings.max_init_boxes,
-            budget_s: cfg.budget_s,
-            report_boxes: cfg.report_boxes,
-            simulations: cfg.simulations,
-            invariant: cfg.invariant,
-            invariant_cells: cfg.invariant_cells,
-            seed: opts.seed,
-        },
+        settings: ReachConfig { max_init_boxes: q.settings.max_init_boxes, ..cfg.clone() },
+        seed: opts.seed,
     }
 }
 
