@@ -3,7 +3,7 @@
 //! the budget (pieces or seconds) is spent, or the failing pieces are too small to cut.
 
 use super::dynamics::BoxDynamics;
-use super::interval::{box_hull, Iv, IvBox};
+use super::interval::{Iv, IvBox};
 use super::policy_sets::PolicySets;
 use super::tube::{bisect, coarsen, Failure, Tube, TubeRun};
 use super::{Property, ReachSettings};
@@ -156,10 +156,4 @@ pub fn refine(
     let mut leaves = done;
     leaves.extend(runs.into_iter().map(|(init, r)| Leaf { init, tube: r.tube }));
     Refined { leaves, budget_spent }
-}
-
-/// The smallest box holding every box of `boxes`.
-pub fn hull_of(boxes: &[IvBox]) -> Option<IvBox> {
-    let first = boxes.first()?.clone();
-    Some(boxes[1..].iter().fold(first, |h, b| box_hull(&h, b)))
 }
