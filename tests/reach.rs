@@ -71,7 +71,7 @@ fn defaults(env: &str) -> ReachConfig {
 fn reach(env: &str, policy: &Path, cfg: &ReachConfig, dir: &Path) -> ReachReport {
     let opts = ReachOptions { env, policy, cfg, seed: 1, out_dir: dir };
     let done = run(&opts, &Silent).unwrap();
-    assert!(done.png.as_ref().is_some_and(|p| p.exists()), "reach.png written");
+    assert!(done.png.exists(), "reach.png written");
     ReachReport::load(&done.json).unwrap()
 }
 

@@ -119,8 +119,6 @@ pub fn run(args: Args) -> Result<()> {
     let done = reach::run(&opts, &Bars::new())?;
     println!("{}", done.report.summary());
     println!("wrote {}", done.json.display());
-    if let Some(png) = done.png {
-        println!("wrote {}", png.display());
-    }
+    println!("wrote {}", done.png.display());
     Ok(())
 }

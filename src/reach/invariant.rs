@@ -11,7 +11,7 @@
 use super::dynamics::{BoxDynamics, Termination};
 use super::interval::{box_within, Iv, IvBox};
 use super::policy_sets::PolicySets;
-use super::tube::refine;
+use super::tube::with_actions;
 use super::ReachSettings;
 use rayon::prelude::*;
 
@@ -109,7 +109,7 @@ fn successors(
     i: usize,
 ) -> Option<Vec<u32>> {
     let mut pieces = Vec::new();
-    refine(dynamics, policy, cell_box(region, n, i), settings.refine_depth, &settings.resolution, &mut pieces);
+    with_actions(dynamics, policy, cell_box(region, n, i), settings.refine_depth, &settings.resolution, &mut pieces);
     let mut out = Vec::new();
     for (piece, actions) in pieces {
         for a in actions {

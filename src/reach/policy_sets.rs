@@ -14,11 +14,10 @@ use crate::verify::bounds::objective_upper;
 use crate::verify::exact::{decide_nonnegative, Decision};
 use crate::verify::property::objective;
 use crate::verify::vnnlib::Constraint;
-use crate::verify::{exact_range, ExactOptions, InputBox};
+use crate::verify::{ExactOptions, InputBox};
 
 /// A policy network with what is needed to decide its action sets over boxes.
 pub struct PolicySets {
-    net: ReluNet,
     f: NetF64,
     space: Space,
     opts: ExactOptions,
@@ -62,14 +61,14 @@ impl PolicySets {
                     .collect(),
             ),
         };
-        PolicySets { net, f, space, opts, pair, output }
+        PolicySets { f, space, opts, pair, output }
     }
 
     /// The actions the runner may take at some observation of `obs`: every possible discrete
     /// action, or one box of continuous actions clipped to the action space. Interval and
     /// linear bounds decide; with `exact`, discrete actions they leave open are decided by
-    /// the exact method's branch and bound (a witness or a proof), continuous ranges closed
-    /// to its tolerance.
+    /// the exact method's branch and bound (a witness or a proof). Continuous ranges are the
+    /// bounds' (the tube bisects their boxes instead).
     pub fn actions(&self, obs: &[Iv], exact: bool) -> Vec<ActionSet> {
         let bx: InputBox = obs.iter().map(|v| (v.lo, v.hi)).collect();
         let (ibp, err) = bounds_and_f32_error(&self.f, &bx);
@@ -99,17 +98,10 @@ impl PolicySets {
                 candidates.into_iter().map(ActionSet::Discrete).collect()
             }
             Space::Box(b) => {
-                let ranges = (0..self.net.out_dim()).map(|j| {
-                    let (mut lo, mut hi) = ibp[j];
-                    if exact {
-                        let r = exact_range(&self.net, &bx, j, &self.opts);
-                        (lo, hi) = (lo.max(r.min), hi.min(r.max));
-                    } else {
-                        let (up, down) = (&self.output[j].0, &self.output[j].1);
-                        let u = objective_upper(up, &bx).0;
-                        let d = objective_upper(down, &bx).0;
-                        (lo, hi) = (lo.max(-d - margin(d)), hi.min(u + margin(u)));
-                    }
+                let ranges = (0..self.output.len()).map(|j| {
+                    let (up, down) = (&self.output[j].0, &self.output[j].1);
+                    let (u, d) = (objective_upper(up, &bx).0, objective_upper(down, &bx).0);
+                    let (lo, hi) = (ibp[j].0.max(-d - margin(d)), ibp[j].1.min(u + margin(u)));
                     let (a, c) = (b.low[j] as f64, b.high[j] as f64);
                     Iv::new((lo - err[j]).clamp(a, c), (hi + err[j]).clamp(a, c))
                 });

@@ -163,7 +163,7 @@ fn advance(dynamics: &dyn BoxDynamics, policy: &PolicySets, boxes: &[IvBox], set
         .flat_map_iter(|b| {
             let mut pieces = Vec::new();
             for wide in split_wide(b.clone(), &settings.resolution, MAX_PIECES) {
-                refine(dynamics, policy, wide, settings.refine_depth, &settings.resolution, &mut pieces);
+                with_actions(dynamics, policy, wide, settings.refine_depth, &settings.resolution, &mut pieces);
             }
             pieces.into_iter().flat_map(|(piece, actions)| {
                 actions.into_iter().map(move |a| dynamics.step(&piece, &a)).collect::<Vec<_>>()
@@ -191,7 +191,7 @@ fn split_wide(b: IvBox, resolution: &[f64], max: usize) -> Vec<IvBox> {
 
 /// `b` with its action sets, bisected (up to `depth` times) where the policy may take more
 /// than one action, so that fewer states are stepped with an action they do not take.
-pub fn refine(
+pub fn with_actions(
     dynamics: &dyn BoxDynamics,
     policy: &PolicySets,
     b: IvBox,
@@ -213,8 +213,8 @@ pub fn refine(
         return;
     }
     let (lo, hi) = bisect(&b, resolution);
-    refine(dynamics, policy, lo, depth - 1, resolution, out);
-    refine(dynamics, policy, hi, depth - 1, resolution, out);
+    with_actions(dynamics, policy, lo, depth - 1, resolution, out);
+    with_actions(dynamics, policy, hi, depth - 1, resolution, out);
 }
 
 /// The two halves of `b` across its widest dimension relative to `scale`.

@@ -33,8 +33,8 @@ pub struct ReachOptions<'a> {
 pub struct Reached {
     pub report: ReachReport,
     pub json: PathBuf,
-    /// The plot (`None` where it could not be drawn; the reason is in `plot_error`).
-    pub png: Option<PathBuf>,
+    /// The plot.
+    pub png: PathBuf,
 }
 
 /// The checked question: dynamics, policy, regions and settings.
@@ -131,24 +131,16 @@ pub fn run(opts: &ReachOptions, progress: &dyn Progress) -> Result<Reached, Stag
             actions: traj.actions.clone(),
         });
     } else {
-        let mut invariant = None;
-        if cfg.invariant {
-            let inv = find_invariant(&q, &sets, &sim, cfg, progress)?;
-            invariant = Some(inv);
-        }
-        match invariant {
-            Some((inv, seconds)) if inv.holds => {
-                report.answer = "proved".into();
-                report.proved_steps = q.dynamics.max_steps();
-                report.invariant = Some(invariant_json(&inv, seconds));
-            }
-            other => {
-                if let Some((inv, seconds)) = other {
-                    report.invariant = Some(invariant_json(&inv, seconds));
-                }
-                let refined = run_tube(&q, &sets, progress);
-                fill_from_tube(&mut report, &refined, &q);
-            }
+        let invariant = cfg.invariant.then(|| find_invariant(&q, &sets, &sim, cfg, progress)).transpose()?;
+        let holds = invariant.as_ref().is_some_and(|(inv, _)| inv.holds);
+        report.invariant = invariant.map(|(inv, seconds)| invariant_json(&inv, seconds));
+        if holds {
+            report.answer = "proved".into();
+            report.proved_steps = q.dynamics.max_steps();
+        } else {
+            // no invariant (or none asked for): the tube for the horizon
+            let refined = run_tube(&q, &sets, progress);
+            fill_from_tube(&mut report, &refined, &q);
         }
     }
     report.seconds = t0.elapsed().as_secs_f64();
@@ -157,7 +149,7 @@ pub fn run(opts: &ReachOptions, progress: &dyn Progress) -> Result<Reached, Stag
     let png = opts.out_dir.join("reach.png");
     let drawn = crate::render::reach_plot::draw(&png, &report, q.dynamics.state_names(), &sim.kept);
     drawn.map_err(io(&png))?;
-    Ok(Reached { report, json, png: Some(png) })
+    Ok(Reached { report, json, png })
 }
 
 /// The report with the question filled in and no answer yet.
