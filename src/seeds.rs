@@ -80,9 +80,8 @@ pub fn restart_seed(seed: u64) -> u64 {
 
 // ---- RNG stream tags ----
 
-/// An env's own generator: `stream(reset seed, ENV)` (`TimeLimited`; seed 0 before the first
-/// seeded reset).
-pub const ENV: u64 = 0;
+// (An env's own generator is not one of these streams: it is numpy's, `envs::NpRandom`, seeded
+// as Gymnasium's `np_random(seed)`, so that native envs start where Gymnasium's start.)
 /// The PPO trainer's sampling, initialization and minibatch shuffling.
 pub const TRAINER: u64 = 0xACE;
 /// Mixed into the seeds of a restarted training run's later attempts.

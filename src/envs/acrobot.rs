@@ -2,9 +2,9 @@
 //! dt = 0.2, angle wrapping and velocity clipping, 500 steps.
 
 use super::registry::{boxed, EnvEntry};
+use super::NpRandom;
 use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
 use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
-use crate::seeds::Rng;
 use std::f64::consts::PI;
 
 /// Gymnasium's id.
@@ -101,7 +101,7 @@ impl Dynamics for Acrobot {
         }
     }
 
-    fn reset(&mut self, rng: &mut Rng) {
+    fn reset(&mut self, rng: &mut NpRandom) {
         // Gymnasium draws in float64 and stores the state as float32.
         for v in &mut self.s {
             *v = uniform(rng, -0.1, 0.1) as f32 as f64;

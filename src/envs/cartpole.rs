@@ -1,9 +1,9 @@
 //! CartPole-v1, ported from Gymnasium 1.x `cartpole.py` (Euler integrator, 500 steps).
 
 use super::registry::{boxed, EnvEntry};
+use super::NpRandom;
 use super::{names, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
 use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
-use crate::seeds::Rng;
 
 /// Gymnasium's id.
 const ID: &str = "CartPole-v1";
@@ -55,7 +55,7 @@ impl Dynamics for CartPole {
         }
     }
 
-    fn reset(&mut self, rng: &mut Rng) {
+    fn reset(&mut self, rng: &mut NpRandom) {
         for v in &mut self.s {
             *v = uniform(rng, -0.05, 0.05);
         }

@@ -11,6 +11,7 @@ pub mod gym;
 pub mod lunar_lander;
 mod mountain_car;
 mod mountain_car_continuous;
+mod np_random;
 mod pendulum;
 mod registry;
 pub mod serve;
@@ -24,13 +25,13 @@ pub use cartpole::CartPole;
 pub use lunar_lander::{LunarLander, LunarLanderOptions};
 pub use mountain_car::MountainCar;
 pub use mountain_car_continuous::MountainCarContinuous;
+pub use np_random::NpRandom;
 pub use pendulum::Pendulum;
 pub use registry::{is_gym_id, make, make_group, make_native, registered, resolve_id, split_id, EnvEntry, GYM_PREFIX};
 pub use space::{BoxSpace, Space};
 pub use time_limit::{Dynamics, TimeLimited};
 pub use vec_env::{ActionBatch, VecEnv};
 
-use crate::seeds::Rng;
 use serde::{Deserialize, Serialize};
 
 /// Static description of an env, as Gymnasium's `EnvSpec` plus its spaces.
@@ -197,11 +198,9 @@ pub trait Pipelined {
     fn recv_reset(&mut self, obs: &mut [f32]);
 }
 
-/// Uniform f64 in [low, high), as numpy's `uniform`: low + (high - low) * U[0, 1).
-pub(crate) fn uniform(rng: &mut Rng, low: f64, high: f64) -> f64 {
-    use rand::RngExt;
-    let u: f64 = rng.random();
-    low + (high - low) * u
+/// Uniform f64 in [low, high), as numpy's `Generator.uniform`: low + (high - low) * U[0, 1).
+pub(crate) fn uniform(rng: &mut NpRandom, low: f64, high: f64) -> f64 {
+    rng.uniform(low, high)
 }
 
 /// `x ** 2` as Python and numpy scalars compute it: libm `pow(x, 2.0)`, which is not

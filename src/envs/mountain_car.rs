@@ -1,9 +1,9 @@
 //! MountainCar-v0, ported from Gymnasium 1.x `mountain_car.py` (200 steps).
 
 use super::registry::{boxed, EnvEntry};
+use super::NpRandom;
 use super::{names, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
 use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
-use crate::seeds::Rng;
 
 /// Gymnasium's id.
 const ID: &str = "MountainCar-v0";
@@ -48,7 +48,7 @@ impl Dynamics for MountainCar {
         }
     }
 
-    fn reset(&mut self, rng: &mut Rng) {
+    fn reset(&mut self, rng: &mut NpRandom) {
         self.s = [uniform(rng, -0.6, -0.4), 0.0];
     }
 

@@ -6,9 +6,9 @@
 //! rounded first), float32 op float64 becomes float64.
 
 use super::registry::{boxed, EnvEntry};
+use super::NpRandom;
 use super::{names, py_square, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
 use crate::scene::Scene;
-use crate::seeds::Rng;
 
 /// Gymnasium's id.
 const ID: &str = "MountainCarContinuous-v0";
@@ -119,7 +119,7 @@ impl Dynamics for MountainCarContinuous {
         }
     }
 
-    fn reset(&mut self, rng: &mut Rng) {
+    fn reset(&mut self, rng: &mut NpRandom) {
         self.s = [uniform(rng, -0.6, -0.4), 0.0];
         self.state_is_f32 = false;
     }

@@ -4,9 +4,9 @@
 //! arithmetic (numpy 2 promotion); they are computed in f32 here for bit-exact parity.
 
 use super::registry::{boxed, EnvEntry};
+use super::NpRandom;
 use super::{names, np_square_f32, py_square, uniform, Action, BoxSpace, Dynamics, EnvSpec, Space};
 use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
-use crate::seeds::Rng;
 
 const ROD_COLOR: Rgba = Rgba::rgb(204, 77, 77);
 use std::f64::consts::PI;
@@ -55,7 +55,7 @@ impl Dynamics for Pendulum {
         }
     }
 
-    fn reset(&mut self, rng: &mut Rng) {
+    fn reset(&mut self, rng: &mut NpRandom) {
         self.s = [uniform(rng, -PI, PI), uniform(rng, -1.0, 1.0)];
     }
 

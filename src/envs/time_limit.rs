@@ -1,8 +1,8 @@
 //! `TimeLimited`: turns a bare MDP (`Dynamics`) into an `Env` with Gymnasium's `TimeLimit`,
 //! order enforcement and input checks.
 
+use super::NpRandom;
 use super::{Action, Env, EnvError, EnvSpec, Space, StepOutcome};
-use crate::seeds::{self, Rng};
 
 /// The MDP of one env: no time limit, no checks; actions reach it already validated.
 pub trait Dynamics: Send + 'static {
@@ -15,7 +15,7 @@ pub trait Dynamics: Send + 'static {
     /// The env's spec.
     fn spec(&self) -> EnvSpec;
     /// Draw an initial state from Gymnasium's reset distribution.
-    fn reset(&mut self, rng: &mut Rng);
+    fn reset(&mut self, rng: &mut NpRandom);
     /// One transition; returns (reward, terminated).
     fn step(&mut self, action: Action<'_>) -> (f64, bool);
     /// Write the observation of the current state.
@@ -75,16 +75,17 @@ impl EpisodeGuard {
 pub struct TimeLimited<D: Dynamics> {
     dynamics: D,
     spec: EnvSpec,
-    rng: Rng,
+    rng: NpRandom,
     elapsed: u32,
     guard: EpisodeGuard,
 }
 
 impl<D: Dynamics> TimeLimited<D> {
-    /// Wrap `dynamics`; its RNG starts as `seeds::stream(0, seeds::ENV)` until a seeded reset.
+    /// Wrap `dynamics`; until a seeded reset its generator is the one of seed 0 (Gymnasium's
+    /// would draw OS entropy: ours stays reproducible).
     pub fn new(dynamics: D) -> Self {
         let spec = dynamics.spec();
-        TimeLimited { dynamics, spec, rng: seeds::stream(0, seeds::ENV), elapsed: 0, guard: EpisodeGuard::new() }
+        TimeLimited { dynamics, spec, rng: NpRandom::from_seed(0), elapsed: 0, guard: EpisodeGuard::new() }
     }
     /// The wrapped dynamics.
     pub fn dynamics(&self) -> &D {
@@ -132,7 +133,8 @@ impl<D: Dynamics> Env for TimeLimited<D> {
 
     fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]) {
         if let Some(s) = seed {
-            self.rng = seeds::stream(s, seeds::ENV);
+            // Gymnasium's `np_random(seed)`: the same first states as its envs
+            self.rng = NpRandom::from_seed(s);
         }
         self.dynamics.reset(&mut self.rng);
         self.elapsed = 0;

@@ -49,6 +49,8 @@ pub struct VecEnv {
     /// Nanoseconds of one env step, as measured over the first `CALIBRATION_STEPS` steps.
     step_ns: f64,
     calibration_steps: u32,
+    /// Threads the batch is split for (`set_threads`); `None`: the current rayon pool's.
+    threads: Option<usize>,
 }
 
 impl VecEnv {
@@ -78,6 +80,7 @@ impl VecEnv {
             pipelined,
             step_ns: 0.0,
             calibration_steps: 0,
+            threads: None,
         }
     }
 
@@ -121,10 +124,24 @@ impl VecEnv {
 
     /// Reset every env; env `i` is seeded from `(seed, i)`.
     pub fn reset(&mut self, seed: u64) {
+        self.reset_with(&|i| Some(seeds::vec_env_seed(seed, i as u64)));
+    }
+
+    /// Reset every env with its own seed (`None`: the env's stream continues), as Gymnasium's
+    /// vector envs take a list of seeds. A list of the wrong length is an error.
+    pub fn reset_seeds(&mut self, seeds: &[Option<u64>]) -> Result<(), EnvError> {
+        if seeds.len() != self.envs.len() {
+            return Err(EnvError::BatchSize { got: seeds.len(), expected: self.envs.len() });
+        }
+        self.reset_with(&|i| seeds[i]);
+        Ok(())
+    }
+
+    fn reset_with(&mut self, seed_of: &(dyn Fn(usize) -> Option<u64> + Sync)) {
         let od = self.spec.obs_dim();
         if self.pipelined {
             for (i, env) in self.envs.iter_mut().enumerate() {
-                env.pipelined().expect("pipelined").send_reset(Some(seeds::vec_env_seed(seed, i as u64)));
+                env.pipelined().expect("pipelined").send_reset(seed_of(i));
             }
             self.envs.iter_mut().for_each(|e| e.pipelined().expect("pipelined").flush());
             for (env, o) in self.envs.iter_mut().zip(self.obs.chunks_exact_mut(od)) {
@@ -132,18 +149,40 @@ impl VecEnv {
             }
         } else {
             let chunk = self.chunk_len();
-            self.envs.par_chunks_mut(chunk).zip(self.obs.par_chunks_mut(chunk * od)).enumerate().for_each(
-                |(c, (envs, obs))| {
-                    for (j, (env, o)) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).enumerate() {
-                        env.reset_into(Some(seeds::vec_env_seed(seed, (c * chunk + j) as u64)), o);
-                    }
-                },
-            );
+            let reset_chunk = |c: usize, envs: &mut [Box<dyn Env>], obs: &mut [f32]| {
+                for (j, (env, o)) in envs.iter_mut().zip(obs.chunks_exact_mut(od)).enumerate() {
+                    env.reset_into(seed_of(c * chunk + j), o);
+                }
+            };
+            if chunk >= self.envs.len() {
+                reset_chunk(0, &mut self.envs, &mut self.obs);
+            } else {
+                self.envs
+                    .par_chunks_mut(chunk)
+                    .zip(self.obs.par_chunks_mut(chunk * od))
+                    .enumerate()
+                    .for_each(|(c, (envs, obs))| reset_chunk(c, envs, obs));
+            }
         }
         self.rewards.fill(0.0);
         self.terminated.fill(false);
         self.truncated.fill(false);
         self.is_reset = true;
+    }
+
+    /// Step on `threads` threads from now on (the pool a caller installs the calls in), instead
+    /// of the current rayon pool's count: only how the batch is split depends on it.
+    pub fn set_threads(&mut self, threads: usize) {
+        self.threads = Some(threads.max(1));
+    }
+
+    /// Rayon tasks the next `step` splits the batch into. With one, `step` runs on the calling
+    /// thread and never touches a pool, so a caller outside the pool pays no hand-off.
+    pub fn tasks(&self) -> usize {
+        if self.pipelined {
+            return 1;
+        }
+        self.envs.len().div_ceil(self.chunk_len())
     }
 
     /// Envs per rayon task: the batch split evenly, two tasks per thread, but never tasks of
@@ -156,7 +195,8 @@ impl VecEnv {
             return n;
         }
         let per_task = (MIN_TASK_NS / self.step_ns.max(1.0)).ceil() as usize;
-        n.div_ceil(2 * rayon::current_num_threads()).max(per_task).clamp(1, n)
+        let threads = self.threads.unwrap_or_else(rayon::current_num_threads);
+        n.div_ceil(2 * threads).max(per_task).clamp(1, n)
     }
 
     fn check_actions(&self, actions: ActionBatch<'_>) -> Result<(), EnvError> {
@@ -201,9 +241,46 @@ impl VecEnv {
         result
     }
 
-    /// Step every env in rayon tasks of `chunk_len` envs.
+    /// Step every env in rayon tasks of `chunk_len` envs (one task: on this thread).
     fn step_chunks(&mut self, actions: ActionBatch<'_>, od: usize, ad: usize) -> Result<(), EnvError> {
         let chunk = self.chunk_len();
+        let step_chunk = |c: usize,
+                          envs: &mut [Box<dyn Env>],
+                          obs: &mut [f32],
+                          final_obs: &mut [f32],
+                          rewards: &mut [f64],
+                          terminated: &mut [bool],
+                          truncated: &mut [bool]| {
+            for j in 0..envs.len() {
+                let i = c * chunk + j;
+                let action = match actions {
+                    ActionBatch::Discrete(a) => Action::Discrete(a[i]),
+                    ActionBatch::Continuous(a) => Action::Continuous(&a[i * ad..(i + 1) * ad]),
+                };
+                let o = &mut obs[j * od..(j + 1) * od];
+                let out = envs[j].step_into(action, o)?;
+                rewards[j] = out.reward;
+                terminated[j] = out.terminated;
+                truncated[j] = out.truncated;
+                if out.terminated || out.truncated {
+                    final_obs[j * od..(j + 1) * od].copy_from_slice(o);
+                    envs[j].reset_into(None, o);
+                }
+            }
+            Ok(())
+        };
+        if chunk >= self.envs.len() {
+            let s = self;
+            return step_chunk(
+                0,
+                &mut s.envs,
+                &mut s.obs,
+                &mut s.final_obs,
+                &mut s.rewards,
+                &mut s.terminated,
+                &mut s.truncated,
+            );
+        }
         self.envs
             .par_chunks_mut(chunk)
             .zip(self.obs.par_chunks_mut(chunk * od))
@@ -213,23 +290,7 @@ impl VecEnv {
             .zip(self.truncated.par_chunks_mut(chunk))
             .enumerate()
             .try_for_each(|(c, (((((envs, obs), final_obs), rewards), terminated), truncated))| {
-                for j in 0..envs.len() {
-                    let i = c * chunk + j;
-                    let action = match actions {
-                        ActionBatch::Discrete(a) => Action::Discrete(a[i]),
-                        ActionBatch::Continuous(a) => Action::Continuous(&a[i * ad..(i + 1) * ad]),
-                    };
-                    let o = &mut obs[j * od..(j + 1) * od];
-                    let out = envs[j].step_into(action, o)?;
-                    rewards[j] = out.reward;
-                    terminated[j] = out.terminated;
-                    truncated[j] = out.truncated;
-                    if out.terminated || out.truncated {
-                        final_obs[j * od..(j + 1) * od].copy_from_slice(o);
-                        envs[j].reset_into(None, o);
-                    }
-                }
-                Ok(())
+                step_chunk(c, envs, obs, final_obs, rewards, terminated, truncated)
             })
     }
 

@@ -48,10 +48,9 @@ mod world;
 pub use heuristic::heuristic;
 
 use super::registry::{boxed, EnvEntry};
+use super::NpRandom;
 use super::{names, Action, BoxSpace, Dynamics, EnvSpec, Space};
 use crate::scene::{pygame_view, Rgba, Scene, Shape};
-use crate::seeds::Rng;
-use rand::{RngExt, SeedableRng};
 use rapier2d::prelude::*;
 use world::{wrap_angle, LanderPose, SleepClock, World, LEG_SIDES};
 
@@ -189,7 +188,9 @@ pub struct LunarLander {
     smooth_y: [f32; CHUNKS],
     helipad_y: f32,
     /// The stream of engine dispersions, seeded at reset from the env's RNG.
-    rng: Rng,
+    /// The episode's generator after reset's draws: the engines' dispersion continues it, as
+    /// Gymnasium's step draws from the env's `np_random`.
+    rng: NpRandom,
     wind_idx: i64,
     torque_idx: i64,
     game_over: bool,
@@ -213,7 +214,7 @@ impl LunarLander {
             world: None,
             smooth_y: [H / 4.0; CHUNKS],
             helipad_y: H / 4.0,
-            rng: Rng::seed_from_u64(0),
+            rng: NpRandom::from_seed(0),
             wind_idx: 0,
             torque_idx: 0,
             game_over: false,
@@ -292,10 +293,10 @@ impl Dynamics for LunarLander {
         }
     }
 
-    fn reset(&mut self, rng: &mut Rng) {
+    fn reset(&mut self, rng: &mut NpRandom) {
         let mut height = [0.0f32; CHUNKS + 1];
         for h in height.iter_mut() {
-            *h = rng.random_range(0.0..H / 2.0);
+            *h = rng.uniform(0.0, (H / 2.0) as f64) as f32;
         }
         self.helipad_y = H / 4.0;
         for k in CHUNKS / 2 - 2..=CHUNKS / 2 + 2 {
@@ -307,15 +308,17 @@ impl Dynamics for LunarLander {
             self.smooth_y[i] = 0.33 * (prev + height[i] + height[i + 1]);
         }
         self.world = Some(World::build(self.opts.gravity, &self.smooth_y, &LanderPose::start()));
-        let fx = rng.random_range(-INITIAL_RANDOM..INITIAL_RANDOM);
-        let fy = rng.random_range(-INITIAL_RANDOM..INITIAL_RANDOM);
+        let fx = rng.uniform(-INITIAL_RANDOM, INITIAL_RANDOM);
+        let fy = rng.uniform(-INITIAL_RANDOM, INITIAL_RANDOM);
         let world = self.world.as_mut().expect("built");
         world.w.bodies[world.lander].add_force(Vector::new(fx as f32, fy as f32), true);
         if self.opts.enable_wind {
-            self.wind_idx = rng.random_range(-9999..9999);
-            self.torque_idx = rng.random_range(-9999..9999);
+            self.wind_idx = rng.integers(-9999, 9999);
+            self.torque_idx = rng.integers(-9999, 9999);
         }
-        self.rng = Rng::seed_from_u64(rng.random());
+        // a copy: the env's own stream (for the next unseeded reset) does not see the
+        // dispersion draws, where Gymnasium's does — LunarLander's steps are not bit-exact anyway
+        self.rng = rng.clone();
         self.game_over = false;
         self.leg_contact = [false; 2];
         self.awake = true;

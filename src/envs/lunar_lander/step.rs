@@ -55,7 +55,7 @@ impl LunarLander {
         let a = body.rotation().angle() as f64;
         let tip = (a.sin(), a.cos());
         let frame = EngineFrame { pos: Vector::new(o[0], o[1]), tip, side: (-tip.1, tip.0) };
-        let disp = [self.rng.random_range(-1.0..1.0) / SCALE as f64, self.rng.random_range(-1.0..1.0) / SCALE as f64];
+        let disp = [self.rng.uniform(-1.0, 1.0) / SCALE as f64, self.rng.uniform(-1.0, 1.0) / SCALE as f64];
         let fire_main = match discrete {
             Some(d) => d == 2,
             None => main > 0.0,
