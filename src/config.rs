@@ -20,6 +20,9 @@ pub struct RunConfig {
     /// settings; envs without dynamics over boxes have none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reach: Option<ReachConfig>,
+    /// How `pipeline --teacher` trains the modified policy from a teacher (`[imitation]`).
+    #[serde(default)]
+    pub imitation: crate::imitate::ImitationConfig,
     /// Env options (`[env]`), as Gymnasium's `make` takes them, e.g. LunarLander's
     /// `enable_wind = true`, `gravity = -5.0`; they become part of the env id
     /// (`LunarLander-v3:enable_wind=true,gravity=-5`, see `RunConfig::env_id`).
@@ -157,6 +160,7 @@ impl RunConfig {
         })?;
         cfg.ppo.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
         cfg.magnets.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
+        cfg.imitation.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
         // an env without a default grid (a generic `gym:<Id>`) gets one from the user's config
         if !cfg.verify.grid.axes.is_empty() {
             let dims = crate::envs::make(env)?.spec().obs_dim();

@@ -6,6 +6,7 @@ pub mod distill;
 pub mod envs;
 pub mod export;
 pub mod file_bytes;
+pub mod imitate;
 pub mod nn;
 pub mod pipeline;
 pub mod policy;

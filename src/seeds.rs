@@ -90,6 +90,8 @@ pub const RESTARTS: u64 = 0x2E57;
 pub const DATASET: u64 = 0xDA7A;
 /// MAGNets initialization, the train/validation split and minibatch shuffling.
 pub const DISTILL: u64 = 0xD15;
+/// The imitating student's initialization and minibatch shuffling (`pipeline --teacher`).
+pub const IMITATION: u64 = 0x1317;
 /// Uniform-random actions (`eval` and `render` with `--policy random`): the episode that
 /// resets with seed `s` draws from `stream(s, RANDOM_ACTIONS)`, so a rendered random episode
 /// is the one `eval` scores.

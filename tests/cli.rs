@@ -74,17 +74,19 @@ fn serve_takes_continuous_actions_as_arrays() {
 fn serve_runs_lunarlander_and_restores_its_state() {
     let out = magnets(
         &["env", "serve", "lunarlander"],
-        "{\"reset\":{\"seed\":3}}\n{\"step\":2}\n{\"step\":0}\n{\"spec\":null}\n",
+        "{\"reset\":{\"seed\":3}}\n{\"step\":2}\n{\"step\":0}\n{\"spec\":null}\n{\"reset\":{\"seed\":3}}\n{\"step\":0}\n",
     );
     assert!(out.status.success());
     let l = json_lines(&out);
-    assert_eq!(l.len(), 4);
+    assert_eq!(l.len(), 6);
     assert_eq!(floats(&l[0]["obs"]).len(), 8);
     assert_eq!(floats(&l[0]["state"]).len(), 31, "hull, 2 legs, 11 terrain heights, 2 wind indices");
-    // the main engine's impulse (13 * 4/30 N s on ~4.96 kg: +0.35 m/s) beats one step of gravity
-    // (-0.2 m/s); observed vertical speed is scaled by 20/3/50
+    // the main engine's impulse, 13 * (4 + 2d)/30 N s with the dispersion draw d in [-1, 1]
+    // (at least 0.87 N s on ~4.96 kg: +0.17 m/s), against the same step without it; observed
+    // vertical speed is scaled by 20/3/50
     let vy = |k: usize| floats(&l[k]["obs"])[3];
-    assert!(vy(1) > vy(0) + 0.01, "main engine: vy {} -> {}", vy(0), vy(1));
+    assert_eq!(l[4]["obs"], l[0]["obs"], "the same seed, the same start");
+    assert!(vy(1) > vy(5) + 0.015, "main engine: vy {} against {} without it", vy(1), vy(5));
     assert!(vy(2) < vy(1), "no engine: falling again");
     assert_eq!(l[1]["terminated"], false);
     assert_eq!(l[3]["id"], "LunarLander-v3");

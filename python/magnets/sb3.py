@@ -22,27 +22,19 @@ class VecEnv(_SB3VecEnv):
     """SB3's vector-env interface (``reset() -> obs``, ``step_async``/``step_wait`` with ``dones``
     and per-env ``infos`` carrying ``terminal_observation`` and ``TimeLimit.truncated``) over a
     ``MagnetsVectorEnv``. Seeds follow SB3: ``seed(s)`` makes the next ``reset`` seed env ``i``
-    with ``s + i``."""
+    with ``s + i``; rewards are float32 as SB3's own vector envs hand them out."""
 
     def __init__(self, env_id: str, num_envs: int, num_threads: int | None = None, **options: Any):
         self.envs_native = MagnetsVectorEnv(env_id, num_envs, num_threads=num_threads, **options)
         self.render_mode = None
         super().__init__(num_envs, self.envs_native.single_observation_space, self.envs_native.single_action_space)
         self._actions: np.ndarray | None = None
-        self._next_seed: int | None = None
-
-    def seed(self, seed: int | None = None) -> Sequence[None | int]:
-        self._next_seed = seed
-        return [None if seed is None else seed + i for i in range(self.num_envs)]
 
     def reset(self) -> np.ndarray:
-        seed = self._next_seed
-        if seed is None and getattr(self, "_seeds", None) and self._seeds[0] is not None:
-            seed = self._seeds[0]
-        self._next_seed = None
-        if hasattr(self, "_reset_seeds"):
-            self._reset_seeds()
-        obs, _ = self.envs_native.reset(seed=seed)
+        """Reset every env with the seeds ``seed()`` set (``None``: its stream continues)."""
+        obs, _ = self.envs_native.reset(seed=list(self._seeds))
+        self._reset_seeds()
+        self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:

@@ -27,11 +27,12 @@ def verify_vnnlib(onnx: str | os.PathLike, vnnlib: str | os.PathLike, timeout: f
 
 
 def export(policy: str | os.PathLike, formats: Sequence[str] | str = (), out_dir: str | os.PathLike = "export",
-           decimals: int | None = None) -> list[str]:
+           decimals: int | None = None, env: str | None = None) -> list[str]:
     """Write a policy as programs and for verification tools (``python``, ``c``, ``rust``,
     ``onnx``, ``nnet``, ``vnnlib``; empty: every one that applies) into ``out_dir``; returns
-    the paths written. ``decimals`` rounds the programs' constants."""
+    the paths written. ``decimals`` rounds the programs' constants; ``env`` reads a bare
+    network (an SB3 policy's ONNX, say) as a policy of that env."""
     if isinstance(formats, str):
         formats = [f for f in formats.split(",") if f.strip()]
-    files = _native.export(os.fspath(policy), list(formats), os.fspath(out_dir), decimals)
+    files = _native.export(os.fspath(policy), list(formats), os.fspath(out_dir), decimals, env)
     return [os.fspath(f) for f in files]

@@ -91,14 +91,15 @@ pub fn verify_vnnlib<'py>(
 /// Export a policy (any policy or network file) in `formats` (python, c, rust, onnx, nnet,
 /// vnnlib; empty: all) into `out_dir`; returns the paths written.
 #[pyfunction]
-#[pyo3(signature = (policy, formats, out_dir, decimals=None))]
+#[pyo3(signature = (policy, formats, out_dir, decimals=None, env=None))]
 pub fn export(
     policy: PathBuf,
     formats: Vec<String>,
     out_dir: PathBuf,
     decimals: Option<u32>,
+    env: Option<String>,
 ) -> PyResult<Vec<PathBuf>> {
-    let s = Subject::read(&policy).map_err(stage_err)?;
+    let s = Subject::read(&policy, env.as_deref()).map_err(stage_err)?;
     let formats = if formats.is_empty() {
         // VNN-LIB properties need a grid: an env's policy has one, a bare network does not
         Format::ALL.into_iter().filter(|f| s.is_env || *f != Format::Vnnlib).collect()

@@ -40,12 +40,26 @@ pub struct Args {
     /// Write the C program as weight tables and loops instead of straight-line code.
     #[arg(long)]
     c_tables: bool,
+    /// Read a bare network (ONNX from PyTorch or SB3, NNet, network JSON) as a policy of this
+    /// env: its observation names, domain and verification grid (for VNN-LIB), its return.
+    #[arg(long)]
+    env: Option<String>,
 }
 
 /// Export, list the files, and compare the rounded policy's return with the exact one's.
 pub fn run(args: Args) -> Result<()> {
-    let formats = if args.format.is_empty() { Format::ALL.to_vec() } else { args.format.clone() };
-    let s = Subject::read(&args.policy)?;
+    let s = Subject::read(&args.policy, args.env.as_deref())?;
+    let formats = if !args.format.is_empty() {
+        args.format.clone()
+    } else if s.is_env || args.verify.is_some() {
+        Format::ALL.to_vec()
+    } else {
+        eprintln!(
+            "note: {} is a bare network: no VNN-LIB properties without a grid (--env ENV, or --verify verify.json)",
+            args.policy.display()
+        );
+        Format::ALL.into_iter().filter(|f| *f != Format::Vnnlib).collect()
+    };
     let report = args.verify.as_deref().map(GridReport::load).transpose().map_err(anyhow::Error::msg)?;
     let grid = s.vnnlib_grid(&formats, report.as_ref(), args.grid.as_deref())?;
     let input = ExportInput {

@@ -3,7 +3,7 @@
 use super::progress::Bars;
 use anyhow::{bail, Result};
 use magnets::config::RunConfig;
-use magnets::pipeline::{self, PipelineOptions};
+use magnets::pipeline::{self, PipelineOptions, TeacherOptions};
 use std::path::PathBuf;
 
 /// Train, distil, evaluate, verify and export one env end to end.
@@ -28,6 +28,15 @@ pub struct Args {
     /// A TOML file whose keys override the env's defaults (assets/<env>.toml).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// A policy trained elsewhere (ONNX from PyTorch or Stable-Baselines3, NNet, network or
+    /// policy JSON) instead of training the original policy: the modified policy imitates it
+    /// (DAgger, [imitation]), MAGNets are distilled from that, and the teacher is evaluated,
+    /// verified and exported where the original policy would be.
+    #[arg(long)]
+    teacher: Option<PathBuf>,
+    /// With --teacher: PPO steps on the imitating modified policy before distillation.
+    #[arg(long, default_value_t = 0, requires = "teacher")]
+    finetune_steps: u64,
 }
 
 /// Run the pipeline (or the sweep) and print its summary table.
@@ -43,7 +52,11 @@ pub fn run(args: Args) -> Result<()> {
     cfg.magnets.validate().map_err(anyhow::Error::msg)?;
     let env = cfg.env_id(&args.env);
     let bars = Bars::new();
+    let teacher = args.teacher.as_deref().map(|path| TeacherOptions { path, finetune_steps: args.finetune_steps });
     if args.layer_m.len() > 1 || args.magnet_size.len() > 1 {
+        if teacher.is_some() {
+            bail!("--teacher runs one Layer-M and MAGNet size at a time; give single values of --layer-m and --magnet-size");
+        }
         let ms = if args.layer_m.is_empty() { vec![cfg.magnets.layer_m] } else { args.layer_m.clone() };
         let ks = if args.magnet_size.is_empty() { vec![cfg.magnets.magnet_size] } else { args.magnet_size.clone() };
         if ms.contains(&0) || ks.contains(&0) {
@@ -51,7 +64,7 @@ pub fn run(args: Args) -> Result<()> {
         }
         let dir = args.out.unwrap_or_else(|| PathBuf::from(format!("runs/{}-s{}-sweep", entry.alias, args.seed)));
         eprintln!("sweep {} (seed {}): Layer-M {ms:?} x MAGNets {ks:?} into {}", entry.id, args.seed, dir.display());
-        let opts = PipelineOptions { env: &env, cfg: &cfg, seed: args.seed, dir: &dir };
+        let opts = PipelineOptions { env: &env, cfg: &cfg, seed: args.seed, dir: &dir, teacher: None };
         let s = pipeline::sweep(&opts, &ms, &ks, &bars)?;
         println!("{}", pipeline::sweep_markdown(&s));
         eprintln!("sweep table: {} and sweep.json", dir.join("sweep.md").display());
@@ -59,7 +72,7 @@ pub fn run(args: Args) -> Result<()> {
     }
     let dir = args.out.unwrap_or_else(|| pipeline::default_dir(entry.alias, args.seed));
     eprintln!("pipeline {} (seed {}) into {}", entry.id, args.seed, dir.display());
-    let opts = PipelineOptions { env: &env, cfg: &cfg, seed: args.seed, dir: &dir };
+    let opts = PipelineOptions { env: &env, cfg: &cfg, seed: args.seed, dir: &dir, teacher };
     let s = pipeline::run(&opts, &bars)?;
     println!("{}", pipeline::summary_markdown(&s));
     eprintln!(

@@ -24,11 +24,14 @@ pub struct Args {
     /// write out straight-line, such as the original 64 x 64 PPO policy).
     #[arg(long)]
     tables: bool,
+    /// Read a bare network as a policy of this env (its observation names), as for export.
+    #[arg(long)]
+    env: Option<String>,
 }
 
 /// Profile, then print cycles, flash and RAM (or why nothing was profiled).
 pub fn run(args: Args) -> Result<()> {
-    let s = Subject::read(&args.policy)?;
+    let s = Subject::read(&args.policy, args.env.as_deref())?;
     let input = ExportInput {
         policy: &s.policy,
         names: s.names.clone(),

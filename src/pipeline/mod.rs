@@ -8,7 +8,9 @@
 mod summary;
 mod sweep;
 
-pub use summary::{inference_ns, summary_markdown, ExportSummary, ReachSummary, RenderSummary, ReturnStats, Summary};
+pub use summary::{
+    inference_ns, summary_markdown, ExportSummary, ImitationSummary, ReachSummary, RenderSummary, ReturnStats, Summary,
+};
 pub use sweep::{sweep, sweep_markdown, Sweep, SweepRow};
 
 use crate::atomic_file::write_atomic;
@@ -46,6 +48,18 @@ pub struct PipelineOptions<'a> {
     pub cfg: &'a RunConfig,
     pub seed: u64,
     pub dir: &'a Path,
+    /// Start from a policy trained elsewhere instead of training the original one.
+    pub teacher: Option<TeacherOptions<'a>>,
+}
+
+/// `pipeline --teacher FILE [--finetune-steps N]`: the teacher stands where the original policy
+/// stands, and the modified policy imitates it (DAgger), then optionally trains on with PPO.
+#[derive(Clone, Copy, Debug)]
+pub struct TeacherOptions<'a> {
+    /// Any policy file of the env: ONNX (PyTorch, SB3), NNet, network or policy JSON.
+    pub path: &'a Path,
+    /// PPO steps after imitation, from the imitating student (0: none).
+    pub finetune_steps: u64,
 }
 
 /// One step of the pipeline: its name in `summary.json`'s `wall_s`, and what it does. A step
@@ -78,8 +92,16 @@ struct Run<'a> {
     dir: &'a Path,
     /// When the running step began.
     step_started: Instant,
-    original: Option<TrainedRun>,
-    modified: Option<TrainedRun>,
+    teacher: Option<TeacherOptions<'a>>,
+    /// The original policy (trained, or the teacher) and the modified one.
+    original: Option<PolicyFile>,
+    modified: Option<PolicyFile>,
+    /// Steps and attempt of each policy's PPO training (zeros for a teacher; the modified
+    /// policy's fine-tuning steps after imitation).
+    trained_original: Trained,
+    trained_modified: Trained,
+    /// The imitation of the teacher (`--teacher` runs only).
+    imitation: Option<ImitationSummary>,
     dataset: Option<Dataset>,
     distilled: Option<(Distilled, PolicyFile)>,
     /// Reported returns of the original, modified and MAGNets policies.
@@ -99,6 +121,19 @@ struct Run<'a> {
     plots: Vec<String>,
 }
 
+/// How much PPO training a policy of the run had.
+#[derive(Clone, Copy, Debug, Default)]
+struct Trained {
+    steps: u64,
+    attempt: usize,
+}
+
+impl From<&TrainedRun> for Trained {
+    fn from(t: &TrainedRun) -> Self {
+        Trained { steps: t.steps, attempt: t.attempt }
+    }
+}
+
 /// The product of an earlier step.
 fn need<'r, T>(slot: &'r Option<T>, step: &str) -> &'r T {
     slot.as_ref().unwrap_or_else(|| panic!("the pipeline runs {step} before this step"))
@@ -106,10 +141,10 @@ fn need<'r, T>(slot: &'r Option<T>, step: &str) -> &'r T {
 
 impl Run<'_> {
     fn original(&self) -> &PolicyFile {
-        &need(&self.original, "train_original").policy
+        need(&self.original, "train_original")
     }
     fn modified(&self) -> &PolicyFile {
-        &need(&self.modified, "train_modified").policy
+        need(&self.modified, "train_modified")
     }
     fn magnets(&self) -> &PolicyFile {
         &need(&self.distilled, "distill").1
@@ -153,8 +188,12 @@ pub fn run(opts: &PipelineOptions, progress: &dyn Progress) -> Result<Summary, S
         seed: opts.seed,
         dir: opts.dir,
         step_started: Instant::now(),
+        teacher: opts.teacher,
         original: None,
         modified: None,
+        trained_original: Trained::default(),
+        trained_modified: Trained::default(),
+        imitation: None,
         dataset: None,
         distilled: None,
         r_original: None,
@@ -211,17 +250,43 @@ fn report_return(policy: &PolicyFile, id: &str, progress: &dyn Progress) -> Resu
 }
 
 fn train_original(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> {
+    if let Some(t) = run.teacher {
+        return teacher(run, t, progress);
+    }
     let trained = train_policy(&run.id, run.cfg, 0, run.seed, &run.dir.join("train-original"), progress)?;
     trained.policy.save(&run.dir.join("original.json"))?;
     let r = report_return(&trained.policy, &run.id, progress)?;
     let line = format!("train original: {} steps in {:.1} s, return {:.2}", trained.steps, run.seconds(), r.mean);
     run.check_threshold("original", &r, progress);
-    run.original = Some(trained);
+    run.trained_original = (&trained).into();
+    run.original = Some(trained.policy);
+    run.r_original = Some(r);
+    Ok(line)
+}
+
+/// `--teacher`: the teacher, read as a policy of the env and saved as `original.json`, stands
+/// for the original policy; its return is reported as the original's.
+fn teacher(run: &mut Run, t: TeacherOptions, progress: &dyn Progress) -> Result<String, StageError> {
+    let (policy, _) = PolicyFile::load_for(t.path, &run.id)?;
+    policy.save(&run.dir.join("original.json"))?;
+    let r = report_return(&policy, &run.id, progress)?;
+    let line = format!(
+        "teacher {} ({:?}, {} parameters): return {:.2}",
+        t.path.display(),
+        policy.kind,
+        policy.num_params(),
+        r.mean
+    );
+    run.check_threshold("teacher", &r, progress);
+    run.original = Some(policy);
     run.r_original = Some(r);
     Ok(line)
 }
 
 fn train_modified(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> {
+    if let Some(t) = run.teacher {
+        return imitate_teacher(run, t, progress);
+    }
     let m = run.cfg.magnets.layer_m;
     let trained = train_policy(&run.id, run.cfg, m, run.seed, &run.dir.join("train-modified"), progress)?;
     trained.policy.save(&run.dir.join("modified.json"))?;
@@ -229,7 +294,8 @@ fn train_modified(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
     let secs = run.seconds();
     let line = format!("train modified (Layer-M {m}): {} steps in {secs:.1} s, return {:.2}", trained.steps, r.mean);
     run.check_threshold("modified", &r, progress);
-    run.modified = Some(trained);
+    run.trained_modified = (&trained).into();
+    run.modified = Some(trained.policy);
     run.r_modified = Some(r);
     let curve = run.dir.join("reward_curve.png");
     let read = |name: &str| {
@@ -239,6 +305,56 @@ fn train_modified(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
     let runs = [("original", read("train-original")?), ("modified", read("train-modified")?)];
     crate::render::plots::reward_curve(&curve, &run.id, &runs).map_err(io(&curve))?;
     run.plots.push("reward_curve.png".into());
+    Ok(line)
+}
+
+/// `--teacher`: the modified policy imitates the teacher (DAgger), then, with
+/// `--finetune-steps`, trains on with PPO from there.
+fn imitate_teacher(run: &mut Run, t: TeacherOptions, progress: &dyn Progress) -> Result<String, StageError> {
+    let m = run.cfg.magnets.layer_m;
+    let opts = stages::imitate::ImitateOptions { teacher: run.original(), env: &run.id, cfg: run.cfg, seed: run.seed };
+    let done = stages::imitate::run(&opts, progress)?;
+    let mut policy = done.policy;
+    let mut line = format!(
+        "imitate the teacher (Layer-M {m}, DAgger): kept round {} of {} ({} states, fidelity {:.4})",
+        done.kept,
+        done.rounds.len() - 1,
+        done.rounds.last().map_or(0, |r| r.states),
+        done.fidelity
+    );
+    if t.finetune_steps > 0 {
+        let mut cfg = run.cfg.clone();
+        cfg.ppo.layer_m = m;
+        cfg.ppo.total_steps = t.finetune_steps;
+        let net = policy.relu_net();
+        let dir = run.dir.join("train-modified");
+        let start = Start::Warm(net);
+        let topts =
+            TrainOptions { env: &run.id, cfg: &cfg, seed: run.seed, dir: &dir, start, steps: None, periodic: None };
+        let trained = stages::train::run(&topts, progress)?;
+        line += &format!(", then {} PPO steps", trained.steps);
+        run.trained_modified = (&trained).into();
+        policy = trained.policy;
+        let curve = run.dir.join("reward_curve.png");
+        let p = dir.join("metrics.csv");
+        let finetune = stages::train::read_return_curve(&p).map_err(io(&p))?;
+        crate::render::plots::reward_curve(&curve, &run.id, &[("modified (fine-tuned)", finetune)])
+            .map_err(io(&curve))?;
+        run.plots.push("reward_curve.png".into());
+    }
+    policy.save(&run.dir.join("modified.json"))?;
+    let r = report_return(&policy, &run.id, progress)?;
+    line += &format!(": return {:.2}", r.mean);
+    run.check_threshold("modified", &r, progress);
+    run.imitation = Some(ImitationSummary {
+        teacher: t.path.display().to_string(),
+        rounds: done.rounds,
+        kept: done.kept,
+        fidelity: done.fidelity,
+        finetune_steps: t.finetune_steps,
+    });
+    run.modified = Some(policy);
+    run.r_modified = Some(r);
     Ok(line)
 }
 
@@ -472,7 +588,7 @@ fn render(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> 
 /// `summary.json` from a finished run.
 fn summary(run: &Run, wall: BTreeMap<String, f64>) -> Summary {
     let m = &run.cfg.magnets;
-    let (original, modified) = (need(&run.original, "train_original"), need(&run.modified, "train_modified"));
+    let (original, modified) = (run.original(), run.modified());
     let (d, magnets) = need(&run.distilled, "distill");
     let ds = need(&run.dataset, "dataset");
     let r_orig = need(&run.r_original, "train_original");
@@ -488,13 +604,13 @@ fn summary(run: &Run, wall: BTreeMap<String, f64>) -> Summary {
         return_original: r_orig.into(),
         return_modified: r_mod.into(),
         return_magnets: r_mag.into(),
-        params_original: original.policy.num_params(),
-        params_modified: modified.policy.num_params(),
+        params_original: original.num_params(),
+        params_modified: modified.num_params(),
         params_magnets: magnets.num_params(),
-        bytes_original: 4 * original.policy.num_params(),
+        bytes_original: 4 * original.num_params(),
         bytes_magnets: 4 * magnets.num_params(),
-        inference_ns_original: inference_ns(&original.policy, ds),
-        inference_ns_modified: inference_ns(&modified.policy, ds),
+        inference_ns_original: inference_ns(original, ds),
+        inference_ns_modified: inference_ns(modified, ds),
         inference_ns_magnets: inference_ns(magnets, ds),
         action_agreement: d.agreement,
         action_mean_abs_error: d.mean_abs_error,
@@ -502,10 +618,11 @@ fn summary(run: &Run, wall: BTreeMap<String, f64>) -> Summary {
         dataset_rows: ds.len(),
         dagger_rows: d.dagger_rows,
         dagger_selection_returns: d.dagger_selection.clone(),
-        train_steps_original: original.steps,
-        train_steps_modified: modified.steps,
-        train_attempt_original: original.attempt,
-        train_attempt_modified: modified.attempt,
+        train_steps_original: run.trained_original.steps,
+        train_steps_modified: run.trained_modified.steps,
+        train_attempt_original: run.trained_original.attempt,
+        train_attempt_modified: run.trained_modified.attempt,
+        imitation: run.imitation.clone(),
         wall_s: wall,
         verify_cubes: run.cfg.verify.grid.len(),
         verify_s_magnets: v_mag.seconds,

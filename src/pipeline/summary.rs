@@ -60,6 +60,9 @@ pub struct Summary {
     /// Which attempt each trained policy comes from (0 unless `ppo.restart_at` restarted it).
     pub train_attempt_original: usize,
     pub train_attempt_modified: usize,
+    /// `--teacher` runs: the teacher (reported as the original policy) and its imitation.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub imitation: Option<ImitationSummary>,
     /// Seconds per stage.
     pub wall_s: std::collections::BTreeMap<String, f64>,
     /// Hypercubes of the env's verification grid.
@@ -140,6 +143,22 @@ pub struct ExportSummary {
     pub avr_original_tables: ProfileOutcome,
 }
 
+/// How the modified policy learned from a teacher (`pipeline --teacher`).
+#[derive(Clone, Debug, Serialize)]
+pub struct ImitationSummary {
+    /// The teacher's file; its return is `return_original`.
+    pub teacher: String,
+    /// Every DAgger round: dataset size, loss, selection return.
+    pub rounds: Vec<crate::imitate::Round>,
+    /// The kept round (0: fitted on the teacher's episodes alone).
+    pub kept: usize,
+    /// Discrete: share of dataset states where the kept student acts as the teacher; box:
+    /// mean |difference| of their actions.
+    pub fidelity: f64,
+    /// PPO steps after imitation.
+    pub finetune_steps: u64,
+}
+
 /// Median single-state inference time in ns over states of `ds`.
 pub fn inference_ns(policy: &PolicyFile, ds: &Dataset) -> f64 {
     let mut runner = policy.runner();
@@ -201,8 +220,11 @@ fn returns_table(s: &Summary) -> String {
         "# {} — seed {}, Layer-M {}, MAGNets {}x{}\n\n| policy | return (100 episodes) | mean length | params | bytes (f32) | inference ns |\n|---|---|---|---|---|---|\n",
         s.env, s.seed, s.layer_m, s.magnet_size, s.magnet_size
     );
-    md += &row("original PPO", &s.return_original, s.params_original, s.inference_ns_original);
-    let modified = format!("modified PPO (Layer-M {})", s.layer_m);
+    let (original, modified) = match &s.imitation {
+        Some(i) => (format!("teacher ({})", i.teacher), format!("modified, imitating (Layer-M {})", s.layer_m)),
+        None => ("original PPO".to_string(), format!("modified PPO (Layer-M {})", s.layer_m)),
+    };
+    md += &row(&original, &s.return_original, s.params_original, s.inference_ns_original);
     md += &row(&modified, &s.return_modified, s.params_modified, s.inference_ns_modified);
     let magnets = format!("MAGNets ({}x{})", s.magnet_size, s.magnet_size);
     md += &row(&magnets, &s.return_magnets, s.params_magnets, s.inference_ns_magnets);

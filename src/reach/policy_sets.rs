@@ -191,7 +191,7 @@ mod tests {
         use rand::RngExt;
         let mut rng = crate::seeds::stream(3, 0);
         let mut next = || rng.random::<f64>();
-        let mut layer = |i: usize, o: usize, relu: bool, next: &mut dyn FnMut() -> f64| {
+        let layer = |i: usize, o: usize, relu: bool, next: &mut dyn FnMut() -> f64| {
             let w = (0..o).map(|_| (0..i).map(|_| (next() * 2.0 - 1.0) as f32 * 3.0).collect()).collect();
             Dense::new(w, (0..o).map(|_| (next() * 2.0 - 1.0) as f32).collect(), relu).unwrap()
         };

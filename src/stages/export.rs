@@ -24,8 +24,18 @@ pub struct Subject {
 
 impl Subject {
     /// A policy file of an env (checked against it), or a bare network (NNet, ONNX, network
-    /// JSON) taken as a discrete policy over inputs `x0, x1, ...`.
-    pub fn read(path: &Path) -> Result<Subject, StageError> {
+    /// JSON) taken as a discrete policy over inputs `x0, x1, ...` — or, with `env`, as a
+    /// policy of that env (its outputs the logits or action means; sizes checked).
+    pub fn read(path: &Path, env: Option<&str>) -> Result<Subject, StageError> {
+        if let Some(env) = env {
+            let (policy, spec) = PolicyFile::load_for(path, env)?;
+            return Ok(Subject {
+                policy,
+                names: spec.observation_names,
+                observation_space: spec.observation_space,
+                is_env: true,
+            });
+        }
         let (net, space) = match read_net_file(path)? {
             NetFile::Policy(p) => {
                 let spec = crate::envs::make(&p.env)?.spec().clone();

@@ -8,6 +8,7 @@ pub mod dataset;
 pub mod distill;
 pub mod evaluate;
 pub mod export;
+pub mod imitate;
 pub mod profile;
 pub mod property;
 pub mod reach;
@@ -30,6 +31,8 @@ pub enum StageError {
     Dataset(#[from] crate::distill::DatasetError),
     #[error(transparent)]
     Distill(#[from] crate::distill::DistillError),
+    #[error(transparent)]
+    Imitate(#[from] crate::imitate::ImitateError),
     #[error(transparent)]
     Policy(#[from] crate::policy::PolicyError),
     #[error(transparent)]

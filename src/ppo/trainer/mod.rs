@@ -130,7 +130,21 @@ fn make_learner(
 impl Trainer {
     /// A fresh trainer; everything random derives from `seed`.
     pub fn new(env_id: &str, cfg: &PpoConfig, seed: u64) -> Result<Self, PpoError> {
+        Trainer::with_actor(env_id, cfg, seed, None)
+    }
+
+    /// A trainer whose actor starts as `actor` (raw states in, one output per action or
+    /// action dimension; a Layer-M of `cfg.layer_m` before its head) instead of a fresh one:
+    /// PPO fine-tuning of a policy trained otherwise (imitation of a teacher). The critic and
+    /// the log-std start fresh. Observation normalization would feed the actor other inputs
+    /// than it was trained on, so it must be off.
+    pub fn with_actor(env_id: &str, cfg: &PpoConfig, seed: u64, actor: Option<ReluNet>) -> Result<Self, PpoError> {
         cfg.validate().map_err(PpoError::Config)?;
+        if actor.is_some() && cfg.normalize_obs != ObsNormalization::None {
+            return Err(PpoError::Config(
+                "fine-tuning a given actor needs ppo.normalize_obs = \"none\" (the actor reads raw states)".into(),
+            ));
+        }
         let mut venv = VecEnv::new(env_id, cfg.n_envs)?;
         let spec = venv.spec().clone();
         let mut rng = seeds::stream(seed, seeds::TRAINER);
@@ -147,7 +161,19 @@ impl Trainer {
                 spec.id
             )));
         }
-        let actor = actor_ir(od, &cfg.hidden, cfg.layer_m, outputs, &mut rng);
+        let fresh = actor_ir(od, &cfg.hidden, cfg.layer_m, outputs, &mut rng);
+        let actor = match actor {
+            Some(a) if a.in_dim() != od || a.out_dim() != outputs => {
+                return Err(PpoError::Config(format!(
+                    "the given actor maps {} inputs to {} outputs; {} needs {od} to {outputs}",
+                    a.in_dim(),
+                    a.out_dim(),
+                    spec.id
+                )))
+            }
+            Some(a) => a,
+            None => fresh,
+        };
         let latent = actor.layers().last().expect("layers").in_dim();
         let log_std = gaussian.map(|g| g.initial_log_std(latent, outputs));
         let critic = critic_ir(od, &cfg.hidden, cfg.critic_tanh(), &mut rng);

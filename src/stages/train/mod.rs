@@ -31,10 +31,13 @@ use std::path::{Path, PathBuf};
 const CHECKPOINT_EVERY_S: f64 = 30.0;
 
 /// How a training run starts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Start {
     /// From scratch, with the given config.
     Fresh,
+    /// With the given config, the actor starting as this network (PPO fine-tuning of a policy
+    /// trained otherwise, e.g. by imitation); critic and log-std fresh.
+    Warm(crate::nn::ReluNet),
     /// From the directory's `checkpoint.json`: the run keeps its own settings (only the step
     /// budget may change); the envs restart their episodes, everything else continues.
     Resume,
@@ -109,13 +112,17 @@ fn periodic_target(opts: &TrainOptions) -> Result<Option<f64>, StageError> {
 /// The trainer, fresh or from the checkpoint, with the files set up for it to write; and the
 /// resumed run's selected policy and attempt.
 fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<SelectedPolicy>, usize), StageError> {
-    match opts.start {
-        Start::Fresh => {
+    match &opts.start {
+        Start::Fresh | Start::Warm(_) => {
             let mut ppo = opts.cfg.ppo.clone();
             if let Some(s) = opts.steps {
                 ppo.total_steps = s;
             }
-            let trainer = Trainer::new(opts.env, &ppo, opts.seed)?;
+            let actor = match &opts.start {
+                Start::Warm(a) => Some(a.clone()),
+                _ => None,
+            };
+            let trainer = Trainer::with_actor(opts.env, &ppo, opts.seed, actor)?;
             let cfg = RunConfig { ppo, ..opts.cfg.clone() };
             write_atomic(&files.config, cfg.to_toml().as_bytes()).map_err(io(&files.config))?;
             files.start_tables(opts.periodic.is_some())?;
