@@ -389,3 +389,16 @@ fn eval_reads_networks_from_elsewhere_and_names_what_it_expected() {
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn pipeline_teacher_arguments_are_checked_before_any_work() {
+    let stderr = |out: &Output| String::from_utf8_lossy(&out.stderr).to_string();
+    let out = magnets(&["pipeline", "cartpole", "--finetune-steps", "100"], "");
+    assert!(!out.status.success() && stderr(&out).contains("--teacher"), "{}", stderr(&out));
+    let out = magnets(&["pipeline", "cartpole", "--teacher", "t.onnx", "--layer-m", "1,2"], "");
+    assert!(!out.status.success() && stderr(&out).contains("one Layer-M"), "{}", stderr(&out));
+    let dir = std::env::temp_dir().join(format!("magnets-teacher-cli-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let out = magnets(&["pipeline", "cartpole", "--teacher", "no/such/teacher.onnx", "--out", d], "");
+    assert!(!out.status.success() && stderr(&out).contains("no/such/teacher.onnx"), "{}", stderr(&out));
+}

@@ -225,27 +225,36 @@ fn a_free_fall_crashes_and_flying_off_the_side_ends_the_episode() {
 
 #[test]
 fn legs_touch_down_before_the_hull_in_a_heuristic_landing() {
+    // the heuristic lands 89 % of Box2D's episodes (tests/fixtures/gym_lunar_heuristic.json):
+    // take the first of seeds 0.. that it lands, and watch the legs on the way down
     let mut e = envs::make("lunarlander").unwrap();
-    let mut obs = e.reset(Some(0));
     let mut out = [0.0f32; 2];
-    let mut seen = [false; 2];
-    for _ in 0..1000 {
-        let a = e.heuristic_action(&obs, &mut out).unwrap().expect("a discrete action");
-        let s = e.step(Action::Discrete(a)).unwrap();
-        obs = s.obs;
-        for k in 0..2 {
-            assert!(obs[6 + k] == 0.0 || obs[6 + k] == 1.0);
-            seen[k] |= obs[6 + k] == 1.0;
+    for seed in 0..20 {
+        let mut obs = e.reset(Some(seed));
+        let mut seen = [false; 2];
+        let mut landed = false;
+        for _ in 0..1000 {
+            let a = e.heuristic_action(&obs, &mut out).unwrap().expect("a discrete action");
+            let s = e.step(Action::Discrete(a)).unwrap();
+            obs = s.obs;
+            for k in 0..2 {
+                assert!(obs[6 + k] == 0.0 || obs[6 + k] == 1.0);
+                seen[k] |= obs[6 + k] == 1.0;
+            }
+            if s.terminated || s.truncated {
+                landed = s.reward == 100.0;
+                break;
+            }
         }
-        if s.terminated || s.truncated {
-            assert_eq!(s.reward, 100.0, "the heuristic lands seed 0 and comes to rest");
-            break;
+        if landed {
+            assert_eq!(seen, [true, true], "seed {seed}: both legs reported ground contact before resting");
+            // high above the ground, no contact
+            let fresh = e.reset(Some(seed));
+            assert_eq!(&fresh[6..], &[0.0, 0.0]);
+            return;
         }
     }
-    assert_eq!(seen, [true, true], "both legs reported ground contact");
-    // high above the ground, no contact
-    let fresh = e.reset(Some(0));
-    assert_eq!(&fresh[6..], &[0.0, 0.0]);
+    panic!("the heuristic landed none of seeds 0..20");
 }
 
 #[test]

@@ -34,7 +34,7 @@ fn config() -> MagnetsConfig {
         episodes_deterministic: 30,
         episodes_stochastic: 30,
         lr: 0.01,
-        epochs: 300,
+        epochs: 1000,
         batch_size: 256,
         val_fraction: 0.2,
         min_states: 0,
