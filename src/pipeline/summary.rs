@@ -237,11 +237,21 @@ fn returns_table(s: &Summary) -> String {
     };
     md += &format!("\nDead Layer-M neurons: {:?}. {fidelity}\n", s.dead_neurons);
     md += &format!(
-        "MAGNets inference is {:.1}x faster and {:.1}x smaller than the original policy.\n",
+        "MAGNets inference is {:.1}x faster and {:.1}x smaller than the {}.\n",
         s.inference_ns_original / s.inference_ns_magnets,
-        s.params_original as f64 / s.params_magnets as f64
+        s.params_original as f64 / s.params_magnets as f64,
+        original_name(s)
     );
     md
+}
+
+/// What the run calls the policy it started from: the original policy, or the teacher.
+fn original_name(s: &Summary) -> &'static str {
+    if s.imitation.is_some() {
+        "teacher"
+    } else {
+        "original policy"
+    }
 }
 
 /// Exact verification of the grid, MAGNets against the original policy.
@@ -249,10 +259,11 @@ fn verification_lines(s: &Summary) -> String {
     let speedup = s.verify_s_original / s.verify_s_magnets.max(1e-9);
     let ratio = if speedup >= 1.0 { format!("{speedup:.0}x faster") } else { format!("{:.1}x slower", 1.0 / speedup) };
     format!(
-        "Exact verification of the {}-hypercube grid: MAGNets {:.2} s ({} cubes exact), original {:.2} s ({} cubes exact): {ratio}.\n",
+        "Exact verification of the {}-hypercube grid: MAGNets {:.2} s ({} cubes exact), {} {:.2} s ({} cubes exact): {ratio}.\n",
         s.verify_cubes,
         s.verify_s_magnets,
         s.verify_exact_cubes_magnets,
+        if s.imitation.is_some() { "teacher" } else { "original" },
         s.verify_s_original,
         s.verify_exact_cubes_original,
     )
