@@ -38,6 +38,14 @@ enum Command {
 }
 
 fn main() {
+    // A reader that goes away (`| head`) ends the program as it ends any Unix tool, instead of
+    // a panic in the next print: Rust ignores SIGPIPE by default. Files are written whole
+    // (write, then rename) before anything is printed about them, so nothing is left half-written.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     // Ctrl-C: training loops checkpoint and stop after their current update.
     cli::progress::catch_ctrl_c();
     let result = match Cli::parse().command {

@@ -402,3 +402,26 @@ fn pipeline_teacher_arguments_are_checked_before_any_work() {
     let out = magnets(&["pipeline", "cartpole", "--teacher", "no/such/teacher.onnx", "--out", d], "");
     assert!(!out.status.success() && stderr(&out).contains("no/such/teacher.onnx"), "{}", stderr(&out));
 }
+
+#[test]
+fn a_reader_that_goes_away_ends_the_program_quietly() {
+    // `magnets bench envs | head -0`: the reader is gone before the table is printed
+    let mut child = Command::new(env!("CARGO_BIN_EXE_magnets"))
+        .args(["bench", "envs", "--env", "cartpole", "--seconds", "0.3"])
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("run magnets");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked") && !stderr.contains("Broken pipe"), "{stderr}");
+}
+
+#[test]
+fn verify_box_and_vnnlib_are_not_taken_together() {
+    let out = magnets(&["verify", "--net", "n.onnx", "--vnnlib", "p.vnnlib", "--box", "0:1"], "");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && stderr.contains("--box") && stderr.contains("--vnnlib"), "{stderr}");
+}

@@ -166,8 +166,8 @@ struct ShortForm {
     /// Network file for one box (as `verify box`).
     #[arg(long)]
     net: Option<PathBuf>,
-    /// The box, "lo:hi,lo:hi,...".
-    #[arg(long = "box", allow_hyphen_values = true)]
+    /// The box, "lo:hi,lo:hi,...". Not with --vnnlib: a property states its own input box.
+    #[arg(long = "box", allow_hyphen_values = true, conflicts_with = "vnnlib")]
     bx: Option<String>,
     /// A VNN-LIB property to decide on --net (as `verify vnnlib`).
     #[arg(long)]
