@@ -145,12 +145,13 @@ pub fn imitate(
     let outputs = spec.action_space.num_outputs();
     let mut student = Student::new(&data, shape.hidden, shape.layer_m, outputs, discrete, &mut rng);
     let (mut rounds, mut best): (Vec<Round>, Option<(f64, usize, PolicyFile)>) = (Vec::new(), None);
+    // the student as the previous round left it: it drives this round's episodes
+    let mut current: Option<PolicyFile> = None;
     for r in 0..=cfg.rounds {
         on_round(r, cfg.rounds);
-        if r > 0 {
-            let current = as_policy(&student, teacher, shape.layer_m);
+        if let Some(driver) = &current {
             let first = seed + r as u64 * DAGGER_ROUND_SEEDS;
-            record(env_id, &current, &mut teacher_run, cfg.round_episodes, first, &mut data)?;
+            record(env_id, driver, &mut teacher_run, cfg.round_episodes, first, &mut data)?;
         }
         let loss = student.fit(&data, cfg.epochs, cfg.batch_size, cfg.lr, &mut rng);
         let policy = as_policy(&student, teacher, shape.layer_m);
@@ -158,8 +159,9 @@ pub fn imitate(
         rounds.push(Round { states: data.len(), loss, selection_return: selection });
         // a later round has seen more of the student's own states: it wins ties
         if best.as_ref().is_none_or(|(b, _, _)| selection >= *b) {
-            best = Some((selection, r, policy));
+            best = Some((selection, r, policy.clone()));
         }
+        current = Some(policy);
     }
     let (_, kept, policy) = best.expect("round 0 always runs");
     let fidelity = fidelity(&policy, &data);
