@@ -23,6 +23,12 @@ pub struct RunConfig {
     /// How `pipeline --teacher` trains the modified policy from a teacher (`[imitation]`).
     #[serde(default)]
     pub imitation: crate::imitate::ImitationConfig,
+    /// How `magnets baseline viper` fits its trees (`[viper]`).
+    #[serde(default)]
+    pub viper: crate::baselines::ViperConfig,
+    /// How `magnets baseline pirl` searches its programs (`[pirl]`).
+    #[serde(default)]
+    pub pirl: crate::baselines::PirlConfig,
     /// Env options (`[env]`), as Gymnasium's `make` takes them, e.g. LunarLander's
     /// `enable_wind = true`, `gravity = -5.0`; they become part of the env id
     /// (`LunarLander-v3:enable_wind=true,gravity=-5`, see `RunConfig::env_id`).

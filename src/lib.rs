@@ -1,6 +1,7 @@
 //! magnets: Gymnasium-exact envs, PPO, and MAGNets distillation into small, verifiable policies.
 
 pub mod atomic_file;
+pub mod baselines;
 pub mod config;
 pub mod distill;
 pub mod envs;

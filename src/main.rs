@@ -35,6 +35,7 @@ enum Command {
     Profile(cli::profile::Args),
     Render(cli::render::Args),
     Distill(cli::distill::Args),
+    Baseline(cli::baseline::Args),
 }
 
 fn main() {
@@ -55,6 +56,7 @@ fn main() {
         Command::Env(a) => cli::env::run(a),
         Command::Bench(a) => cli::bench::run(a),
         Command::Train(a) => cli::train::run(a),
+        Command::Baseline(a) => cli::baseline::run(a),
         Command::Eval(a) => cli::eval::run(a),
         Command::Predict(a) => cli::predict::run(a),
         Command::Verify(a) => cli::verify::run(a),

@@ -92,6 +92,10 @@ pub const DATASET: u64 = 0xDA7A;
 pub const DISTILL: u64 = 0xD15;
 /// The imitating student's initialization and minibatch shuffling (`pipeline --teacher`).
 pub const IMITATION: u64 = 0x1317;
+/// VIPER's weighted resampling of its dataset before each tree fit.
+pub const VIPER: u64 = 0x71BE;
+/// PIRL's CMA-ES samples and the subsets its tuning loss is measured on.
+pub const PIRL: u64 = 0x9141;
 /// Uniform-random actions (`eval` and `render` with `--policy random`): the episode that
 /// resets with seed `s` draws from `stream(s, RANDOM_ACTIONS)`, so a rendered random episode
 /// is the one `eval` scores.

@@ -46,7 +46,10 @@ pub fn verify_box<'py>(
             return Err(PyValueError::new_err(format!("box dimension {d}: need finite lo <= hi, got {l}:{h}")));
         }
     }
-    let net = magnets::policy::read_net_file(&net_path).map_err(|e| stage_err(e.into()))?.into_net();
+    let net = magnets::policy::read_net_file(&net_path)
+        .map_err(|e| stage_err(e.into()))?
+        .into_net("verify")
+        .map_err(|e| stage_err(e.into()))?;
     let choice = MethodChoice { name: method.to_string(), samples, budget: None, kernel: None, relu_split: true };
     let m = choice.method(Default::default(), max_boxes).map_err(stage_err)?;
     let bx: Vec<(f64, f64)> = lo.into_iter().zip(hi).collect();

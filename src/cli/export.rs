@@ -75,8 +75,8 @@ pub fn run(args: Args) -> Result<()> {
     let bars = Bars::new();
     let opts = ExportOptions { input, formats: &formats, out: &args.out, rounded_episodes };
     let done = export::run(&opts, &bars)?;
-    println!("{}", done.exported.program.title);
-    println!("{} multiplications per decision; written:", done.exported.program.num_multiplies());
+    println!("{}", done.exported.title);
+    println!("{} multiplications per decision; written:", done.exported.multiplies);
     for w in &done.exported.files {
         println!("  {}", w.display());
     }

@@ -1,6 +1,7 @@
 //! The subcommands, one file each: clap `Args`, the mapping onto library calls (a stage, or a
 //! library function), and the printing of the summary. No stage logic lives here.
 
+pub mod baseline;
 pub mod bench;
 pub mod distill;
 pub mod env;

@@ -260,7 +260,7 @@ fn print_action_sets(r: &GridReport, n: usize) {
 }
 
 fn one_box(a: BoxArgs) -> Result<()> {
-    let net = read_net_file(&a.net)?.into_net();
+    let net = read_net_file(&a.net)?.into_net("verify --net")?;
     let bx = parse_box(&a.bx).map_err(anyhow::Error::msg)?;
     let method = a.method.choice().method(Default::default(), a.method.max_boxes.unwrap_or(200_000))?;
     let ranges = verify::one_box(&net, &bx, method)?;

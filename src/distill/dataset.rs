@@ -53,6 +53,7 @@ pub fn split_modified(policy: &PolicyFile) -> Result<(ReluNet, Dense), DatasetEr
     let net = match &policy.net {
         PolicyNet::Relu(n) => n,
         PolicyNet::Magnets(_) => return Err(bad("it is already a MAGNets policy")),
+        PolicyNet::Tree(_) => return Err(bad("it is a decision tree")),
     };
     let (body, head) = net.split_last().ok_or_else(|| bad("it has a single layer"))?;
     if body.out_dim() != m || head.in_dim() != m || !body.layers().last().expect("non-empty").relu {

@@ -9,11 +9,12 @@ pub mod program;
 pub mod python;
 pub mod rust_src;
 pub mod tools;
+pub mod tree_src;
 pub mod vnnlib;
 
 use crate::atomic_file::write_atomic;
 use crate::envs::{BoxSpace, Space};
-use crate::policy::PolicyFile;
+use crate::policy::{PolicyFile, PolicyNet};
 use crate::verify::grid::{Grid, GridReport};
 use program::Program;
 use std::path::{Path, PathBuf};
@@ -123,8 +124,12 @@ pub fn program_of(input: &ExportInput) -> Program {
 pub struct Exported {
     /// Files and folders written.
     pub files: Vec<PathBuf>,
-    /// The program the python, c and rust files print.
-    pub program: Program,
+    /// What the programs are (their header's first line).
+    pub title: String,
+    /// Multiplications in one decision (a tree's guards and leaf terms on its longest path).
+    pub multiplies: usize,
+    /// The straight-line program the python, c and rust files print (`None` for a tree).
+    pub program: Option<Program>,
     /// Counts of the VNN-LIB properties, when written.
     pub vnnlib: Option<vnnlib::VnnlibSummary>,
 }
@@ -153,6 +158,9 @@ fn vnnlib_grid<'a>(input: &'a ExportInput) -> Result<&'a Grid, ExportError> {
 
 /// Write `formats` into `dir`. Bad inputs are found before anything is written.
 pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Exported, ExportError> {
+    if let PolicyNet::Tree(_) = &input.policy.net {
+        return export_tree(input, formats, dir);
+    }
     let vnn_grid = if formats.contains(&Format::Vnnlib) { Some(vnnlib_grid(input)?) } else { None };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let policy = program_policy(input);
@@ -164,15 +172,18 @@ pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Exp
         written.push(path);
         Ok(())
     };
-    let net = input.policy.relu_net();
+    let net = input.policy.relu_net().expect("trees are exported by export_tree");
     let mut put_dir = None;
     let mut vnn_summary = None;
     for f in formats {
         match f {
             Format::Python => put("policy.py", python::write(&program).as_bytes())?,
             Format::C => {
-                let (h, c) =
-                    if input.c_tables { c::write_tables(&program, &policy.relu_net()) } else { c::write(&program) };
+                let (h, c) = if input.c_tables {
+                    c::write_tables(&program, &policy.relu_net().expect("a network policy"))
+                } else {
+                    c::write(&program)
+                };
                 put("policy.h", h.as_bytes())?;
                 put("policy.c", c.as_bytes())?;
             }
@@ -206,7 +217,85 @@ pub fn export(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Exp
         }
     }
     written.extend(put_dir);
-    Ok(Exported { files: written, program, vnnlib: vnn_summary })
+    Ok(Exported {
+        files: written,
+        title: program.title.clone(),
+        multiplies: program.num_multiplies(),
+        program: Some(program),
+        vnnlib: vnn_summary,
+    })
+}
+
+/// The formats a decision tree exports to: programs (it is no network for ONNX, NNet or VNN-LIB).
+pub const TREE_FORMATS: [Format; 3] = [Format::Python, Format::C, Format::Rust];
+
+/// Export a decision-tree policy (VIPER, PIRL) as programs.
+fn export_tree(input: &ExportInput, formats: &[Format], dir: &Path) -> Result<Exported, ExportError> {
+    if let Some(f) = formats.iter().find(|f| !TREE_FORMATS.contains(f)) {
+        return Err(ExportError::Invalid(format!(
+            "{} carries a network; a decision-tree policy ({}) exports as python, c or rust",
+            f.name(),
+            input.policy.kind.name()
+        )));
+    }
+    let policy = program_policy(input);
+    let PolicyNet::Tree(tree) = &policy.net else { unreachable!("checked by the caller") };
+    let title = format!(
+        "{} {} policy: a decision tree of depth {}, {} nodes ({} leaves), {} constants",
+        policy.env,
+        policy.kind.name(),
+        tree.depth(),
+        tree.num_nodes(),
+        tree.num_leaves(),
+        tree.num_constants()
+    );
+    let notes: Vec<String> = input
+        .decimals
+        .map(|d| format!("constants rounded to {d} decimals (the actions can differ from the tree's)"))
+        .into_iter()
+        .collect();
+    let src =
+        tree_src::TreeSource { title: &title, notes: &notes, names: &input.names, tree, space: &policy.action_space };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let mut files = Vec::new();
+    for f in formats {
+        let texts: Vec<(&str, String)> = match f {
+            Format::Python => vec![("policy.py", tree_src::python(&src))],
+            Format::C => {
+                let (h, c) = tree_src::c(&src);
+                vec![("policy.h", h), ("policy.c", c)]
+            }
+            Format::Rust => vec![("policy.rs", tree_src::rust(&src))],
+            _ => unreachable!("checked above"),
+        };
+        for (name, text) in texts {
+            let path = dir.join(name);
+            write_atomic(&path, text.as_bytes()).map_err(io(&path))?;
+            files.push(path);
+        }
+    }
+    Ok(Exported { files, title, multiplies: tree_multiplies(tree), program: None, vnnlib: None })
+}
+
+/// Multiplications on a tree's costliest root-to-leaf path (axis guards multiply nothing).
+fn tree_multiplies(tree: &crate::nn::DecisionTree) -> usize {
+    use crate::nn::{Leaf, Node};
+    let mut cost = vec![0usize; tree.num_nodes()];
+    let mut worst = 0;
+    for (k, n) in tree.nodes().iter().enumerate() {
+        match n {
+            Node::Split { guard, then, otherwise } => {
+                let c = cost[k] + if guard.axis_index().is_some() { 0 } else { guard.terms.len() };
+                cost[*then] = c;
+                cost[*otherwise] = c;
+            }
+            Node::Leaf(Leaf::Affine { terms, .. }) => {
+                worst = worst.max(cost[k] + terms.iter().map(Vec::len).sum::<usize>())
+            }
+            Node::Leaf(Leaf::Action(_)) => worst = worst.max(cost[k]),
+        }
+    }
+    worst
 }
 
 fn outputs_doc(space: &Space) -> &'static str {
@@ -269,9 +358,14 @@ pub fn profile_avr(input: &ExportInput, dir: &Path, seed: u64) -> Result<avr::Pr
         return Ok(avr::ProfileOutcome::Skipped(line));
     }
     let exported = export(input, &[Format::C], dir)?;
+    let Some(program) = &exported.program else {
+        return Ok(avr::ProfileOutcome::Skipped(
+            "the AVR profile times network programs; a decision tree is none".into(),
+        ));
+    };
     let states = sample_states(&input.observation_space, PROFILE_STATES, seed);
     let reference = reference_outputs(&program_policy(input), &states);
-    let outcome = avr::profile(&exported.program, dir, &states, &reference).map_err(ExportError::Invalid)?;
+    let outcome = avr::profile(program, dir, &states, &reference).map_err(ExportError::Invalid)?;
     let path = dir.join("profile.json");
     write_atomic(&path, serde_json::to_string_pretty(&outcome).expect("profile serializes").as_bytes())
         .map_err(io(&path))?;

@@ -198,6 +198,7 @@ pub fn from_policy(policy: &PolicyFile, names: &[String]) -> Program {
             p.title = format!("{} {kind} policy: {}", policy.env, p.title);
             p
         }
+        PolicyNet::Tree(_) => panic!("a decision tree is written by export::tree_src, not as straight-line code"),
     }
 }
 
@@ -242,8 +243,32 @@ pub fn round_policy(policy: &PolicyFile, decimals: u32) -> PolicyFile {
             crate::nn::Magnets::new(m.nets().iter().map(round_net).collect(), round_dense(m.head()))
                 .expect("same shape"),
         ),
+        PolicyNet::Tree(t) => PolicyNet::Tree(round_tree(t, &r)),
     };
     PolicyFile { net, ..policy.clone() }
+}
+
+/// A tree with its thresholds and coefficients rounded by `r` (an axis guard's 1 stays 1).
+fn round_tree(t: &crate::nn::DecisionTree, r: &dyn Fn(f32) -> f32) -> crate::nn::DecisionTree {
+    use crate::nn::{Guard, Leaf, Node};
+    let terms = |v: &[(usize, f32)]| v.iter().map(|(i, c)| (*i, r(*c))).collect::<Vec<_>>();
+    let nodes = t
+        .nodes()
+        .iter()
+        .map(|n| match n {
+            Node::Split { guard, then, otherwise } => Node::Split {
+                guard: Guard { terms: terms(&guard.terms), threshold: r(guard.threshold) },
+                then: *then,
+                otherwise: *otherwise,
+            },
+            Node::Leaf(Leaf::Affine { bias, terms: t }) => Node::Leaf(Leaf::Affine {
+                bias: bias.iter().map(|b| r(*b)).collect(),
+                terms: t.iter().map(|v| terms(v)).collect(),
+            }),
+            Node::Leaf(Leaf::Action(a)) => Node::Leaf(Leaf::Action(*a)),
+        })
+        .collect();
+    crate::nn::DecisionTree::new(t.in_dim(), t.out_dim(), nodes).expect("rounding keeps the shape")
 }
 
 /// A number as a literal every target reads back to the same `f32`: the shortest decimal

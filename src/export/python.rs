@@ -50,9 +50,9 @@ pub fn write(p: &Program) -> String {
     let _ = writeln!(s, "    return [{}]", names.join(", "));
     let _ = writeln!(s);
     let _ = writeln!(s);
-    let _ = writeln!(s, "def get_action(state):");
     match &p.action {
         ActionRule::Argmax => {
+            let _ = writeln!(s, "def get_action(state):");
             let _ = writeln!(s, "    \"\"\"The action: the index of the largest output (the first on ties).\"\"\"");
             let _ = writeln!(s, "    out = outputs(state)");
             let _ = writeln!(s, "    best = 0");
@@ -61,15 +61,20 @@ pub fn write(p: &Program) -> String {
             let _ = writeln!(s, "            best = a");
             let _ = writeln!(s, "    return best");
         }
-        ActionRule::Clip { low, high } => {
-            let _ = writeln!(s, "    \"\"\"The action: the means clipped to the action box.\"\"\"");
-            let l: Vec<String> = low.iter().map(|v| literal(*v)).collect();
-            let h: Vec<String> = high.iter().map(|v| literal(*v)).collect();
-            let _ = writeln!(s, "    low = [{}]", l.join(", "));
-            let _ = writeln!(s, "    high = [{}]", h.join(", "));
-            let _ = writeln!(s, "    return [min(max(m, lo), hi) for m, lo, hi in zip(outputs(state), low, high)]");
-        }
+        ActionRule::Clip { low, high } => s += &clip_action(low, high),
     }
+    s
+}
+
+/// `get_action(state)` that clips `outputs(state)` to the action box.
+pub(super) fn clip_action(low: &[f32], high: &[f32]) -> String {
+    let mut s = String::from("def get_action(state):\n");
+    let _ = writeln!(s, "    \"\"\"The action: the means clipped to the action box.\"\"\"");
+    let l: Vec<String> = low.iter().map(|v| literal(*v)).collect();
+    let h: Vec<String> = high.iter().map(|v| literal(*v)).collect();
+    let _ = writeln!(s, "    low = [{}]", l.join(", "));
+    let _ = writeln!(s, "    high = [{}]", h.join(", "));
+    let _ = writeln!(s, "    return [min(max(m, lo), hi) for m, lo, hi in zip(outputs(state), low, high)]");
     s
 }
 

@@ -9,13 +9,16 @@ pub fn write(p: &Program) -> String {
     write_outputs(&mut s, p);
     match &p.action {
         ActionRule::Argmax => s += ARGMAX_ACT,
-        ActionRule::Clip { low, high } => {
-            let l: Vec<String> = low.iter().map(|v| literal(*v)).collect();
-            let h: Vec<String> = high.iter().map(|v| literal(*v)).collect();
-            s += &CLIP_ACT.replace("@LOW@", &l.join(", ")).replace("@HIGH@", &h.join(", "));
-        }
+        ActionRule::Clip { low, high } => s += &clip_act(low, high),
     }
     s
+}
+
+/// `magnets_act` that clips `magnets_outputs` to the action box.
+pub(super) fn clip_act(low: &[f32], high: &[f32]) -> String {
+    let l: Vec<String> = low.iter().map(|v| literal(*v)).collect();
+    let h: Vec<String> = high.iter().map(|v| literal(*v)).collect();
+    CLIP_ACT.replace("@LOW@", &l.join(", ")).replace("@HIGH@", &h.join(", "))
 }
 
 /// The module's doc, its constants and `relu`.

@@ -55,7 +55,7 @@ pub struct StudentShape<'a> {
 
 /// Record `episodes` episodes of `env` from seeds `first_seed..` driven by `driver`, every
 /// state labelled with `teacher`'s deterministic action, into `out`.
-fn record(
+pub(crate) fn record(
     env_id: &str,
     driver: &PolicyFile,
     teacher: &mut PolicyRunner<'_>,
@@ -104,7 +104,7 @@ fn as_policy(student: &Student, teacher: &PolicyFile, layer_m: usize) -> PolicyF
 }
 
 /// How closely `policy` acts as the labels say on `data`.
-fn fidelity(policy: &PolicyFile, data: &Labelled) -> f64 {
+pub(crate) fn fidelity(policy: &PolicyFile, data: &Labelled) -> f64 {
     let (sd, ad) = (data.state_dim, data.action_dim);
     let mut run = policy.runner();
     let n = data.len();

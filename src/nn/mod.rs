@@ -1,6 +1,7 @@
 //! The plain-Rust network IR that eval, verification and export consume: `Dense` layers,
-//! `ReluNet` stacks, `Magnets`; f32 inference; JSON, NNet and ONNX I/O. No training framework here.
+//! `ReluNet` stacks, `Magnets`, and the decision trees of the baselines (`DecisionTree`); f32 inference; JSON, NNet and ONNX I/O. No training framework here.
 
+mod decision_tree;
 mod dense;
 mod magnets;
 mod net_f64;
@@ -8,6 +9,7 @@ pub mod nnet;
 pub mod onnx;
 mod relu_net;
 
+pub use decision_tree::{DecisionTree, Guard, Leaf, Node};
 pub use dense::Dense;
 pub use magnets::Magnets;
 pub use net_f64::{LayerF64, NetF64};

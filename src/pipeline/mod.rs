@@ -326,7 +326,7 @@ fn imitate_teacher(run: &mut Run, t: TeacherOptions, progress: &dyn Progress) ->
         let mut cfg = run.cfg.clone();
         cfg.ppo.layer_m = m;
         cfg.ppo.total_steps = t.finetune_steps;
-        let net = policy.relu_net();
+        let net = policy.relu_net().expect("the imitating student is a network");
         let dir = run.dir.join("train-modified");
         let start = Start::Warm(net);
         let topts =
@@ -503,8 +503,8 @@ fn export(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> 
         dir_rounded: d_round.into(),
         decimals,
         return_magnets_rounded: (&r_round).into(),
-        multiplies_magnets: mag_out.program.num_multiplies(),
-        multiplies_original: orig_out.program.num_multiplies(),
+        multiplies_magnets: mag_out.multiplies,
+        multiplies_original: orig_out.multiplies,
         vnnlib_files: vnn.files,
         vnnlib_claimed_unsat: vnn.claimed_unsat,
         avr_magnets: avr_magnets?,

@@ -4,7 +4,7 @@
 use super::runner::PolicyRunner;
 use crate::atomic_file::write_atomic;
 use crate::envs::{EnvSpec, Space};
-use crate::nn::{Magnets, ReluNet};
+use crate::nn::{DecisionTree, Magnets, ReluNet};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -20,14 +20,33 @@ pub enum PolicyKind {
     Magnets,
     /// A network trained elsewhere (ONNX, NNet or network JSON), read as a policy of an env.
     Imported,
+    /// A VIPER decision tree (`magnets baseline viper`).
+    Viper,
+    /// A PIRL program (`magnets baseline pirl`).
+    Pirl,
 }
 
-/// The network of a policy: a plain ReLU network or MAGNets.
+impl PolicyKind {
+    /// The kind as its JSON names it (`original`, `magnets`, `viper`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            PolicyKind::Original => "original",
+            PolicyKind::Modified => "modified",
+            PolicyKind::Magnets => "magnets",
+            PolicyKind::Imported => "imported",
+            PolicyKind::Viper => "viper",
+            PolicyKind::Pirl => "pirl",
+        }
+    }
+}
+
+/// The network of a policy: a plain ReLU network, MAGNets, or a baseline's decision tree.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PolicyNet {
     Relu(ReluNet),
     Magnets(Magnets),
+    Tree(DecisionTree),
 }
 
 /// A policy file: maps a raw state (observation) to action outputs — logits for a
@@ -74,6 +93,7 @@ impl PolicyFile {
         match &self.net {
             PolicyNet::Relu(n) => n.in_dim(),
             PolicyNet::Magnets(m) => m.in_dim(),
+            PolicyNet::Tree(t) => t.in_dim(),
         }
     }
     /// Number of action outputs.
@@ -81,21 +101,32 @@ impl PolicyFile {
         match &self.net {
             PolicyNet::Relu(n) => n.out_dim(),
             PolicyNet::Magnets(m) => m.out_dim(),
+            PolicyNet::Tree(t) => t.out_dim(),
         }
     }
-    /// Number of parameters of the network.
+    /// Number of parameters of the network (a tree's constants).
     pub fn num_params(&self) -> usize {
         match &self.net {
             PolicyNet::Relu(n) => n.num_params(),
             PolicyNet::Magnets(m) => m.num_params(),
+            PolicyNet::Tree(t) => t.num_constants(),
         }
     }
-    /// The network as one `ReluNet` (MAGNets flattened), as verification and export take it.
-    pub fn relu_net(&self) -> ReluNet {
+    /// The network as one `ReluNet` (MAGNets flattened), as verification and export take it;
+    /// `None` for a decision tree, which is no network.
+    pub fn relu_net(&self) -> Option<ReluNet> {
         match &self.net {
-            PolicyNet::Relu(n) => n.clone(),
-            PolicyNet::Magnets(m) => m.flatten().expect("MAGNets of a policy file flatten"),
+            PolicyNet::Relu(n) => Some(n.clone()),
+            PolicyNet::Magnets(m) => Some(m.flatten().expect("MAGNets of a policy file flatten")),
+            PolicyNet::Tree(_) => None,
         }
+    }
+    /// The network, or an error naming what needs one (`what`, e.g. "ONNX export") for a tree.
+    pub fn require_net(&self, what: &str) -> Result<ReluNet, PolicyError> {
+        self.relu_net().ok_or_else(|| PolicyError::Format {
+            path: format!("the {} {} policy", self.env, self.kind.name()),
+            msg: format!("{what} needs a network; a decision tree is not one"),
+        })
     }
 
     /// Check the file's internal consistency; `path` names it in errors.

@@ -60,11 +60,12 @@ pub fn read_net_file(path: &Path) -> Result<NetFile, PolicyError> {
 }
 
 impl NetFile {
-    /// The network: a policy's (MAGNets flattened), or the bare one.
-    pub fn into_net(self) -> ReluNet {
+    /// The network: a policy's (MAGNets flattened), or the bare one; a decision-tree policy
+    /// has none (`what` names what needed it).
+    pub fn into_net(self, what: &str) -> Result<ReluNet, PolicyError> {
         match self {
-            NetFile::Policy(p) => p.relu_net(),
-            NetFile::Net { net, .. } => net,
+            NetFile::Policy(p) => p.require_net(what),
+            NetFile::Net { net, .. } => Ok(net),
         }
     }
 }

@@ -25,13 +25,14 @@ impl<'a> PolicyRunner<'a> {
         // MAGNets run as their flattened network: one pass of a few small layers costs less
         // than a pass per MAGNet, and gives the same outputs (the added terms are exact zeros).
         let flat = match &policy.net {
-            PolicyNet::Relu(_) => None,
+            PolicyNet::Relu(_) | PolicyNet::Tree(_) => None,
             PolicyNet::Magnets(m) => Some(m.flatten().expect("MAGNets of a policy file flatten")),
         };
         let ws = match (&policy.net, &flat) {
             (_, Some(f)) => f.workspace(),
             (PolicyNet::Relu(n), None) => n.workspace(),
             (PolicyNet::Magnets(m), None) => m.workspace(),
+            (PolicyNet::Tree(_), None) => Workspace::default(),
         };
         PolicyRunner { policy, flat, ws, out: vec![0.0; policy.out_dim()] }
     }
@@ -42,6 +43,7 @@ impl<'a> PolicyRunner<'a> {
             (_, Some(f)) => f.forward(obs, &mut self.ws, &mut self.out),
             (PolicyNet::Relu(n), None) => n.forward(obs, &mut self.ws, &mut self.out),
             (PolicyNet::Magnets(m), None) => m.forward(obs, &mut self.ws, &mut self.out),
+            (PolicyNet::Tree(t), None) => t.forward(obs, &mut self.out),
         }
         &self.out
     }

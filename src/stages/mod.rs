@@ -4,6 +4,7 @@
 //! plots, and returns what it produced; neither the CLI nor the pipeline adds logic of its own
 //! to a stage.
 
+pub mod baseline;
 pub mod dataset;
 pub mod distill;
 pub mod evaluate;

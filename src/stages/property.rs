@@ -41,7 +41,7 @@ fn read_network(path: &Path) -> Result<(NetF64, ReluNet), StageError> {
             .map_err(|e| StageError::Invalid(e.to_string()))?;
         return Ok((n.exact, n.net));
     }
-    let net = read_net_file(path)?.into_net();
+    let net = read_net_file(path)?.into_net("a VNN-LIB property")?;
     Ok((NetF64::from_net(&net), net))
 }
 

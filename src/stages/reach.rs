@@ -112,9 +112,9 @@ fn question(opts: &ReachOptions) -> Result<Question, StageError> {
 pub fn run(opts: &ReachOptions, progress: &dyn Progress) -> Result<Reached, StageError> {
     let t0 = Instant::now();
     let q = question(opts)?;
+    let sets = PolicySets::new(q.policy.require_net("reach")?, q.policy.action_space.clone(), q.settings.exact);
     std::fs::create_dir_all(opts.out_dir).map_err(io(opts.out_dir))?;
     let cfg = opts.cfg;
-    let sets = PolicySets::new(q.policy.relu_net(), q.policy.action_space.clone(), q.settings.exact);
 
     progress.begin("simulate", None, "trajectories");
     let starts = initial_states(&q.init, cfg.simulations, opts.seed);

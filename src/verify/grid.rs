@@ -298,35 +298,57 @@ pub fn verify_policy_shard(
     method: Method,
     progress: &(dyn Fn() + Sync),
 ) -> GridReport {
-    let net = policy.relu_net();
     let t = std::time::Instant::now();
     let range = shard.map_or(0..grid.len(), |s| s.start..s.end);
-    let cubes = verify_grid(&net, &policy.action_space, grid, range, method, progress);
+    let cubes = match &policy.net {
+        crate::policy::PolicyNet::Tree(tree) => range
+            .into_par_iter()
+            .map(|i| {
+                let cube = super::tree_sets::tree_cube(tree, &policy.action_space, &grid.cube(i), i);
+                progress();
+                cube
+            })
+            .collect(),
+        _ => {
+            let net = policy.relu_net().expect("a network policy");
+            verify_grid(&net, &policy.action_space, grid, range, method, progress)
+        }
+    };
     let seconds = t.elapsed().as_secs_f64();
     GridReport {
         env: policy.env.clone(),
         policy_kind: policy.kind,
-        method: match method {
-            Method::Random { samples } => format!("random ({samples} samples)"),
-            Method::BayesOpt(o) => format!(
-                "bayesopt ({} evaluations per extreme, {} initial, {:?} kernel, {} candidates)",
-                o.budget, o.initial, o.kernel, o.candidates
-            ),
-            Method::Exact(o) => {
-                format!(
-                    "exact (tol {:e} + {:e} rel, {} boxes per extreme, {})",
-                    o.abs_tol,
-                    o.rel_tol,
-                    o.max_boxes,
-                    if o.relu_split { "ReLU branch and bound" } else { "input splitting only" }
-                )
+        method: match (&policy.net, method) {
+            (crate::policy::PolicyNet::Tree(_), _) => {
+                "exact (decision tree: the leaves each cube reaches, by interval narrowing and LP)".to_string()
             }
+            (_, m) => method_name(m),
         },
         grid: grid.clone(),
         seconds,
         exact_cubes: cubes.iter().filter(|c| c.ranges.iter().all(|r| r.exact)).count(),
         shard,
         cubes,
+    }
+}
+
+/// How a report names its method.
+fn method_name(method: Method) -> String {
+    match method {
+        Method::Random { samples } => format!("random ({samples} samples)"),
+        Method::BayesOpt(o) => format!(
+            "bayesopt ({} evaluations per extreme, {} initial, {:?} kernel, {} candidates)",
+            o.budget, o.initial, o.kernel, o.candidates
+        ),
+        Method::Exact(o) => {
+            format!(
+                "exact (tol {:e} + {:e} rel, {} boxes per extreme, {})",
+                o.abs_tol,
+                o.rel_tol,
+                o.max_boxes,
+                if o.relu_split { "ReLU branch and bound" } else { "input splitting only" }
+            )
+        }
     }
 }
 

@@ -10,6 +10,7 @@ pub mod input_box;
 pub mod property;
 pub mod relu_bab;
 pub mod search_compare;
+pub mod tree_sets;
 pub mod vnnlib;
 
 pub use exact::{exact_range, ExactOptions};
