@@ -5,7 +5,7 @@
 
 use magnets::envs::{BoxSpace, Space};
 use magnets::export::{self, ExportInput, Format};
-use magnets::nn::{Dense, Magnets, ReluNet};
+use magnets::nn::{DecisionTree, Dense, Guard, Leaf, Magnets, Node, ReluNet};
 use magnets::policy::{PolicyFile, PolicyKind, PolicyNet};
 use rand::{RngExt, SeedableRng};
 use std::path::{Path, PathBuf};
@@ -91,6 +91,75 @@ fn magnets_pendulum() -> PolicyFile {
         log_std: Some(vec![-0.5]),
         live_neurons: Some(vec![0, 1]),
     }
+}
+
+/// A full decision tree of `depth` over `space`'s states, alternating axis and oblique guards
+/// whose thresholds split sampled states, with action leaves (`actions`) or affine ones.
+fn random_tree(space: &BoxSpace, depth: usize, actions: Option<usize>, out_dim: usize, seed: u64) -> DecisionTree {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let n = space.low.len();
+    let samples = export::sample_states(space, 64, seed);
+    let mut nodes = Vec::new();
+    let guards = (1 << depth) - 1;
+    for g in 0..guards {
+        let terms = if g % 2 == 0 {
+            vec![(rng.random_range(0..n), 1.0)]
+        } else {
+            (0..n).map(|i| (i, 2.0 * rng.random::<f32>() - 1.0)).collect()
+        };
+        let guard = Guard { terms, threshold: 0.0 };
+        let s = &samples[rng.random_range(0..samples.len())];
+        let threshold = guard.value(s);
+        nodes.push(Node::Split { guard: Guard { threshold, ..guard }, then: 2 * g + 1, otherwise: 2 * g + 2 });
+    }
+    for l in 0..(1 << depth) {
+        nodes.push(Node::Leaf(match actions {
+            Some(a) => Leaf::Action(l % a),
+            None => Leaf::Affine {
+                bias: (0..out_dim).map(|_| 2.0 * rng.random::<f32>() - 1.0).collect(),
+                terms: (0..out_dim).map(|_| (0..n).map(|i| (i, 2.0 * rng.random::<f32>() - 1.0)).collect()).collect(),
+            },
+        }));
+    }
+    DecisionTree::new(n, out_dim, nodes).unwrap()
+}
+
+fn tree_policy(env: &str, kind: PolicyKind, action_space: Space, tree: DecisionTree) -> PolicyFile {
+    PolicyFile {
+        env: env.into(),
+        kind,
+        action_space,
+        layer_m: None,
+        net: PolicyNet::Tree(tree),
+        log_std: None,
+        live_neurons: None,
+    }
+}
+
+#[test]
+fn decision_tree_programs_match_the_ir() {
+    let (names, space) = cartpole_space();
+    let tree = random_tree(&space, 4, Some(2), 2, 3);
+    let policy = tree_policy("CartPole-v1", PolicyKind::Viper, Space::Discrete(2), tree);
+    programs_match_ir("viper-cartpole", &policy, names, space);
+}
+
+#[test]
+fn affine_leaf_programs_match_the_ir() {
+    let spec = magnets::envs::make("pendulum").unwrap().spec().clone();
+    let tree = random_tree(&spec.observation_space, 2, None, 1, 5);
+    let policy = tree_policy("Pendulum-v1", PolicyKind::Pirl, spec.action_space.clone(), tree);
+    programs_match_ir("pirl-pendulum", &policy, spec.observation_names, spec.observation_space);
+}
+
+#[test]
+fn a_tree_is_not_written_as_a_network() {
+    let (names, space) = cartpole_space();
+    let policy = tree_policy("CartPole-v1", PolicyKind::Viper, Space::Discrete(2), random_tree(&space, 2, Some(2), 2, 1));
+    let dir = scratch("tree-onnx");
+    let err = export::export(&input_of(&policy, names, space), &[Format::Python, Format::Onnx], &dir).unwrap_err();
+    assert!(err.to_string().contains("exports as python, c or rust"), "{err}");
+    assert!(!dir.join("policy.py").exists(), "nothing written before the error");
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -377,7 +446,7 @@ fn onnx_runs_in_onnxruntime_and_reads_back() {
     let policy = magnets_cartpole();
     let dir = scratch("onnx");
     export::export(&input_of(&policy, names, space.clone()), &[Format::Onnx, Format::Nnet], &dir).unwrap();
-    let net = policy.relu_net();
+    let net = policy.relu_net().unwrap();
 
     // read back by our own reader: the very same network
     let bytes = std::fs::read(dir.join("policy.onnx")).unwrap();

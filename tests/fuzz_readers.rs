@@ -290,7 +290,7 @@ fn policy_json_reader_never_panics() {
             if p.validate("fuzz").is_err() {
                 return false;
             }
-            let net = p.relu_net();
+            let net = p.relu_net().unwrap();
             let _ = net.eval(&vec![0.1; net.in_dim()]);
             return true;
         }

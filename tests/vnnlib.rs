@@ -247,7 +247,7 @@ fn a_stable_baselines3_policy_exported_to_onnx_acts_as_it_does_in_sb3() {
     }
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let (policy, _) = magnets::policy::PolicyFile::load_for(&onnx, "cartpole").unwrap();
-    let net = policy.relu_net();
+    let net = policy.relu_net().unwrap();
     for (x, line) in points.iter().zip(String::from_utf8_lossy(&out.stdout).lines()) {
         let (raw, _log_probs) = line.split_once(" | ").unwrap();
         let want: Vec<f32> = raw.split(' ').map(|v| v.parse().unwrap()).collect();

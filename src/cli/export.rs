@@ -17,7 +17,7 @@ pub struct Args {
     /// or network JSON), exported as a discrete policy over inputs x0, x1, ...
     #[arg(long)]
     policy: PathBuf,
-    /// Formats, comma-separated (default: all).
+    /// Formats, comma-separated (default: all; a decision tree's: python, c, rust).
     #[arg(long, value_delimiter = ',', value_parser = |s: &str| s.parse::<Format>())]
     format: Vec<Format>,
     /// Output directory.
@@ -49,8 +49,11 @@ pub struct Args {
 /// Export, list the files, and compare the rounded policy's return with the exact one's.
 pub fn run(args: Args) -> Result<()> {
     let s = Subject::read(&args.policy, args.env.as_deref())?;
+    let is_tree = matches!(s.policy.net, magnets::policy::PolicyNet::Tree(_));
     let formats = if !args.format.is_empty() {
         args.format.clone()
+    } else if is_tree {
+        magnets::export::TREE_FORMATS.to_vec()
     } else if s.is_env || args.verify.is_some() {
         Format::ALL.to_vec()
     } else {
