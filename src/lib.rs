@@ -18,4 +18,5 @@ pub mod render;
 pub mod scene;
 pub mod seeds;
 pub mod stages;
+pub mod tables;
 pub mod verify;

@@ -36,6 +36,8 @@ enum Command {
     Render(cli::render::Args),
     Distill(cli::distill::Args),
     Baseline(cli::baseline::Args),
+    Table2(cli::table::Table2Args),
+    Table8(cli::table::Table8Args),
 }
 
 fn main() {
@@ -57,6 +59,8 @@ fn main() {
         Command::Bench(a) => cli::bench::run(a),
         Command::Train(a) => cli::train::run(a),
         Command::Baseline(a) => cli::baseline::run(a),
+        Command::Table2(a) => cli::table::run_table2(a),
+        Command::Table8(a) => cli::table::run_table8(a),
         Command::Eval(a) => cli::eval::run(a),
         Command::Predict(a) => cli::predict::run(a),
         Command::Verify(a) => cli::verify::run(a),

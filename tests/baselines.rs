@@ -48,7 +48,8 @@ fn viper_keeps_a_cartpole_controllers_return() {
 fn pirl_recovers_a_linear_guard_from_a_linear_teacher() {
     // the teacher is one linear guard: a depth-1 program of the grammar is the teacher itself
     let teacher = cartpole_teacher();
-    let cfg = PirlConfig { rounds: 1, teacher_episodes: 5, round_episodes: 5, select_episodes: 5, ..Default::default() };
+    let cfg =
+        PirlConfig { rounds: 1, teacher_episodes: 5, round_episodes: 5, select_episodes: 5, ..Default::default() };
     let fitted = pirl(&teacher, "CartPole-v1", &cfg, 0, |_, _| {}).unwrap();
     let r = evaluate(&fitted.policy, "CartPole-v1", 20, REPORT_SEED).unwrap();
     assert!(r.mean >= 475.0, "PIRL program returns {}", r.mean);
@@ -64,7 +65,8 @@ fn pirl_fits_affine_leaves_for_continuous_actions() {
     let (teacher, _) = PolicyFile::load_for(&path, "mountaincar-continuous").unwrap();
     let t = evaluate(&teacher, "MountainCarContinuous-v0", 20, REPORT_SEED).unwrap();
     assert!(t.mean > 85.0, "the teacher returns {}", t.mean);
-    let cfg = PirlConfig { rounds: 1, teacher_episodes: 5, round_episodes: 5, select_episodes: 5, ..Default::default() };
+    let cfg =
+        PirlConfig { rounds: 1, teacher_episodes: 5, round_episodes: 5, select_episodes: 5, ..Default::default() };
     let fitted = pirl(&teacher, "MountainCarContinuous-v0", &cfg, 0, |_, _| {}).unwrap();
     let r = evaluate(&fitted.policy, "MountainCarContinuous-v0", 20, REPORT_SEED).unwrap();
     assert!(r.mean >= 85.0, "PIRL program returns {} (teacher {})", r.mean, t.mean);

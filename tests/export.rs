@@ -155,7 +155,8 @@ fn affine_leaf_programs_match_the_ir() {
 #[test]
 fn a_tree_is_not_written_as_a_network() {
     let (names, space) = cartpole_space();
-    let policy = tree_policy("CartPole-v1", PolicyKind::Viper, Space::Discrete(2), random_tree(&space, 2, Some(2), 2, 1));
+    let policy =
+        tree_policy("CartPole-v1", PolicyKind::Viper, Space::Discrete(2), random_tree(&space, 2, Some(2), 2, 1));
     let dir = scratch("tree-onnx");
     let err = export::export(&input_of(&policy, names, space), &[Format::Python, Format::Onnx], &dir).unwrap_err();
     assert!(err.to_string().contains("exports as python, c or rust"), "{err}");

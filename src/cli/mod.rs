@@ -16,5 +16,6 @@ pub mod profile;
 pub mod progress;
 pub mod reach;
 pub mod render;
+pub mod table;
 pub mod train;
 pub mod verify;

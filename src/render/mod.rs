@@ -1,6 +1,7 @@
 //! Pictures: env scenes rasterized headless (egui over wgpu; llvmpipe without a GPU) into PNG
 //! frames and GIFs, and plots as PNG (plotters' bitmap backend, no GPU).
 
+pub mod bars;
 pub mod episode;
 pub mod gpu;
 pub mod heatmap;

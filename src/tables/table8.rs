@@ -1,0 +1,132 @@
+//! Table 8: MAGNet sizes at a fixed Layer-M (Acrobot 6x6 / 8x8 / 10x10 at M = 1, LunarLander
+//! 2x2 / 3x3 / 4x4 at M = 4; BipedalWalker's row waits for its env). A unit is one env, seed
+//! and size: the pipeline at that Layer-M and MAGNet size into `RUNS/<alias>-s<seed>-m<M>-k<k>/`
+//! (kept if its `summary.json` is there).
+
+use super::{invalid, mean_std, paper, ShardFile, TableOptions, UnitKey, UnitResult};
+use crate::config::RunConfig;
+use crate::pipeline::{self, PipelineOptions};
+use crate::progress::Progress;
+use crate::stages::StageError;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The units of the paper's sweeps over `seeds`.
+pub fn units(seeds: &[u64]) -> Vec<UnitKey> {
+    let mut units = Vec::new();
+    for (env, m, sizes) in paper::TABLE8_SWEEPS {
+        for k in sizes {
+            for s in seeds {
+                units.push(UnitKey { env: env.to_string(), seed: *s, layer_m: Some(m), magnet_size: Some(k) });
+            }
+        }
+    }
+    units
+}
+
+/// Run (or resume) one unit of Table 8.
+pub fn run_unit(key: &UnitKey, opts: &TableOptions, progress: &dyn Progress) -> Result<UnitResult, StageError> {
+    let (Some(m), Some(k)) = (key.layer_m, key.magnet_size) else {
+        return Err(invalid(format!("unit {} of table8 needs a Layer-M and MAGNet size", key.describe())));
+    };
+    let dir = opts.runs.join(key.dir_name());
+    let mut cfg = RunConfig::load(&key.env, opts.config)?;
+    cfg.magnets.layer_m = m;
+    cfg.magnets.magnet_size = k;
+    let env = cfg.env_id(&key.env);
+    let path = dir.join("summary.json");
+    if !path.exists() {
+        pipeline::run(&PipelineOptions { env: &env, cfg: &cfg, seed: key.seed, dir: &dir, teacher: None }, progress)?;
+    }
+    let text = std::fs::read_to_string(&path).map_err(crate::stages::io(&path))?;
+    let s: serde_json::Value = serde_json::from_str(&text).map_err(|e| invalid(format!("{}: {e}", path.display())))?;
+    let mut returns = BTreeMap::new();
+    let mut sizes = BTreeMap::new();
+    for row in ["original", "modified", "magnets"] {
+        let r = s[format!("return_{row}")]["mean"].as_f64();
+        let p = s[format!("params_{row}")].as_u64();
+        let (Some(r), Some(p)) = (r, p) else {
+            return Err(invalid(format!("{}: no return_{row} (not a finished pipeline run?)", path.display())));
+        };
+        returns.insert(row.to_string(), r);
+        sizes.insert(row.to_string(), p as usize);
+    }
+    let env_id = s["env"].as_str().unwrap_or(&env).to_string();
+    Ok(UnitResult { key: key.clone(), env_id, returns, sizes })
+}
+
+/// One row of `table8.json`: an env at one Layer-M and MAGNet size.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SizeRow {
+    pub env: String,
+    pub layer_m: usize,
+    pub magnet_size: usize,
+    pub seeds: Vec<u64>,
+    pub magnets_mean: f64,
+    pub magnets_std: f64,
+    pub modified_mean: f64,
+    pub magnets_params: usize,
+    pub paper: Option<f64>,
+}
+
+/// The rows of a complete set of units, in table order.
+pub fn assemble(file: &ShardFile) -> Vec<SizeRow> {
+    let mut rows: Vec<SizeRow> = Vec::new();
+    for u in &file.units {
+        let (m, k) = (u.key.layer_m.unwrap_or(0), u.key.magnet_size.unwrap_or(0));
+        if rows.iter().any(|r| r.env == u.env_id && r.layer_m == m && r.magnet_size == k) {
+            continue;
+        }
+        let same: Vec<&UnitResult> = file
+            .units
+            .iter()
+            .filter(|v| {
+                v.env_id == u.env_id && v.key.layer_m == u.key.layer_m && v.key.magnet_size == u.key.magnet_size
+            })
+            .collect();
+        let mags: Vec<f64> = same.iter().map(|v| v.returns["magnets"]).collect();
+        let mods: Vec<f64> = same.iter().map(|v| v.returns["modified"]).collect();
+        let (mean, std) = mean_std(&mags);
+        rows.push(SizeRow {
+            env: u.env_id.clone(),
+            layer_m: m,
+            magnet_size: k,
+            seeds: same.iter().map(|v| v.key.seed).collect(),
+            magnets_mean: mean,
+            magnets_std: std,
+            modified_mean: mean_std(&mods).0,
+            magnets_params: u.sizes["magnets"],
+            paper: paper::table8(&u.env_id, m, k),
+        });
+    }
+    rows
+}
+
+/// Write `table8.json` and `table8.md` into `out`.
+pub fn write(file: &ShardFile, out: &Path) -> Result<Vec<PathBuf>, StageError> {
+    let rows = assemble(file);
+    let mut md = String::from(
+        "MAGNets' mean return over 100 episodes, mean ± std over seeds (ddof 0), at a fixed Layer-M; the modified policy they were distilled from beside; the paper's Table 8 in brackets.\n\n| env | Layer-M | MAGNet | seeds | MAGNets | modified | MAGNets params | paper |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in &rows {
+        let seeds: Vec<String> = r.seeds.iter().map(|s| s.to_string()).collect();
+        let paper = r.paper.map_or("—".to_string(), |p| format!("{p:.2}"));
+        md += &format!(
+            "| {} | {} | {k}x{k} | {} | {:.2} ± {:.2} | {:.2} | {} | {paper} |\n",
+            r.env,
+            r.layer_m,
+            seeds.join(","),
+            r.magnets_mean,
+            r.magnets_std,
+            r.modified_mean,
+            r.magnets_params,
+            k = r.magnet_size
+        );
+    }
+    let (json, mdp) = (out.join("table8.json"), out.join("table8.md"));
+    crate::atomic_file::write_atomic(&json, serde_json::to_string_pretty(&rows).expect("serializes").as_bytes())
+        .map_err(crate::stages::io(&json))?;
+    crate::atomic_file::write_atomic(&mdp, md.as_bytes()).map_err(crate::stages::io(&mdp))?;
+    Ok(vec![json, mdp])
+}
