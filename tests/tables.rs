@@ -67,7 +67,9 @@ fn two_slices_merged_equal_the_whole_table() {
     let r = runs.to_str().unwrap();
     let dir = |n: &str| root.join(n).to_str().unwrap().to_string();
     let common = ["table2", "--envs", "cartpole,acrobot", "--seeds", "0,1", "--runs", r];
-    let with = |extra: &[&str]| -> Vec<String> { common.iter().map(|s| s.to_string()).chain(extra.iter().map(|s| s.to_string())).collect() };
+    let with = |extra: &[&str]| -> Vec<String> {
+        common.iter().map(|s| s.to_string()).chain(extra.iter().map(|s| s.to_string())).collect()
+    };
     let args = |v: &Vec<String>| magnets(&v.iter().map(String::as_str).collect::<Vec<_>>());
     ok(args(&with(&["--out", &dir("whole")])));
     ok(args(&with(&["--out", &dir("a"), "--shard", "0/2"])));

@@ -30,9 +30,9 @@ impl Default for ViperConfig {
         ViperConfig {
             max_depth: 8,
             min_samples_leaf: 1,
-            teacher_episodes: 10,
-            rounds: 10,
-            round_episodes: 10,
+            teacher_episodes: 20,
+            rounds: 20,
+            round_episodes: 20,
             max_states: 200_000,
             select_episodes: 20,
         }
