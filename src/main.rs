@@ -37,7 +37,12 @@ enum Command {
     Distill(cli::distill::Args),
     Baseline(cli::baseline::Args),
     Table2(cli::table::Table2Args),
-    Table8(cli::table::Table8Args),
+    /// The paper's Table 7: Layer-M sizes at a fixed MAGNet size on Ant, Hopper and HalfCheetah
+    /// (Gymnasium bridge: a build with --features gym), resumable, shardable, with the paper's values.
+    Table7(cli::table::SweepArgs),
+    /// The paper's Table 8: MAGNet sizes at a fixed Layer-M (Acrobot, LunarLander), resumable,
+    /// shardable, with the paper's values.
+    Table8(cli::table::SweepArgs),
 }
 
 fn main() {
@@ -60,7 +65,8 @@ fn main() {
         Command::Train(a) => cli::train::run(a),
         Command::Baseline(a) => cli::baseline::run(a),
         Command::Table2(a) => cli::table::run_table2(a),
-        Command::Table8(a) => cli::table::run_table8(a),
+        Command::Table7(a) => cli::table::run_sweep(magnets::tables::TableKind::Table7, a),
+        Command::Table8(a) => cli::table::run_sweep(magnets::tables::TableKind::Table8, a),
         Command::Eval(a) => cli::eval::run(a),
         Command::Predict(a) => cli::predict::run(a),
         Command::Verify(a) => cli::verify::run(a),

@@ -50,26 +50,30 @@ pub struct Table2Args {
     config: Option<PathBuf>,
 }
 
-/// Table 8: MAGNet sizes at a fixed Layer-M (Acrobot 6x6/8x8/10x10 at M = 1, LunarLander
-/// 2x2/3x3/4x4 at M = 4), with the paper's values.
+/// The paper's sweeps: Table 7 (Layer-M sizes at a fixed MAGNet size on Ant, Hopper and
+/// HalfCheetah through the Gymnasium bridge; a build with --features gym) and Table 8 (MAGNet
+/// sizes at a fixed Layer-M: Acrobot 6x6/8x8/10x10 at M = 1, LunarLander 2x2/3x3/4x4 at M = 4),
+/// with the paper's values.
 #[derive(clap::Args)]
 #[command(args_conflicts_with_subcommands = true)]
-pub struct Table8Args {
+pub struct SweepArgs {
     #[command(subcommand)]
     command: Option<TableCommand>,
-    /// Only these envs of the sweeps (acrobot, lunarlander).
+    /// Only these envs of the sweeps (Table 7: ant, hopper, halfcheetah; Table 8: acrobot,
+    /// lunarlander).
     #[arg(long, value_delimiter = ',')]
     envs: Vec<String>,
     /// Seeds, comma-separated.
     #[arg(long, value_delimiter = ',', default_values_t = [0u64])]
     seeds: Vec<u64>,
-    /// Output directory: the shard file, and for a whole run table8.json and table8.md.
-    #[arg(long, default_value = "runs/table8")]
-    out: PathBuf,
+    /// Output directory: the shard file, and for a whole run <table>.json and <table>.md
+    /// (default runs/table7 or runs/table8).
+    #[arg(long)]
+    out: Option<PathBuf>,
     /// Where the units' run directories are (default: --out).
     #[arg(long)]
     runs: Option<PathBuf>,
-    /// Run only slice K of N of the units; join the slices with `table8 merge`.
+    /// Run only slice K of N of the units; join the slices with `merge`.
     #[arg(long)]
     shard: Option<String>,
     /// A TOML file whose keys override every env's defaults.
@@ -144,18 +148,25 @@ pub fn run_table2(a: Table2Args) -> Result<()> {
     run_units(TableKind::Table2, units, &a.out, a.runs.as_deref(), a.shard.as_deref(), a.config.as_deref())
 }
 
-/// `magnets table8 ...`.
-pub fn run_table8(a: Table8Args) -> Result<()> {
+/// `magnets table7 ...` and `magnets table8 ...`.
+pub fn run_sweep(table: TableKind, a: SweepArgs) -> Result<()> {
     if let Some(TableCommand::Merge { dirs, out }) = &a.command {
         return run_merge(dirs, out.as_ref());
     }
-    let only = aliases(&a.envs)?;
-    let mut units = tables::table8::units(&a.seeds);
-    if !only.is_empty() {
+    let mut units = tables::sweeps::units(table, &a.seeds);
+    if !a.envs.is_empty() {
+        let only: Vec<String> = a.envs.iter().map(|e| e.trim().to_lowercase()).collect();
         if let Some(e) = only.iter().find(|e| !units.iter().any(|u| u.env == **e)) {
-            bail!("--envs: {e} has no Table 8 sweep (the sweeps: acrobot, lunarlander)");
+            let mut names: Vec<String> = units.iter().map(|u| u.env.clone()).collect();
+            names.dedup();
+            bail!("--envs: {e} has no {} sweep (its sweeps: {})", table.name(), names.join(", "));
         }
         units.retain(|u| only.contains(&u.env));
     }
-    run_units(TableKind::Table8, units, &a.out, a.runs.as_deref(), a.shard.as_deref(), a.config.as_deref())
+    // every env must exist in this build (Table 7's come through --features gym)
+    for u in &units {
+        magnets::envs::resolve_id(&u.env)?;
+    }
+    let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("runs/{}", table.name())));
+    run_units(table, units, &out, a.runs.as_deref(), a.shard.as_deref(), a.config.as_deref())
 }

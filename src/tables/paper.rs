@@ -40,5 +40,37 @@ pub fn table8(env: &str, m: usize, k: usize) -> Option<f64> {
     Some(v)
 }
 
-/// Table 8's sweeps: env alias, Layer-M, and the MAGNet sizes (BipedalWalker's waits for its env).
-pub const TABLE8_SWEEPS: [(&str, usize, [usize; 3]); 2] = [("acrobot", 1, [6, 8, 10]), ("lunarlander", 4, [2, 3, 4])];
+/// The paper's Table 7 value of MAGNets of size `k` x `k` at Layer-M `m` on `env`, where known.
+pub fn table7(env: &str, m: usize, k: usize) -> Option<f64> {
+    let env = env.strip_prefix("gym:").unwrap_or(env);
+    let v = match (env, m, k) {
+        ("Ant-v5", 4, 4) => 2286.0,
+        ("Ant-v5", 10, 4) => 3966.0,
+        ("Ant-v5", 14, 4) => 4636.0,
+        ("Hopper-v5", 2, 8) => 199.0,
+        ("Hopper-v5", 3, 8) => 274.0,
+        ("Hopper-v5", 4, 8) => 1274.0,
+        ("HalfCheetah-v5", 1, 4) => 825.0,
+        ("HalfCheetah-v5", 2, 4) => 4420.0,
+        ("HalfCheetah-v5", 4, 4) => 4615.0,
+        _ => return None,
+    };
+    Some(v)
+}
+
+/// Table 7's sweep: (env alias, Layer-M, MAGNet size), the MuJoCo tasks of the Gymnasium bridge.
+pub const TABLE7_SIZES: [(&str, usize, usize); 9] = [
+    ("ant", 4, 4),
+    ("ant", 10, 4),
+    ("ant", 14, 4),
+    ("hopper", 2, 8),
+    ("hopper", 3, 8),
+    ("hopper", 4, 8),
+    ("halfcheetah", 1, 4),
+    ("halfcheetah", 2, 4),
+    ("halfcheetah", 4, 4),
+];
+
+/// Table 8's sweep: (env alias, Layer-M, MAGNet size); BipedalWalker's row waits for its env.
+pub const TABLE8_SIZES: [(&str, usize, usize); 6] =
+    [("acrobot", 1, 6), ("acrobot", 1, 8), ("acrobot", 1, 10), ("lunarlander", 4, 2), ("lunarlander", 4, 3), ("lunarlander", 4, 4)];

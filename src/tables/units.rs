@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 #[serde(rename_all = "lowercase")]
 pub enum TableKind {
     Table2,
+    Table7,
     Table8,
 }
 
@@ -19,6 +20,7 @@ impl TableKind {
     pub fn name(self) -> &'static str {
         match self {
             TableKind::Table2 => "table2",
+            TableKind::Table7 => "table7",
             TableKind::Table8 => "table8",
         }
     }
@@ -137,17 +139,18 @@ pub fn run_table(opts: &TableOptions, progress: &dyn Progress) -> Result<(ShardF
         return Err(invalid(format!("unit {} is listed twice (--envs or --seeds repeats a value)", u.describe())));
     }
     let range = opts.shard.map_or(0..opts.units.len(), |s| s.range(opts.units.len()));
-    std::fs::create_dir_all(opts.out).map_err(crate::stages::io(opts.out))?;
     let mut results = Vec::new();
     for (i, key) in opts.units[range.clone()].iter().enumerate() {
         progress.note(&format!("[unit {}/{}] {}", i + 1, range.len(), key.describe()));
         let r = match opts.table {
             TableKind::Table2 => super::table2::run_unit(key, opts, progress)?,
-            TableKind::Table8 => super::table8::run_unit(key, opts, progress)?,
+            TableKind::Table7 | TableKind::Table8 => super::sweeps::run_unit(key, opts, progress)?,
         };
         results.push(r);
     }
     let file = ShardFile { table: opts.table, units_of_table: opts.units.clone(), shard: opts.shard, units: results };
+    // the output directory appears once there is something to put in it
+    std::fs::create_dir_all(opts.out).map_err(crate::stages::io(opts.out))?;
     write_json(&opts.out.join(shard_file_name(opts.table, opts.shard)), &file)?;
     let written = if opts.shard.is_none() { write_table(&file, opts.out)? } else { Vec::new() };
     Ok((file, written))
@@ -157,7 +160,7 @@ pub fn run_table(opts: &TableOptions, progress: &dyn Progress) -> Result<(ShardF
 fn write_table(file: &ShardFile, out: &Path) -> Result<Vec<PathBuf>, StageError> {
     match file.table {
         TableKind::Table2 => super::table2::write(file, out),
-        TableKind::Table8 => super::table8::write(file, out),
+        TableKind::Table7 | TableKind::Table8 => super::sweeps::write(file, out),
     }
 }
 

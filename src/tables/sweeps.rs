@@ -1,9 +1,12 @@
-//! Table 8: MAGNet sizes at a fixed Layer-M (Acrobot 6x6 / 8x8 / 10x10 at M = 1, LunarLander
-//! 2x2 / 3x3 / 4x4 at M = 4; BipedalWalker's row waits for its env). A unit is one env, seed
-//! and size: the pipeline at that Layer-M and MAGNet size into `RUNS/<alias>-s<seed>-m<M>-k<k>/`
-//! (kept if its `summary.json` is there).
+//! The paper's sweeps. Table 7: Layer-M sizes at a fixed MAGNet size on the MuJoCo tasks
+//! through the Gymnasium bridge (Ant M = 4 / 10 / 14 with 4x4, Hopper M = 2 / 3 / 4 with 8x8,
+//! HalfCheetah M = 1 / 2 / 4 with 4x4; a build with `--features gym`). Table 8: MAGNet sizes at
+//! a fixed Layer-M (Acrobot 6x6 / 8x8 / 10x10 at M = 1, LunarLander 2x2 / 3x3 / 4x4 at M = 4;
+//! BipedalWalker's row waits for its env). A unit is one env, seed and size: the pipeline at
+//! that Layer-M and MAGNet size into `RUNS/<alias>-s<seed>-m<M>-k<k>/` (kept if its
+//! `summary.json` is there).
 
-use super::{invalid, mean_std, paper, ShardFile, TableOptions, UnitKey, UnitResult};
+use super::{invalid, mean_std, paper, ShardFile, TableKind, TableOptions, UnitKey, UnitResult};
 use crate::config::RunConfig;
 use crate::pipeline::{self, PipelineOptions};
 use crate::progress::Progress;
@@ -12,23 +15,25 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// The units of the paper's sweeps over `seeds`.
-pub fn units(seeds: &[u64]) -> Vec<UnitKey> {
+/// The units of a table's sweeps over `seeds`: (env alias, Layer-M, MAGNet size) per size.
+pub fn units(table: TableKind, seeds: &[u64]) -> Vec<UnitKey> {
+    let sizes: &[(&str, usize, usize)] = match table {
+        TableKind::Table7 => &paper::TABLE7_SIZES,
+        _ => &paper::TABLE8_SIZES,
+    };
     let mut units = Vec::new();
-    for (env, m, sizes) in paper::TABLE8_SWEEPS {
-        for k in sizes {
-            for s in seeds {
-                units.push(UnitKey { env: env.to_string(), seed: *s, layer_m: Some(m), magnet_size: Some(k) });
-            }
+    for (env, m, k) in sizes {
+        for s in seeds {
+            units.push(UnitKey { env: env.to_string(), seed: *s, layer_m: Some(*m), magnet_size: Some(*k) });
         }
     }
     units
 }
 
-/// Run (or resume) one unit of Table 8.
+/// Run (or resume) one unit of a sweep.
 pub fn run_unit(key: &UnitKey, opts: &TableOptions, progress: &dyn Progress) -> Result<UnitResult, StageError> {
     let (Some(m), Some(k)) = (key.layer_m, key.magnet_size) else {
-        return Err(invalid(format!("unit {} of table8 needs a Layer-M and MAGNet size", key.describe())));
+        return Err(invalid(format!("unit {} of a sweep needs a Layer-M and MAGNet size", key.describe())));
     };
     let dir = opts.runs.join(key.dir_name());
     let mut cfg = RunConfig::load(&key.env, opts.config)?;
@@ -56,7 +61,7 @@ pub fn run_unit(key: &UnitKey, opts: &TableOptions, progress: &dyn Progress) -> 
     Ok(UnitResult { key: key.clone(), env_id, returns, sizes })
 }
 
-/// One row of `table8.json`: an env at one Layer-M and MAGNet size.
+/// One row of `table7.json` / `table8.json`: an env at one Layer-M and MAGNet size.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SizeRow {
     pub env: String,
@@ -72,6 +77,10 @@ pub struct SizeRow {
 
 /// The rows of a complete set of units, in table order.
 pub fn assemble(file: &ShardFile) -> Vec<SizeRow> {
+    let value = |env: &str, m: usize, k: usize| match file.table {
+        TableKind::Table7 => paper::table7(env, m, k),
+        _ => paper::table8(env, m, k),
+    };
     let mut rows: Vec<SizeRow> = Vec::new();
     for u in &file.units {
         let (m, k) = (u.key.layer_m.unwrap_or(0), u.key.magnet_size.unwrap_or(0));
@@ -97,17 +106,21 @@ pub fn assemble(file: &ShardFile) -> Vec<SizeRow> {
             magnets_std: std,
             modified_mean: mean_std(&mods).0,
             magnets_params: u.sizes["magnets"],
-            paper: paper::table8(&u.env_id, m, k),
+            paper: value(&u.env_id, m, k),
         });
     }
     rows
 }
 
-/// Write `table8.json` and `table8.md` into `out`.
+/// Write `<table>.json` and `<table>.md` into `out`.
 pub fn write(file: &ShardFile, out: &Path) -> Result<Vec<PathBuf>, StageError> {
     let rows = assemble(file);
-    let mut md = String::from(
-        "MAGNets' mean return over 100 episodes, mean ± std over seeds (ddof 0), at a fixed Layer-M; the modified policy they were distilled from beside; the paper's Table 8 in brackets.\n\n| env | Layer-M | MAGNet | seeds | MAGNets | modified | MAGNets params | paper |\n|---|---|---|---|---|---|---|---|\n",
+    let (name, fixed) = match file.table {
+        TableKind::Table7 => ("Table 7", "Layer-M sizes at a fixed MAGNet size"),
+        _ => ("Table 8", "MAGNet sizes at a fixed Layer-M"),
+    };
+    let mut md = format!(
+        "{name}, {fixed}: the MAGNets' mean return over 100 episodes, mean ± std over seeds (ddof 0); the modified policy they were distilled from beside; the paper's value last.\n\n| env | Layer-M | MAGNet | seeds | MAGNets | modified | MAGNets params | paper |\n|---|---|---|---|---|---|---|---|\n",
     );
     for r in &rows {
         let seeds: Vec<String> = r.seeds.iter().map(|s| s.to_string()).collect();
@@ -124,7 +137,7 @@ pub fn write(file: &ShardFile, out: &Path) -> Result<Vec<PathBuf>, StageError> {
             k = r.magnet_size
         );
     }
-    let (json, mdp) = (out.join("table8.json"), out.join("table8.md"));
+    let (json, mdp) = (out.join(format!("{}.json", file.table.name())), out.join(format!("{}.md", file.table.name())));
     crate::atomic_file::write_atomic(&json, serde_json::to_string_pretty(&rows).expect("serializes").as_bytes())
         .map_err(crate::stages::io(&json))?;
     crate::atomic_file::write_atomic(&mdp, md.as_bytes()).map_err(crate::stages::io(&mdp))?;
