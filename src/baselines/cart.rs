@@ -196,7 +196,8 @@ mod tests {
 
     #[test]
     fn thresholds_are_short_and_separate() {
-        assert_eq!(threshold_between(0.0498, 0.0512), 0.05);
+        assert_eq!(threshold_between(0.0495, 0.0512), 0.05);
+        assert_eq!(threshold_between(0.0498, 0.0512), 0.0502, "0.05 is outside the gap's middle half");
         assert_eq!(threshold_between(1.0, 3.0), 2.0);
         let (a, b) = (1.0f32, f32::from_bits(1.0f32.to_bits() + 1));
         let t = threshold_between(a, b);
@@ -204,15 +205,17 @@ mod tests {
     }
 
     #[test]
-    fn xor_needs_depth_two_and_gets_it_exactly() {
-        // labels = (x0 > 0.5) xor (x1 > 0.5) on a 10 x 10 lattice: depth 1 cannot, depth 2 can
+    fn a_conjunction_needs_depth_two_and_gets_it_exactly() {
+        // labels = (x0 > 0.5) and (x1 > 0.3) on a 10 x 10 lattice: depth 1 cannot, depth 2 can
+        // (greedy CART finds it: the x0 split gains on its own; XOR, where no single split
+        // gains, is the classic case greedy growth misses)
         let mut states = Vec::new();
         let mut labels = Vec::new();
         for i in 0..10 {
             for j in 0..10 {
                 let (x, y) = (i as f32 / 9.0, j as f32 / 9.0);
                 states.extend([x, y]);
-                labels.push(usize::from((x > 0.5) != (y > 0.5)));
+                labels.push(usize::from(x > 0.5 && y > 0.3));
             }
         }
         let targets = Targets::Classes { labels: &labels, n: 2 };
@@ -227,7 +230,7 @@ mod tests {
         };
         let deep = fit(&states, 2, &targets, &CartOptions { max_depth: 2, min_samples_leaf: 1 });
         assert_eq!(acc(&deep), 100);
-        assert_eq!(deep.num_leaves(), 4);
+        assert_eq!(deep.num_leaves(), 3, "x0 <= t: 0; else x1 <= t': 0 else 1");
         let shallow = fit(&states, 2, &targets, &CartOptions { max_depth: 1, min_samples_leaf: 1 });
         assert!(acc(&shallow) < 100);
     }
