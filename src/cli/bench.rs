@@ -54,6 +54,19 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Time VIPER's CART fit on a dataset ({"dim", "n_classes", "states": [...], "labels":
+    /// [...]}, as benches/python/cart_vs_sklearn.py writes it): the median of `repeats` fits,
+    /// as one JSON line.
+    Cart {
+        #[arg(long)]
+        data: PathBuf,
+        /// Largest tree depth.
+        #[arg(long, default_value_t = 8)]
+        depth: usize,
+        /// Fits timed (the median is printed).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+    },
 }
 
 /// Run the chosen check.
@@ -61,6 +74,7 @@ pub fn run(args: Args) -> Result<()> {
     match args.command {
         Command::Envs { env, num_envs, seconds, json } => bench_envs(env, num_envs, seconds, json),
         Command::Search { cases, budget, kernel, tol, json } => bench_search(&cases, &budget, &kernel, tol, json),
+        Command::Cart { data, depth, repeats } => bench_cart(&data, depth, repeats),
     }
 }
 
@@ -147,4 +161,47 @@ fn search_row(r: &SearchComparison) -> String {
         r.random_s,
         r.bayesopt_s
     )
+}
+
+#[derive(serde::Deserialize)]
+struct CartData {
+    dim: usize,
+    n_classes: usize,
+    states: Vec<f32>,
+    labels: Vec<usize>,
+}
+
+/// `bench cart`: fit CART `repeats` times, print the median time, nodes and training accuracy.
+fn bench_cart(data: &std::path::Path, depth: usize, repeats: usize) -> Result<()> {
+    use magnets::baselines::cart::{fit, CartOptions, Targets};
+    let text = std::fs::read_to_string(data).with_context(|| format!("reading {}", data.display()))?;
+    let d: CartData = serde_json::from_str(&text).with_context(|| format!("{}: not a CART dataset", data.display()))?;
+    if d.dim == 0 || d.states.len() != d.labels.len() * d.dim || d.labels.iter().any(|l| *l >= d.n_classes) {
+        bail!("{}: states must be labels x dim values and labels below n_classes", data.display());
+    }
+    let targets = Targets::Classes { labels: &d.labels, n: d.n_classes };
+    let opts = CartOptions { max_depth: depth, min_samples_leaf: 1 };
+    let mut times = Vec::new();
+    let mut tree = None;
+    for _ in 0..repeats.max(1) {
+        let t = std::time::Instant::now();
+        tree = Some(fit(&d.states, d.dim, &targets, &opts));
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let tree = tree.expect("one fit");
+    let mut out = vec![0.0f32; d.n_classes];
+    let right = (0..d.labels.len())
+        .filter(|k| {
+            tree.forward(&d.states[k * d.dim..(k + 1) * d.dim], &mut out);
+            magnets::policy::argmax(&out) == d.labels[*k]
+        })
+        .count();
+    let line = serde_json::json!({
+        "tool": "magnets", "states": d.labels.len(), "dim": d.dim, "depth": depth,
+        "fit_s": times[times.len() / 2], "nodes": tree.num_nodes(), "leaves": tree.num_leaves(),
+        "train_accuracy": right as f64 / d.labels.len() as f64,
+    });
+    println!("{line}");
+    Ok(())
 }
