@@ -53,6 +53,9 @@ pub struct PirlConfig {
     pub round_episodes: usize,
     /// CMA-ES generations per sketch and round.
     pub generations: usize,
+    /// CMA-ES runs per sketch and round (the first from the sketch's last constants, the
+    /// others from CART's splits), each a candidate ranked by return.
+    pub restarts: usize,
     /// States the tuning loss is measured on (a random subset when the dataset is larger).
     pub fit_states: usize,
     /// Held-out episodes from `seeds::SELECTION_SEED` that rank the candidates.
@@ -67,6 +70,7 @@ impl Default for PirlConfig {
             rounds: 3,
             round_episodes: 10,
             generations: 80,
+            restarts: 3,
             fit_states: 4000,
             select_episodes: 20,
         }

@@ -304,6 +304,12 @@ fn problem(
     Problem { n_in, z, teach }
 }
 
+/// Whether a candidate returning `ret` (its round `r`) ranks above one returning `b` (`s`):
+/// by return, then by imitation loss, then by fewer constants.
+fn better(ret: f64, r: &Round, b: f64, s: &Round) -> bool {
+    ret > b || (ret == b && (r.loss < s.loss || (r.loss == s.loss && r.constants < s.constants)))
+}
+
 /// PIRL over `teacher` in `env_id`; `on_round(round, rounds)` reports progress.
 pub fn pirl(
     teacher: &PolicyFile,
@@ -325,7 +331,7 @@ pub fn pirl(
     let mut outputs = Vec::new();
     // each sketch's guard constants, carried from round to round (None: start from CART)
     let mut starts: Vec<Option<Vec<f64>>> = vec![None; cfg.max_depth + 1];
-    let (mut rounds, mut best): (Vec<Round>, Option<(f64, usize, usize, PolicyFile)>) = (Vec::new(), None);
+    let (mut rounds, mut best): (Vec<Round>, Option<(f64, usize, Round, PolicyFile)>) = (Vec::new(), None);
     let mut driver: Option<PolicyFile> = None;
     for r in 0..=cfg.rounds {
         on_round(r, cfg.rounds);
@@ -346,29 +352,39 @@ pub fn pirl(
         let prob = problem(&data, &outputs, &std, &spec.action_space, cfg.fit_states, &mut rng);
         let mut round_best: Option<(f64, Round, PolicyFile)> = None;
         for depth in 0..=cfg.max_depth {
-            let start = starts[depth].clone().unwrap_or_else(|| cart_start(&data, &std, depth, discrete));
-            let tuned = if depth == 0 {
-                start
-            } else {
-                let loss = |p: &[f64]| prob.solve(p, depth).1;
-                let m = cmaes::minimize(&loss, &start, 0.5, cfg.generations, 0, &mut rng);
-                m.x
-            };
-            let (leaves, loss) = prob.solve(&tuned, depth);
-            let tree = program(&tuned, depth, &leaves, &std, out_dim);
-            starts[depth] = Some(tuned);
-            let (nodes, constants) = (tree.num_nodes(), tree.num_constants());
-            let policy = tree_policy(tree, teacher, PolicyKind::Pirl);
-            let ret = evaluate(&policy, env_id, cfg.select_episodes, SELECTION_SEED)?.mean;
-            let round = Round { states: data.len(), selection_return: ret, nodes, constants, loss };
-            // a smaller program wins ties
-            if round_best.as_ref().is_none_or(|(b, _, _)| ret > *b) {
-                round_best = Some((ret, round, policy));
+            // restart 0 goes on from the sketch's last constants, the others from CART's splits
+            // (their CMA-ES samples differ); the candidate that returns most carries on
+            let mut depth_best: Option<(f64, f64, Vec<f64>)> = None;
+            for restart in 0..if depth == 0 { 1 } else { cfg.restarts.max(1) } {
+                let start = match (&starts[depth], restart) {
+                    (Some(p), 0) => p.clone(),
+                    _ => cart_start(&data, &std, depth, discrete),
+                };
+                let tuned = if depth == 0 {
+                    start
+                } else {
+                    let loss = |p: &[f64]| prob.solve(p, depth).1;
+                    cmaes::minimize(&loss, &start, 0.5, cfg.generations, 0, &mut rng).x
+                };
+                let (leaves, loss) = prob.solve(&tuned, depth);
+                let tree = program(&tuned, depth, &leaves, &std, out_dim);
+                let (nodes, constants) = (tree.num_nodes(), tree.num_constants());
+                let policy = tree_policy(tree, teacher, PolicyKind::Pirl);
+                let ret = evaluate(&policy, env_id, cfg.select_episodes, SELECTION_SEED)?.mean;
+                if depth_best.as_ref().is_none_or(|(b, l, _)| ret > *b || (ret == *b && loss < *l)) {
+                    depth_best = Some((ret, loss, tuned));
+                }
+                let round = Round { states: data.len(), selection_return: ret, nodes, constants, loss };
+                // equal returns (CartPole's 500s): the closer imitation wins, then the smaller program
+                if round_best.as_ref().is_none_or(|(b, r, _)| better(ret, &round, *b, r)) {
+                    round_best = Some((ret, round, policy));
+                }
             }
+            starts[depth] = depth_best.map(|(_, _, p)| p);
         }
         let (ret, round, policy) = round_best.expect("depth 0 always runs");
-        if best.as_ref().is_none_or(|(b, _, c, _)| ret > *b || (ret == *b && round.constants < *c)) {
-            best = Some((ret, r, round.constants, policy.clone()));
+        if best.as_ref().is_none_or(|(b, _, kept, _)| better(ret, &round, *b, kept)) {
+            best = Some((ret, r, round.clone(), policy.clone()));
         }
         rounds.push(round);
         driver = Some(policy);
