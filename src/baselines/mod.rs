@@ -108,6 +108,29 @@ fn teacher_outputs(teacher: &PolicyFile, data: &Labelled, from: usize, out: &mut
     }
 }
 
+/// DAgger round `r`'s episodes into `data`, labelled by the teacher: round 0 the teacher's own
+/// `first` episodes from `seed`; a later round `later` episodes of `driver` (the previous
+/// round's student) from `seed + r * DAGGER_ROUND_SEEDS`.
+#[allow(clippy::too_many_arguments)]
+fn gather(
+    env_id: &str,
+    teacher: &PolicyFile,
+    teacher_run: &mut crate::policy::PolicyRunner<'_>,
+    driver: Option<&PolicyFile>,
+    r: usize,
+    (first, later): (usize, usize),
+    seed: u64,
+    data: &mut Labelled,
+) -> Result<(), EnvError> {
+    match driver {
+        None => crate::imitate::record(env_id, teacher, teacher_run, first, seed, data),
+        Some(d) => {
+            let from = seed + r as u64 * crate::seeds::DAGGER_ROUND_SEEDS;
+            crate::imitate::record(env_id, d, teacher_run, later, from, data)
+        }
+    }
+}
+
 /// The discrete labels of `data` as indices.
 fn labels(data: &Labelled) -> Vec<usize> {
     data.actions.iter().map(|a| *a as usize).collect()

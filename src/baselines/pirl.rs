@@ -22,12 +22,12 @@
 //! buys nothing, and because it scales to the 27 guard constants of a depth-2 LunarLander sketch.
 
 use super::cart::{self, CartOptions, Targets};
-use super::{cmaes, labels, teacher_outputs, tree_policy, BaselineError, Fitted, PirlConfig, Round};
+use super::{cmaes, gather, labels, teacher_outputs, tree_policy, BaselineError, Fitted, PirlConfig, Round};
 use crate::envs::{make, Space};
-use crate::imitate::{fidelity, record, Labelled};
+use crate::imitate::{fidelity, Labelled};
 use crate::nn::{DecisionTree, Guard, Leaf, Node};
 use crate::policy::{evaluate, PolicyFile, PolicyKind};
-use crate::seeds::{self, DAGGER_ROUND_SEEDS, SELECTION_SEED};
+use crate::seeds::{self, SELECTION_SEED};
 use nalgebra::{DMatrix, DVector};
 use rand::seq::SliceRandom;
 
@@ -335,17 +335,8 @@ pub fn pirl(
     let mut driver: Option<PolicyFile> = None;
     for r in 0..=cfg.rounds {
         on_round(r, cfg.rounds);
-        match &driver {
-            None => record(env_id, teacher, &mut teacher_run, cfg.teacher_episodes, seed, &mut data)?,
-            Some(d) => record(
-                env_id,
-                d,
-                &mut teacher_run,
-                cfg.round_episodes,
-                seed + r as u64 * DAGGER_ROUND_SEEDS,
-                &mut data,
-            )?,
-        }
+        let episodes = (cfg.teacher_episodes, cfg.round_episodes);
+        gather(env_id, teacher, &mut teacher_run, driver.as_ref(), r, episodes, seed, &mut data)?;
         let from = outputs.len() / teacher.out_dim();
         teacher_outputs(teacher, &data, from, &mut outputs);
         let std = Standard::of(&data);

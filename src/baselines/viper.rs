@@ -16,11 +16,11 @@
 //! the same, and the tree is a regression tree of the clipped means.
 
 use super::cart::{self, CartOptions, Targets};
-use super::{teacher_outputs, tree_policy, BaselineError, Fitted, Round, ViperConfig};
+use super::{gather, teacher_outputs, tree_policy, BaselineError, Fitted, Round, ViperConfig};
 use crate::envs::{make, Space};
-use crate::imitate::{fidelity, record, Labelled};
+use crate::imitate::{fidelity, Labelled};
 use crate::policy::{evaluate, PolicyFile, PolicyKind};
-use crate::seeds::{self, DAGGER_ROUND_SEEDS, SELECTION_SEED};
+use crate::seeds::{self, SELECTION_SEED};
 use rand::RngExt;
 
 /// VIPER's weight of each state from its teacher outputs (`width` per state).
@@ -111,13 +111,8 @@ pub fn viper(
     let mut current: Option<PolicyFile> = None;
     for r in 0..=cfg.rounds {
         on_round(r, cfg.rounds);
-        match &current {
-            None => record(env_id, teacher, &mut teacher_run, cfg.teacher_episodes, seed, &mut data)?,
-            Some(driver) => {
-                let first = seed + r as u64 * DAGGER_ROUND_SEEDS;
-                record(env_id, driver, &mut teacher_run, cfg.round_episodes, first, &mut data)?
-            }
-        }
+        let episodes = (cfg.teacher_episodes, cfg.round_episodes);
+        gather(env_id, teacher, &mut teacher_run, current.as_ref(), r, episodes, seed, &mut data)?;
         let from = outputs.len() / width;
         teacher_outputs(teacher, &data, from, &mut outputs);
         w.extend(weights(&outputs[from * width..], width, discrete.is_some()));
