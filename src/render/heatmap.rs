@@ -223,7 +223,7 @@ impl Heatmap<'_> {
         };
         let r = self.report;
         let title =
-            format!("{} {:?} policy: {what} ({} hypercubes, {})", r.env, r.policy_kind, r.cubes.len(), r.method);
+            format!("{} {} policy: {what} ({} hypercubes, {})", r.env, r.policy_kind.name(), r.cubes.len(), r.method);
         root.draw_text(&title, &font(15.0), (GAP as i32, 8)).map_err(err)?;
         let o = &self.layout.order;
         let mut inner = format!("in each panel: x = {}", self.name(o[0]));
