@@ -2,7 +2,8 @@
 //! greedily to a depth, Gini impurity for action labels (classification) and the summed
 //! squared error of every action dimension for means (regression: one tree for the whole
 //! action vector, its leaves the mean action). Written here rather than taken from
-//! linfa-trees (classification only, over ndarray) or smartcore: it is ~200 lines, fits
+//! linfa-trees (classification only, over ndarray) or smartcore: it is ~250 lines, sorts once
+//! (each split partitions the root's sorted orders stably instead of sorting every node), fits
 //! multi-output regression, and picks thresholds a reader can read — the shortest decimal in
 //! the middle half of the gap between the two states it separates (CART's midpoint when no
 //! short one fits), so that an exported tree says `theta <= 0.05`, not `theta <= 0.0498213`.
@@ -109,22 +110,27 @@ pub fn threshold_between(a: f32, b: f32) -> f32 {
     }
 }
 
-/// The best split of `idx`: (feature, threshold, score gain), if some split leaves each side
+/// The states of one node: in index order, and in the order of each feature's values (ties in
+/// index order), so that no node sorts — the root sorts once, and each split partitions every
+/// list stably, keeping its order.
+struct Rows {
+    idx: Vec<usize>,
+    sorted: Vec<Vec<usize>>,
+}
+
+/// The best split of `rows`: (feature, threshold, score gain), if some split leaves each side
 /// `min_leaf` states.
-fn best_split(data: &Data, idx: &[usize], min_leaf: usize, order: &mut Vec<usize>) -> Option<(usize, f32, f64)> {
-    let n = idx.len();
+fn best_split(data: &Data, rows: &Rows, min_leaf: usize) -> Option<(usize, f32, f64)> {
+    let n = rows.idx.len();
     let w = data.width();
     let mut total = vec![0.0; w];
-    for k in idx {
+    for k in &rows.idx {
         data.add(*k, &mut total, 1.0);
     }
     let parent = Data::score(&total, n as f64);
     let mut best: Option<(usize, f32, f64)> = None;
     let (mut left, mut right) = (vec![0.0; w], vec![0.0; w]);
-    for f in 0..data.dim {
-        order.clear();
-        order.extend_from_slice(idx);
-        order.sort_by(|p, q| data.x(*p, f).total_cmp(&data.x(*q, f)));
+    for (f, order) in rows.sorted.iter().enumerate() {
         left.fill(0.0);
         right.copy_from_slice(&total);
         for i in 0..n - 1 {
@@ -143,17 +149,32 @@ fn best_split(data: &Data, idx: &[usize], min_leaf: usize, order: &mut Vec<usize
     best
 }
 
-fn grow(data: &Data, idx: Vec<usize>, depth: usize, opts: &CartOptions, order: &mut Vec<usize>) -> Built {
-    let leaf = || Built::Leaf(data.leaf(&idx));
-    if depth >= opts.max_depth || idx.len() < 2 * opts.min_samples_leaf.max(1) || data.pure(&idx) {
-        return leaf();
+/// Split `rows` by `goes_left` (indexed by state), every list keeping its order.
+fn partition(rows: Rows, goes_left: &[bool]) -> (Rows, Rows) {
+    let (yes, no): (Vec<usize>, Vec<usize>) = rows.idx.into_iter().partition(|k| goes_left[*k]);
+    let (mut sy, mut sn) = (Vec::with_capacity(rows.sorted.len()), Vec::with_capacity(rows.sorted.len()));
+    for list in rows.sorted {
+        let (a, b): (Vec<usize>, Vec<usize>) = list.into_iter().partition(|k| goes_left[*k]);
+        sy.push(a);
+        sn.push(b);
     }
-    let Some((f, t, _)) = best_split(data, &idx, opts.min_samples_leaf.max(1), order) else {
-        return leaf();
+    (Rows { idx: yes, sorted: sy }, Rows { idx: no, sorted: sn })
+}
+
+fn grow(data: &Data, rows: Rows, depth: usize, opts: &CartOptions, goes_left: &mut [bool]) -> Built {
+    let leaf = |rows: &Rows| Built::Leaf(data.leaf(&rows.idx));
+    if depth >= opts.max_depth || rows.idx.len() < 2 * opts.min_samples_leaf.max(1) || data.pure(&rows.idx) {
+        return leaf(&rows);
+    }
+    let Some((f, t, _)) = best_split(data, &rows, opts.min_samples_leaf.max(1)) else {
+        return leaf(&rows);
     };
-    let (yes, no): (Vec<usize>, Vec<usize>) = idx.iter().partition(|k| data.x(**k, f) <= t);
-    let then = grow(data, yes, depth + 1, opts, order);
-    let otherwise = grow(data, no, depth + 1, opts, order);
+    for k in &rows.idx {
+        goes_left[*k] = data.x(*k, f) <= t;
+    }
+    let (yes, no) = partition(rows, goes_left);
+    let then = grow(data, yes, depth + 1, opts, goes_left);
+    let otherwise = grow(data, no, depth + 1, opts, goes_left);
     // two leaves that act alike are one leaf (the guard decides nothing)
     if let (Built::Leaf(Leaf::Action(a)), Built::Leaf(Leaf::Action(b))) = (&then, &otherwise) {
         if a == b {
@@ -183,7 +204,15 @@ pub fn fit(states: &[f32], dim: usize, targets: &Targets, opts: &CartOptions) ->
     let n = states.len() / dim;
     assert!(n > 0, "CART needs states");
     let data = Data { states, dim, targets };
-    let built = grow(&data, (0..n).collect(), 0, opts, &mut Vec::with_capacity(n));
+    let sorted = (0..dim)
+        .map(|f| {
+            let mut order: Vec<usize> = (0..n).collect();
+            order.sort_by(|p, q| data.x(*p, f).total_cmp(&data.x(*q, f)));
+            order
+        })
+        .collect();
+    let rows = Rows { idx: (0..n).collect(), sorted };
+    let built = grow(&data, rows, 0, opts, &mut vec![false; n]);
     let mut nodes = Vec::new();
     lay_out(built, &mut nodes);
     let out_dim = data.width();
