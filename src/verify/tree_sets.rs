@@ -74,8 +74,8 @@ fn lp_margin(v: f64) -> f64 {
     1e-8 * (1.0 + v.abs())
 }
 
-/// Optimize `objective · x` over the region's closed box and cuts (`None`: infeasible or the
-/// solver failed); the point of the optimum with its value.
+/// Optimize `objective · x` over the region's closed box and cuts; the optimum and its point
+/// (`None` where the solver fails: the caller falls back to the box's interval, sound).
 fn lp_opt(region: &Region, objective: &[f64], dir: OptimizationDirection) -> Option<(f64, Vec<f64>)> {
     let mut lp = Problem::new(dir);
     let bx = region.closed_box();
@@ -89,9 +89,18 @@ fn lp_opt(region: &Region, objective: &[f64], dir: OptimizationDirection) -> Opt
     Some((sol.objective(), xs.iter().zip(&bx).map(|(v, (l, h))| sol[*v].clamp(*l, *h)).collect()))
 }
 
-/// The state of largest slack in the region's cuts (`None`: infeasible beyond tolerance;
-/// `Some((slack, x))` otherwise, a positive slack meaning `x` lies strictly inside).
-fn most_inside(region: &Region) -> Option<(f64, Vec<f64>)> {
+/// What the LP says of a region with cuts.
+enum Inside {
+    /// Empty beyond the simplex's tolerance: the leaf is out.
+    Empty,
+    /// The state of largest slack, and the slack (positive: strictly inside every cut).
+    At(f64, Vec<f64>),
+    /// The solver failed: the leaf stays in, unshown (sound).
+    Unknown,
+}
+
+/// The state of largest slack in the region's cuts.
+fn most_inside(region: &Region) -> Inside {
     let mut lp = Problem::new(OptimizationDirection::Maximize);
     let bx = region.closed_box();
     let xs: Vec<_> = bx.iter().map(|(l, h)| lp.add_var(0.0, (*l, *h))).collect();
@@ -104,12 +113,13 @@ fn most_inside(region: &Region) -> Option<(f64, Vec<f64>)> {
         let op = if *holds { ComparisonOp::Le } else { ComparisonOp::Ge };
         lp.add_constraint(terms, op, *t / scale);
     }
-    let sol = lp.solve().ok()?;
+    // the slack is free below, so the LP is feasible: an error is the solver's, not the region's
+    let Ok(sol) = lp.solve() else { return Inside::Unknown };
     let s = sol[slack];
     if s < -lp_margin(0.0) * 100.0 {
-        return None;
+        return Inside::Empty;
     }
-    Some((s, xs.iter().zip(&bx).map(|(v, (l, h))| sol[*v].clamp(*l, *h)).collect()))
+    Inside::At(s, xs.iter().zip(&bx).map(|(v, (l, h))| sol[*v].clamp(*l, *h)).collect())
 }
 
 /// Whether the tree's f32 evaluation at `x` reaches `leaf`.
@@ -125,8 +135,9 @@ fn walk(tree: &DecisionTree, k: usize, region: Region, out: &mut Vec<Reached>) {
                 Some(region.centre())
             } else {
                 match most_inside(&region) {
-                    None => return,
-                    Some((s, x)) => (s > 0.0).then_some(x),
+                    Inside::Empty => return,
+                    Inside::At(s, x) => (s > 0.0).then_some(x),
+                    Inside::Unknown => None,
                 }
             };
             let witness = witness.filter(|x| reaches(tree, x, k));
