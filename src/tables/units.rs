@@ -198,8 +198,12 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(ShardFile, Vec<PathBuf>), 
         }
     }
     let mut found: BTreeMap<UnitKey, PathBuf> = BTreeMap::new();
+    let rows = required_rows(first.table);
     for (p, f) in &files {
         for u in &f.units {
+            if let Some(r) = rows.iter().find(|r| !u.returns.contains_key(**r) || !u.sizes.contains_key(**r)) {
+                return Err(invalid(format!("{}: unit {} has no '{r}' result", p.display(), u.key.describe())));
+            }
             if let Some(q) = found.insert(u.key.clone(), p.clone()) {
                 return Err(invalid(format!(
                     "unit {} is in two slices: {} and {}",
@@ -225,6 +229,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(ShardFile, Vec<PathBuf>), 
     write_json(&out.join(shard_file_name(file.table, None)), &file)?;
     let written = write_table(&file, out)?;
     Ok((file, written))
+}
+
+/// The rows every unit of `table` reports.
+fn required_rows(table: TableKind) -> Vec<&'static str> {
+    match table {
+        TableKind::Table2 => super::table2::ROWS.iter().map(|(k, _)| *k).collect(),
+        TableKind::Table7 | TableKind::Table8 => vec!["original", "modified", "magnets"],
+    }
 }
 
 fn show(dirs: &[PathBuf]) -> String {
