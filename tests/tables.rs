@@ -130,3 +130,50 @@ fn bad_table_and_baseline_input_is_one_clear_line_and_writes_nothing() {
     assert!(!out.status.success() && stderr(&out).contains("--depth must be at least 1"), "{}", stderr(&out));
     assert!(!out_dir.exists(), "nothing written on bad input");
 }
+
+#[test]
+fn table8_rows_are_the_finished_sizes_with_the_papers_values() {
+    let root = scratch("table8");
+    let runs = root.join("runs");
+    // Acrobot at M = 1: MAGNets of 6x6, 8x8, 10x10 returning -80, -75, -70 (modified -72)
+    for (k, r) in [(6, -80.0), (8, -75.0), (10, -70.0)] {
+        let d = runs.join(format!("acrobot-s0-m1-k{k}"));
+        std::fs::create_dir_all(&d).unwrap();
+        let stats = |v: f64| json!({ "mean": v, "std": 0.0, "episodes": 100, "mean_length": 1.0 });
+        let s = json!({ "env": "Acrobot-v1", "seed": 0, "return_original": stats(-71.0), "return_modified": stats(-72.0),
+            "return_magnets": stats(r), "params_original": 4803, "params_modified": 4679, "params_magnets": k * 10 });
+        std::fs::write(d.join("summary.json"), s.to_string()).unwrap();
+    }
+    let out = root.join("out");
+    ok(magnets(&[
+        "table8",
+        "--envs",
+        "acrobot",
+        "--seeds",
+        "0",
+        "--runs",
+        runs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let rows: Value = serde_json::from_str(&std::fs::read_to_string(out.join("table8.json")).unwrap()).unwrap();
+    let got: Vec<(u64, f64, f64, Option<f64>)> = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            (
+                r["magnet_size"].as_u64().unwrap(),
+                r["magnets_mean"].as_f64().unwrap(),
+                r["modified_mean"].as_f64().unwrap(),
+                r["paper"].as_f64(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        got,
+        vec![(6, -80.0, -72.0, Some(-78.86)), (8, -75.0, -72.0, Some(-76.82)), (10, -70.0, -72.0, Some(-70.34))]
+    );
+    let out = magnets(&["table8", "--envs", "cartpole", "--out", out.to_str().unwrap()]);
+    assert!(!out.status.success() && stderr(&out).contains("no table8 sweep"), "{}", stderr(&out));
+}
