@@ -1,7 +1,8 @@
 //! Hot paths allocate nothing: env steps (with autoreset) and network inference.
 
 use magnets::envs::{registered, Action, ActionBatch, Space, VecEnv};
-use magnets::nn::{Dense, ReluNet};
+use magnets::nn::{DecisionTree, Dense, Guard, Leaf, Node, ReluNet};
+use magnets::policy::{PolicyFile, PolicyKind, PolicyNet};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -84,4 +85,29 @@ fn hot_paths_do_not_allocate() {
         }
     });
     assert_eq!(n, 0, "ReluNet::forward allocated {n} times");
+
+    // a decision-tree policy (an oblique guard, then an axis guard) through its runner
+    let nodes = vec![
+        Node::Split { guard: Guard { terms: vec![(2, 1.0), (3, 0.5)], threshold: 0.0 }, then: 1, otherwise: 2 },
+        Node::Leaf(Leaf::Action(0)),
+        Node::Split { guard: Guard::axis(0, 1.0), then: 3, otherwise: 4 },
+        Node::Leaf(Leaf::Action(1)),
+        Node::Leaf(Leaf::Action(0)),
+    ];
+    let policy = PolicyFile {
+        env: "CartPole-v1".into(),
+        kind: PolicyKind::Viper,
+        action_space: Space::Discrete(2),
+        layer_m: None,
+        net: PolicyNet::Tree(DecisionTree::new(4, 2, nodes).unwrap()),
+        log_std: None,
+        live_neurons: None,
+    };
+    let mut runner = policy.runner();
+    let n = allocations_during(|| {
+        for i in 0..1000 {
+            let _ = runner.act(&[i as f32 * 0.01, 0.0, 0.1 - i as f32 * 0.001, -0.2]);
+        }
+    });
+    assert_eq!(n, 0, "a tree policy's runner allocated {n} times");
 }
