@@ -102,7 +102,6 @@ fn finish(done: &magnets::tables::ShardFile, written: &[PathBuf], out: &std::pat
     }
 }
 
-#[allow(clippy::too_many_arguments)]
 fn run_units(
     table: TableKind,
     units: Vec<UnitKey>,
