@@ -5,6 +5,8 @@
 //! "step before reset" and bad-action errors behave the same for every env.
 
 mod acrobot;
+pub mod bipedal_walker;
+mod box2d;
 mod cartpole;
 #[cfg(feature = "gym")]
 pub mod gym;
@@ -21,6 +23,7 @@ mod time_limit;
 mod vec_env;
 
 pub use acrobot::Acrobot;
+pub use bipedal_walker::BipedalWalker;
 pub use cartpole::CartPole;
 pub use lunar_lander::{LunarLander, LunarLanderOptions};
 pub use mountain_car::MountainCar;

@@ -4,7 +4,7 @@
 //! alias, constructor and its defaults file `assets/<alias>.toml` (which holds the verification
 //! grid too). Adding an env is its file plus one line in `ENTRIES`.
 
-use super::{acrobot, cartpole, lunar_lander, mountain_car, mountain_car_continuous, pendulum};
+use super::{acrobot, bipedal_walker, cartpole, lunar_lander, mountain_car, mountain_car_continuous, pendulum};
 use super::{Dynamics, Env, EnvError, TimeLimited};
 
 /// A constructor from options (`key=value` pairs, Gymnasium's `make` kwargs).
@@ -103,6 +103,8 @@ static ENTRIES: &[EnvEntry] = &[
     pendulum::ENTRY,
     lunar_lander::ENTRY,
     lunar_lander::CONTINUOUS_ENTRY,
+    bipedal_walker::ENTRY,
+    bipedal_walker::HARDCORE_ENTRY,
     // MuJoCo tasks, run by Python's gymnasium through the `gym` feature
     EnvEntry::bridged("InvertedPendulum-v5", "inverted-pendulum", include_str!("../../assets/inverted-pendulum.toml")),
     EnvEntry::bridged("Hopper-v5", "hopper", include_str!("../../assets/hopper.toml")),

@@ -52,7 +52,8 @@ use super::NpRandom;
 use super::{names, Action, BoxSpace, Dynamics, EnvSpec, Space};
 use crate::scene::{pygame_view, Rgba, Scene, Shape};
 use rapier2d::prelude::*;
-use world::{wrap_angle, LanderPose, SleepClock, World, LEG_SIDES};
+use super::box2d::{polygon_centroid, wrap_angle, SKIN, TOUCH_DISTANCE};
+use world::{LanderPose, SleepClock, World, LEG_SIDES};
 
 const FPS: f64 = 50.0;
 const SCALE: f32 = 30.0;
@@ -62,7 +63,7 @@ const INITIAL_RANDOM: f64 = 1000.0;
 const LANDER_POLY: [(f32, f32); 6] =
     [(-14.0, 17.0), (-17.0, 0.0), (-17.0, -10.0), (17.0, -10.0), (17.0, 0.0), (14.0, 17.0)];
 /// The hull polygon's centroid in Box2D's body frame (m).
-const HULL_COM: [f32; 2] = polygon_centroid(&LANDER_POLY);
+const HULL_COM: [f32; 2] = polygon_centroid(&LANDER_POLY, SCALE);
 const LEG_AWAY: f32 = 20.0;
 const LEG_DOWN: f32 = 18.0;
 /// Gymnasium creates leg i (−1, +1) at angle i · 0.05, and Box2D measures the joint from there.
@@ -83,20 +84,6 @@ const CHUNKS: usize = 11;
 const TIME_TO_SLEEP: f32 = 0.5;
 const LINEAR_SLEEP_TOL: f32 = 0.01;
 const ANGULAR_SLEEP_TOL: f32 = 2.0 / 180.0 * std::f32::consts::PI;
-/// Box2D's polygon skin (`b2_polygonRadius` = 2 linear slops).
-const SKIN: f32 = 0.01;
-/// Box2D's linear slop (`b2_linearSlop`): it rests bodies that far inside their skins.
-const LINEAR_SLOP: f32 = 0.005;
-/// A leg (or the hull) touches the ground within both skins and the slop: Box2D flags a contact
-/// at 2 skins and rests it one slop inside them; rapier rests it at 2 skins (measured 0.0203).
-const TOUCH_DISTANCE: f32 = 2.0 * SKIN + LINEAR_SLOP;
-/// One rapier substep per step with many solver iterations, like Box2D's step (Gymnasium runs
-/// 180 velocity and 60 position iterations): the same symplectic Euler step, so free flight
-/// follows Box2D's trajectory (substeps integrate gravity more exactly than Box2D does; at 16
-/// substeps the lander fell 2 mm per step behind Box2D's).
-const SUBSTEPS: usize = 1;
-const VELOCITY_ITERATIONS: usize = 30;
-const STABILIZATION_ITERATIONS: usize = 10;
 /// Gain of the leg motors' velocity term, large enough to act as Box2D's rigid motor row up
 /// to its torque cap.
 const MOTOR_GAIN: f32 = 1.0e6;
@@ -163,21 +150,6 @@ impl LunarLanderOptions {
         o.validate()?;
         Ok(o)
     }
-}
-
-/// The centroid of a polygon given in pixels, in metres.
-const fn polygon_centroid(p: &[(f32, f32); 6]) -> [f32; 2] {
-    let (mut area2, mut cx, mut cy) = (0.0f32, 0.0f32, 0.0f32);
-    let mut i = 0;
-    while i < p.len() {
-        let (a, b) = (p[i], p[(i + 1) % p.len()]);
-        let cross = a.0 * b.1 - b.0 * a.1;
-        area2 += cross;
-        cx += (a.0 + b.0) * cross;
-        cy += (a.1 + b.1) * cross;
-        i += 1;
-    }
-    [cx / (3.0 * area2) / SCALE, cy / (3.0 * area2) / SCALE]
 }
 
 /// LunarLander on rapier2d.

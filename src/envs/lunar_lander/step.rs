@@ -116,10 +116,7 @@ impl LunarLander {
     /// The hull's angle, unwrapped as Box2D's is (no ±π jump).
     fn unwrap_angle(&mut self) {
         let world = self.world.as_ref().expect("reset before step");
-        let new_angle = world.w.bodies[world.lander].rotation().angle() as f64;
-        let mut delta = new_angle - self.angle.rem_euclid(std::f64::consts::TAU);
-        delta = (delta + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-        self.angle += delta;
+        self.angle = super::super::box2d::unwrap_angle(self.angle, world.w.bodies[world.lander].rotation().angle());
     }
 
     /// Gymnasium's observation from the hull, the unwrapped angle and the leg contacts.

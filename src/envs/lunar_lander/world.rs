@@ -68,12 +68,6 @@ pub(super) fn shift_by_com(p: [f32; 2], angle: f32, sign: f32) -> [f32; 2] {
     [p[0] + sign * (c * HULL_COM[0] - s * HULL_COM[1]), p[1] + sign * (s * HULL_COM[0] + c * HULL_COM[1])]
 }
 
-/// An angle in (−π, π].
-pub(super) fn wrap_angle(a: f32) -> f32 {
-    let t = std::f32::consts::TAU;
-    a - t * ((a + std::f32::consts::PI) / t).floor()
-}
-
 /// Gymnasium's `i` of legs[0] and legs[1]: legs[0] hangs on the +x side.
 pub(super) const LEG_SIDES: [f32; 2] = [-1.0, 1.0];
 
@@ -159,18 +153,6 @@ pub(super) fn chunk_x(i: usize) -> f32 {
     W / (CHUNKS - 1) as f32 * i as f32
 }
 
-/// A rapier world with Box2D's step: one substep of many solver iterations.
-fn physics_world(gravity: f32) -> PhysicsWorld {
-    let mut w = PhysicsWorld::new();
-    w.gravity = Vector::new(0.0, gravity);
-    let p = &mut w.integration_parameters;
-    p.dt = (1.0 / FPS) as f32;
-    p.num_solver_iterations = SUBSTEPS;
-    p.num_internal_pgs_iterations = VELOCITY_ITERATIONS;
-    p.num_internal_stabilization_iterations = STABILIZATION_ITERATIONS;
-    w
-}
-
 /// The moon: the bottom of the viewport and the terrain's edges, on one fixed body.
 fn insert_ground(w: &mut PhysicsWorld, smooth_y: &[f32; CHUNKS]) -> [ColliderHandle; CHUNKS] {
     let ground_groups = InteractionGroups::new(GROUND_GROUP, Group::ALL, InteractionTestMode::And);
@@ -249,7 +231,7 @@ fn insert_leg(w: &mut PhysicsWorld, lander: RigidBodyHandle, i: f32) -> (RigidBo
 impl World {
     /// The world of the terrain `smooth_y` with the lander at `pose`.
     pub(super) fn build(gravity: f32, smooth_y: &[f32; CHUNKS], pose: &LanderPose) -> World {
-        let mut w = physics_world(gravity);
+        let mut w = super::super::box2d::physics_world(gravity, FPS);
         let ground = insert_ground(&mut w, smooth_y);
         let (lander, hull_collider) = insert_hull(&mut w);
         let mut legs = [lander; 2];

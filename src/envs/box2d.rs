@@ -1,0 +1,95 @@
+//! What the rapier2d ports of Gymnasium's Box2D envs (LunarLander, BipedalWalker) share:
+//! Box2D's step as rapier runs it, Box2D's contact skin and slop, its unwrapped body angles,
+//! polygon centroids (rapier's multibody roots turn about the body origin, so a Box2D body
+//! whose origin is not its centre of mass sits at its centroid here).
+
+use rapier2d::prelude::*;
+
+/// Box2D's polygon skin (`b2_polygonRadius` = 2 linear slops); edges have it too.
+pub(crate) const SKIN: f32 = 0.01;
+/// Box2D's linear slop (`b2_linearSlop`): it rests bodies that far inside their skins.
+pub(crate) const LINEAR_SLOP: f32 = 0.005;
+/// A body touches the ground within both skins and the slop: Box2D flags a contact at 2 skins
+/// and rests it one slop inside them; rapier rests it at 2 skins (measured 0.0203).
+pub(crate) const TOUCH_DISTANCE: f32 = 2.0 * SKIN + LINEAR_SLOP;
+/// One rapier substep per step with many solver iterations, like Box2D's step (Gymnasium runs
+/// 180 velocity and 60 position iterations): the same symplectic Euler step, so free flight
+/// follows Box2D's trajectory (substeps integrate gravity more exactly than Box2D does; at 16
+/// substeps LunarLander fell 2 mm per step behind Box2D's).
+const SUBSTEPS: usize = 1;
+const VELOCITY_ITERATIONS: usize = 30;
+const STABILIZATION_ITERATIONS: usize = 10;
+
+/// A rapier world with Box2D's step at `fps`: one substep of many solver iterations.
+pub(crate) fn physics_world(gravity: f32, fps: f64) -> PhysicsWorld {
+    let mut w = PhysicsWorld::new();
+    w.gravity = Vector::new(0.0, gravity);
+    let p = &mut w.integration_parameters;
+    p.dt = (1.0 / fps) as f32;
+    p.num_solver_iterations = SUBSTEPS;
+    p.num_internal_pgs_iterations = VELOCITY_ITERATIONS;
+    p.num_internal_stabilization_iterations = STABILIZATION_ITERATIONS;
+    w
+}
+
+/// An angle in (−π, π].
+pub(crate) fn wrap_angle(a: f32) -> f32 {
+    let t = std::f32::consts::TAU;
+    a - t * ((a + std::f32::consts::PI) / t).floor()
+}
+
+/// Box2D's body angle is unwrapped (no ±π jump): `previous` moved by the wrapped turn to
+/// rapier's angle `now`.
+pub(crate) fn unwrap_angle(previous: f64, now: f32) -> f64 {
+    let tau = std::f64::consts::TAU;
+    let delta = now as f64 - previous.rem_euclid(tau);
+    previous + (delta + std::f64::consts::PI).rem_euclid(tau) - std::f64::consts::PI
+}
+
+/// The centroid of a polygon given in pixels, in metres at `scale` pixels per metre.
+pub(crate) const fn polygon_centroid<const N: usize>(p: &[(f32, f32); N], scale: f32) -> [f32; 2] {
+    let (mut area2, mut cx, mut cy) = (0.0f32, 0.0f32, 0.0f32);
+    let mut i = 0;
+    while i < N {
+        let (a, b) = (p[i], p[(i + 1) % N]);
+        let cross = a.0 * b.1 - b.0 * a.1;
+        area2 += cross;
+        cx += (a.0 + b.0) * cross;
+        cy += (a.1 + b.1) * cross;
+        i += 1;
+    }
+    [cx / (3.0 * area2) / scale, cy / (3.0 * area2) / scale]
+}
+
+/// The area of a polygon given in pixels, in m² at `scale` pixels per metre.
+pub(crate) const fn polygon_area<const N: usize>(p: &[(f32, f32); N], scale: f32) -> f32 {
+    let mut area2 = 0.0f32;
+    let mut i = 0;
+    while i < N {
+        let (a, b) = (p[i], p[(i + 1) % N]);
+        area2 += a.0 * b.1 - b.0 * a.1;
+        i += 1;
+    }
+    area2 / 2.0 / (scale * scale)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn angles_wrap_and_unwrap_as_box2d_keeps_them() {
+        assert!((wrap_angle(3.5) - (3.5 - std::f32::consts::TAU)).abs() < 1e-6);
+        // turning past π keeps counting: 3.0 then rapier's −3.0 is 2π − 6 further on
+        let a = unwrap_angle(3.0, -3.0);
+        assert!((a - (std::f64::consts::TAU - 3.0)).abs() < 1e-6, "{a}");
+        assert!((unwrap_angle(-0.2, 0.1) - 0.1).abs() < 1e-7);
+    }
+
+    #[test]
+    fn the_centroid_and_area_of_a_box() {
+        let c = polygon_centroid(&[(0.0, 0.0), (30.0, 0.0), (30.0, 60.0), (0.0, 60.0)], 30.0);
+        assert!((c[0] - 0.5).abs() < 1e-6 && (c[1] - 1.0).abs() < 1e-6, "{c:?}");
+        assert!((polygon_area(&[(0.0, 0.0), (30.0, 0.0), (30.0, 60.0), (0.0, 60.0)], 30.0) - 2.0).abs() < 1e-6);
+    }
+}
