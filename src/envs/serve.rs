@@ -3,7 +3,8 @@
 //!
 //! Requests, one JSON object per line:
 //! - `{"reset": {"seed": 3}}`, `{"reset": {"state": [..]}}` or `{"reset": {}}` →
-//!   `{"obs": [..], "state": [..]}`
+//!   `{"obs": [..], "state": [..]}`; with both a seed and a state, the seed's episode starts
+//!   and the state is then set in it (BipedalWalker's terrain follows the seed, not the state)
 //! - `{"step": 1}` (discrete) or `{"step": [0.3]}` (continuous) →
 //!   `{"obs": [..], "reward": r, "terminated": b, "truncated": b, "state": [..]}`
 //! - `{"spec": null}` → the env's spec.
@@ -81,18 +82,19 @@ fn reset(env: &mut dyn Env, arg: &Value) -> Result<Reply, String> {
     if let Some(k) = opts.keys().find(|k| *k != "seed" && *k != "state") {
         return Err(format!("unknown reset option '{k}'; use seed or state"));
     }
-    let obs = match (opts.get("seed"), opts.get("state")) {
-        (Some(_), Some(_)) => return Err("reset takes a seed or a state, not both".into()),
-        (Some(s), None) => {
-            let seed = s.as_u64().ok_or_else(|| format!("seed must be a non-negative integer, got {s}"))?;
-            env.reset(Some(seed))
-        }
-        (None, Some(s)) => {
-            let state = number_array(s, "state")?;
-            env.set_state(&state).map_err(|e| e.to_string())?
-        }
-        (None, None) => env.reset(None),
+    let seed = match opts.get("seed") {
+        Some(s) => Some(s.as_u64().ok_or_else(|| format!("seed must be a non-negative integer, got {s}"))?),
+        None => None,
     };
+    let state = opts.get("state").map(|s| number_array(s, "state")).transpose()?;
+    // with both, the seed's episode first (its terrain, for BipedalWalker), then the state
+    let mut obs = match (seed, &state) {
+        (None, Some(_)) => Vec::new(),
+        _ => env.reset(seed),
+    };
+    if let Some(state) = state {
+        obs = env.set_state(&state).map_err(|e| e.to_string())?;
+    }
     Ok(Reply::Reset { obs, state: env.state() })
 }
 

@@ -26,12 +26,10 @@
 //! - *Hull frame*: a multibody root turns about its body origin, so the hull body sits at the
 //!   polygon's centroid (`HULL_COM`) and positions are converted to Box2D's body origin for the
 //!   observation, the lidar, the reward and the state.
-//! - *Contacts*: Box2D flags a contact (a foot's `ground_contact`; the hull's: game over) when
-//!   it begins within the shapes' skins, at the step's start or a fast body's time of impact,
-//!   and unflags it when it ends. rapier's manifolds after a step are those found before it
-//!   moved the bodies, so a contact counts if it pushed during the step, lies within the
-//!   touching distance in those manifolds, or a distance query at the pose after the step finds
-//!   the ground within it (`World::touching`).
+//! - *Contacts*: Gymnasium's flags come from Box2D's contact events, begin and end per terrain
+//!   fixture, in Box2D's order (a foot crossing from one edge to the next often reads "no
+//!   contact"): emulated in `contacts.rs` from distance queries at each step's start and
+//!   rapier's contacts within the step.
 //! - *Friction*: Box2D mixes `sqrt(f1 f2)` (ground 2.5, legs 0.2, hull 0.1); here the ground
 //!   multiplies (`CoefficientCombineRule::Multiply`, friction 1) and each body carries Box2D's
 //!   mix with the ground.
@@ -44,6 +42,7 @@
 //! places the walker, `step.rs` is one step (motors, physics, contacts, lidar, observation,
 //! reward), `scene.rs` draws it, `heuristic.rs` is Gymnasium's scripted walker.
 
+mod contacts;
 mod heuristic;
 mod scene;
 mod step;

@@ -19,7 +19,9 @@ impl BipedalWalker {
             };
             world.drive(k, (top_speed * sign) as f32, (MOTORS_TORQUE * (a.abs() as f64).clamp(0.0, 1.0)) as f32);
         }
-        world.w.step();
+        if world.step() {
+            self.game_over = true;
+        }
         self.angle = unwrap_angle(self.angle, world.w.bodies[world.hull].rotation().angle());
         self.frames = self.frames.wrapping_add(1);
         self.sense();
@@ -35,16 +37,10 @@ impl BipedalWalker {
         self.frames = 0;
     }
 
-    /// Contacts (the hull's ends the episode; the lower legs' are observed), the lidar, and
-    /// the observation.
+    /// The lower legs' contact flags, the lidar, and the observation.
     pub(super) fn sense(&mut self) {
         let world = self.world.as_ref().expect("built");
-        if world.touching(world.hull_collider) {
-            self.game_over = true;
-        }
-        for (k, leg) in [1, 3].into_iter().enumerate() {
-            self.ground_contact[k] = world.touching(world.leg_colliders[leg]);
-        }
+        self.ground_contact = [world.contacts[1].flag, world.contacts[2].flag];
         let pose = world.pose();
         let pos = world.hull_origin();
         for i in 0..LIDAR_RAYS {

@@ -118,7 +118,7 @@ impl Terrain {
             if counter == 0 {
                 counter = rng.integers((TERRAIN_GRASS / 2) as i64, TERRAIN_GRASS as i64);
                 state = if state == Stretch::Grass && hardcore {
-                    Stretch::from_index(rng.integers(1, 5))
+                    Stretch::from_index(rng.integers(1, 4))
                 } else {
                     Stretch::Grass
                 };

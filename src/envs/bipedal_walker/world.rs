@@ -2,6 +2,7 @@
 //! fixed body, the hull and its four links as one multibody with motorised, limited hinges,
 //! Box2D's contact rule, the lidar, and placing the walker at a pose.
 
+use super::contacts::{ContactList, AABB_MARGIN};
 use super::terrain::{terrain_x, Terrain};
 use super::*;
 use crate::envs::box2d::{physics_world, SKIN, TOUCH_DISTANCE};
@@ -51,7 +52,14 @@ pub(super) struct World {
     pub(super) leg_colliders: [ColliderHandle; 4],
     /// Gymnasium's `joints`: hip 1, knee 1, hip 2, knee 2.
     joints: [MultibodyJointHandle; 4],
+    /// Box2D's contacts of the hull, lower leg 1 and lower leg 2 (`contacts.rs`).
+    pub(super) contacts: [ContactList; 3],
+    /// Steps taken in this world.
+    steps: u32,
 }
+
+/// Terrain in Box2D's proximity of one part, at most this many.
+const PROXIMITY: usize = 16;
 
 /// `p` + R(angle)·HULL_COM: the hull's centre of mass from Box2D's body origin (and back with −).
 pub(super) fn shift_by_com(p: [f32; 2], angle: f32, sign: f32) -> [f32; 2] {
@@ -101,19 +109,24 @@ impl TerrainColliders {
 /// The terrain: its surface edges and its boxes, on one fixed body.
 fn insert_terrain(w: &mut PhysicsWorld, terrain: &Terrain) -> TerrainColliders {
     let body = w.bodies.insert(RigidBodyBuilder::fixed());
+    // each collider's user data is its place in Box2D's proxy order: Gymnasium creates the
+    // boxes while it generates the terrain, the edges after
+    let n_boxes = terrain.boxes.len();
     let edges = (0..TERRAIN_LENGTH - 1)
         .map(|i| {
             let a = Vector::new(terrain_x(i), terrain.y[i]);
             let b = Vector::new(terrain_x(i + 1), terrain.y[i + 1]);
-            w.colliders.insert_with_parent(terrain_collider(ColliderBuilder::segment(a, b)), body, &mut w.bodies)
+            let edge = terrain_collider(ColliderBuilder::segment(a, b)).user_data((n_boxes + i) as u128);
+            w.colliders.insert_with_parent(edge, body, &mut w.bodies)
         })
         .collect();
     let boxes = terrain
         .boxes
         .iter()
-        .map(|corners| {
+        .enumerate()
+        .map(|(k, corners)| {
             let points: Vec<Vector> = corners.iter().map(|p| Vector::new(p[0], p[1])).collect();
-            let shape = ColliderBuilder::convex_hull(&points).expect("terrain boxes have area");
+            let shape = ColliderBuilder::convex_hull(&points).expect("terrain boxes have area").user_data(k as u128);
             let handle = w.colliders.insert_with_parent(terrain_collider(shape), body, &mut w.bodies);
             let xs = corners.map(|p| p[0]);
             (handle, xs.iter().copied().fold(f32::INFINITY, f32::min), xs.iter().copied().fold(f32::NEG_INFINITY, f32::max))
@@ -180,7 +193,8 @@ impl World {
             (legs[2 * side], legs[2 * side + 1]) = (upper, lower);
             (leg_colliders[2 * side], leg_colliders[2 * side + 1]) = (c_up, c_lo);
         }
-        let mut world = World { w, ground, hull, legs, hull_collider, leg_colliders, joints };
+        let contacts = [ContactList::default(); 3];
+        let mut world = World { w, ground, hull, legs, hull_collider, leg_colliders, joints, contacts, steps: 0 };
         world.seat(pose);
         world
     }
@@ -262,26 +276,56 @@ impl World {
         joint.set_motor_max_force(JointAxis::AngX, max_torque);
     }
 
-    /// Whether collider `c` touches the terrain after the step just taken: a contact with the
-    /// terrain pushed it during the step or lay within Box2D's touching distance when the step
-    /// began (rapier's manifolds), or it lies within that distance at the pose after the step.
-    pub(super) fn touching(&self, c: ColliderHandle) -> bool {
+    /// The hull's and the lower legs' colliders, in `contacts`' order.
+    fn tracked(&self) -> [ColliderHandle; 3] {
+        [self.hull_collider, self.leg_colliders[1], self.leg_colliders[3]]
+    }
+
+    /// The terrain in Box2D's broad-phase proximity of collider `c` (fat AABBs overlapping) and
+    /// whether each touches it (within the touching distance), written to `out`; their number.
+    fn proximity(&self, c: ColliderHandle, out: &mut [(u32, bool); PROXIMITY]) -> usize {
         let w = &self.w;
-        let in_manifold = w.narrow_phase.contact_pairs_with(c).any(|pair| {
-            pair.manifolds().iter().any(|m| m.points.iter().any(|p| p.data.impulse > 0.0 || p.dist < TOUCH_DISTANCE))
-        });
-        if in_manifold {
-            return true;
-        }
         let collider = &w.colliders[c];
-        let body = &w.bodies[collider.parent().expect("the walker's colliders have bodies")];
-        let pose = *body.position() * *collider.position_wrt_parent().expect("attached");
-        let aabb = collider.shape().compute_aabb(&pose);
-        self.ground.near(aabb.mins.x - TOUCH_DISTANCE, aabb.maxs.x + TOUCH_DISTANCE).any(|g| {
+        let pose = *w.bodies[collider.parent().expect("the walker's colliders have bodies")].position()
+            * *collider.position_wrt_parent().expect("attached");
+        let fat = collider.shape().compute_aabb(&pose).loosened(2.0 * AABB_MARGIN);
+        let mut n = 0;
+        for g in self.ground.near(fat.mins.x, fat.maxs.x) {
             let g = &w.colliders[g];
-            rapier2d::parry::query::distance(&pose, collider.shape(), g.position(), g.shape())
-                .is_ok_and(|d| d.distance < TOUCH_DISTANCE)
-        })
+            if n == PROXIMITY || !g.compute_aabb().intersects(&fat) {
+                continue;
+            }
+            let touching = rapier2d::parry::query::distance(&pose, collider.shape(), g.position(), g.shape())
+                .is_ok_and(|d| d.distance < TOUCH_DISTANCE);
+            out[n] = (g.user_data as u32, touching);
+            n += 1;
+        }
+        n
+    }
+
+    /// One step as Box2D takes it: the contacts updated at the step's start, the physics, the
+    /// contacts that began within the step. Returns whether a hull contact began.
+    pub(super) fn step(&mut self) -> bool {
+        self.steps += 1;
+        let mut hull_began = false;
+        let mut near = [(0u32, false); PROXIMITY];
+        for (k, c) in self.tracked().into_iter().enumerate() {
+            let n = self.proximity(c, &mut near);
+            hull_began |= self.contacts[k].collide(self.steps, &near[..n]) && k == 0;
+        }
+        self.w.step();
+        for (k, c) in self.tracked().into_iter().enumerate() {
+            let (w, contacts) = (&self.w, &mut self.contacts[k]);
+            let pushed = |terrain: u32| {
+                w.narrow_phase.contact_pairs_with(c).any(|pair| {
+                    let other = if pair.collider1 == c { pair.collider2 } else { pair.collider1 };
+                    w.colliders[other].user_data as u32 == terrain
+                        && pair.manifolds().iter().any(|m| m.points.iter().any(|p| p.data.impulse > 0.0))
+                })
+            };
+            hull_began |= contacts.impacts(pushed) && k == 0;
+        }
+        hull_began
     }
 
     /// The fraction of the ray `from → to` to its nearest terrain hit (1 without one).
