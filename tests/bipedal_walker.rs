@@ -38,7 +38,18 @@ fn terrain_is_box2ds_vertex_for_vertex() {
                 .as_array()
                 .unwrap()
                 .iter()
-                .map(|b| corners(&b.as_array().unwrap().iter().map(|p| { let p = floats(p); [p[0] as f32, p[1] as f32] }).collect::<Vec<_>>()))
+                .map(|b| {
+                    corners(
+                        &b.as_array()
+                            .unwrap()
+                            .iter()
+                            .map(|p| {
+                                let p = floats(p);
+                                [p[0] as f32, p[1] as f32]
+                            })
+                            .collect::<Vec<_>>(),
+                    )
+                })
                 .collect();
             let mut mine: Vec<Vec<[u32; 2]>> = ours.boxes.iter().map(|b| corners(b)).collect();
             b2.sort();
@@ -66,7 +77,12 @@ fn the_first_observation_is_box2ds_after_its_first_step() {
                 4 | 6 | 9 | 11 => 0.02,
                 _ => 0.01,
             };
-            assert!((ours[k] as f64 - theirs[k]).abs() <= tol, "seed {seed} obs[{k}]: {} vs Box2D {}", ours[k], theirs[k]);
+            assert!(
+                (ours[k] as f64 - theirs[k]).abs() <= tol,
+                "seed {seed} obs[{k}]: {} vs Box2D {}",
+                ours[k],
+                theirs[k]
+            );
         }
     }
 }
@@ -110,17 +126,25 @@ fn drops_follow_box2d_step_for_step_until_touchdown() {
             }
         }
         let touchdown = touchdown.expect("touched down");
-        eprintln!("drop {n}: touchdown at step {touchdown} (Box2D {box2d_touchdown}), worst differences in the air {:.4?}", &worst[..14]);
+        eprintln!(
+            "drop {n}: touchdown at step {touchdown} (Box2D {box2d_touchdown}), worst differences in the air {:.4?}",
+            &worst[..14]
+        );
         for k in [0, 1, 2, 3, 4, 6, 9, 11] {
             let tol = match (passive, k < 4) {
                 (true, _) => 1e-3,
                 (false, true) => TOL_HULL[k],
                 (false, false) => TOL_JOINT,
             };
-            failures.extend((worst[k] > tol).then(|| format!("drop {n}: obs[{k}] off Box2D by {:.4} in the air", worst[k])));
+            failures.extend(
+                (worst[k] > tol).then(|| format!("drop {n}: obs[{k}] off Box2D by {:.4} in the air", worst[k])),
+            );
         }
         let slack = if passive { 1 } else { 2 };
-        assert!(touchdown.abs_diff(box2d_touchdown) <= slack, "drop {n}: touchdown {touchdown}, Box2D {box2d_touchdown}");
+        assert!(
+            touchdown.abs_diff(box2d_touchdown) <= slack,
+            "drop {n}: touchdown {touchdown}, Box2D {box2d_touchdown}"
+        );
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
@@ -233,7 +257,12 @@ fn random_actions_match_box2ds_statistics() {
     // the bar is 10 % (10 points for the share of falls); measured: see README
     for (key, id) in [("normal_random", "bipedalwalker"), ("hardcore_random", "bipedalwalker-hardcore")] {
         let (ours, theirs) = compare(key, id, false);
-        assert!((ours.share_fall - theirs.share_fall).abs() <= 0.10, "{key}: falls {} vs {}", ours.share_fall, theirs.share_fall);
+        assert!(
+            (ours.share_fall - theirs.share_fall).abs() <= 0.10,
+            "{key}: falls {} vs {}",
+            ours.share_fall,
+            theirs.share_fall
+        );
         assert!((ours.mean_return / theirs.mean_return - 1.0).abs() <= 0.20, "{key}: return");
         assert!((ours.mean_length / theirs.mean_length - 1.0).abs() <= 0.20, "{key}: length");
         assert!((ours.mean_final_x / theirs.mean_final_x - 1.0).abs() <= 0.20, "{key}: final x");
@@ -249,7 +278,12 @@ fn the_scripted_walker_walks_and_falls_as_on_box2d() {
     let (normal, theirs) = compare("normal_heuristic", "bipedalwalker", true);
     assert!(normal.mean_final_x > 15.0 && theirs.mean_final_x > 15.0, "normal: walks {} m", normal.mean_final_x);
     let (hard, theirs) = compare("hardcore_heuristic", "bipedalwalker-hardcore", true);
-    assert!((hard.share_fall - theirs.share_fall).abs() <= 0.10, "hardcore: falls {} vs {}", hard.share_fall, theirs.share_fall);
+    assert!(
+        (hard.share_fall - theirs.share_fall).abs() <= 0.10,
+        "hardcore: falls {} vs {}",
+        hard.share_fall,
+        theirs.share_fall
+    );
 }
 
 #[test]
@@ -281,7 +315,12 @@ fn the_env_contract_holds() {
     // pose, a few steps in) the replay is exact to 1e-5
     let replay = f.step(Action::Continuous(&act)).unwrap();
     for k in (0..24).filter(|k| *k != 8 && *k != 13) {
-        assert!((replay.obs[k] - next.obs[k]).abs() <= 0.15, "replayed step obs[{k}]: {} vs {}", replay.obs[k], next.obs[k]);
+        assert!(
+            (replay.obs[k] - next.obs[k]).abs() <= 0.15,
+            "replayed step obs[{k}]: {} vs {}",
+            replay.obs[k],
+            next.obs[k]
+        );
     }
     let drop = floats(&fixture()["drops"][5]["state"]);
     e.set_state(&drop).unwrap();
@@ -293,7 +332,12 @@ fn the_env_contract_holds() {
     f.set_state(&in_air).unwrap();
     let replay = f.step(Action::Continuous(&act)).unwrap();
     for k in 0..24 {
-        assert!((replay.obs[k] - next.obs[k]).abs() <= 1e-5, "replayed step in the air obs[{k}]: {} vs {}", replay.obs[k], next.obs[k]);
+        assert!(
+            (replay.obs[k] - next.obs[k]).abs() <= 1e-5,
+            "replayed step in the air obs[{k}]: {} vs {}",
+            replay.obs[k],
+            next.obs[k]
+        );
     }
     assert!(e.step(Action::Continuous(&[0.0, 0.0])).is_err(), "four actions");
     for (id, spec_id, limit) in [

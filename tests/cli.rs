@@ -425,3 +425,27 @@ fn verify_box_and_vnnlib_are_not_taken_together() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && stderr.contains("--box") && stderr.contains("--vnnlib"), "{stderr}");
 }
+
+#[test]
+fn serve_runs_bipedalwalker_and_sets_a_state_in_a_seeds_terrain() {
+    let input = "{\"reset\":{\"seed\":3}}\n{\"step\":[0.1,0.2,-0.3,0.4]}\n{\"step\":[0.1,0.2]}\n{\"step\":[1,1,1,NaN]}\n{\"step\":[0.1,0.2,-0.3,0.4]}\n";
+    let out = magnets(&["env", "serve", "bipedalwalker"], input);
+    assert!(out.status.success());
+    let l = json_lines(&out);
+    assert_eq!(l.len(), 5);
+    assert_eq!(floats(&l[0]["obs"]).len(), 24);
+    assert_eq!(floats(&l[0]["state"]).len(), 14, "hull 6, four joints' angle and speed");
+    assert!(l[1]["reward"].as_f64().is_some(), "{}", l[1]);
+    assert!(l[2]["error"].as_str().unwrap().contains("4"), "{}", l[2]);
+    assert!(l[3]["error"].as_str().is_some(), "NaN is not JSON: {}", l[3]);
+    assert!(l[4]["reward"].as_f64().is_some(), "the server goes on: {}", l[4]);
+    // a state set in seed 3's terrain: the same observation as the reply it came from
+    let input = format!("{{\"reset\":{{\"seed\":3,\"state\":{}}}}}\n", l[1]["state"]);
+    let back = json_lines(&magnets(&["env", "serve", "bipedalwalker"], &input));
+    for (k, (a, b)) in floats(&back[0]["obs"]).iter().zip(floats(&l[1]["obs"])).enumerate() {
+        // the contact flags start cleared in a set state (Box2D's contact events restart)
+        if k != 8 && k != 13 {
+            assert!((a - b).abs() <= 1e-5, "obs[{k}]: {a} vs {b}");
+        }
+    }
+}

@@ -31,12 +31,14 @@ fn allocations_during(f: impl FnOnce()) -> usize {
 // One test function: the counter is global, and tests in one binary run on parallel threads.
 #[test]
 fn hot_paths_do_not_allocate() {
-    // LunarLander is the known exception: rapier2d's `PhysicsWorld::step` allocates inside
+    // The rapier2d envs (LunarLander, BipedalWalker) are the known exception: rapier2d's
+    // `PhysicsWorld::step` allocates inside
     // itself (17-25 allocations a step, measured with this counter and attributed by
     // backtrace: the multibody's dynamic vectors in `update_acceleration`/`update_mass_matrix`,
     // the solver's multibody buffers, the continuous-collision pass, change tracking), which
     // this crate cannot change without patching rapier
-    for entry in registered().iter().filter(|e| !e.id.starts_with("LunarLander") && !e.is_bridged()) {
+    let on_rapier = |id: &str| id.starts_with("LunarLander") || id.starts_with("BipedalWalker");
+    for entry in registered().iter().filter(|e| !on_rapier(e.id) && !e.is_bridged()) {
         let mut env = entry.make().unwrap();
         let spec = env.spec().clone();
         let mut obs = vec![0.0f32; spec.obs_dim()];

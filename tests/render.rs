@@ -146,3 +146,28 @@ fn lunar_lander_pixels_match_gymnasium_geometry() {
         assert!(close(p, [204, 204, 0], 3), "flag at {fx} m, got {p:?}");
     }
 }
+
+/// BipedalWalker after a reset: the view scrolled so the hull sits a fifth into it, the hull's
+/// colour at its origin, sky above the start pad, grass below it, the start flag's red —
+/// positions from Gymnasium's drawing (30 px per metre, scroll = hull x − 4 m) and the env's state.
+#[test]
+fn bipedal_walker_pixels_match_gymnasium_geometry() {
+    let Some(mut r) = renderer() else { return };
+    let mut env = envs::make("bipedalwalker").unwrap();
+    env.reset(Some(2));
+    let s = env.state();
+    let img = r.render(&env.scene()).unwrap();
+    let scroll = s[0] - 600.0 / 30.0 / 5.0;
+    let px = |x: f64, y: f64| at(&img, ((x - scroll) * 30.0 + 0.5) as f32, (399.5 - y * 30.0) as f32);
+    let (hx, hy, angle) = (s[0], s[1], s[2]);
+    // 3 px above the hull's origin, inside its polygon (it spans −8..+9 px about the origin)
+    let (dx, dy) = (-(3.0 / 30.0) * angle.sin(), (3.0 / 30.0) * angle.cos());
+    assert!(close(px(hx + dx, hy + dy), [127, 51, 229], 3), "hull colour, got {:?}", px(hx + dx, hy + dy));
+    // the start pad is flat at 400 / 30 / 4 m: sky 0.3 m above it, grass 0.3 m below (left of the legs)
+    let pad = 400.0 / 30.0 / 4.0;
+    assert!(close(px(1.5, pad + 0.3), [215, 215, 255], 3), "sky, got {:?}", px(1.5, pad + 0.3));
+    assert!(close(px(1.5, pad - 0.3), [102, 153, 76], 3), "grass, got {:?}", px(1.5, pad - 0.3));
+    // the flag: a red triangle 40..50 px above the pad at x = 3 terrain steps
+    let (fx, fy) = (3.0 * 14.0 / 30.0 + 6.0 / 30.0, pad + 45.0 / 30.0);
+    assert!(close(px(fx, fy), [230, 51, 0], 3), "flag, got {:?}", px(fx, fy));
+}

@@ -285,13 +285,11 @@ impl Dynamics for BipedalWalker {
 }
 
 /// The registry's entries of the normal and the hardcore walker.
-pub(super) const ENTRY: EnvEntry = EnvEntry::native(
-    "BipedalWalker-v3",
-    "bipedalwalker",
-    include_str!("../../../assets/bipedalwalker.toml"),
-    || boxed(BipedalWalker::new(false)),
-)
-.with_options(|o| Ok(boxed(BipedalWalker::from_pairs(false, o)?)));
+pub(super) const ENTRY: EnvEntry =
+    EnvEntry::native("BipedalWalker-v3", "bipedalwalker", include_str!("../../../assets/bipedalwalker.toml"), || {
+        boxed(BipedalWalker::new(false))
+    })
+    .with_options(|o| Ok(boxed(BipedalWalker::from_pairs(false, o)?)));
 pub(super) const HARDCORE_ENTRY: EnvEntry = EnvEntry::native(
     "BipedalWalkerHardcore-v3",
     "bipedalwalker-hardcore",

@@ -55,7 +55,12 @@ impl BipedalWalker {
             };
             let rect = |half_w: f32| {
                 let hh = LEG_H / 2.0;
-                vec![Vector::new(-half_w, -hh), Vector::new(half_w, -hh), Vector::new(half_w, hh), Vector::new(-half_w, hh)]
+                vec![
+                    Vector::new(-half_w, -hh),
+                    Vector::new(half_w, -hh),
+                    Vector::new(half_w, hh),
+                    Vector::new(-half_w, hh),
+                ]
             };
             let (upper, lower) = (rect(LEG_W / 2.0), rect(0.8 * LEG_W / 2.0));
             for (k, leg) in world.legs.iter().enumerate() {

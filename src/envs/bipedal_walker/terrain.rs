@@ -2,7 +2,7 @@
 //! draws (`_generate_terrain`, then `_generate_clouds`): grass whose height random-walks back
 //! to `TERRAIN_HEIGHT`, and in hardcore stumps, pits and stairs as solid boxes.
 
-use super::{TERRAIN_GRASS, TERRAIN_HEIGHT, TERRAIN_LENGTH, TERRAIN_STARTPAD, TERRAIN_STEP, SCALE, VIEWPORT_H};
+use super::{SCALE, TERRAIN_GRASS, TERRAIN_HEIGHT, TERRAIN_LENGTH, TERRAIN_STARTPAD, TERRAIN_STEP, VIEWPORT_H};
 use crate::envs::NpRandom;
 
 /// What the generator is laying down.

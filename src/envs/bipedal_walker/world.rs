@@ -129,7 +129,11 @@ fn insert_terrain(w: &mut PhysicsWorld, terrain: &Terrain) -> TerrainColliders {
             let shape = ColliderBuilder::convex_hull(&points).expect("terrain boxes have area").user_data(k as u128);
             let handle = w.colliders.insert_with_parent(terrain_collider(shape), body, &mut w.bodies);
             let xs = corners.map(|p| p[0]);
-            (handle, xs.iter().copied().fold(f32::INFINITY, f32::min), xs.iter().copied().fold(f32::NEG_INFINITY, f32::max))
+            (
+                handle,
+                xs.iter().copied().fold(f32::INFINITY, f32::min),
+                xs.iter().copied().fold(f32::NEG_INFINITY, f32::max),
+            )
         })
         .collect();
     TerrainColliders { edges, boxes }
@@ -177,8 +181,10 @@ impl World {
             let (upper, lower) = (w.bodies.insert(body()), w.bodies.insert(body()));
             let upper_shape = ColliderBuilder::cuboid(LEG_W / 2.0, LEG_H / 2.0);
             let lower_shape = ColliderBuilder::cuboid(0.8 * LEG_W / 2.0, LEG_H / 2.0);
-            let c_up = w.colliders.insert_with_parent(walker_collider(upper_shape, 1.0, LEG_FRICTION), upper, &mut w.bodies);
-            let c_lo = w.colliders.insert_with_parent(walker_collider(lower_shape, 1.0, LEG_FRICTION), lower, &mut w.bodies);
+            let c_up =
+                w.colliders.insert_with_parent(walker_collider(upper_shape, 1.0, LEG_FRICTION), upper, &mut w.bodies);
+            let c_lo =
+                w.colliders.insert_with_parent(walker_collider(lower_shape, 1.0, LEG_FRICTION), lower, &mut w.bodies);
             // Box2D's hip sits at (0, LEG_DOWN) of the hull's body origin, HULL_COM from rapier's
             let hip = hinge(
                 Vector::new(-HULL_COM[0], LEG_DOWN - HULL_COM[1]),

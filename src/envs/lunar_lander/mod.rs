@@ -47,12 +47,12 @@ mod world;
 
 pub use heuristic::heuristic;
 
+use super::box2d::{polygon_centroid, wrap_angle, SKIN, TOUCH_DISTANCE};
 use super::registry::{boxed, EnvEntry};
 use super::NpRandom;
 use super::{names, Action, BoxSpace, Dynamics, EnvSpec, Space};
 use crate::scene::{pygame_view, Rgba, Scene, Shape};
 use rapier2d::prelude::*;
-use super::box2d::{polygon_centroid, wrap_angle, SKIN, TOUCH_DISTANCE};
 use world::{LanderPose, SleepClock, World, LEG_SIDES};
 
 const FPS: f64 = 50.0;
