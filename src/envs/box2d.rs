@@ -61,6 +61,47 @@ pub(crate) const fn polygon_centroid<const N: usize>(p: &[(f32, f32); N], scale:
     [cx / (3.0 * area2) / scale, cy / (3.0 * area2) / scale]
 }
 
+/// Put a multibody at a pose: its root, a free body, at `root` = (x, y, angle) of the body
+/// (its centre of mass) and (vx, vy, angular velocity); each hinge link in `hinges` at its
+/// joint (angle, rate). rapier's multibody keeps its own coordinates and velocities and moves
+/// the bodies from them; its root's default damping is turned off (Box2D's bodies have none).
+pub(crate) fn seat_multibody(
+    w: &mut PhysicsWorld,
+    root_body: RigidBodyHandle,
+    root: [f32; 6],
+    hinges: &[(RigidBodyHandle, [f32; 2])],
+) {
+    let link = |h: RigidBodyHandle| *w.multibody_joints.rigid_body_link(h).expect("a multibody link");
+    let root_link = link(root_body);
+    let hinge_links: Vec<_> = hinges.iter().map(|(h, joint)| (link(*h), *joint)).collect();
+    let mb = w.multibody_joints.get_multibody_mut(root_link.multibody).expect("a multibody");
+    let assembly = |mb: &Multibody, id: usize| mb.link(id).expect("a link").assembly_id();
+    let mut coords = vec![0.0; mb.ndofs()];
+    let mut velocity = vec![0.0; mb.ndofs()];
+    let r = assembly(mb, root_link.id);
+    coords[r..r + 3].copy_from_slice(&root[..3]);
+    velocity[r..r + 3].copy_from_slice(&root[3..]);
+    for (l, joint) in &hinge_links {
+        let a = assembly(mb, l.id);
+        (coords[a], velocity[a]) = (joint[0], joint[1]);
+    }
+    // displacements from the coordinates it has now: (x, y, angle) of the free joint, the angle
+    // of a hinge
+    for l in mb.links() {
+        let (a, c) = (l.assembly_id(), l.joint().coords());
+        match l.joint().ndofs() {
+            1 => coords[a] -= c.z,
+            n => (0..n).for_each(|d| coords[a + d] -= c[d]),
+        }
+    }
+    mb.apply_displacements(&coords);
+    mb.generalized_velocity_mut().copy_from_slice(&velocity);
+    // rapier damps a multibody's free root (0.1 /s on its rotation)
+    mb.damping_mut().fill(0.0);
+    mb.forward_kinematics(&w.bodies, false);
+    mb.update_rigid_bodies(&mut w.bodies, true);
+}
+
 /// The area of a polygon given in pixels, in m² at `scale` pixels per metre.
 pub(crate) const fn polygon_area<const N: usize>(p: &[(f32, f32); N], scale: f32) -> f32 {
     let mut area2 = 0.0f32;

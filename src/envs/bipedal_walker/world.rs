@@ -5,7 +5,7 @@
 use super::contacts::{ContactList, AABB_MARGIN};
 use super::terrain::{terrain_x, Terrain};
 use super::*;
-use crate::envs::box2d::{physics_world, SKIN, TOUCH_DISTANCE};
+use crate::envs::box2d::{physics_world, seat_multibody, SKIN, TOUCH_DISTANCE};
 use rapier2d::prelude::*;
 
 const TERRAIN_GROUP: Group = Group::GROUP_1;
@@ -217,36 +217,12 @@ impl World {
         self.multibody().link(link.id).expect("a link").assembly_id()
     }
 
-    /// Put the walker at `pose`: the multibody's coordinates (the hull's free joint, each
-    /// hinge) and velocities, and the bodies moved from them.
+    /// Put the walker at `pose`: the hull's free joint and each hinge.
     fn seat(&mut self, pose: &WalkerPose) {
-        let root = self.assembly(self.hull);
-        let hinges = self.legs.map(|h| self.assembly(h));
-        let link = *self.w.multibody_joints.rigid_body_link(self.hull).expect("the hull is a multibody link");
-        let mb = self.w.multibody_joints.get_multibody_mut(link.multibody).expect("the walker's multibody");
-        let mut coords = vec![0.0; mb.ndofs()];
-        let mut velocity = vec![0.0; mb.ndofs()];
         let [x, y, angle, vx, vy, omega] = pose.hull;
         let com = shift_by_com([x, y], angle, 1.0);
-        coords[root..root + 3].copy_from_slice(&[com[0], com[1], angle]);
-        velocity[root..root + 3].copy_from_slice(&[vx, vy, omega]);
-        for (a, joint) in hinges.into_iter().zip(pose.joints) {
-            (coords[a], velocity[a]) = (joint[0], joint[1]);
-        }
-        // displacements from the coordinates it has now
-        for l in mb.links() {
-            let (a, c) = (l.assembly_id(), l.joint().coords());
-            match l.joint().ndofs() {
-                1 => coords[a] -= c.z,
-                n => (0..n).for_each(|d| coords[a + d] -= c[d]),
-            }
-        }
-        mb.apply_displacements(&coords);
-        mb.generalized_velocity_mut().copy_from_slice(&velocity);
-        // rapier damps a multibody's free root; Box2D's bodies are undamped
-        mb.damping_mut().fill(0.0);
-        mb.forward_kinematics(&self.w.bodies, false);
-        mb.update_rigid_bodies(&mut self.w.bodies, true);
+        let hinges: [(RigidBodyHandle, [f32; 2]); 4] = std::array::from_fn(|k| (self.legs[k], pose.joints[k]));
+        seat_multibody(&mut self.w, self.hull, [com[0], com[1], angle, vx, vy, omega], &hinges);
     }
 
     /// The walker's pose now: the hull from its body (converted to Box2D's origin) and the

@@ -109,39 +109,12 @@ impl LanderPose {
     }
 }
 
-/// Put the lander at `pose`. rapier's multibody keeps its own coordinates and velocities (the
-/// hull's free joint, each leg's hinge) and moves the bodies from them.
+/// Put the lander at `pose`: the hull's free joint and each leg's hinge.
 fn seat(w: &mut PhysicsWorld, lander: RigidBodyHandle, legs: [RigidBodyHandle; 2], pose: &LanderPose) {
-    let link = |h: RigidBodyHandle| w.multibody_joints.rigid_body_link(h).copied().expect("a multibody link");
-    let (root, leg_links) = (link(lander), legs.map(link));
-    let mb = w.multibody_joints.get_multibody_mut(root.multibody).expect("the lander's multibody");
-    let assembly = |mb: &Multibody, id: usize| mb.link(id).expect("a link").assembly_id();
-    let mut coords = vec![0.0; mb.ndofs()];
-    let mut velocity = vec![0.0; mb.ndofs()];
-    let r = assembly(mb, root.id);
     let [x, y, angle, vx, vy, omega] = pose.hull;
     let com = shift_by_com([x, y], angle, 1.0);
-    coords[r..r + 3].copy_from_slice(&[com[0], com[1], angle]);
-    velocity[r..r + 3].copy_from_slice(&[vx, vy, omega]);
-    for (l, joint) in leg_links.iter().zip(pose.joints) {
-        let a = assembly(mb, l.id);
-        (coords[a], velocity[a]) = (joint[0], joint[1]);
-    }
-    // displacements from the coordinates it has now: (x, y, angle) of the free joint, the angle
-    // of a hinge
-    for l in mb.links() {
-        let (a, c) = (l.assembly_id(), l.joint().coords());
-        match l.joint().ndofs() {
-            1 => coords[a] -= c.z,
-            n => (0..n).for_each(|d| coords[a + d] -= c[d]),
-        }
-    }
-    mb.apply_displacements(&coords);
-    mb.generalized_velocity_mut().copy_from_slice(&velocity);
-    // rapier damps a multibody's free root (0.1 /s on its rotation); Box2D's bodies are undamped
-    mb.damping_mut().fill(0.0);
-    mb.forward_kinematics(&w.bodies, false);
-    mb.update_rigid_bodies(&mut w.bodies, true);
+    let hinges = [(legs[0], pose.joints[0]), (legs[1], pose.joints[1])];
+    super::super::box2d::seat_multibody(w, lander, [com[0], com[1], angle, vx, vy, omega], &hinges);
 }
 
 /// The hull polygon in the hull body's frame, whose origin is the centre of mass.
