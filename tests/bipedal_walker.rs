@@ -352,3 +352,22 @@ fn the_env_contract_holds() {
     }
     assert!(envs::make("bipedalwalker:legs=3").is_err());
 }
+
+#[test]
+fn the_scripted_walker_answers_as_gymnasiums() {
+    // Gymnasium's BipedalWalkerHeuristics fed Box2D's observations (seed 0, 400 steps): the same
+    // actions, its state machine switching gait on the same steps
+    let fx = fixture();
+    let mut h = WalkerHeuristic::default();
+    let mut out = [0.0f32; 4];
+    let trace = &fx["heuristic"];
+    for (t, (obs, theirs)) in
+        trace["obs"].as_array().unwrap().iter().zip(trace["actions"].as_array().unwrap()).enumerate()
+    {
+        let obs: Vec<f32> = floats(obs).iter().map(|v| *v as f32).collect();
+        h.act(&obs, &mut out);
+        for (k, (a, b)) in out.iter().zip(floats(theirs)).enumerate() {
+            assert!((*a as f64 - b).abs() <= 1e-5, "step {t} action[{k}]: {a} vs Gymnasium's {b}");
+        }
+    }
+}

@@ -30,8 +30,8 @@ impl Default for WalkerHeuristic {
     }
 }
 
-/// Python's truth of an optional target: `None` and `0.0` are false.
-fn set(t: Option<f64>) -> Option<f64> {
+/// An optional target as Python's `if target:` takes it: `None` and `0.0` are false.
+fn truthy(t: Option<f64>) -> Option<f64> {
     t.filter(|v| *v != 0.0)
 }
 
@@ -78,10 +78,10 @@ impl WalkerHeuristic {
         let mut knee_todo = [0.0f64; 2];
         for leg in 0..2 {
             let base = 4 + 5 * leg;
-            if let Some(t) = set(hip_targ[leg]) {
+            if let Some(t) = truthy(hip_targ[leg]) {
                 hip_todo[leg] = 0.9 * (t - s(base)) - 0.25 * s(base + 1);
             }
-            if let Some(t) = set(knee_targ[leg]) {
+            if let Some(t) = truthy(knee_targ[leg]) {
                 knee_todo[leg] = 4.0 * (t - s(base + 2)) - 0.25 * s(base + 3);
             }
             // PID to keep the head straight; the vertical speed damps oscillations

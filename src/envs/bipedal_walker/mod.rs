@@ -173,19 +173,9 @@ impl BipedalWalker {
         }
     }
 
-    /// Whether the terrain has hardcore's obstacles.
-    pub fn hardcore(&self) -> bool {
-        self.hardcore
-    }
-
     /// This episode's terrain.
     pub fn terrain(&self) -> &Terrain {
         &self.terrain
-    }
-
-    /// The hull's x (Box2D's body origin, m): how far the walker got.
-    pub fn hull_x(&self) -> f64 {
-        self.world.as_ref().map_or(0.0, |w| w.hull_origin()[0] as f64)
     }
 }
 
