@@ -1,6 +1,7 @@
 //! One BipedalWalker step in Gymnasium's order: the motors from the action, the physics step,
 //! the contacts, the lidar, the observation, the shaped reward and the end of the episode.
 
+use super::terrain::sign;
 use super::*;
 use crate::envs::box2d::unwrap_angle;
 
@@ -10,14 +11,11 @@ impl BipedalWalker {
         let world = self.world.as_mut().expect("reset before step");
         for (k, a) in action.iter().enumerate() {
             let top_speed = if k % 2 == 0 { SPEED_HIP } else { SPEED_KNEE };
-            let sign = if *a > 0.0 {
-                1.0
-            } else if *a < 0.0 {
-                -1.0
-            } else {
-                0.0
-            };
-            world.drive(k, (top_speed * sign) as f32, (MOTORS_TORQUE * (a.abs() as f64).clamp(0.0, 1.0)) as f32);
+            world.drive(
+                k,
+                (top_speed * sign(*a as f64)) as f32,
+                (MOTORS_TORQUE * (a.abs() as f64).clamp(0.0, 1.0)) as f32,
+            );
         }
         if world.step() {
             self.game_over = true;

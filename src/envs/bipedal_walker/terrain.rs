@@ -128,18 +128,10 @@ impl Terrain {
         let clouds = generate_clouds(rng);
         Terrain { y: ys, boxes, clouds }
     }
-
-    /// The surface's height at `x` (linear between its points; the last height beyond).
-    pub fn height_at(&self, x: f32) -> f32 {
-        let i = ((x as f64 / TERRAIN_STEP).floor().max(0.0) as usize).min(TERRAIN_LENGTH - 2);
-        let (x0, x1) = (terrain_x(i), terrain_x(i + 1));
-        let t = ((x - x0) / (x1 - x0)).clamp(0.0, 1.0);
-        self.y[i] + t * (self.y[i + 1] - self.y[i])
-    }
 }
 
 /// numpy's `np.sign` of a float.
-fn sign(v: f64) -> f64 {
+pub(super) fn sign(v: f64) -> f64 {
     if v > 0.0 {
         1.0
     } else if v < 0.0 {
