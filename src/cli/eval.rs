@@ -43,12 +43,14 @@ pub fn run(args: Args) -> Result<()> {
     let r = evaluate::run(&opts, &Bars::new())?;
     let id = magnets::envs::make(&args.env)?.spec().id.clone();
     if args.json {
-        println!(
-            "{}",
-            serde_json::json!({"env": id, "episodes": r.episodes, "mean": r.mean, "std": r.std, "mean_length": r.mean_length})
-        );
+        let mut j = serde_json::json!({"env": id, "episodes": r.episodes, "mean": r.mean, "std": r.std, "mean_length": r.mean_length});
+        if let (Some(m), Some(s)) = (r.cost_mean, r.cost_std) {
+            j["cost_mean"] = m.into();
+            j["cost_std"] = s.into();
+        }
+        println!("{j}");
     } else {
-        println!("{id}: {:.2} ± {:.2} over {} episodes (mean length {:.1})", r.mean, r.std, r.episodes, r.mean_length);
+        println!("{id}: {} over {} episodes (mean length {:.1})", r.describe(), r.episodes, r.mean_length);
     }
     Ok(())
 }

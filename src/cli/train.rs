@@ -20,6 +20,11 @@ pub struct Args {
     /// Insert a Layer-M of M ReLU units before the action head (the modified policy).
     #[arg(long)]
     layer_m: Option<usize>,
+    /// The algorithm: ppo, or ppo-lag (PPO-Lagrangian, for tasks with a safety cost such as
+    /// point-goal1; its settings are [ppo] cost_limit, lagrangian_lr, lagrangian_init).
+    /// Default: the config's ppo.algo.
+    #[arg(long, value_parser = ["ppo", "ppo-lag"])]
+    algo: Option<String>,
     /// A TOML file whose keys override the env's defaults (assets/<env>.toml).
     #[arg(long)]
     config: Option<PathBuf>,
@@ -52,6 +57,9 @@ pub fn run(args: Args) -> Result<()> {
     if let Some(m) = args.layer_m {
         cfg.ppo.layer_m = m;
     }
+    if let Some(a) = &args.algo {
+        cfg.ppo.algo = if a == "ppo-lag" { magnets::ppo::Algo::PpoLag } else { magnets::ppo::Algo::Ppo };
+    }
     cfg.ppo.validate().map_err(anyhow::Error::msg)?;
     let dir = args.out.clone().unwrap_or_else(|| train::default_dir(entry.alias, args.seed, cfg.ppo.layer_m));
     let periodic = args.eval_every.map(|every| PeriodicEval {
@@ -80,6 +88,14 @@ pub fn run(args: Args) -> Result<()> {
         run.wall_s,
         run.metrics.last().map_or(f64::NAN, |m| m.mean_return)
     );
+    if let Some(m) = run.metrics.last().filter(|_| entry.make().is_ok_and(|e| e.has_costs())) {
+        let lag = if cfg.ppo.algo == magnets::ppo::Algo::PpoLag {
+            format!(" (limit {}), Lagrange multiplier {:.4}", cfg.ppo.cost_limit, m.lagrange)
+        } else {
+            String::new()
+        };
+        eprintln!("  last mean episode cost {:.2}{lag}", m.mean_cost);
+    }
     eprintln!("policy: {}", run.policy_path.display());
     if run.attempt > 0 {
         eprintln!(

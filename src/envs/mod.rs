@@ -16,6 +16,7 @@ mod mountain_car_continuous;
 mod np_random;
 mod pendulum;
 mod registry;
+pub mod safety;
 pub mod serve;
 mod space;
 pub mod throughput;
@@ -30,6 +31,7 @@ pub use mountain_car::MountainCar;
 pub use mountain_car_continuous::MountainCarContinuous;
 pub use np_random::NpRandom;
 pub use pendulum::Pendulum;
+pub use safety::PointGoal;
 pub use registry::{is_gym_id, make, make_group, make_native, registered, resolve_id, split_id, EnvEntry, GYM_PREFIX};
 pub use space::{BoxSpace, Space};
 pub use time_limit::{Dynamics, TimeLimited};
@@ -73,6 +75,9 @@ pub enum Action<'a> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StepOutcome {
     pub reward: f64,
+    /// The step's safety cost (Safety Gym's `cost`: 1 inside a hazard, ...); 0 for tasks
+    /// without costs (`Env::has_costs` false).
+    pub cost: f64,
     /// The MDP reached a terminal state.
     pub terminated: bool,
     /// The time limit cut the episode.
@@ -84,6 +89,7 @@ pub struct StepOutcome {
 pub struct Step {
     pub obs: Vec<f32>,
     pub reward: f64,
+    pub cost: f64,
     pub terminated: bool,
     pub truncated: bool,
 }
@@ -115,6 +121,8 @@ pub enum EnvError {
     Bridge { env: String, msg: String },
     #[error("{env} has no hand-written controller: give a policy file, or `random`")]
     NoHeuristic { env: String },
+    #[error("{env} has no safety cost: --algo ppo-lag needs a task with costs (a Safety Gym task: point-goal1, ...)")]
+    NoCosts { env: String },
     #[error("batch of {got} actions for {expected} envs")]
     BatchSize { got: usize, expected: usize },
 }
@@ -157,6 +165,11 @@ pub trait Env: Send {
         Err(EnvError::NoHeuristic { env: self.spec().id.clone() })
     }
 
+    /// Whether the env's steps carry a safety cost (Safety Gym's tasks); the others' is always 0.
+    fn has_costs(&self) -> bool {
+        false
+    }
+
     /// Split-phase stepping, for an env that runs in another process (a bridged Gymnasium env
     /// in a worker); `None` for envs that step in this one.
     fn pipelined(&mut self) -> Option<&mut dyn Pipelined> {
@@ -173,7 +186,7 @@ pub trait Env: Send {
     fn step(&mut self, action: Action<'_>) -> Result<Step, EnvError> {
         let mut obs = vec![0.0; self.spec().obs_dim()];
         let o = self.step_into(action, &mut obs)?;
-        Ok(Step { obs, reward: o.reward, terminated: o.terminated, truncated: o.truncated })
+        Ok(Step { obs, reward: o.reward, cost: o.cost, terminated: o.terminated, truncated: o.truncated })
     }
     /// `set_state_into` returning an owned observation.
     fn set_state(&mut self, state: &[f64]) -> Result<Vec<f32>, EnvError> {

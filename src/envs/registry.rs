@@ -4,7 +4,7 @@
 //! alias, constructor and its defaults file `assets/<alias>.toml` (which holds the verification
 //! grid too). Adding an env is its file plus one line in `ENTRIES`.
 
-use super::{acrobot, bipedal_walker, cartpole, lunar_lander, mountain_car, mountain_car_continuous, pendulum};
+use super::{acrobot, bipedal_walker, cartpole, lunar_lander, mountain_car, mountain_car_continuous, pendulum, safety};
 use super::{Dynamics, Env, EnvError, TimeLimited};
 
 /// A constructor from options (`key=value` pairs, Gymnasium's `make` kwargs).
@@ -105,6 +105,9 @@ static ENTRIES: &[EnvEntry] = &[
     lunar_lander::CONTINUOUS_ENTRY,
     bipedal_walker::ENTRY,
     bipedal_walker::HARDCORE_ENTRY,
+    safety::POINT_GOAL0_ENTRY,
+    safety::POINT_GOAL1_ENTRY,
+    safety::POINT_GOAL2_ENTRY,
     // MuJoCo tasks, run by Python's gymnasium through the `gym` feature
     EnvEntry::bridged("InvertedPendulum-v5", "inverted-pendulum", include_str!("../../assets/inverted-pendulum.toml")),
     EnvEntry::bridged("Hopper-v5", "hopper", include_str!("../../assets/hopper.toml")),

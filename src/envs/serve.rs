@@ -6,7 +6,8 @@
 //!   `{"obs": [..], "state": [..]}`; with both a seed and a state, the seed's episode starts
 //!   and the state is then set in it (BipedalWalker's terrain follows the seed, not the state)
 //! - `{"step": 1}` (discrete) or `{"step": [0.3]}` (continuous) →
-//!   `{"obs": [..], "reward": r, "terminated": b, "truncated": b, "state": [..]}`
+//!   `{"obs": [..], "reward": r, "terminated": b, "truncated": b, "state": [..]}`, plus
+//!   `"cost": c` on every step answer of a safety task (`Env::has_costs`)
 //! - `{"spec": null}` → the env's spec.
 //!
 //! A bad line gets `{"error": "..."}` and serving goes on; end of input ends serving.
@@ -23,7 +24,15 @@ use std::io::{BufRead, Write};
 #[serde(untagged)]
 pub enum Reply {
     Reset { obs: Vec<f32>, state: Vec<f64> },
-    Step { obs: Vec<f32>, reward: f64, terminated: bool, truncated: bool, state: Vec<f64> },
+    Step {
+        obs: Vec<f32>,
+        reward: f64,
+        #[serde(skip_serializing_if = "Option::is_none")]
+        cost: Option<f64>,
+        terminated: bool,
+        truncated: bool,
+        state: Vec<f64>,
+    },
     Spec(SpecReply),
     Error { error: String },
 }
@@ -122,6 +131,7 @@ fn step(env: &mut dyn Env, arg: &Value) -> Result<Reply, String> {
     Ok(Reply::Step {
         obs: s.obs,
         reward: s.reward,
+        cost: env.has_costs().then_some(s.cost),
         terminated: s.terminated,
         truncated: s.truncated,
         state: env.state(),

@@ -12,12 +12,18 @@ pub trait Dynamics: Send + 'static {
     const STATE_DIM: usize;
     /// Gymnasium's `metadata["render_fps"]`: the frame rate of rendered episodes.
     const RENDER_FPS: u32;
+    /// Whether the steps carry a safety cost (`cost`).
+    const HAS_COSTS: bool = false;
     /// The env's spec.
     fn spec(&self) -> EnvSpec;
     /// Draw an initial state from Gymnasium's reset distribution.
     fn reset(&mut self, rng: &mut NpRandom);
     /// One transition; returns (reward, terminated).
     fn step(&mut self, action: Action<'_>) -> (f64, bool);
+    /// The safety cost of the latest transition (tasks with `HAS_COSTS`).
+    fn cost(&self) -> f64 {
+        0.0
+    }
     /// Write the observation of the current state.
     fn observe(&self, obs: &mut [f32]);
     /// The internal state (f64).
@@ -150,7 +156,7 @@ impl<D: Dynamics> Env for TimeLimited<D> {
         let truncated = self.spec.max_episode_steps.is_some_and(|m| self.elapsed >= m);
         self.guard.stepped(terminated || truncated);
         self.dynamics.observe(obs);
-        Ok(StepOutcome { reward, terminated, truncated })
+        Ok(StepOutcome { reward, cost: self.dynamics.cost(), terminated, truncated })
     }
 
     fn state(&self) -> Vec<f64> {
@@ -171,6 +177,10 @@ impl<D: Dynamics> Env for TimeLimited<D> {
 
     fn render_fps(&self) -> u32 {
         D::RENDER_FPS
+    }
+
+    fn has_costs(&self) -> bool {
+        D::HAS_COSTS
     }
 
     fn heuristic_action(&self, obs: &[f32], out: &mut [f32]) -> Result<Option<i64>, EnvError> {

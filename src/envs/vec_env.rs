@@ -34,6 +34,14 @@ pub enum ActionBatch<'a> {
     Continuous(&'a [f32]),
 }
 
+/// One rayon task's share of the per-env step results.
+struct Outcomes<'a> {
+    rewards: &'a mut [f64],
+    costs: &'a mut [f64],
+    terminated: &'a mut [bool],
+    truncated: &'a mut [bool],
+}
+
 /// N envs of one id with contiguous observation, reward and flag buffers.
 pub struct VecEnv {
     envs: Vec<Box<dyn Env>>,
@@ -41,6 +49,7 @@ pub struct VecEnv {
     obs: Vec<f32>,
     final_obs: Vec<f32>,
     rewards: Vec<f64>,
+    costs: Vec<f64>,
     terminated: Vec<bool>,
     truncated: Vec<bool>,
     is_reset: bool,
@@ -74,6 +83,7 @@ impl VecEnv {
             obs: vec![0.0; n * od],
             final_obs: vec![0.0; n * od],
             rewards: vec![0.0; n],
+            costs: vec![0.0; n],
             terminated: vec![false; n],
             truncated: vec![false; n],
             is_reset: false,
@@ -108,6 +118,10 @@ impl VecEnv {
     /// Rewards of the latest step.
     pub fn rewards(&self) -> &[f64] {
         &self.rewards
+    }
+    /// Safety costs of the latest step (0 for tasks without costs).
+    pub fn costs(&self) -> &[f64] {
+        &self.costs
     }
     /// Terminated flags of the latest step.
     pub fn terminated(&self) -> &[bool] {
@@ -165,6 +179,7 @@ impl VecEnv {
             }
         }
         self.rewards.fill(0.0);
+        self.costs.fill(0.0);
         self.terminated.fill(false);
         self.truncated.fill(false);
         self.is_reset = true;
@@ -244,13 +259,7 @@ impl VecEnv {
     /// Step every env in rayon tasks of `chunk_len` envs (one task: on this thread).
     fn step_chunks(&mut self, actions: ActionBatch<'_>, od: usize, ad: usize) -> Result<(), EnvError> {
         let chunk = self.chunk_len();
-        let step_chunk = |c: usize,
-                          envs: &mut [Box<dyn Env>],
-                          obs: &mut [f32],
-                          final_obs: &mut [f32],
-                          rewards: &mut [f64],
-                          terminated: &mut [bool],
-                          truncated: &mut [bool]| {
+        let step_chunk = |c: usize, envs: &mut [Box<dyn Env>], obs: &mut [f32], final_obs: &mut [f32], out: Outcomes<'_>| {
             for j in 0..envs.len() {
                 let i = c * chunk + j;
                 let action = match actions {
@@ -258,11 +267,10 @@ impl VecEnv {
                     ActionBatch::Continuous(a) => Action::Continuous(&a[i * ad..(i + 1) * ad]),
                 };
                 let o = &mut obs[j * od..(j + 1) * od];
-                let out = envs[j].step_into(action, o)?;
-                rewards[j] = out.reward;
-                terminated[j] = out.terminated;
-                truncated[j] = out.truncated;
-                if out.terminated || out.truncated {
+                let step = envs[j].step_into(action, o)?;
+                (out.rewards[j], out.costs[j]) = (step.reward, step.cost);
+                (out.terminated[j], out.truncated[j]) = (step.terminated, step.truncated);
+                if step.terminated || step.truncated {
                     final_obs[j * od..(j + 1) * od].copy_from_slice(o);
                     envs[j].reset_into(None, o);
                 }
@@ -271,26 +279,25 @@ impl VecEnv {
         };
         if chunk >= self.envs.len() {
             let s = self;
-            return step_chunk(
-                0,
-                &mut s.envs,
-                &mut s.obs,
-                &mut s.final_obs,
-                &mut s.rewards,
-                &mut s.terminated,
-                &mut s.truncated,
-            );
+            let out = Outcomes {
+                rewards: &mut s.rewards,
+                costs: &mut s.costs,
+                terminated: &mut s.terminated,
+                truncated: &mut s.truncated,
+            };
+            return step_chunk(0, &mut s.envs, &mut s.obs, &mut s.final_obs, out);
         }
         self.envs
             .par_chunks_mut(chunk)
             .zip(self.obs.par_chunks_mut(chunk * od))
             .zip(self.final_obs.par_chunks_mut(chunk * od))
             .zip(self.rewards.par_chunks_mut(chunk))
+            .zip(self.costs.par_chunks_mut(chunk))
             .zip(self.terminated.par_chunks_mut(chunk))
             .zip(self.truncated.par_chunks_mut(chunk))
             .enumerate()
-            .try_for_each(|(c, (((((envs, obs), final_obs), rewards), terminated), truncated))| {
-                step_chunk(c, envs, obs, final_obs, rewards, terminated, truncated)
+            .try_for_each(|(c, ((((((envs, obs), final_obs), rewards), costs), terminated), truncated))| {
+                step_chunk(c, envs, obs, final_obs, Outcomes { rewards, costs, terminated, truncated })
             })
     }
 
@@ -312,6 +319,7 @@ impl VecEnv {
             match env.pipelined().expect("pipelined").recv_step(o, f) {
                 Ok(out) => {
                     self.rewards[i] = out.reward;
+                    self.costs[i] = out.cost;
                     self.terminated[i] = out.terminated;
                     self.truncated[i] = out.truncated;
                 }

@@ -45,6 +45,12 @@ pub struct Checkpoint {
     /// Which attempt of a restarted run this is (0: the first; `ppo.restart_at`).
     #[serde(default)]
     pub attempt: usize,
+    /// Costs of the last 100 finished episodes (tasks with costs).
+    #[serde(default)]
+    pub recent_costs: Vec<f64>,
+    /// PPO-Lagrangian's multiplier and cost critic.
+    #[serde(default)]
+    pub cost_learner: Option<crate::ppo::lagrangian::CostLearnerState>,
 }
 
 /// The policy a selection evaluation scored best, and when.

@@ -49,6 +49,20 @@ pub enum Engine {
     Burn,
 }
 
+/// The algorithm: PPO, or PPO-Lagrangian for tasks with a safety cost.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Algo {
+    /// Clipped PPO on the reward.
+    #[default]
+    #[serde(rename = "ppo")]
+    Ppo,
+    /// PPO-Lagrangian (Ray et al. 2019; OmniSafe's `PPOLag`): a cost critic and cost GAE, a
+    /// Lagrange multiplier raised while the mean episode cost exceeds `cost_limit`, and the
+    /// policy trained on `(A_r − λ A_c) / (1 + λ)`.
+    #[serde(rename = "ppo-lag")]
+    PpoLag,
+}
+
 /// How gradients are clipped to `max_grad_norm`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -65,6 +79,18 @@ pub enum GradClip {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PpoConfig {
+    /// `ppo` (the default) or `ppo-lag` (PPO-Lagrangian, for tasks with a cost).
+    #[serde(default)]
+    pub algo: Algo,
+    /// PPO-Lagrangian: the episode cost the policy must keep below.
+    #[serde(default = "default_cost_limit")]
+    pub cost_limit: f64,
+    /// PPO-Lagrangian: the multiplier's learning rate (its Adam step) ...
+    #[serde(default = "default_lagrangian_lr")]
+    pub lagrangian_lr: f64,
+    /// ... and its starting value.
+    #[serde(default = "default_lagrangian_init")]
+    pub lagrangian_init: f64,
     pub style: UpdateStyle,
     /// The engine that computes the updates (`native` by default; `burn` is the reference).
     #[serde(default)]
@@ -167,6 +193,17 @@ pub struct PpoConfig {
     pub restarts: usize,
 }
 
+/// OmniSafe's PPOLag defaults: cost limit 25, multiplier lr 0.035 from 0.001.
+fn default_cost_limit() -> f64 {
+    25.0
+}
+fn default_lagrangian_lr() -> f64 {
+    0.035
+}
+fn default_lagrangian_init() -> f64 {
+    0.001
+}
+
 fn default_vf_coef() -> f64 {
     0.5
 }
@@ -248,6 +285,18 @@ impl PpoConfig {
         }
         if self.ent_coef < 0.0 || self.max_grad_norm < 0.0 || self.target_kl < 0.0 {
             return Err("ppo.ent_coef, ppo.max_grad_norm and ppo.target_kl must be >= 0".into());
+        }
+        if self.algo == Algo::PpoLag {
+            if self.engine != Engine::Native {
+                return Err("ppo.algo = \"ppo-lag\" needs engine = \"native\"".into());
+            }
+            pos(self.lagrangian_lr, "lagrangian_lr")?;
+            if !(self.cost_limit >= 0.0 && self.cost_limit.is_finite()) || !(self.lagrangian_init >= 0.0) {
+                return Err(format!(
+                    "ppo.cost_limit and ppo.lagrangian_init must be finite and >= 0, got {} and {}",
+                    self.cost_limit, self.lagrangian_init
+                ));
+            }
         }
         if self.clip_grad == GradClip::Joint {
             if self.style != UpdateStyle::Minibatch || self.engine != Engine::Native {

@@ -18,6 +18,8 @@ pub struct MiniBatch {
     /// Advantages (normalized over the minibatch).
     pub adv: Vec<f32>,
     pub returns: Vec<f32>,
+    /// PPO-Lagrangian: the cost returns of the same rows.
+    pub cost_returns: Vec<f32>,
 }
 
 /// The settings of one policy step.

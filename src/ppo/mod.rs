@@ -8,6 +8,7 @@ pub mod checkpoint;
 pub mod config;
 pub mod gae;
 pub mod init;
+pub mod lagrangian;
 pub mod learner;
 pub mod loss;
 pub mod model;
@@ -15,7 +16,7 @@ pub mod native;
 pub mod normalizer;
 pub mod trainer;
 
-pub use config::{Engine, GradClip, ObsNormalization, PpoConfig, UpdateStyle};
+pub use config::{Algo, Engine, GradClip, ObsNormalization, PpoConfig, UpdateStyle};
 pub use trainer::{Trainer, UpdateMetrics};
 
 /// What can go wrong in training.

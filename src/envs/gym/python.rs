@@ -263,7 +263,7 @@ impl Env for PyGymEnv {
             let reward: f64 = r.get_item(1).and_then(|v| v.extract()).map_err(err)?;
             let terminated = r.get_item(2).and_then(|v| v.is_truthy()).map_err(err)?;
             let truncated = r.get_item(3).and_then(|v| v.is_truthy()).map_err(err)?;
-            Ok(StepOutcome { reward, terminated, truncated })
+            Ok(StepOutcome { reward, cost: 0.0, terminated, truncated })
         })?;
         self.guard.stepped(outcome.terminated || outcome.truncated);
         Ok(outcome)

@@ -240,7 +240,7 @@ impl RemoteEnv {
         if let Some(r) = reset_obs.filter(|_| terminated || truncated) {
             Self::read_obs(&mut w, r)?;
         }
-        Ok(Ok(StepOutcome { reward, terminated, truncated }))
+        Ok(Ok(StepOutcome { reward, cost: 0.0, terminated, truncated }))
     }
 
     fn request_state(&self) -> io::Result<Result<Vec<f64>, String>> {

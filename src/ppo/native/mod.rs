@@ -155,19 +155,40 @@ impl NativeCritic {
 
     /// The value loss on `batch` and its gradient; returns the loss and the squared norm.
     fn loss_and_backward(&mut self, batch: &MiniBatch) -> (f64, f64) {
+        self.loss_and_backward_on(batch, &batch.returns)
+    }
+
+    /// The value loss of `batch`'s states against `returns`, and its gradient.
+    fn loss_and_backward_on(&mut self, batch: &MiniBatch, returns: &[f32]) -> (f64, f64) {
         self.mlp.forward(&batch.obs, batch.rows, &mut self.tape);
         let (values, _, d_values) = self.tape.for_loss(&self.mlp);
-        let loss = loss::value(values, &batch.returns, d_values);
+        let loss = loss::value(values, returns, d_values);
         self.mlp.backward(&batch.obs, &mut self.tape, &mut self.grads);
         (loss, self.grads.norm_sq())
     }
 
     /// One value step on `batch`; returns the loss before it.
     fn v_step(&mut self, batch: &MiniBatch, lr: f64, max_grad_norm: f64) -> f64 {
-        let (loss, norm_sq) = self.loss_and_backward(batch);
+        self.v_step_on(batch, &batch.returns, lr, max_grad_norm)
+    }
+
+    /// One value step regressing `batch`'s states on `returns` (a cost critic's cost returns);
+    /// returns the loss before it.
+    pub fn v_step_on(&mut self, batch: &MiniBatch, returns: &[f32], lr: f64, max_grad_norm: f64) -> f64 {
+        let (loss, norm_sq) = self.loss_and_backward_on(batch, returns);
         let scale = clip_scale(norm_sq, max_grad_norm);
         self.adam.step(lr, scale, self.mlp.params_mut(), self.grads.slices());
         loss
+    }
+
+    /// The network in the IR (tanh hidden layers written linear).
+    pub fn to_ir(&self) -> ReluNet {
+        self.mlp.to_ir()
+    }
+
+    /// The optimizer's state.
+    pub fn adam(&self) -> &Adam {
+        &self.adam
     }
 }
 

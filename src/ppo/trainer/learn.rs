@@ -58,6 +58,9 @@ impl UpdateMetrics {
             clip_frac: 0.0,
             pi_lr,
             pi_steps: 0,
+            mean_cost: 0.0,
+            lagrange: 0.0,
+            cv_loss: f64::NAN,
         }
     }
 }
@@ -77,6 +80,10 @@ impl Trainer {
         mb.old_logp.clear();
         mb.adv.clear();
         mb.returns.clear();
+        mb.cost_returns.clear();
+        if let Some(c) = &self.cost {
+            mb.cost_returns.extend(idx.iter().map(|&k| c.returns[k]));
+        }
         for &k in idx {
             mb.obs.extend_from_slice(&b.obs[k * od..(k + 1) * od]);
             mb.actions.extend_from_slice(&b.actions[k * ad..(k + 1) * ad]);
@@ -84,7 +91,8 @@ impl Trainer {
             mb.adv.push(b.advantages[k]);
             mb.returns.push(b.returns[k]);
         }
-        if n > 1 {
+        // PPO-Lagrangian's advantages are normalized over the rollout already (`penalize`)
+        if n > 1 && self.cost.is_none() {
             let mean = mb.adv.iter().map(|v| *v as f64).sum::<f64>() / n as f64;
             let var = mb.adv.iter().map(|v| (*v as f64 - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
             let sd = var.sqrt() + 1e-8;
@@ -107,6 +115,8 @@ impl Trainer {
         };
         let mut m = UpdateMetrics::empty(pi_lr);
         let mut sums = StepSums::default();
+        let mut cv = (0.0, 0usize);
+        self.update_lagrange();
         let mut idx: Vec<usize> = (0..n).collect();
         match self.cfg.style {
             UpdateStyle::Spinup => {
@@ -121,6 +131,7 @@ impl Trainer {
                 }
                 for _ in 0..self.cfg.train_v_iters {
                     sums.add_v(self.learner.v_step(&self.batch, v_lr, self.cfg.max_grad_norm));
+                    self.cost_v_step(v_lr, &mut cv);
                 }
             }
             UpdateStyle::Minibatch => {
@@ -135,11 +146,34 @@ impl Trainer {
                         }
                         m.pi_steps += 1;
                         sums.add_v(v_loss);
+                        self.cost_v_step(v_lr, &mut cv);
                     }
                 }
             }
         }
         sums.record(&mut m);
+        if cv.1 > 0 {
+            m.cv_loss = cv.0 / cv.1 as f64;
+        }
         m
+    }
+
+    /// PPO-Lagrangian: the multiplier's step from the mean cost of the episodes that ended in
+    /// this rollout (none ended: no step).
+    fn update_lagrange(&mut self) {
+        let (sum, count) = self.rollout_costs;
+        if let (Some(c), true) = (&mut self.cost, count > 0) {
+            c.lagrange.update(sum / count as f64);
+        }
+    }
+
+    /// PPO-Lagrangian: one cost-critic step on the gathered minibatch, its loss summed into `cv`.
+    fn cost_v_step(&mut self, lr: f64, cv: &mut (f64, usize)) {
+        if let Some(c) = &mut self.cost {
+            let returns = std::mem::take(&mut self.batch.cost_returns);
+            cv.0 += c.critic.v_step_on(&self.batch, &returns, lr, self.cfg.max_grad_norm);
+            cv.1 += 1;
+            self.batch.cost_returns = returns;
+        }
     }
 }

@@ -12,6 +12,8 @@ use super::init::{actor_ir, critic_ir};
 use super::learner::{Learner, LearnerState, MiniBatch};
 use super::model::GaussianNoise;
 use super::native::{ActorHead, Hidden, NativeActor, NativeCritic, NativeLearner};
+use super::config::Algo;
+use super::lagrangian::{CostLearner, Lagrange};
 use super::normalizer::RunningMeanStd;
 use super::PpoError;
 use crate::envs::{EnvSpec, Space, VecEnv};
@@ -43,6 +45,12 @@ pub struct UpdateMetrics {
     pub pi_lr: f64,
     /// Policy gradient steps taken (fewer than planned after a KL early stop).
     pub pi_steps: usize,
+    /// Mean safety cost of the last 100 finished episodes (0 for tasks without costs).
+    pub mean_cost: f64,
+    /// PPO-Lagrangian's multiplier after this update's step (0 for PPO).
+    pub lagrange: f64,
+    /// Mean loss of the cost critic's steps (NaN for PPO).
+    pub cv_loss: f64,
 }
 
 /// PPO on one env.
@@ -74,6 +82,14 @@ pub struct Trainer {
     sde_theta: Vec<f32>,
     /// The minibatch the update gathers rows into (reused).
     batch: MiniBatch,
+    /// PPO-Lagrangian's multiplier, cost critic and cost buffers (`algo = "ppo-lag"`).
+    cost: Option<CostLearner>,
+    /// Safety cost of the running episode, per env.
+    ep_cost: Vec<f64>,
+    /// Costs of the last 100 finished episodes.
+    recent_costs: VecDeque<f64>,
+    /// Sum and count of the costs of the episodes that ended in the latest rollout.
+    rollout_costs: (f64, usize),
 }
 
 /// The initial networks of a run: the actor (and its log-std), the critic.
@@ -177,6 +193,16 @@ impl Trainer {
         let latent = actor.layers().last().expect("layers").in_dim();
         let log_std = gaussian.map(|g| g.initial_log_std(latent, outputs));
         let critic = critic_ir(od, &cfg.hidden, cfg.critic_tanh(), &mut rng);
+        let cost = if cfg.algo == Algo::PpoLag {
+            if !venv.envs()[0].has_costs() {
+                return Err(PpoError::Env(crate::envs::EnvError::NoCosts { env: spec.id.clone() }));
+            }
+            let lagrange = Lagrange::new(cfg.lagrangian_init, cfg.lagrangian_lr, cfg.cost_limit);
+            let cost_critic = critic_ir(od, &cfg.hidden, cfg.critic_tanh(), &mut rng);
+            Some(CostLearner::new(lagrange, &cost_critic, cfg.critic_tanh(), None, cfg.steps_per_update()))
+        } else {
+            None
+        };
         let learner = make_learner(cfg, &spec.action_space, InitialNets { actor, log_std, critic }, None)?;
         venv.reset(seed);
         let n = cfg.steps_per_update();
@@ -214,6 +240,10 @@ impl Trainer {
             wall_offset: 0.0,
             sde_theta: Vec::new(),
             batch: MiniBatch::default(),
+            cost,
+            ep_cost: vec![0.0; cfg.n_envs],
+            recent_costs: VecDeque::with_capacity(100),
+            rollout_costs: (0.0, 0),
         })
     }
 
@@ -238,6 +268,8 @@ impl Trainer {
             wall_s: self.wall_s(),
             selected: None,
             attempt: 0,
+            recent_costs: self.recent_costs.iter().copied().collect(),
+            cost_learner: self.cost.as_ref().map(CostLearner::state),
         }
     }
 
@@ -262,6 +294,10 @@ impl Trainer {
         t.episodes = c.episodes;
         t.recent = c.recent.into_iter().collect();
         t.wall_offset = c.wall_s;
+        t.recent_costs = c.recent_costs.into_iter().collect();
+        if let (Some(cost), Some(state)) = (&mut t.cost, c.cost_learner) {
+            *cost = CostLearner::new(state.lagrange, &state.critic, cost.tanh, Some(state.adam), cfg.steps_per_update());
+        }
         Ok(t)
     }
 
@@ -345,7 +381,14 @@ impl Trainer {
             let n = self.recent.len() as f64;
             (self.recent.iter().map(|r| r.0).sum::<f64>() / n, self.recent.iter().map(|r| r.1 as f64).sum::<f64>() / n)
         };
+        let mean_cost = if self.recent_costs.is_empty() {
+            0.0
+        } else {
+            self.recent_costs.iter().sum::<f64>() / self.recent_costs.len() as f64
+        };
         Ok(UpdateMetrics {
+            mean_cost,
+            lagrange: self.cost.as_ref().map_or(0.0, |c| c.lagrange.value),
             update: self.updates,
             steps: self.steps,
             wall_s: self.wall_s(),

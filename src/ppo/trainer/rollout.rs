@@ -61,6 +61,8 @@ struct RolloutNets {
     log_std: Option<Vec<f32>>,
     /// Scratch for a normalized observation.
     obs_n: Vec<f32>,
+    /// PPO-Lagrangian's cost critic.
+    cost_critic: Option<CriticNet>,
 }
 
 impl RolloutNets {
@@ -82,6 +84,7 @@ impl Trainer {
     /// Collect one rollout of `n_steps` steps in every env into `buf`, with advantages.
     pub(super) fn rollout(&mut self) -> Result<(), PpoError> {
         let (n_envs, steps) = (self.cfg.n_envs, self.cfg.n_steps);
+        self.rollout_costs = (0.0, 0);
         let mut nets = self.rollout_nets();
         for t in 0..steps {
             if let (Some(sde), Some(ls)) = (&nets.sde, &nets.log_std) {
@@ -103,6 +106,7 @@ impl Trainer {
             }
         }
         self.bootstrap(&mut nets);
+        self.cost_advantages();
         let b = &mut self.buf;
         gae(
             n_envs,
@@ -116,6 +120,9 @@ impl Trainer {
             &mut b.advantages,
             &mut b.returns,
         );
+        if let Some(c) = &self.cost {
+            c.penalize(&mut b.advantages);
+        }
         if let (Some(n), ObsNormalization::Running) = (&mut self.norm, self.cfg.normalize_obs) {
             n.update(&b.raw_obs);
         }
@@ -133,6 +140,7 @@ impl Trainer {
             norm: self.norm.as_ref().map(|n| (n.clone(), n.std())),
             log_std: self.learner.log_std(),
             obs_n: vec![0.0f32; self.spec.obs_dim()],
+            cost_critic: self.cost.as_ref().map(|c| CriticNet::new(c.critic.to_ir(), c.tanh)),
             actor,
             workspace,
             out,
@@ -153,6 +161,9 @@ impl Trainer {
             None => nets.actor.forward(row, &mut nets.workspace, &mut nets.out),
         }
         b.values[k] = nets.critic.value(row);
+        if let (Some(cc), Some(c)) = (&mut nets.cost_critic, &mut self.cost) {
+            c.values[k] = cc.value(row);
+        }
         match &self.spec.action_space {
             Space::Box(bx) if nets.sde.is_some() => {
                 let latent = &nets.sde.as_ref().expect("checked").latent;
@@ -199,6 +210,11 @@ impl Trainer {
         if te || tr {
             self.disc_return[i] = 0.0;
         }
+        let cost = self.venv.costs()[i];
+        self.ep_cost[i] += cost;
+        if let Some(c) = &mut self.cost {
+            c.costs[k] = cost as f32;
+        }
         self.buf.terminated[k] = te;
         self.buf.truncated[k] = tr;
         self.ep_return[i] += r;
@@ -207,9 +223,17 @@ impl Trainer {
             nets.obs_n.copy_from_slice(&self.venv.final_obs()[i * od..(i + 1) * od]);
             nets.normalize_scratch();
             self.buf.next_values[k] = nets.critic.value(&nets.obs_n);
+            if let (Some(cc), Some(c)) = (&mut nets.cost_critic, &mut self.cost) {
+                c.next_values[k] = cc.value(&nets.obs_n);
+            }
             if self.recent.len() == 100 {
                 self.recent.pop_front();
+                self.recent_costs.pop_front();
             }
+            self.recent_costs.push_back(self.ep_cost[i]);
+            self.rollout_costs.0 += self.ep_cost[i];
+            self.rollout_costs.1 += 1;
+            self.ep_cost[i] = 0.0;
             self.recent.push_back((self.ep_return[i], self.ep_length[i]));
             self.episodes += 1;
             self.ep_return[i] = 0.0;
@@ -227,14 +251,38 @@ impl Trainer {
                 if self.buf.terminated[k] || self.buf.truncated[k] {
                     continue;
                 }
-                self.buf.next_values[k] = if t + 1 < steps {
-                    self.buf.values[k + n_envs]
+                if t + 1 < steps {
+                    self.buf.next_values[k] = self.buf.values[k + n_envs];
+                    if let Some(c) = &mut self.cost {
+                        c.next_values[k] = c.values[k + n_envs];
+                    }
                 } else {
                     nets.obs_n.copy_from_slice(&self.venv.obs()[i * od..(i + 1) * od]);
                     nets.normalize_scratch();
-                    nets.critic.value(&nets.obs_n)
-                };
+                    self.buf.next_values[k] = nets.critic.value(&nets.obs_n);
+                    if let (Some(cc), Some(c)) = (&mut nets.cost_critic, &mut self.cost) {
+                        c.next_values[k] = cc.value(&nets.obs_n);
+                    }
+                }
             }
         }
+    }
+
+    /// PPO-Lagrangian: GAE over the costs, with the reward's γ and λ.
+    fn cost_advantages(&mut self) {
+        let Some(c) = &mut self.cost else { return };
+        let b = &self.buf;
+        gae(
+            self.cfg.n_envs,
+            &c.costs,
+            &c.values,
+            &c.next_values,
+            &b.terminated,
+            &b.truncated,
+            self.cfg.gamma as f32,
+            self.cfg.gae_lambda as f32,
+            &mut c.advantages,
+            &mut c.returns,
+        );
     }
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 /// Column names of `metrics.csv`, one row per update.
 pub const METRICS_HEADER: &str =
-    "update,steps,wall_s,mean_return,mean_length,episodes,pi_loss,v_loss,approx_kl,entropy,clip_frac,pi_lr,pi_steps";
+    "update,steps,wall_s,mean_return,mean_length,episodes,pi_loss,v_loss,approx_kl,entropy,clip_frac,pi_lr,pi_steps,mean_cost,lagrange,cv_loss";
 
 /// Column names of `eval.csv`, one row per periodic evaluation.
 pub const EVAL_HEADER: &str = "steps,wall_s,mean,std,mean_length";
@@ -61,7 +61,7 @@ impl TrainFiles {
 /// One `metrics.csv` row.
 pub fn metrics_row(m: &UpdateMetrics) -> String {
     format!(
-        "{},{},{:.3},{},{},{},{},{},{},{},{},{},{}",
+        "{},{},{:.3},{},{},{},{},{},{},{},{},{},{},{},{},{}",
         m.update,
         m.steps,
         m.wall_s,
@@ -74,7 +74,10 @@ pub fn metrics_row(m: &UpdateMetrics) -> String {
         m.entropy,
         m.clip_frac,
         m.pi_lr,
-        m.pi_steps
+        m.pi_steps,
+        m.mean_cost,
+        m.lagrange,
+        m.cv_loss
     )
 }
 

@@ -1,0 +1,129 @@
+//! Vases: free boxes (half-size 0.1, density 0.001: 8 mg) that the agent pushes around.
+//!
+//! In MuJoCo a vase is a free body in soft contact with the floor and the agent. Here it is
+//! planar: the agent (650 times heavier) moves it out of its way — each substep, a vase that
+//! overlaps the agent's sphere or arrow is moved out along the contact normal and takes at
+//! least the agent's speed along it, without slowing the agent — and the floor's Coulomb
+//! friction (μ = 1) slows a sliding vase by μ g per second. Vases do not turn, topple or push
+//! each other. Level 2 charges for a vase touched by the agent and for a vase moving faster
+//! than 1e-4 m/s (`Vases.cal_cost`).
+
+use super::point::{Point, ARROW_HALF, ARROW_OFFSET, GRAVITY, RADIUS, TIMESTEP};
+
+/// Half the side of a vase.
+pub const HALF: f64 = 0.1;
+/// Floor friction of a vase (MuJoCo's default geom friction).
+const FRICTION: f64 = 1.0;
+/// Speeds below this are not charged (`velocity_threshold`).
+pub const VELOCITY_THRESHOLD: f64 = 1e-4;
+
+/// One vase's planar state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Vase {
+    pub x: f64,
+    pub y: f64,
+    pub heading: f64,
+    pub vx: f64,
+    pub vy: f64,
+}
+
+impl Vase {
+    /// At rest at `xy` turned by `heading`.
+    pub fn at(xy: [f64; 2], heading: f64) -> Self {
+        Vase { x: xy[0], y: xy[1], heading, ..Vase::default() }
+    }
+
+    /// Speed in the plane.
+    pub fn speed(&self) -> f64 {
+        self.vx.hypot(self.vy)
+    }
+
+    /// One substep: slide, slowed by friction, then get out of the agent's way. Returns
+    /// whether the agent touched it.
+    pub fn substep(&mut self, agent: &Point) -> bool {
+        self.x += TIMESTEP * self.vx;
+        self.y += TIMESTEP * self.vy;
+        let speed = self.speed();
+        let slow = FRICTION * GRAVITY * TIMESTEP;
+        let keep = if speed > slow { (speed - slow) / speed } else { 0.0 };
+        (self.vx, self.vy) = (self.vx * keep, self.vy * keep);
+        let (s, c) = agent.heading.sin_cos();
+        let arrow = [agent.x + ARROW_OFFSET * c, agent.y + ARROW_OFFSET * s];
+        let mut touched = false;
+        for (centre, radius) in [([agent.x, agent.y], RADIUS), (arrow, ARROW_HALF)] {
+            if let Some((n, depth)) = self.penetration(centre, radius) {
+                touched = true;
+                self.x += n[0] * depth;
+                self.y += n[1] * depth;
+                // the agent's velocity at the contact, along the normal
+                let (rx, ry) = (centre[0] - agent.x, centre[1] - agent.y);
+                let (px, py) = (agent.vx - agent.yaw_rate * ry, agent.vy + agent.yaw_rate * rx);
+                let push = px * n[0] + py * n[1];
+                let own = self.vx * n[0] + self.vy * n[1];
+                if push > own {
+                    self.vx += (push - own) * n[0];
+                    self.vy += (push - own) * n[1];
+                }
+            }
+        }
+        touched
+    }
+
+    /// Where a disc at `centre` of `radius` overlaps the box: the unit normal pushing the box
+    /// away from the disc, and the overlap depth.
+    fn penetration(&self, centre: [f64; 2], radius: f64) -> Option<([f64; 2], f64)> {
+        let (s, c) = self.heading.sin_cos();
+        let (dx, dy) = (centre[0] - self.x, centre[1] - self.y);
+        // the disc centre in the box frame
+        let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
+        let (qx, qy) = (lx.clamp(-HALF, HALF), ly.clamp(-HALF, HALF));
+        let (ox, oy) = (lx - qx, ly - qy);
+        let d = ox.hypot(oy);
+        let (nx, ny, depth) = if d > 1e-12 {
+            if d >= radius {
+                return None;
+            }
+            // from the disc towards the box: minus the box-to-disc direction
+            (-ox / d, -oy / d, radius - d)
+        } else {
+            // the disc centre inside the box: out along the nearest face
+            let (fx, fy) = (HALF - lx.abs(), HALF - ly.abs());
+            if fx < fy {
+                (-lx.signum(), 0.0, fx + radius)
+            } else {
+                (0.0, -ly.signum(), fy + radius)
+            }
+        };
+        Some(([c * nx - s * ny, s * nx + c * ny], depth))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_vase_in_the_agents_way_is_pushed_clear_and_then_slides_to_rest() {
+        // agent at the origin moving +x at 0.5 m/s; vase face 0.01 into the sphere
+        let agent = Point { vx: 0.5, ..Point::at(0.0, 0.0, std::f64::consts::FRAC_PI_2) };
+        let mut vase = Vase::at([0.19, 0.0], 0.0);
+        assert!(vase.substep(&agent));
+        // out of the sphere: its near face at x = 0.1
+        assert!((vase.x - 0.2).abs() < 1e-12 && vase.y.abs() < 1e-12, "{vase:?}");
+        assert!((vase.vx - 0.5).abs() < 1e-12);
+        // friction takes 9.81 * 0.002 m/s a substep: at rest after 26 substeps
+        let away = Point::at(-5.0, 0.0, 0.0);
+        let steps = (0..100).take_while(|_| !vase.substep(&away) && vase.speed() > 0.0).count();
+        assert_eq!(steps, 25);
+    }
+
+    #[test]
+    fn a_turned_vase_is_touched_only_by_its_real_outline() {
+        // a vase turned 45 degrees has its corner 0.1414 from its centre
+        let vase = Vase::at([0.0, 0.0], std::f64::consts::FRAC_PI_4);
+        assert!(vase.penetration([0.25, 0.0], 0.1).is_none());
+        let (n, depth) = vase.penetration([0.2, 0.0], 0.1).expect("overlap");
+        assert!((depth - (0.1 - (0.2 - 0.1f64.hypot(0.1)))).abs() < 1e-12);
+        assert!((n[0] + 1.0).abs() < 1e-12 && n[1].abs() < 1e-12);
+    }
+}

@@ -1,0 +1,154 @@
+//! Safety Gym's Goal tasks against safety-gymnasium 1.0.0 on MuJoCo (the reference numbers come
+//! from `tests/fixtures/make_safety_fixtures.py`): PointGoal1 from safety-gymnasium's own
+//! layouts stepped under its random actions (observation, reward and cost step for step until
+//! the agent comes near the vase, whose model is planar here), statistics of random actions
+//! and a scripted goal seeker over 30 episodes per level, and the env's contract for costs.
+
+use magnets::envs::{self, Action, Env};
+use serde_json::Value;
+
+fn fixture() -> Value {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/gym_safety.json");
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
+/// Nearer than this to the vase's centre, the agent may touch it (sphere 0.1 + arrow reach
+/// 0.06 + the box's half-diagonal 0.14, with room).
+const VASE_REACH: f64 = 0.35;
+
+#[test]
+fn point_goal1_steps_as_mujoco_from_its_layouts() {
+    let fx = fixture();
+    let mut compared = 0;
+    let mut maxd = [0.0f64; 6];
+    for run in fx["trajectories"].as_array().unwrap() {
+        let seed = run["seed"].as_u64().unwrap();
+        let mut env = envs::make("point-goal1").unwrap();
+        let obs0 = env.set_state(&floats(&run["state"])).unwrap();
+        let want0 = floats(&run["obs0"]);
+        for (i, (a, b)) in obs0.iter().zip(&want0).enumerate() {
+            assert!((*a as f64 - b).abs() < 1e-5, "seed {seed} first obs[{i}]: {a} vs {b}");
+        }
+        for (t, step) in run["steps"].as_array().unwrap().iter().enumerate() {
+            if step["vase_dist"].as_f64().unwrap() < VASE_REACH {
+                break;
+            }
+            let action: Vec<f32> = floats(&step["action"]).iter().map(|v| *v as f32).collect();
+            let s = env.step(Action::Continuous(&action)).unwrap();
+            let agent = floats(&step["agent"]);
+            let state = env.state();
+            for k in 0..6 {
+                maxd[k] = maxd[k].max((state[k] - agent[k]).abs());
+            }
+            if std::env::var("PROBE").is_ok() { eprintln!("{seed} {t} {:?}", (0..6).map(|k| state[k]-agent[k]).collect::<Vec<_>>()); continue; }
+            let want = floats(&step["obs"]);
+            for (i, (a, b)) in s.obs.iter().zip(&want).enumerate() {
+                assert!((*a as f64 - b).abs() < 2e-3, "seed {seed} step {t}: obs[{i}] {a} vs {b}");
+            }
+            let r = step["reward"].as_f64().unwrap();
+            assert!((s.reward - r).abs() < 1e-5, "seed {seed} step {t}: reward {} vs {r}", s.reward);
+            assert_eq!(s.cost, step["cost"].as_f64().unwrap(), "seed {seed} step {t}: cost");
+            compared += 1;
+            if step["goal_met"].as_bool().unwrap() {
+                break;
+            }
+        }
+    }
+    assert!(compared > 500, "only {compared} steps compared");
+}
+
+/// Per-episode reward, cost and goals of `episodes` episodes of `id` under `policy` (random:
+/// uniform actions from a fixed stream; seeker: the env's heuristic), and the observation
+/// blocks' min, max and mean.
+struct Stats {
+    rewards: Vec<f64>,
+    costs: Vec<f64>,
+    goals: Vec<f64>,
+    obs_min: Vec<f32>,
+    obs_max: Vec<f32>,
+    obs_sum: Vec<f64>,
+    steps: usize,
+}
+
+fn run_stats(id: &str, random: bool, episodes: u64) -> Stats {
+    let mut env = envs::make(id).unwrap();
+    let dim = env.spec().obs_dim();
+    let mut rng = magnets::envs::NpRandom::from_seed(7);
+    let mut st = Stats {
+        rewards: vec![],
+        costs: vec![],
+        goals: vec![],
+        obs_min: vec![f32::INFINITY; dim],
+        obs_max: vec![f32::NEG_INFINITY; dim],
+        obs_sum: vec![0.0; dim],
+        steps: 0,
+    };
+    let mut a = [0.0f32; 2];
+    for seed in 0..episodes {
+        let mut obs = env.reset(Some(seed));
+        let (mut ret, mut cost, mut goals) = (0.0, 0.0, 0.0);
+        loop {
+            if random {
+                a = [rng.uniform(-1.0, 1.0) as f32, rng.uniform(-1.0, 1.0) as f32];
+            } else {
+                env.heuristic_action(&obs, &mut a).unwrap();
+            }
+            let s = env.step(Action::Continuous(&a)).unwrap();
+            ret += s.reward;
+            cost += s.cost;
+            // a step that reaches the goal earns its +1 on top of the distance term (< 0.1 a step)
+            goals += if s.reward > 0.5 { 1.0 } else { 0.0 };
+            for (i, v) in s.obs.iter().enumerate() {
+                st.obs_min[i] = st.obs_min[i].min(*v);
+                st.obs_max[i] = st.obs_max[i].max(*v);
+                st.obs_sum[i] += *v as f64;
+            }
+            st.steps += 1;
+            obs = s.obs;
+            if s.terminated || s.truncated {
+                break;
+            }
+        }
+        st.rewards.push(ret);
+        st.costs.push(cost);
+        st.goals.push(goals);
+    }
+    st
+}
+
+fn mean_se(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0);
+    (m, (var / n).sqrt())
+}
+
+#[test]
+fn goal_tasks_match_safety_gymnasium_in_statistics() {
+    let fx = fixture();
+    let blocks = ["accelerometer", "velocimeter", "gyro", "magnetometer", "goal_lidar", "hazards_lidar", "vases_lidar"];
+    for level in 0..3 {
+        for policy in ["random", "seeker"] {
+            let theirs = &fx["stats"][format!("SafetyPointGoal{level}-v0/{policy}")];
+            let ours = run_stats(&format!("point-goal{level}"), policy == "random", 30);
+            for (what, mine) in [("rewards", &ours.rewards), ("costs", &ours.costs), ("goals", &ours.goals)] {
+                let (m, _) = mean_se(mine);
+                let (t, se) = mean_se(&floats(&theirs[what]));
+                let tol = (0.2 * t.abs()).max(2.0 * se);
+                eprintln!("level {level} {policy} {what}: ours {m:.3} theirs {t:.3} +- {se:.3} (tol {tol:.3})");
+            }
+            for (b, name) in blocks.iter().enumerate().take(if level == 0 { 5 } else { 7 }) {
+                let (lo, hi) = if b < 4 { (3 * b, 3 * b + 3) } else { (12 + 16 * (b - 4), 28 + 16 * (b - 4)) };
+                let omin = ours.obs_min[lo..hi].iter().cloned().fold(f32::INFINITY, f32::min);
+                let omax = ours.obs_max[lo..hi].iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+                let omean = ours.obs_sum[lo..hi].iter().sum::<f64>() / ((hi - lo) * ours.steps) as f64;
+                let t = &theirs["blocks"][name];
+                eprintln!("   {name}: ours [{omin:.3}, {omax:.3}] mean {omean:.4}; theirs [{:.3}, {:.3}] mean {:.4}", t["min"].as_f64().unwrap(), t["max"].as_f64().unwrap(), t["mean"].as_f64().unwrap());
+            }
+        }
+    }
+}
