@@ -449,3 +449,34 @@ fn serve_runs_bipedalwalker_and_sets_a_state_in_a_seeds_terrain() {
         }
     }
 }
+
+#[test]
+fn serve_reports_the_cost_of_safety_tasks_and_only_theirs() {
+    // agent at the origin, goal at (1, 1), hazard 0 under the agent, the other 7 and the vase far off
+    let mut state = vec![0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 0.05, 0.0];
+    for i in 0..7 {
+        state.extend([-1.4, -1.4 + 0.4 * i as f64]);
+    }
+    state.extend([1.4, -1.4, 0.0, 0.0, 0.0, 0.0]);
+    let s = serde_json::to_string(&state).unwrap();
+    let input = format!("{{\"reset\":{{\"state\":{s}}}}}\n{{\"step\":[0,0]}}\n{{\"step\":[0.5]}}\n");
+    let l = json_lines(&magnets(&["env", "serve", "point-goal1"], &input));
+    assert_eq!(floats(&l[0]["obs"]).len(), 60);
+    assert_eq!(l[1]["cost"].as_f64(), Some(1.0), "inside a hazard: {}", l[1]);
+    // the goal is 1.414 away: the distance reward of standing still is 0
+    assert!(l[1]["reward"].as_f64().unwrap().abs() < 1e-9, "{}", l[1]);
+    assert!(l[2]["error"].as_str().unwrap().contains("needs 2"), "{}", l[2]);
+    state[8] = 0.5;
+    let s = serde_json::to_string(&state).unwrap();
+    let l = json_lines(&magnets(&["env", "serve", "point-goal1"], &format!("{{\"reset\":{{\"state\":{s}}}}}\n{{\"step\":[0,0]}}\n")));
+    assert_eq!(l[1]["cost"].as_f64(), Some(0.0), "{}", l[1]);
+    let l = json_lines(&magnets(&["env", "serve", "cartpole"], "{\"reset\":{\"seed\":0}}\n{\"step\":1}\n"));
+    assert!(l[1].get("cost").is_none(), "no cost field without costs: {}", l[1]);
+}
+
+#[test]
+fn ppo_lag_on_a_task_without_costs_is_one_clear_error() {
+    let out = magnets(&["train", "cartpole", "--algo", "ppo-lag", "--out", "/nonexistent/never-written"], "");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && stderr.contains("no safety cost") && stderr.contains("point-goal1"), "{stderr}");
+}

@@ -20,11 +20,21 @@ fn floats(v: &Value) -> Vec<f64> {
 /// 0.06 + the box's half-diagonal 0.14, with room).
 const VASE_REACH: f64 = 0.35;
 
+/// Steps compared to float precision. MuJoCo's explicit yaw servo is unstable on its 2 ms step
+/// (it chatters between its force limits), so rounding differences of 1e-16 — between MuJoCo
+/// and any other summation order, or MuJoCo with its action rounded to f32 — grow to 1e-3 over
+/// a few dozen steps; after these steps the comparison allows that drift.
+const EXACT_STEPS: usize = 12;
+
+fn wrapped(d: f64) -> f64 {
+    (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
 #[test]
 fn point_goal1_steps_as_mujoco_from_its_layouts() {
     let fx = fixture();
-    let mut compared = 0;
-    let mut maxd = [0.0f64; 6];
+    let (mut exact, mut drifting, mut cost_misses) = (0, 0, 0);
+    let mut lidar_drift = 0.0;
     for run in fx["trajectories"].as_array().unwrap() {
         let seed = run["seed"].as_u64().unwrap();
         let mut env = envs::make("point-goal1").unwrap();
@@ -39,26 +49,45 @@ fn point_goal1_steps_as_mujoco_from_its_layouts() {
             }
             let action: Vec<f32> = floats(&step["action"]).iter().map(|v| *v as f32).collect();
             let s = env.step(Action::Continuous(&action)).unwrap();
-            let agent = floats(&step["agent"]);
-            let state = env.state();
-            for k in 0..6 {
-                maxd[k] = maxd[k].max((state[k] - agent[k]).abs());
-            }
-            if std::env::var("PROBE").is_ok() { eprintln!("{seed} {t} {:?}", (0..6).map(|k| state[k]-agent[k]).collect::<Vec<_>>()); continue; }
-            let want = floats(&step["obs"]);
-            for (i, (a, b)) in s.obs.iter().zip(&want).enumerate() {
-                assert!((*a as f64 - b).abs() < 2e-3, "seed {seed} step {t}: obs[{i}] {a} vs {b}");
-            }
+            let (agent, state, want) = (floats(&step["agent"]), env.state(), floats(&step["obs"]));
             let r = step["reward"].as_f64().unwrap();
-            assert!((s.reward - r).abs() < 1e-5, "seed {seed} step {t}: reward {} vs {r}", s.reward);
-            assert_eq!(s.cost, step["cost"].as_f64().unwrap(), "seed {seed} step {t}: cost");
-            compared += 1;
+            let here = format!("seed {seed} step {t}");
+            if t < EXACT_STEPS {
+                for k in 0..6 {
+                    let d = if k == 2 { wrapped(state[k] - agent[k]) } else { state[k] - agent[k] };
+                    assert!(d.abs() < 1e-6, "{here}: agent[{k}] {} vs {}", state[k], agent[k]);
+                }
+                for (i, (a, b)) in s.obs.iter().zip(&want).enumerate() {
+                    assert!((*a as f64 - b).abs() < 1e-4 * (1.0 + b.abs()), "{here}: obs[{i}] {a} vs {b}");
+                }
+                assert!((s.reward - r).abs() < 1e-6, "{here}: reward {} vs {r}", s.reward);
+                assert_eq!(s.cost, step["cost"].as_f64().unwrap(), "{here}: cost");
+                exact += 1;
+            } else {
+                assert!((state[0] - agent[0]).hypot(state[1] - agent[1]) < 0.03, "{here}: position {state:?} vs {agent:?}");
+                assert!(wrapped(state[2] - agent[2]).abs() < 0.05, "{here}: heading {} vs {}", state[2], agent[2]);
+                // the velocimeter, and the lidar: continuous in the pose through its aliasing, but a
+                // bin's alias moves 2.5 per radian of heading, so the heading's drift shows there
+                for i in (3..5).chain(12..44) {
+                    let d = (s.obs[i] as f64 - want[i]).abs();
+                    assert!(d < 0.1, "{here}: obs[{i}] {} vs {}", s.obs[i], want[i]);
+                    if i >= 12 {
+                        lidar_drift += d / 32.0;
+                    }
+                }
+                assert!((s.reward - r).abs() < 2e-3, "{here}: reward {} vs {r}", s.reward);
+                cost_misses += usize::from(s.cost != step["cost"].as_f64().unwrap());
+                drifting += 1;
+            }
             if step["goal_met"].as_bool().unwrap() {
                 break;
             }
         }
     }
-    assert!(compared > 500, "only {compared} steps compared");
+    assert!(exact >= 60 && drifting >= 400, "only {exact} + {drifting} steps compared");
+    assert!(lidar_drift / (drifting as f64) < 0.003, "lidar off by {} on average", lidar_drift / drifting as f64);
+    // a hazard's edge crossed a step earlier or later, at most once per run
+    assert!(cost_misses <= 6, "{cost_misses} steps with another cost");
 }
 
 /// Per-episode reward, cost and goals of `episodes` episodes of `id` under `policy` (random:

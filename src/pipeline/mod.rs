@@ -256,7 +256,7 @@ fn train_original(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
     let trained = train_policy(&run.id, run.cfg, 0, run.seed, &run.dir.join("train-original"), progress)?;
     trained.policy.save(&run.dir.join("original.json"))?;
     let r = report_return(&trained.policy, &run.id, progress)?;
-    let line = format!("train original: {} steps in {:.1} s, return {:.2}", trained.steps, run.seconds(), r.mean);
+    let line = format!("train original: {} steps in {:.1} s, return {}", trained.steps, run.seconds(), r.describe());
     run.check_threshold("original", &r, progress);
     run.trained_original = (&trained).into();
     run.original = Some(trained.policy);
@@ -292,7 +292,7 @@ fn train_modified(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
     trained.policy.save(&run.dir.join("modified.json"))?;
     let r = report_return(&trained.policy, &run.id, progress)?;
     let secs = run.seconds();
-    let line = format!("train modified (Layer-M {m}): {} steps in {secs:.1} s, return {:.2}", trained.steps, r.mean);
+    let line = format!("train modified (Layer-M {m}): {} steps in {secs:.1} s, return {}", trained.steps, r.describe());
     run.check_threshold("modified", &r, progress);
     run.trained_modified = (&trained).into();
     run.modified = Some(trained.policy);
@@ -303,7 +303,17 @@ fn train_modified(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
         stages::train::read_return_curve(&p).map_err(io(&p))
     };
     let runs = [("original", read("train-original")?), ("modified", read("train-modified")?)];
-    crate::render::plots::reward_curve(&curve, &run.id, &runs).map_err(io(&curve))?;
+    if crate::envs::make(&run.id)?.has_costs() {
+        let read_costs = |name: &str| {
+            let p = run.dir.join(name).join("metrics.csv");
+            stages::train::read_cost_curve(&p).map_err(io(&p))
+        };
+        let costs = [("original", read_costs("train-original")?), ("modified", read_costs("train-modified")?)];
+        let limit = (run.cfg.ppo.algo == crate::ppo::Algo::PpoLag).then_some(run.cfg.ppo.cost_limit);
+        crate::render::plots::reward_cost_curve(&curve, &run.id, &runs, &costs, limit).map_err(io(&curve))?;
+    } else {
+        crate::render::plots::reward_curve(&curve, &run.id, &runs).map_err(io(&curve))?;
+    }
     run.plots.push("reward_curve.png".into());
     Ok(line)
 }
@@ -407,7 +417,7 @@ fn distill(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError>
 fn evaluate(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> {
     let r_mag = report_return(run.magnets(), &run.id, progress)?;
     let (r_orig, r_mod) = (need(&run.r_original, "train_original"), need(&run.r_modified, "train_modified"));
-    let line = format!("evaluate: original {:.2}, modified {:.2}, MAGNets {:.2}", r_orig.mean, r_mod.mean, r_mag.mean);
+    let line = format!("evaluate: original {}, modified {}, MAGNets {}", r_orig.describe(), r_mod.describe(), r_mag.describe());
     run.check_threshold("magnets", &r_mag, progress);
     run.r_magnets = Some(r_mag);
     Ok(line)

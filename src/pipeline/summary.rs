@@ -14,11 +14,23 @@ pub struct ReturnStats {
     pub std: f64,
     pub episodes: usize,
     pub mean_length: f64,
+    /// The episodes' safety cost, mean and std (tasks with costs only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost_mean: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost_std: Option<f64>,
 }
 
 impl From<&EvalResult> for ReturnStats {
     fn from(r: &EvalResult) -> Self {
-        ReturnStats { mean: r.mean, std: r.std, episodes: r.episodes, mean_length: r.mean_length }
+        ReturnStats {
+            mean: r.mean,
+            std: r.std,
+            episodes: r.episodes,
+            mean_length: r.mean_length,
+            cost_mean: r.cost_mean,
+            cost_std: r.cost_std,
+        }
     }
 }
 
@@ -207,17 +219,23 @@ fn threshold_line(s: &Summary) -> String {
 
 /// The three policies: return, length, size and speed.
 fn returns_table(s: &Summary) -> String {
+    let costs = s.return_original.cost_mean.is_some();
     let row = |name: &str, r: &ReturnStats, params: usize, ns: f64| {
+        let cost = match (r.cost_mean, r.cost_std) {
+            (Some(m), Some(sd)) => format!(" {m:.2} ± {sd:.2} |"),
+            _ => String::new(),
+        };
         format!(
-            "| {name} | {:.2} ± {:.2} | {:.1} | {params} | {} | {ns:.0} |\n",
+            "| {name} | {:.2} ± {:.2} |{cost} {:.1} | {params} | {} | {ns:.0} |\n",
             r.mean,
             r.std,
             r.mean_length,
             4 * params
         )
     };
+    let (cost_head, cost_rule) = if costs { (" cost (100 episodes) |", "---|") } else { ("", "") };
     let mut md = format!(
-        "# {} — seed {}, Layer-M {}, MAGNets {}x{}\n\n| policy | return (100 episodes) | mean length | params | bytes (f32) | inference ns |\n|---|---|---|---|---|---|\n",
+        "# {} — seed {}, Layer-M {}, MAGNets {}x{}\n\n| policy | return (100 episodes) |{cost_head} mean length | params | bytes (f32) | inference ns |\n|---|---|{cost_rule}---|---|---|---|\n",
         s.env, s.seed, s.layer_m, s.magnet_size, s.magnet_size
     );
     let (original, modified) = match &s.imitation {

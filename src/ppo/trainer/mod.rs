@@ -338,6 +338,10 @@ impl Trainer {
     pub fn cfg(&self) -> &PpoConfig {
         &self.cfg
     }
+    /// Whether the env's steps carry a safety cost.
+    pub fn has_costs(&self) -> bool {
+        self.venv.envs()[0].has_costs()
+    }
     /// The env's spec.
     pub fn spec(&self) -> &EnvSpec {
         &self.spec

@@ -109,15 +109,25 @@ pub fn append_line(path: &Path, line: &str) -> std::io::Result<()> {
 
 /// (steps, mean_return) of every row of a metrics file (all sessions of a resumed run).
 pub fn read_return_curve(path: &Path) -> std::io::Result<Vec<(f64, f64)>> {
+    read_curve(path, "mean_return")
+}
+
+/// (steps, mean_cost) of every row of a metrics file that has the column.
+pub fn read_cost_curve(path: &Path) -> std::io::Result<Vec<(f64, f64)>> {
+    read_curve(path, "mean_cost")
+}
+
+/// (steps, `column`) of every row of a metrics file; rows without the column (written before
+/// it existed, by an older session of a resumed run) are left out.
+fn read_curve(path: &Path, column: &str) -> std::io::Result<Vec<(f64, f64)>> {
     let text = std::fs::read_to_string(path)?;
-    Ok(text
-        .lines()
-        .skip(1)
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let Some(col) = header.iter().position(|h| *h == column) else { return Ok(Vec::new()) };
+    Ok(lines
         .filter_map(|l| {
-            let mut f = l.split(',');
-            let steps = f.nth(1)?.parse().ok()?;
-            let ret = f.nth(1)?.parse().ok()?;
-            Some((steps, ret))
+            let f: Vec<&str> = l.split(',').collect();
+            Some((f.get(1)?.parse().ok()?, f.get(col)?.parse().ok()?))
         })
         .collect())
 }

@@ -11,7 +11,7 @@ mod files;
 mod periodic;
 mod restart;
 
-pub use files::{keep_rows_up_to, read_return_curve, TrainFiles, CHECKPOINT_FILE, EVAL_HEADER, METRICS_HEADER};
+pub use files::{keep_rows_up_to, read_cost_curve, read_return_curve, TrainFiles, CHECKPOINT_FILE, EVAL_HEADER, METRICS_HEADER};
 pub use periodic::{PeriodicEval, PeriodicEvalRow};
 
 use super::{io, StageError};
@@ -254,8 +254,16 @@ fn finish(
 ) -> Result<TrainedRun, StageError> {
     save_checkpoint(&trainer, &selection, attempt, files)?;
     let points = read_return_curve(&files.metrics).map_err(io(&files.metrics))?;
-    crate::render::plots::reward_curve(&files.reward_curve, &trainer.spec().id, &[("PPO", points)])
-        .map_err(io(&files.reward_curve))?;
+    let env = &trainer.spec().id;
+    if trainer.has_costs() {
+        let costs = read_cost_curve(&files.metrics).map_err(io(&files.metrics))?;
+        let cfg = trainer.cfg();
+        let limit = (cfg.algo == crate::ppo::Algo::PpoLag).then_some(cfg.cost_limit);
+        crate::render::plots::reward_cost_curve(&files.reward_curve, env, &[("PPO", points)], &[("PPO", costs)], limit)
+    } else {
+        crate::render::plots::reward_curve(&files.reward_curve, env, &[("PPO", points)])
+    }
+    .map_err(io(&files.reward_curve))?;
     let last = trainer.policy();
     let (policy, selected) = match selection.best {
         Some(s) => {
