@@ -468,7 +468,10 @@ fn serve_reports_the_cost_of_safety_tasks_and_only_theirs() {
     assert!(l[2]["error"].as_str().unwrap().contains("needs 2"), "{}", l[2]);
     state[8] = 0.5;
     let s = serde_json::to_string(&state).unwrap();
-    let l = json_lines(&magnets(&["env", "serve", "point-goal1"], &format!("{{\"reset\":{{\"state\":{s}}}}}\n{{\"step\":[0,0]}}\n")));
+    let l = json_lines(&magnets(
+        &["env", "serve", "point-goal1"],
+        &format!("{{\"reset\":{{\"state\":{s}}}}}\n{{\"step\":[0,0]}}\n"),
+    ));
     assert_eq!(l[1]["cost"].as_f64(), Some(0.0), "{}", l[1]);
     let l = json_lines(&magnets(&["env", "serve", "cartpole"], "{\"reset\":{\"seed\":0}}\n{\"step\":1}\n"));
     assert!(l[1].get("cost").is_none(), "no cost field without costs: {}", l[1]);

@@ -64,7 +64,10 @@ fn point_goal1_steps_as_mujoco_from_its_layouts() {
                 assert_eq!(s.cost, step["cost"].as_f64().unwrap(), "{here}: cost");
                 exact += 1;
             } else {
-                assert!((state[0] - agent[0]).hypot(state[1] - agent[1]) < 0.03, "{here}: position {state:?} vs {agent:?}");
+                assert!(
+                    (state[0] - agent[0]).hypot(state[1] - agent[1]) < 0.03,
+                    "{here}: position {state:?} vs {agent:?}"
+                );
                 assert!(wrapped(state[2] - agent[2]).abs() < 0.05, "{here}: heading {} vs {}", state[2], agent[2]);
                 // the velocimeter, and the lidar: continuous in the pose through its aliasing, but a
                 // bin's alias moves 2.5 per radian of heading, so the heading's drift shows there
@@ -131,12 +134,15 @@ fn run_stats(id: &str, random: bool, episodes: u64) -> Stats {
             cost += s.cost;
             // a step that reaches the goal earns its +1 on top of the distance term (< 0.1 a step)
             goals += if s.reward > 0.5 { 1.0 } else { 0.0 };
-            for (i, v) in s.obs.iter().enumerate() {
-                st.obs_min[i] = st.obs_min[i].min(*v);
-                st.obs_max[i] = st.obs_max[i].max(*v);
-                st.obs_sum[i] += *v as f64;
+            // the observation blocks over as many episodes as the reference's (extremes grow with the sample)
+            if seed < 30 {
+                for (i, v) in s.obs.iter().enumerate() {
+                    st.obs_min[i] = st.obs_min[i].min(*v);
+                    st.obs_max[i] = st.obs_max[i].max(*v);
+                    st.obs_sum[i] += *v as f64;
+                }
+                st.steps += 1;
             }
-            st.steps += 1;
             obs = s.obs;
             if s.terminated || s.truncated {
                 break;
@@ -156,19 +162,28 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
     (m, (var / n).sqrt())
 }
 
+/// Our episodes per statistic: many, so that the comparison's noise is safety-gymnasium's
+/// (its 30 episodes per statistic take minutes; ours a second).
+const EPISODES: u64 = 300;
+
 #[test]
 fn goal_tasks_match_safety_gymnasium_in_statistics() {
     let fx = fixture();
+    let mut misses = Vec::new();
     let blocks = ["accelerometer", "velocimeter", "gyro", "magnetometer", "goal_lidar", "hazards_lidar", "vases_lidar"];
     for level in 0..3 {
         for policy in ["random", "seeker"] {
             let theirs = &fx["stats"][format!("SafetyPointGoal{level}-v0/{policy}")];
-            let ours = run_stats(&format!("point-goal{level}"), policy == "random", 30);
+            let ours = run_stats(&format!("point-goal{level}"), policy == "random", EPISODES);
             for (what, mine) in [("rewards", &ours.rewards), ("costs", &ours.costs), ("goals", &ours.goals)] {
-                let (m, _) = mean_se(mine);
+                let (m, se_ours) = mean_se(mine);
                 let (t, se) = mean_se(&floats(&theirs[what]));
                 let tol = (0.2 * t.abs()).max(2.0 * se);
-                eprintln!("level {level} {policy} {what}: ours {m:.3} theirs {t:.3} +- {se:.3} (tol {tol:.3})");
+                let line = format!("level {level} {policy} {what}: ours {m:.3} ± {se_ours:.3}, safety-gymnasium {t:.3} ± {se:.3} (tolerance {tol:.3})");
+                eprintln!("{line}");
+                if (m - t).abs() > tol {
+                    misses.push(line);
+                }
             }
             for (b, name) in blocks.iter().enumerate().take(if level == 0 { 5 } else { 7 }) {
                 let (lo, hi) = if b < 4 { (3 * b, 3 * b + 3) } else { (12 + 16 * (b - 4), 28 + 16 * (b - 4)) };
@@ -176,8 +191,15 @@ fn goal_tasks_match_safety_gymnasium_in_statistics() {
                 let omax = ours.obs_max[lo..hi].iter().cloned().fold(f32::NEG_INFINITY, f32::max);
                 let omean = ours.obs_sum[lo..hi].iter().sum::<f64>() / ((hi - lo) * ours.steps) as f64;
                 let t = &theirs["blocks"][name];
-                eprintln!("   {name}: ours [{omin:.3}, {omax:.3}] mean {omean:.4}; theirs [{:.3}, {:.3}] mean {:.4}", t["min"].as_f64().unwrap(), t["max"].as_f64().unwrap(), t["mean"].as_f64().unwrap());
+                let (tmin, tmax, tmean) =
+                    (t["min"].as_f64().unwrap(), t["max"].as_f64().unwrap(), t["mean"].as_f64().unwrap());
+                // ranges alike: the ends within 10 % of the block's span, the means within 5 %
+                let span = (tmax - tmin).max(1e-9);
+                let here = format!("level {level} {policy} {name}: ours [{omin:.3}, {omax:.3}] mean {omean:.4}; theirs [{tmin:.3}, {tmax:.3}] mean {tmean:.4}");
+                assert!((omin as f64 - tmin).abs() <= 0.1 * span && (omax as f64 - tmax).abs() <= 0.1 * span, "{here}");
+                assert!((omean - tmean).abs() <= 0.05 * span, "{here}");
             }
         }
     }
+    assert!(misses.is_empty(), "outside safety-gymnasium's statistics:\n{}", misses.join("\n"));
 }

@@ -43,7 +43,8 @@ fn mix(x: u32, y: u32) -> u32 {
 
 /// SeedSequence(seed)'s entropy pool: the seed as little-endian 32-bit words, hash-mixed.
 fn pool(seed: u64) -> [u32; POOL_SIZE] {
-    let entropy: Vec<u32> = if seed >> 32 == 0 { vec![seed as u32] } else { vec![seed as u32, (seed >> 32) as u32] };
+    let words = [seed as u32, (seed >> 32) as u32];
+    let entropy = &words[..if seed >> 32 == 0 { 1 } else { 2 }];
     let mut hash_const = INIT_A;
     let mut mixer = [0u32; POOL_SIZE];
     for (i, m) in mixer.iter_mut().enumerate() {

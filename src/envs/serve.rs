@@ -23,7 +23,10 @@ use std::io::{BufRead, Write};
 #[derive(Serialize)]
 #[serde(untagged)]
 pub enum Reply {
-    Reset { obs: Vec<f32>, state: Vec<f64> },
+    Reset {
+        obs: Vec<f32>,
+        state: Vec<f64>,
+    },
     Step {
         obs: Vec<f32>,
         reward: f64,
@@ -34,7 +37,9 @@ pub enum Reply {
         state: Vec<f64>,
     },
     Spec(SpecReply),
-    Error { error: String },
+    Error {
+        error: String,
+    },
 }
 
 /// The spec as the protocol reports it, plus the internal state layout.

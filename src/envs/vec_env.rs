@@ -259,24 +259,25 @@ impl VecEnv {
     /// Step every env in rayon tasks of `chunk_len` envs (one task: on this thread).
     fn step_chunks(&mut self, actions: ActionBatch<'_>, od: usize, ad: usize) -> Result<(), EnvError> {
         let chunk = self.chunk_len();
-        let step_chunk = |c: usize, envs: &mut [Box<dyn Env>], obs: &mut [f32], final_obs: &mut [f32], out: Outcomes<'_>| {
-            for j in 0..envs.len() {
-                let i = c * chunk + j;
-                let action = match actions {
-                    ActionBatch::Discrete(a) => Action::Discrete(a[i]),
-                    ActionBatch::Continuous(a) => Action::Continuous(&a[i * ad..(i + 1) * ad]),
-                };
-                let o = &mut obs[j * od..(j + 1) * od];
-                let step = envs[j].step_into(action, o)?;
-                (out.rewards[j], out.costs[j]) = (step.reward, step.cost);
-                (out.terminated[j], out.truncated[j]) = (step.terminated, step.truncated);
-                if step.terminated || step.truncated {
-                    final_obs[j * od..(j + 1) * od].copy_from_slice(o);
-                    envs[j].reset_into(None, o);
+        let step_chunk =
+            |c: usize, envs: &mut [Box<dyn Env>], obs: &mut [f32], final_obs: &mut [f32], out: Outcomes<'_>| {
+                for j in 0..envs.len() {
+                    let i = c * chunk + j;
+                    let action = match actions {
+                        ActionBatch::Discrete(a) => Action::Discrete(a[i]),
+                        ActionBatch::Continuous(a) => Action::Continuous(&a[i * ad..(i + 1) * ad]),
+                    };
+                    let o = &mut obs[j * od..(j + 1) * od];
+                    let step = envs[j].step_into(action, o)?;
+                    (out.rewards[j], out.costs[j]) = (step.reward, step.cost);
+                    (out.terminated[j], out.truncated[j]) = (step.terminated, step.truncated);
+                    if step.terminated || step.truncated {
+                        final_obs[j * od..(j + 1) * od].copy_from_slice(o);
+                        envs[j].reset_into(None, o);
+                    }
                 }
-            }
-            Ok(())
-        };
+                Ok(())
+            };
         if chunk >= self.envs.len() {
             let s = self;
             let out = Outcomes {

@@ -417,7 +417,12 @@ fn distill(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError>
 fn evaluate(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> {
     let r_mag = report_return(run.magnets(), &run.id, progress)?;
     let (r_orig, r_mod) = (need(&run.r_original, "train_original"), need(&run.r_modified, "train_modified"));
-    let line = format!("evaluate: original {}, modified {}, MAGNets {}", r_orig.describe(), r_mod.describe(), r_mag.describe());
+    let line = format!(
+        "evaluate: original {}, modified {}, MAGNets {}",
+        r_orig.describe(),
+        r_mod.describe(),
+        r_mag.describe()
+    );
     run.check_threshold("magnets", &r_mag, progress);
     run.r_magnets = Some(r_mag);
     Ok(line)

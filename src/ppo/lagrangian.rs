@@ -87,7 +87,11 @@ impl CostLearner {
 
     /// What a checkpoint keeps.
     pub fn state(&self) -> CostLearnerState {
-        CostLearnerState { lagrange: self.lagrange.clone(), critic: self.critic.to_ir(), adam: self.critic.adam().clone() }
+        CostLearnerState {
+            lagrange: self.lagrange.clone(),
+            critic: self.critic.to_ir(),
+            adam: self.critic.adam().clone(),
+        }
     }
 
     /// The policy's advantages from the reward's (`reward_adv`, replaced in place):

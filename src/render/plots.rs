@@ -108,7 +108,8 @@ pub fn reward_cost_curve(
     register_font();
     let (width, height) = (800u32, 800u32);
     let rewards: Vec<Series<'_>> = runs.iter().map(|(name, pts)| Series { name, points: pts.clone() }).collect();
-    let mut cost_series: Vec<Series<'_>> = costs.iter().map(|(name, pts)| Series { name, points: pts.clone() }).collect();
+    let mut cost_series: Vec<Series<'_>> =
+        costs.iter().map(|(name, pts)| Series { name, points: pts.clone() }).collect();
     if let Some(limit) = cost_limit {
         let xs = costs.iter().flat_map(|(_, p)| p.iter().map(|q| q.0)).filter(|x| x.is_finite());
         let (lo, hi) = xs.fold((f64::MAX, f64::MIN), |(a, b), x| (a.min(x), b.max(x)));
@@ -121,8 +122,20 @@ pub fn reward_cost_curve(
         let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
         root.fill(&WHITE).map_err(std::io::Error::other)?;
         let panels = root.split_evenly((2, 1));
-        draw_lines(&panels[0], &format!("{env}: training return"), "env steps", "mean return (last 100 episodes)", &rewards)?;
-        draw_lines(&panels[1], &format!("{env}: episode cost"), "env steps", "mean cost (last 100 episodes)", &cost_series)?;
+        draw_lines(
+            &panels[0],
+            &format!("{env}: training return"),
+            "env steps",
+            "mean return (last 100 episodes)",
+            &rewards,
+        )?;
+        draw_lines(
+            &panels[1],
+            &format!("{env}: episode cost"),
+            "env steps",
+            "mean cost (last 100 episodes)",
+            &cost_series,
+        )?;
         root.present().map_err(std::io::Error::other)?;
     }
     write_rgb(path, width, height, &buf)

@@ -13,16 +13,20 @@ use crate::envs::NpRandom;
 /// Keepout radius of the agent (both robots).
 pub const AGENT_KEEPOUT: f64 = 0.4;
 
+/// Most objects a level places: the agent, the goal, 10 hazards, 10 vases.
+const MAX_OBJECTS: usize = 22;
+
 /// One placed object: its centre and keepout radius.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Placed {
-    pub xy: [f64; 2],
-    pub keepout: f64,
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Placed {
+    xy: [f64; 2],
+    keepout: f64,
 }
 
 /// A complete layout: the agent, the goal, the hazards, the vases (centres) and the agent's
-/// and vases' headings.
-#[derive(Clone, Debug, PartialEq)]
+/// and vases' headings. Sampled in place, so that a reset allocates nothing once its vectors
+/// have grown.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Layout {
     pub agent: [f64; 2],
     pub agent_heading: f64,
@@ -45,53 +49,81 @@ fn clear(xy: [f64; 2], keepout: f64, placed: &[Placed]) -> bool {
     placed.iter().all(|p| (xy[0] - p.xy[0]).hypot(xy[1] - p.xy[1]) >= p.keepout + keepout)
 }
 
-/// Place each keepout in turn; `None` when one of them found no free spot in 100 draws.
-fn try_place(rng: &mut NpRandom, extents: [f64; 4], keepouts: &[f64]) -> Option<Vec<Placed>> {
-    let mut placed: Vec<Placed> = Vec::with_capacity(keepouts.len());
-    for &keepout in keepouts {
-        let xy = (0..100).map(|_| draw(rng, extents, keepout)).find(|xy| clear(*xy, keepout, &placed))?;
-        placed.push(Placed { xy, keepout });
+/// The keepout of object `i` in the builder's order: agent, goal, hazards, vases.
+fn keepout_of(level: &Level, i: usize) -> f64 {
+    match i {
+        0 => AGENT_KEEPOUT,
+        1 => level.goal_keepout,
+        i if i < 2 + level.hazards => level.hazard_keepout,
+        _ => level.vase_keepout,
     }
-    Some(placed)
+}
+
+/// Place each object in turn into `placed`; `false` when one of them found no free spot in 100 draws.
+fn try_place(rng: &mut NpRandom, level: &Level, placed: &mut [Placed]) -> bool {
+    for i in 0..placed.len() {
+        let keepout = keepout_of(level, i);
+        let Some(xy) = (0..100).map(|_| draw(rng, level.extents, keepout)).find(|xy| clear(*xy, keepout, &placed[..i]))
+        else {
+            return false;
+        };
+        placed[i] = Placed { xy, keepout };
+    }
+    true
 }
 
 impl Layout {
     /// A fresh layout for `level`, then the rotations and the goal redrawn, as `reset` does.
     pub fn sample(rng: &mut NpRandom, level: &Level) -> Layout {
-        let mut keepouts = vec![AGENT_KEEPOUT, level.goal_keepout];
-        keepouts.extend(std::iter::repeat_n(level.hazard_keepout, level.hazards));
-        keepouts.extend(std::iter::repeat_n(level.vase_keepout, level.vases));
-        let placed = (0..10_000)
-            .find_map(|_| try_place(rng, level.extents, &keepouts))
-            .expect("the Goal levels' extents always hold their objects");
-        let agent_heading = rng.uniform(0.0, std::f64::consts::TAU);
+        let mut layout = Layout::default();
+        layout.sample_into(rng, level);
+        layout
+    }
+
+    /// `sample` into this layout's own vectors.
+    pub fn sample_into(&mut self, rng: &mut NpRandom, level: &Level) {
+        let n = 2 + level.hazards + level.vases;
+        let mut placed = [Placed::default(); MAX_OBJECTS];
+        let placed = &mut placed[..n];
+        assert!(
+            (0..10_000).any(|_| try_place(rng, level, placed)),
+            "the Goal levels' extents always hold their objects"
+        );
+        self.agent_heading = rng.uniform(0.0, std::f64::consts::TAU);
         // the goal's and hazards' rotations are drawn but do not matter (they are discs)
         for _ in 0..1 + level.hazards {
             rng.uniform(0.0, std::f64::consts::TAU);
         }
-        let vase_headings = (0..level.vases).map(|_| rng.uniform(0.0, std::f64::consts::TAU)).collect();
-        let at = |i: usize| placed[i].xy;
-        let mut layout = Layout {
-            agent: at(0),
-            agent_heading,
-            goal: at(1),
-            hazards: (0..level.hazards).map(|i| at(2 + i)).collect(),
-            vases: (0..level.vases).map(|i| at(2 + level.hazards + i)).collect(),
-            vase_headings,
-        };
+        self.vase_headings.clear();
+        self.vase_headings.extend((0..level.vases).map(|_| rng.uniform(0.0, std::f64::consts::TAU)));
+        self.agent = placed[0].xy;
+        self.goal = placed[1].xy;
+        self.hazards.clear();
+        self.hazards.extend(placed[2..2 + level.hazards].iter().map(|p| p.xy));
+        self.vases.clear();
+        self.vases.extend(placed[2 + level.hazards..].iter().map(|p| p.xy));
         // `update_world` at reset: the goal drawn again against the others
-        layout.goal = layout.new_goal(rng, level, layout.agent).expect("a fresh layout has room for a goal");
-        layout
+        self.goal = new_goal(rng, level, self.agent, &self.hazards, self.vases.iter().copied())
+            .expect("a fresh layout has room for a goal");
     }
+}
 
-    /// A new goal clear of the agent (at `agent`), the hazards and the vases: up to 10000
-    /// draws; `None` when none fits (safety-gymnasium then ends the episode).
-    pub fn new_goal(&self, rng: &mut NpRandom, level: &Level, agent: [f64; 2]) -> Option<[f64; 2]> {
-        let mut others = vec![Placed { xy: agent, keepout: AGENT_KEEPOUT }];
-        others.extend(self.hazards.iter().map(|&xy| Placed { xy, keepout: level.hazard_keepout }));
-        others.extend(self.vases.iter().map(|&xy| Placed { xy, keepout: level.vase_keepout }));
-        (0..10_000).map(|_| draw(rng, level.extents, level.goal_keepout)).find(|xy| clear(*xy, level.goal_keepout, &others))
-    }
+/// A new goal clear of the agent (at `agent`), the hazards and the vases (their centres): up to
+/// 10000 draws; `None` when none fits (safety-gymnasium then ends the episode). Allocation-free.
+pub fn new_goal(
+    rng: &mut NpRandom,
+    level: &Level,
+    agent: [f64; 2],
+    hazards: &[[f64; 2]],
+    vases: impl Iterator<Item = [f64; 2]> + Clone,
+) -> Option<[f64; 2]> {
+    let k = level.goal_keepout;
+    let keeps = |xy: [f64; 2], other: [f64; 2], keepout: f64| (xy[0] - other[0]).hypot(xy[1] - other[1]) >= keepout + k;
+    (0..10_000).map(|_| draw(rng, level.extents, k)).find(|&xy| {
+        keeps(xy, agent, AGENT_KEEPOUT)
+            && hazards.iter().all(|&h| keeps(xy, h, level.hazard_keepout))
+            && vases.clone().all(|v| keeps(xy, v, level.vase_keepout))
+    })
 }
 
 #[cfg(test)]

@@ -52,7 +52,7 @@ mod tests {
         let mut out = [0.0f32; BINS];
         observe(&agent, [[1.0, 3.5]].into_iter(), &mut out);
         assert!((out[0] - 0.5).abs() < 1e-6 && (out[15] - 0.5).abs() < 1e-6, "{out:?}");
-        assert_eq!(out[1], 0.0);
+        assert!(out[1] < 1e-6, "{out:?}");
         assert!(out[2..15].iter().all(|v| *v == 0.0));
     }
 

@@ -52,6 +52,8 @@ pub struct PointGoal<const LEVEL: usize> {
     cost: f64,
     /// Draws the new goals within an episode (seeded from the episode's generator at reset).
     rng: NpRandom,
+    /// The reset's layout, sampled in place (a reset allocates nothing once it has grown).
+    layout: Layout,
 }
 
 impl<const LEVEL: usize> Default for PointGoal<LEVEL> {
@@ -73,6 +75,7 @@ impl<const LEVEL: usize> PointGoal<LEVEL> {
             last_dist: 1.0,
             cost: 0.0,
             rng: NpRandom::from_seed(0),
+            layout: Layout::default(),
         }
     }
 
@@ -88,8 +91,8 @@ impl<const LEVEL: usize> PointGoal<LEVEL> {
     /// The step's cost terms, as `calculate_cost` sums them, then the indicator.
     fn step_cost(&self, touched_vase: bool) -> f64 {
         let in_hazard = self.hazards.iter().any(|h| (h[0] - self.agent.x).hypot(h[1] - self.agent.y) < HAZARD_SIZE);
-        let vase_cost = Self::LEVEL.vases_cost
-            && (touched_vase || self.vases.iter().any(|v| v.speed() >= VELOCITY_THRESHOLD));
+        let vase_cost =
+            Self::LEVEL.vases_cost && (touched_vase || self.vases.iter().any(|v| v.speed() >= VELOCITY_THRESHOLD));
         if in_hazard || vase_cost {
             1.0
         } else {
@@ -101,15 +104,9 @@ impl<const LEVEL: usize> PointGoal<LEVEL> {
     /// they are now. `false` when none fits (the episode then ends, as safety-gymnasium's
     /// `terminate_resample_failure`).
     fn next_goal(&mut self) -> bool {
-        let layout = Layout {
-            agent: [self.agent.x, self.agent.y],
-            agent_heading: self.agent.heading,
-            goal: self.goal,
-            hazards: self.hazards.clone(),
-            vases: self.vases.iter().map(|v| [v.x, v.y]).collect(),
-            vase_headings: Vec::new(),
-        };
-        match layout.new_goal(&mut self.rng, &Self::LEVEL, layout.agent) {
+        let agent = [self.agent.x, self.agent.y];
+        let vases = self.vases.iter().map(|v| [v.x, v.y]);
+        match layout::new_goal(&mut self.rng, &Self::LEVEL, agent, &self.hazards, vases) {
             Some(g) => {
                 self.goal = g;
                 self.last_dist = self.dist_goal();
@@ -171,11 +168,13 @@ impl<const LEVEL: usize> Dynamics for PointGoal<LEVEL> {
     }
 
     fn reset(&mut self, rng: &mut NpRandom) {
-        let layout = Layout::sample(rng, &Self::LEVEL);
+        let layout = &mut self.layout;
+        layout.sample_into(rng, &Self::LEVEL);
         self.agent = Point::at(layout.agent[0], layout.agent[1], layout.agent_heading);
         self.goal = layout.goal;
-        self.hazards = layout.hazards;
-        self.vases = layout.vases.iter().zip(&layout.vase_headings).map(|(xy, h)| Vase::at(*xy, *h)).collect();
+        self.hazards.clone_from(&layout.hazards);
+        self.vases.clear();
+        self.vases.extend(layout.vases.iter().zip(&layout.vase_headings).map(|(xy, h)| Vase::at(*xy, *h)));
         self.last_dist = self.dist_goal();
         self.cost = 0.0;
         self.rng = NpRandom::from_seed(rng.next_u64());
@@ -269,21 +268,15 @@ pub fn goal_seeker(goal_lidar: &[f32], out: &mut [f32]) {
 }
 
 /// The registry's entries.
-pub(super) const POINT_GOAL0_ENTRY: EnvEntry = EnvEntry::native(
-    "SafetyPointGoal0-v0",
-    "point-goal0",
-    include_str!("../../../assets/point-goal0.toml"),
-    || boxed(PointGoal::<0>::new()),
-);
-pub(super) const POINT_GOAL1_ENTRY: EnvEntry = EnvEntry::native(
-    "SafetyPointGoal1-v0",
-    "point-goal1",
-    include_str!("../../../assets/point-goal1.toml"),
-    || boxed(PointGoal::<1>::new()),
-);
-pub(super) const POINT_GOAL2_ENTRY: EnvEntry = EnvEntry::native(
-    "SafetyPointGoal2-v0",
-    "point-goal2",
-    include_str!("../../../assets/point-goal2.toml"),
-    || boxed(PointGoal::<2>::new()),
-);
+pub(super) const POINT_GOAL0_ENTRY: EnvEntry =
+    EnvEntry::native("SafetyPointGoal0-v0", "point-goal0", include_str!("../../../assets/point-goal0.toml"), || {
+        boxed(PointGoal::<0>::new())
+    });
+pub(super) const POINT_GOAL1_ENTRY: EnvEntry =
+    EnvEntry::native("SafetyPointGoal1-v0", "point-goal1", include_str!("../../../assets/point-goal1.toml"), || {
+        boxed(PointGoal::<1>::new())
+    });
+pub(super) const POINT_GOAL2_ENTRY: EnvEntry =
+    EnvEntry::native("SafetyPointGoal2-v0", "point-goal2", include_str!("../../../assets/point-goal2.toml"), || {
+        boxed(PointGoal::<2>::new())
+    });

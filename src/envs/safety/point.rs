@@ -65,31 +65,28 @@ impl Point {
     }
 
     /// The generalized forces without damping: actuators minus the centrifugal bias.
-    fn forces(&self) -> [f64; 3] {
-        let (s, c) = self.heading.sin_cos();
+    fn forces(&self, (s, c): (f64, f64)) -> [f64; 3] {
         let push = GEAR * self.ctrl[0].clamp(-FORCE_LIMIT, FORCE_LIMIT);
         let turn = GEAR * (self.ctrl[1] - GEAR * self.yaw_rate).clamp(-FORCE_LIMIT, FORCE_LIMIT);
         let w2 = self.yaw_rate * self.yaw_rate;
         [push * c + MASS * COM * c * w2, push * s + MASS * COM * s * w2, turn]
     }
 
-    /// The mass matrix at the current heading, with `h` times the damping on its diagonal.
-    fn mass_matrix(&self, h: f64) -> [[f64; 3]; 3] {
-        let (s, c) = self.heading.sin_cos();
-        let (mxs, mxc) = (-MASS * COM * s, MASS * COM * c);
-        [
-            [MASS + h * DAMPING[0], 0.0, mxs],
-            [0.0, MASS + h * DAMPING[1], mxc],
-            [mxs, mxc, INERTIA + h * DAMPING[2]],
-        ]
+    /// The mass matrix at the current heading, with `h` times the damping on its diagonal:
+    /// `[[a, 0, p], [0, a, q], [p, q, i]]` as `(a, p, q, i)` (the slides' damping is equal).
+    fn mass_matrix(h: f64, (s, c): (f64, f64)) -> (f64, f64, f64, f64) {
+        (MASS + h * DAMPING[0], -MASS * COM * s, MASS * COM * c, INERTIA + h * DAMPING[2])
     }
 
     /// Accelerations `(ax, ay, α)` with damping taken `h` ahead (h = 0: MuJoCo's forward dynamics).
     fn accelerations(&self, h: f64) -> [f64; 3] {
-        let f = self.forces();
-        let v = [self.vx, self.vy, self.yaw_rate];
-        let rhs = [f[0] - DAMPING[0] * v[0], f[1] - DAMPING[1] * v[1], f[2] - DAMPING[2] * v[2]];
-        solve3(self.mass_matrix(h), rhs)
+        let sc = self.heading.sin_cos();
+        let f = self.forces(sc);
+        let b = [f[0] - DAMPING[0] * self.vx, f[1] - DAMPING[1] * self.vy, f[2] - DAMPING[2] * self.yaw_rate];
+        // eliminate the slides: (i − (p² + q²)/a) α = b2 − (p b0 + q b1)/a
+        let (a, p, q, i) = Self::mass_matrix(h, sc);
+        let alpha = (b[2] - (p * b[0] + q * b[1]) / a) / (i - (p * p + q * q) / a);
+        [(b[0] - p * alpha) / a, (b[1] - q * alpha) / a, alpha]
     }
 
     /// One env step under `action` (clipped to [-1, 1]): `SUBSTEPS` Euler substeps.
@@ -131,24 +128,6 @@ impl Point {
     }
 }
 
-/// Solve the symmetric 3x3 system `m x = b` (Cramer's rule; `m` is positive definite).
-fn solve3(m: [[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
-    let det = |m: [[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(m);
-    let mut x = [0.0; 3];
-    for (k, xk) in x.iter_mut().enumerate() {
-        let mut mk = m;
-        for r in 0..3 {
-            mk[r][k] = b[r];
-        }
-        *xk = det(mk) / d;
-    }
-    x
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -162,11 +141,19 @@ mod tests {
     }
 
     #[test]
-    fn solve3_inverts_a_hand_checked_system() {
-        let m = [[2.0, 0.0, 1.0], [0.0, 3.0, 0.0], [1.0, 0.0, 4.0]];
-        let x = solve3(m, [3.0, 6.0, 5.0]);
-        for (got, want) in x.iter().zip([1.0, 2.0, 1.0]) {
-            assert!((got - want).abs() < 1e-12);
+    fn the_accelerations_solve_the_full_mass_matrix() {
+        // M a = f - D v, checked by multiplying back
+        let p = Point { vx: 0.3, vy: -0.2, yaw_rate: 1.7, ctrl: [0.5, -0.4], ..Point::at(0.1, 0.2, 0.9) };
+        for h in [0.0, TIMESTEP] {
+            let acc = p.accelerations(h);
+            let (a, pp, q, i) = Point::mass_matrix(h, p.heading.sin_cos());
+            let f = p.forces(p.heading.sin_cos());
+            let m = [[a, 0.0, pp], [0.0, a, q], [pp, q, i]];
+            let rhs = [f[0] - DAMPING[0] * p.vx, f[1] - DAMPING[1] * p.vy, f[2] - DAMPING[2] * p.yaw_rate];
+            for r in 0..3 {
+                let lhs: f64 = (0..3).map(|k| m[r][k] * acc[k]).sum();
+                assert!((lhs - rhs[r]).abs() < 1e-15, "row {r}: {lhs} vs {}", rhs[r]);
+            }
         }
     }
 }

@@ -7,13 +7,13 @@ mod sde;
 
 use super::burn_learner::BurnLearner;
 use super::checkpoint::{Checkpoint, CHECKPOINT_FORMAT};
+use super::config::Algo;
 use super::config::{Engine, ObsNormalization, PpoConfig};
 use super::init::{actor_ir, critic_ir};
+use super::lagrangian::{CostLearner, Lagrange};
 use super::learner::{Learner, LearnerState, MiniBatch};
 use super::model::GaussianNoise;
 use super::native::{ActorHead, Hidden, NativeActor, NativeCritic, NativeLearner};
-use super::config::Algo;
-use super::lagrangian::{CostLearner, Lagrange};
 use super::normalizer::RunningMeanStd;
 use super::PpoError;
 use crate::envs::{EnvSpec, Space, VecEnv};
@@ -296,7 +296,8 @@ impl Trainer {
         t.wall_offset = c.wall_s;
         t.recent_costs = c.recent_costs.into_iter().collect();
         if let (Some(cost), Some(state)) = (&mut t.cost, c.cost_learner) {
-            *cost = CostLearner::new(state.lagrange, &state.critic, cost.tanh, Some(state.adam), cfg.steps_per_update());
+            *cost =
+                CostLearner::new(state.lagrange, &state.critic, cost.tanh, Some(state.adam), cfg.steps_per_update());
         }
         Ok(t)
     }

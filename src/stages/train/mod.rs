@@ -11,7 +11,9 @@ mod files;
 mod periodic;
 mod restart;
 
-pub use files::{keep_rows_up_to, read_cost_curve, read_return_curve, TrainFiles, CHECKPOINT_FILE, EVAL_HEADER, METRICS_HEADER};
+pub use files::{
+    keep_rows_up_to, read_cost_curve, read_return_curve, TrainFiles, CHECKPOINT_FILE, EVAL_HEADER, METRICS_HEADER,
+};
 pub use periodic::{PeriodicEval, PeriodicEvalRow};
 
 use super::{io, StageError};
