@@ -43,6 +43,7 @@ fn minibatch(c: &mut Criterion) {
             old_logp: (0..rows).map(|_| (1.0 / outputs as f32).ln()).collect(),
             adv: (0..rows).map(|_| u(-1.0, 1.0)).collect(),
             returns: (0..rows).map(|_| u(-1.0, 1.0)).collect(),
+            cost_returns: Vec::new(),
         };
         let s = PiSettings { lr: 1e-4, clip: 0.2, ent_coef: 0.0, kl_stop: None, max_grad_norm: 0.5, joint_clip: None };
         let mut native = NativeLearner::new(

@@ -34,6 +34,7 @@ fn batch(rows: usize, od: usize, head: ActorHead, outputs: usize, rng: &mut Rng)
         old_logp: (0..rows).map(|_| u(-3.0, 0.0)).collect(),
         adv: (0..rows).map(|_| u(-2.0, 2.0)).collect(),
         returns: (0..rows).map(|_| u(-5.0, 5.0)).collect(),
+        cost_returns: Vec::new(),
     }
 }
 

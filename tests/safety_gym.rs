@@ -4,7 +4,7 @@
 //! the agent comes near the vase, whose model is planar here), statistics of random actions
 //! and a scripted goal seeker over 30 episodes per level, and the env's contract for costs.
 
-use magnets::envs::{self, Action, Env};
+use magnets::envs::{self, Action};
 use serde_json::Value;
 
 fn fixture() -> Value {
@@ -177,7 +177,13 @@ fn goal_tasks_match_safety_gymnasium_in_statistics() {
             let ours = run_stats(&format!("point-goal{level}"), policy == "random", EPISODES);
             for (what, mine) in [("rewards", &ours.rewards), ("costs", &ours.costs), ("goals", &ours.goals)] {
                 let (m, se_ours) = mean_se(mine);
-                let (t, se) = mean_se(&floats(&theirs[what]));
+                // a random walk's cost is heavy-tailed (most episodes 0, a few hundreds): where it
+                // is not 0 throughout, the reference is safety-gymnasium's 100 episodes of it
+                let reference = match (level, policy, what) {
+                    (1, "random", "costs") => &fx["random_costs_goal1"],
+                    _ => &theirs[what],
+                };
+                let (t, se) = mean_se(&floats(reference));
                 let tol = (0.2 * t.abs()).max(2.0 * se);
                 let line = format!("level {level} {policy} {what}: ours {m:.3} ± {se_ours:.3}, safety-gymnasium {t:.3} ± {se:.3} (tolerance {tol:.3})");
                 eprintln!("{line}");
