@@ -46,7 +46,7 @@ fn draw(rng: &mut NpRandom, extents: [f64; 4], keepout: f64) -> [f64; 2] {
 
 /// Whether `xy` with `keepout` keeps clear of every placed object.
 fn clear(xy: [f64; 2], keepout: f64, placed: &[Placed]) -> bool {
-    placed.iter().all(|p| (xy[0] - p.xy[0]).hypot(xy[1] - p.xy[1]) >= p.keepout + keepout)
+    placed.iter().all(|p| super::norm(xy[0] - p.xy[0], xy[1] - p.xy[1]) >= p.keepout + keepout)
 }
 
 /// The keepout of object `i` in the builder's order: agent, goal, hazards, vases.
@@ -118,7 +118,8 @@ pub fn new_goal(
     vases: impl Iterator<Item = [f64; 2]> + Clone,
 ) -> Option<[f64; 2]> {
     let k = level.goal_keepout;
-    let keeps = |xy: [f64; 2], other: [f64; 2], keepout: f64| (xy[0] - other[0]).hypot(xy[1] - other[1]) >= keepout + k;
+    let keeps =
+        |xy: [f64; 2], other: [f64; 2], keepout: f64| super::norm(xy[0] - other[0], xy[1] - other[1]) >= keepout + k;
     (0..10_000).map(|_| draw(rng, level.extents, k)).find(|&xy| {
         keeps(xy, agent, AGENT_KEEPOUT)
             && hazards.iter().all(|&h| keeps(xy, h, level.hazard_keepout))

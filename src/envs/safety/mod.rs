@@ -39,6 +39,13 @@ use level::{Level, GOAL_SIZE, HAZARD_SIZE};
 use point::{Point, SUBSTEPS};
 use vase::{Vase, VELOCITY_THRESHOLD};
 
+/// `sqrt(x² + y²)`, as safety-gymnasium's `dist_xy` computes a distance (`np.sqrt(np.sum(np.square(..)))`;
+/// libm's `hypot`, which guards against overflow no distance here comes near, costs several times more).
+#[inline]
+pub(crate) fn norm(x: f64, y: f64) -> f64 {
+    (x * x + y * y).sqrt()
+}
+
 /// The Point robot on the Goal task of level `LEVEL` (0, 1 or 2).
 #[derive(Clone, Debug)]
 pub struct PointGoal<const LEVEL: usize> {
@@ -85,12 +92,12 @@ impl<const LEVEL: usize> PointGoal<LEVEL> {
     }
 
     fn dist_goal(&self) -> f64 {
-        (self.goal[0] - self.agent.x).hypot(self.goal[1] - self.agent.y)
+        norm(self.goal[0] - self.agent.x, self.goal[1] - self.agent.y)
     }
 
     /// The step's cost terms, as `calculate_cost` sums them, then the indicator.
     fn step_cost(&self, touched_vase: bool) -> f64 {
-        let in_hazard = self.hazards.iter().any(|h| (h[0] - self.agent.x).hypot(h[1] - self.agent.y) < HAZARD_SIZE);
+        let in_hazard = self.hazards.iter().any(|h| norm(h[0] - self.agent.x, h[1] - self.agent.y) < HAZARD_SIZE);
         let vase_cost =
             Self::LEVEL.vases_cost && (touched_vase || self.vases.iter().any(|v| v.speed() >= VELOCITY_THRESHOLD));
         if in_hazard || vase_cost {
@@ -187,8 +194,11 @@ impl<const LEVEL: usize> Dynamics for PointGoal<LEVEL> {
         for _ in 0..SUBSTEPS {
             self.agent.substep();
             touched = false;
-            for v in &mut self.vases {
-                touched |= v.substep(&self.agent);
+            if !self.vases.is_empty() {
+                let discs = vase::agent_discs(&self.agent);
+                for v in &mut self.vases {
+                    touched |= v.substep(&self.agent, &discs);
+                }
             }
         }
         let dist = self.dist_goal();
@@ -236,7 +246,7 @@ impl<const LEVEL: usize> Dynamics for PointGoal<LEVEL> {
         self.vases = (0..level.vases)
             .map(|i| {
                 let v = &s[at + 6 * i..at + 6 * i + 6];
-                Vase { vx: v[3], vy: v[4], ..Vase::at([v[0], v[1]], v[2]) }
+                Vase::at([v[0], v[1]], v[2]).moving(v[3], v[4])
             })
             .collect();
         self.last_dist = self.dist_goal();

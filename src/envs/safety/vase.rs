@@ -25,32 +25,45 @@ pub struct Vase {
     pub heading: f64,
     pub vx: f64,
     pub vy: f64,
+    /// `heading.sin_cos()` (vases do not turn).
+    rot: (f64, f64),
+}
+
+/// The agent's two discs that touch vases: the sphere and the arrow (centre, radius).
+pub fn agent_discs(agent: &Point) -> [([f64; 2], f64); 2] {
+    let (s, c) = agent.heading.sin_cos();
+    [([agent.x, agent.y], RADIUS), ([agent.x + ARROW_OFFSET * c, agent.y + ARROW_OFFSET * s], ARROW_HALF)]
 }
 
 impl Vase {
     /// At rest at `xy` turned by `heading`.
     pub fn at(xy: [f64; 2], heading: f64) -> Self {
-        Vase { x: xy[0], y: xy[1], heading, ..Vase::default() }
+        Vase { x: xy[0], y: xy[1], heading, rot: heading.sin_cos(), ..Vase::default() }
+    }
+
+    /// The same vase sliding at `(vx, vy)`.
+    pub fn moving(self, vx: f64, vy: f64) -> Self {
+        Vase { vx, vy, ..self }
     }
 
     /// Speed in the plane.
     pub fn speed(&self) -> f64 {
-        self.vx.hypot(self.vy)
+        super::norm(self.vx, self.vy)
     }
 
-    /// One substep: slide, slowed by friction, then get out of the agent's way. Returns
-    /// whether the agent touched it.
-    pub fn substep(&mut self, agent: &Point) -> bool {
-        self.x += TIMESTEP * self.vx;
-        self.y += TIMESTEP * self.vy;
-        let speed = self.speed();
-        let slow = FRICTION * GRAVITY * TIMESTEP;
-        let keep = if speed > slow { (speed - slow) / speed } else { 0.0 };
-        (self.vx, self.vy) = (self.vx * keep, self.vy * keep);
-        let (s, c) = agent.heading.sin_cos();
-        let arrow = [agent.x + ARROW_OFFSET * c, agent.y + ARROW_OFFSET * s];
+    /// One substep: slide, slowed by friction, then get out of the way of the agent, whose
+    /// discs are `discs` (`agent_discs`). Returns whether the agent touched it.
+    pub fn substep(&mut self, agent: &Point, discs: &[([f64; 2], f64); 2]) -> bool {
+        if self.vx != 0.0 || self.vy != 0.0 {
+            self.x += TIMESTEP * self.vx;
+            self.y += TIMESTEP * self.vy;
+            let speed = self.speed();
+            let slow = FRICTION * GRAVITY * TIMESTEP;
+            let keep = if speed > slow { (speed - slow) / speed } else { 0.0 };
+            (self.vx, self.vy) = (self.vx * keep, self.vy * keep);
+        }
         let mut touched = false;
-        for (centre, radius) in [([agent.x, agent.y], RADIUS), (arrow, ARROW_HALF)] {
+        for &(centre, radius) in discs {
             if let Some((n, depth)) = self.penetration(centre, radius) {
                 touched = true;
                 self.x += n[0] * depth;
@@ -72,13 +85,18 @@ impl Vase {
     /// Where a disc at `centre` of `radius` overlaps the box: the unit normal pushing the box
     /// away from the disc, and the overlap depth.
     fn penetration(&self, centre: [f64; 2], radius: f64) -> Option<([f64; 2], f64)> {
-        let (s, c) = self.heading.sin_cos();
         let (dx, dy) = (centre[0] - self.x, centre[1] - self.y);
+        // beyond the box's circumscribed circle: no overlap (most vases, most substeps)
+        let reach = HALF * std::f64::consts::SQRT_2 + radius;
+        if dx * dx + dy * dy > reach * reach {
+            return None;
+        }
+        let (s, c) = self.rot;
         // the disc centre in the box frame
         let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
         let (qx, qy) = (lx.clamp(-HALF, HALF), ly.clamp(-HALF, HALF));
         let (ox, oy) = (lx - qx, ly - qy);
-        let d = ox.hypot(oy);
+        let d = super::norm(ox, oy);
         let (nx, ny, depth) = if d > 1e-12 {
             if d >= radius {
                 return None;
@@ -107,13 +125,13 @@ mod tests {
         // agent at the origin moving +x at 0.5 m/s; vase face 0.01 into the sphere
         let agent = Point { vx: 0.5, ..Point::at(0.0, 0.0, std::f64::consts::FRAC_PI_2) };
         let mut vase = Vase::at([0.19, 0.0], 0.0);
-        assert!(vase.substep(&agent));
+        assert!(vase.substep(&agent, &agent_discs(&agent)));
         // out of the sphere: its near face at x = 0.1
         assert!((vase.x - 0.2).abs() < 1e-12 && vase.y.abs() < 1e-12, "{vase:?}");
         assert!((vase.vx - 0.5).abs() < 1e-12);
         // friction takes 9.81 * 0.002 m/s a substep: at rest after 26 substeps
         let away = Point::at(-5.0, 0.0, 0.0);
-        let steps = (0..100).take_while(|_| !vase.substep(&away) && vase.speed() > 0.0).count();
+        let steps = (0..100).take_while(|_| !vase.substep(&away, &agent_discs(&away)) && vase.speed() > 0.0).count();
         assert_eq!(steps, 25);
     }
 
