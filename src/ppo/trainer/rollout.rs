@@ -228,6 +228,9 @@ impl Trainer {
             }
             if self.recent.len() == 100 {
                 self.recent.pop_front();
+            }
+            // on its own count: a run resumed from a checkpoint before costs starts it empty
+            if self.recent_costs.len() == 100 {
                 self.recent_costs.pop_front();
             }
             self.recent_costs.push_back(self.ep_cost[i]);
