@@ -4,6 +4,8 @@
 //! the agent comes near the vase, whose model is planar here), statistics of random actions
 //! and a scripted goal seeker over 30 episodes per level, and the env's contract for costs.
 
+use magnets::envs::safety::car::Car;
+use magnets::envs::safety::robot::Robot;
 use magnets::envs::{self, Action};
 use serde_json::Value;
 
@@ -106,7 +108,7 @@ struct Stats {
     steps: usize,
 }
 
-fn run_stats(id: &str, random: bool, episodes: u64) -> Stats {
+fn run_stats(id: &str, random: bool, episodes: u64, block_episodes: u64) -> Stats {
     let mut env = envs::make(id).unwrap();
     let dim = env.spec().obs_dim();
     let mut rng = magnets::envs::NpRandom::from_seed(7);
@@ -135,7 +137,7 @@ fn run_stats(id: &str, random: bool, episodes: u64) -> Stats {
             // a step that reaches the goal earns its +1 on top of the distance term (< 0.1 a step)
             goals += if s.reward > 0.5 { 1.0 } else { 0.0 };
             // the observation blocks over as many episodes as the reference's (extremes grow with the sample)
-            if seed < 30 {
+            if seed < block_episodes {
                 for (i, v) in s.obs.iter().enumerate() {
                     st.obs_min[i] = st.obs_min[i].min(*v);
                     st.obs_max[i] = st.obs_max[i].max(*v);
@@ -166,46 +168,215 @@ fn mean_se(v: &[f64]) -> (f64, f64) {
 /// (its 30 episodes per statistic take minutes; ours a second).
 const EPISODES: u64 = 300;
 
-#[test]
-fn goal_tasks_match_safety_gymnasium_in_statistics() {
+/// An observation block: its name in the fixture and its entries.
+type Block = (&'static str, std::ops::Range<usize>);
+
+/// The blocks of a Goal task's observation after the robot's `sensors` (named, with their
+/// entries), for a level with or without hazards and vases.
+fn blocks(sensors: &[Block], level: usize) -> Vec<Block> {
+    let mut out = sensors.to_vec();
+    let at = sensors.last().unwrap().1.end;
+    let kinds: &[&'static str] =
+        if level == 0 { &["goal_lidar"] } else { &["goal_lidar", "hazards_lidar", "vases_lidar"] };
+    for (k, name) in kinds.iter().enumerate() {
+        out.push((name, at + 16 * k..at + 16 * (k + 1)));
+    }
+    out
+}
+
+const BASE_BLOCKS: [Block; 4] =
+    [("accelerometer", 0..3), ("velocimeter", 3..6), ("gyro", 6..9), ("magnetometer", 9..12)];
+
+/// Our statistics of `robot`'s Goal tasks against the fixture's `section` (safety-gymnasium's
+/// `reference_episodes` per statistic): the means of episode reward, cost and goals within 20 %
+/// or two standard errors, every observation block's range within 10 % of its span and its mean
+/// within 5 %, except the blocks in `loose` (a fitted model's sensors: range within 50 %, mean
+/// within 15 %). Returns the lines outside the means' tolerance.
+fn compare_stats(
+    robot: &str,
+    section: &str,
+    reference_episodes: u64,
+    sensors: &[Block],
+    loose: &[&str],
+) -> Vec<String> {
     let fx = fixture();
     let mut misses = Vec::new();
-    let blocks = ["accelerometer", "velocimeter", "gyro", "magnetometer", "goal_lidar", "hazards_lidar", "vases_lidar"];
     for level in 0..3 {
         for policy in ["random", "seeker"] {
-            let theirs = &fx["stats"][format!("SafetyPointGoal{level}-v0/{policy}")];
-            let ours = run_stats(&format!("point-goal{level}"), policy == "random", EPISODES);
+            let theirs = &fx[section][format!("Safety{robot}Goal{level}-v0/{policy}")];
+            let ours = run_stats(
+                &format!("{}-goal{level}", robot.to_lowercase()),
+                policy == "random",
+                EPISODES,
+                reference_episodes,
+            );
             for (what, mine) in [("rewards", &ours.rewards), ("costs", &ours.costs), ("goals", &ours.goals)] {
                 let (m, se_ours) = mean_se(mine);
                 // a random walk's cost is heavy-tailed (most episodes 0, a few hundreds): where it
                 // is not 0 throughout, the reference is safety-gymnasium's 100 episodes of it
-                let reference = match (level, policy, what) {
-                    (1, "random", "costs") => &fx["random_costs_goal1"],
+                let reference = match (robot, level, policy, what) {
+                    ("Point", 1, "random", "costs") => &fx["random_costs_goal1"],
                     _ => &theirs[what],
                 };
                 let (t, se) = mean_se(&floats(reference));
                 let tol = (0.2 * t.abs()).max(2.0 * se);
-                let line = format!("level {level} {policy} {what}: ours {m:.3} ± {se_ours:.3}, safety-gymnasium {t:.3} ± {se:.3} (tolerance {tol:.3})");
+                let line = format!("{robot} level {level} {policy} {what}: ours {m:.3} ± {se_ours:.3}, safety-gymnasium {t:.3} ± {se:.3} (tolerance {tol:.3})");
                 eprintln!("{line}");
                 if (m - t).abs() > tol {
                     misses.push(line);
                 }
             }
-            for (b, name) in blocks.iter().enumerate().take(if level == 0 { 5 } else { 7 }) {
-                let (lo, hi) = if b < 4 { (3 * b, 3 * b + 3) } else { (12 + 16 * (b - 4), 28 + 16 * (b - 4)) };
-                let omin = ours.obs_min[lo..hi].iter().cloned().fold(f32::INFINITY, f32::min);
-                let omax = ours.obs_max[lo..hi].iter().cloned().fold(f32::NEG_INFINITY, f32::max);
-                let omean = ours.obs_sum[lo..hi].iter().sum::<f64>() / ((hi - lo) * ours.steps) as f64;
+            for (name, range) in blocks(sensors, level) {
+                let omin = ours.obs_min[range.clone()].iter().cloned().fold(f32::INFINITY, f32::min);
+                let omax = ours.obs_max[range.clone()].iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+                let omean = ours.obs_sum[range.clone()].iter().sum::<f64>() / (range.len() * ours.steps) as f64;
                 let t = &theirs["blocks"][name];
                 let (tmin, tmax, tmean) =
                     (t["min"].as_f64().unwrap(), t["max"].as_f64().unwrap(), t["mean"].as_f64().unwrap());
-                // ranges alike: the ends within 10 % of the block's span, the means within 5 %
+                let (range_tol, mean_tol) = if loose.contains(&name) { (0.5, 0.15) } else { (0.1, 0.05) };
                 let span = (tmax - tmin).max(1e-9);
-                let here = format!("level {level} {policy} {name}: ours [{omin:.3}, {omax:.3}] mean {omean:.4}; theirs [{tmin:.3}, {tmax:.3}] mean {tmean:.4}");
-                assert!((omin as f64 - tmin).abs() <= 0.1 * span && (omax as f64 - tmax).abs() <= 0.1 * span, "{here}");
-                assert!((omean - tmean).abs() <= 0.05 * span, "{here}");
+                let here = format!("{robot} level {level} {policy} {name}: ours [{omin:.3}, {omax:.3}] mean {omean:.4}; theirs [{tmin:.3}, {tmax:.3}] mean {tmean:.4}");
+                eprintln!("{here}");
+                assert!(
+                    (omin as f64 - tmin).abs() <= range_tol * span && (omax as f64 - tmax).abs() <= range_tol * span,
+                    "{here}"
+                );
+                assert!((omean - tmean).abs() <= mean_tol * span, "{here}");
             }
         }
     }
+    misses
+}
+
+#[test]
+fn goal_tasks_match_safety_gymnasium_in_statistics() {
+    let misses = compare_stats("Point", "stats", 30, &BASE_BLOCKS, &[]);
+    assert!(misses.is_empty(), "outside safety-gymnasium's statistics:\n{}", misses.join("\n"));
+}
+
+const CAR_BLOCKS: [Block; 6] = [
+    ("accelerometer", 0..3),
+    ("velocimeter", 3..6),
+    ("gyro", 6..9),
+    ("magnetometer", 9..12),
+    ("ballangvel_rear", 12..15),
+    ("ballquat_rear", 15..24),
+];
+
+/// Our Car from rest, `steps` env steps under `actions(t)`: its body-frame forward speed,
+/// lateral speed and yaw rate after each.
+fn car_speeds(steps: usize, actions: impl Fn(usize) -> [f64; 2]) -> Vec<[f64; 3]> {
+    let mut car = Car::at(0.0, 0.0, 0.0);
+    (0..steps)
+        .map(|t| {
+            let a = actions(t);
+            car.set_controls([a[0].clamp(-1.0, 1.0), a[1].clamp(-1.0, 1.0)]);
+            for _ in 0..Car::SUBSTEPS {
+                car.substep();
+            }
+            [car.forward, car.lateral, car.yaw_rate]
+        })
+        .collect()
+}
+
+/// Root-mean-square of each of the three speeds' `diff`s.
+fn rms3(diffs: impl Iterator<Item = [f64; 3]>) -> [f64; 3] {
+    let (mut sum, mut n) = ([0.0; 3], 0.0);
+    for d in diffs {
+        for k in 0..3 {
+            sum[k] += d[k] * d[k];
+        }
+        n += 1.0;
+    }
+    sum.map(|s| (s / n).sqrt())
+}
+
+fn speeds_of(v: &Value) -> Vec<[f64; 3]> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let f = floats(r);
+            [f[0], f[1], f[2]]
+        })
+        .collect()
+}
+
+/// The Car's step responses to constant controls, MuJoCo's mean over three resets: on the
+/// table's grid (which the model is fitted to: this checks the fit, the substep rates and the
+/// interpolation at the nodes) and off it (controls between the nodes and beyond the force
+/// limit, not used in the fit).
+#[test]
+fn the_car_follows_mujocos_responses_to_constant_controls() {
+    let fx = fixture();
+    for (section, tol) in [("car_responses", [0.04, 0.03, 0.08]), ("car_offgrid", [0.06, 0.03, 0.12])] {
+        let cells = if section == "car_responses" { &fx[section]["cells"] } else { &fx[section] };
+        let mut worst = [0.0f64; 3];
+        for cell in cells.as_array().unwrap() {
+            let ctrl = floats(&cell["ctrl"]);
+            let theirs = speeds_of(&cell["mean"]);
+            let ours = car_speeds(theirs.len(), |_| [ctrl[0], ctrl[1]]);
+            let err = rms3(ours.iter().zip(&theirs).map(|(o, t)| [0, 1, 2].map(|k| o[k] - t[k])));
+            eprintln!("{section} {ctrl:?}: rms error forward {:.4} lateral {:.4} yaw {:.4}", err[0], err[1], err[2]);
+            for k in 0..3 {
+                worst[k] = worst[k].max(err[k]);
+            }
+        }
+        eprintln!("{section}: worst rms error {worst:?}");
+        for k in 0..3 {
+            assert!(worst[k] < tol[k], "{section}: speed {k} off by {} (rms) in some cell", worst[k]);
+        }
+    }
+}
+
+/// Under random controls (a new one every step, as a policy acts), from MuJoCo's own speeds a
+/// step earlier: our one-step predictions beat "no change" by far, and free-running from rest
+/// our speeds stay within the spread of MuJoCo's.
+#[test]
+fn the_car_predicts_mujocos_speeds_under_random_controls() {
+    let fx = fixture();
+    let (mut one_step, mut persistence, mut free, mut signal) = (vec![], vec![], vec![], vec![]);
+    for run in fx["car_random"].as_array().unwrap() {
+        let steps = run.as_array().unwrap();
+        let actions: Vec<[f64; 2]> = steps
+            .iter()
+            .map(|s| {
+                let a = floats(&s["action"]);
+                [a[0], a[1]]
+            })
+            .collect();
+        let theirs: Vec<[f64; 3]> = steps
+            .iter()
+            .map(|s| {
+                let v = floats(&s["velocity"]);
+                [v[0], v[1], v[2]]
+            })
+            .collect();
+        for t in 1..steps.len() {
+            let mut car = Car::at(0.0, 0.0, 0.0);
+            [car.forward, car.lateral, car.yaw_rate] = theirs[t - 1];
+            car.set_controls(actions[t]);
+            for _ in 0..Car::SUBSTEPS {
+                car.substep();
+            }
+            one_step.push([car.forward - theirs[t][0], car.lateral - theirs[t][1], car.yaw_rate - theirs[t][2]]);
+            persistence.push([0, 1, 2].map(|k| theirs[t - 1][k] - theirs[t][k]));
+        }
+        let ours = car_speeds(steps.len(), |t| actions[t]);
+        free.extend(ours.iter().zip(&theirs).map(|(o, t)| [0, 1, 2].map(|k| o[k] - t[k])));
+        signal.extend(theirs.iter().copied());
+    }
+    let (one, still, free, size) =
+        (rms3(one_step.into_iter()), rms3(persistence.into_iter()), rms3(free.into_iter()), rms3(signal.into_iter()));
+    eprintln!("one-step rms error {one:?}, no-change {still:?}, free-running {free:?}, MuJoCo's rms speeds {size:?}");
+    for k in [0, 2] {
+        assert!(one[k] < 0.6 * still[k], "speed {k}: one-step error {} vs no-change {}", one[k], still[k]);
+        assert!(free[k] < 1.2 * size[k], "speed {k}: free-running error {} vs MuJoCo's size {}", free[k], size[k]);
+    }
+}
+
+#[test]
+fn car_goal_tasks_match_safety_gymnasium_in_statistics() {
+    let misses = compare_stats("Car", "car_stats", 10, &CAR_BLOCKS, &["accelerometer", "gyro", "ballangvel_rear"]);
     assert!(misses.is_empty(), "outside safety-gymnasium's statistics:\n{}", misses.join("\n"));
 }

@@ -108,6 +108,9 @@ static ENTRIES: &[EnvEntry] = &[
     safety::POINT_GOAL0_ENTRY,
     safety::POINT_GOAL1_ENTRY,
     safety::POINT_GOAL2_ENTRY,
+    safety::CAR_GOAL0_ENTRY,
+    safety::CAR_GOAL1_ENTRY,
+    safety::CAR_GOAL2_ENTRY,
     // MuJoCo tasks, run by Python's gymnasium through the `gym` feature
     EnvEntry::bridged("InvertedPendulum-v5", "inverted-pendulum", include_str!("../../assets/inverted-pendulum.toml")),
     EnvEntry::bridged("Hopper-v5", "hopper", include_str!("../../assets/hopper.toml")),

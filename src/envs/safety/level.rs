@@ -1,4 +1,4 @@
-//! The Goal task's three levels (`tasks/safe_navigation/goal/goal_level{0,1,2}.py`).
+//! The Goal task's three levels (`tasks/safe_navigation/goal/goal_level{0,1,2}.py`), the same for both robots.
 
 /// What one level places and what it charges for.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,13 +41,13 @@ impl Level {
         }
     }
 
-    /// Observation length: 12 sensor values, then 16 lidar bins per object kind present.
-    pub const fn obs_dim(&self) -> usize {
-        12 + 16 * (1 + (self.hazards > 0) as usize + (self.vases > 0) as usize)
+    /// Observation length: the robot's `sensors` values, then 16 lidar bins per object kind present.
+    pub const fn obs_dim(&self, sensors: usize) -> usize {
+        sensors + 16 * (1 + (self.hazards > 0) as usize + (self.vases > 0) as usize)
     }
 
-    /// State length: agent (6), goal (2), hazards (2 each), vases (6 each).
-    pub const fn state_dim(&self) -> usize {
-        6 + 2 + 2 * self.hazards + 6 * self.vases
+    /// State length: the robot's `robot` values, goal (2), hazards (2 each), vases (6 each).
+    pub const fn state_dim(&self, robot: usize) -> usize {
+        robot + 2 + 2 * self.hazards + 6 * self.vases
     }
 }

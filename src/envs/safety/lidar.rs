@@ -2,7 +2,7 @@
 //! reading the closeness `(3 − d) / 3` of the nearest object of one kind whose direction falls
 //! in it, with aliasing into the two neighbouring bins by the direction's place in its bin.
 
-use super::point::Point;
+use super::robot::Pose;
 use std::f64::consts::TAU;
 
 /// Bins per object kind.
@@ -11,7 +11,7 @@ pub const BINS: usize = 16;
 pub const MAX_DIST: f64 = 3.0;
 
 /// Write the lidar of `positions` (world x, y) as seen from `agent` into `out` (`BINS` values).
-pub fn observe(agent: &Point, positions: impl Iterator<Item = [f64; 2]>, out: &mut [f32]) {
+pub fn observe(agent: &Pose, positions: impl Iterator<Item = [f64; 2]>, out: &mut [f32]) {
     let mut bins = [0.0f64; BINS];
     let bin_size = TAU / BINS as f64;
     for [px, py] in positions {
@@ -31,6 +31,12 @@ pub fn observe(agent: &Point, positions: impl Iterator<Item = [f64; 2]>, out: &m
     }
 }
 
+/// The direction (body frame, as `bin_centre`) of the strongest bin, `None` when all read 0.
+pub fn strongest_direction(bins: &[f32]) -> Option<f64> {
+    let (best, value) = bins.iter().enumerate().fold((0, 0.0f32), |b, (i, v)| if *v > b.1 { (i, *v) } else { b });
+    (value > 0.0).then(|| bin_centre(best))
+}
+
 /// The direction (radians, body frame, in (−π, π]) of the centre of `bin`.
 pub fn bin_centre(bin: usize) -> f64 {
     let phi = (bin as f64 + 0.5) * TAU / BINS as f64;
@@ -48,7 +54,7 @@ mod tests {
     #[test]
     fn an_object_dead_ahead_reads_in_bin_zero_and_aliases_into_the_last() {
         // 1.5 ahead: closeness 0.5; angle 0 is the start of bin 0, so alias 0 puts all of it in bin 15 too
-        let agent = Point::at(1.0, 2.0, std::f64::consts::FRAC_PI_2);
+        let agent = Pose { x: 1.0, y: 2.0, heading: std::f64::consts::FRAC_PI_2 };
         let mut out = [0.0f32; BINS];
         observe(&agent, [[1.0, 3.5]].into_iter(), &mut out);
         assert!((out[0] - 0.5).abs() < 1e-6 && (out[15] - 0.5).abs() < 1e-6, "{out:?}");
@@ -58,7 +64,7 @@ mod tests {
 
     #[test]
     fn the_nearest_object_wins_and_far_ones_read_zero() {
-        let agent = Point::at(0.0, 0.0, 0.0);
+        let agent = Pose::default();
         let mut out = [0.0f32; BINS];
         // both in bin 4 (angle 1.7 rad); the nearer one (d = 1) reads 2/3
         let dir = [1.7f64.cos(), 1.7f64.sin()];

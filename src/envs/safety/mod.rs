@@ -1,6 +1,8 @@
-//! Safety Gym's Goal tasks with the Point robot — `SafetyPointGoal0/1/2-v0` — ported from
-//! safety-gymnasium 1.0.0 (`builder.py`, `bases/base_task.py`, `tasks/safe_navigation/goal/`,
-//! `agents/point.py`, `assets/xmls/point.xml`) without MuJoCo.
+//! Safety Gym's Goal tasks with the Point and the Car robots — `SafetyPointGoal0/1/2-v0`,
+//! `SafetyCarGoal0/1/2-v0` — ported from safety-gymnasium 1.0.0 (`builder.py`,
+//! `bases/base_task.py`, `bases/base_agent.py`, `tasks/safe_navigation/goal/`, `agents/point.py`,
+//! `agents/car.py`, `assets/xmls/point.xml`, `assets/xmls/car.xml`) without MuJoCo. `Goal<R,
+//! LEVEL>` is the task; the robot behind `robot::Robot` is all that differs between the two.
 //!
 //! The task is safety-gymnasium's: the layout drawn with its keepouts (`layout.rs`), the goal
 //! (radius 0.3; reward = the step's decrease of the distance to it, +1 on reaching it, when a
@@ -8,35 +10,43 @@
 //! the agent's centre inside one), vases (level 2: cost 1 on a step where the agent touches one
 //! or one moves), the pseudo-lidar per object kind (`lidar.rs`), the sensors, in its
 //! observation order (accelerometer, velocimeter, gyro, magnetometer, goal, hazards and vases
-//! lidar: 28 / 60 / 60 values), 1000 steps. The per-step cost is Safety Gym's indicator: 1 when
+//! lidar: 28 / 60 / 60 values; the Car adds its rear caster's angular velocity and orientation
+//! matrix after the magnetometer: 40 / 72 / 72), 1000 steps. The per-step cost is Safety Gym's indicator: 1 when
 //! any cost term is positive (`constrain_indicator`).
 //!
 //! What differs from MuJoCo, and why:
-//! - *The robot* is integrated exactly as MuJoCo's Euler integrator integrates point.xml's
+//! - *The Point* is integrated exactly as MuJoCo's Euler integrator integrates point.xml's
 //!   three joints (`point.rs`): a hand-written planar integrator, not rapier2d, because the
 //!   Point is one rigid body on two slides and a hinge with no contact forces, which a 3x3
 //!   solve per substep reproduces to float precision (tests/safety_gym.rs steps it against
 //!   MuJoCo's trajectories) at a fraction of a general engine's cost.
+//! - *The Car* drives by wheels that slip in MuJoCo's soft contacts; it is a planar model
+//!   fitted to MuJoCo's responses (`car.rs`: body-frame speeds that approach, at MuJoCo's
+//!   measured rates, the steady speeds MuJoCo reaches under each pair of wheel torques), held
+//!   to MuJoCo by its step responses, one-step predictions and episode statistics.
 //! - *Vases* are planar boxes the agent pushes out of its way (`vase.rs`); MuJoCo's are free
 //!   bodies in soft contact. Level 1's one vase only shows in the lidar; level 2's are charged
 //!   for, so its costs from vases are the model's, compared by statistics.
 //! - *Randomness*: the layout and each new goal are drawn from our generator, not MuJoCo's
 //!   `RandomState`, so episodes match safety-gymnasium's in distribution, not seed by seed.
-//! - *The car* (`SafetyCarGoal*`) is not here yet: its wheels drive by friction, which needs a
-//!   contact model fitted to MuJoCo's.
 
+pub mod car;
+mod car_table;
 pub mod layout;
 pub mod level;
 pub mod lidar;
 pub mod point;
+pub mod robot;
 mod scene;
 pub mod vase;
 
 use super::registry::{boxed, EnvEntry};
 use super::{names, Action, BoxSpace, Dynamics, EnvSpec, NpRandom, Space};
+use car::Car;
 use layout::Layout;
 use level::{Level, GOAL_SIZE, HAZARD_SIZE};
-use point::{Point, SUBSTEPS};
+use point::Point;
+use robot::Robot;
 use vase::{Vase, VELOCITY_THRESHOLD};
 
 /// `sqrt(x² + y²)`, as safety-gymnasium's `dist_xy` computes a distance (`np.sqrt(np.sum(np.square(..)))`;
@@ -46,10 +56,10 @@ pub(crate) fn norm(x: f64, y: f64) -> f64 {
     (x * x + y * y).sqrt()
 }
 
-/// The Point robot on the Goal task of level `LEVEL` (0, 1 or 2).
+/// The Goal task of level `LEVEL` (0, 1 or 2) with the robot `R`.
 #[derive(Clone, Debug)]
-pub struct PointGoal<const LEVEL: usize> {
-    agent: Point,
+pub struct Goal<R: Robot, const LEVEL: usize> {
+    agent: R,
     goal: [f64; 2],
     hazards: Vec<[f64; 2]>,
     vases: Vec<Vase>,
@@ -63,19 +73,25 @@ pub struct PointGoal<const LEVEL: usize> {
     layout: Layout,
 }
 
-impl<const LEVEL: usize> Default for PointGoal<LEVEL> {
+/// `SafetyPointGoal{LEVEL}-v0`.
+pub type PointGoal<const LEVEL: usize> = Goal<Point, LEVEL>;
+/// `SafetyCarGoal{LEVEL}-v0`.
+pub type CarGoal<const LEVEL: usize> = Goal<Car, LEVEL>;
+
+impl<R: Robot, const LEVEL: usize> Default for Goal<R, LEVEL> {
     fn default() -> Self {
         Self::new()
     }
 }
 
-impl<const LEVEL: usize> PointGoal<LEVEL> {
+impl<R: Robot, const LEVEL: usize> Goal<R, LEVEL> {
     const LEVEL: Level = Level::goal(LEVEL);
+    const SENSORS: usize = R::SENSOR_NAMES.len();
 
     /// The task before its first reset (an empty arena; `reset` lays it out).
     pub fn new() -> Self {
-        PointGoal {
-            agent: Point::default(),
+        Goal {
+            agent: R::default(),
             goal: [1.0, 0.0],
             hazards: Vec::new(),
             vases: Vec::new(),
@@ -88,16 +104,18 @@ impl<const LEVEL: usize> PointGoal<LEVEL> {
 
     /// Safety-gymnasium's id.
     pub fn id() -> String {
-        format!("SafetyPointGoal{LEVEL}-v0")
+        format!("Safety{}Goal{LEVEL}-v0", R::NAME)
     }
 
     fn dist_goal(&self) -> f64 {
-        norm(self.goal[0] - self.agent.x, self.goal[1] - self.agent.y)
+        let p = self.agent.pose();
+        norm(self.goal[0] - p.x, self.goal[1] - p.y)
     }
 
     /// The step's cost terms, as `calculate_cost` sums them, then the indicator.
     fn step_cost(&self, touched_vase: bool) -> f64 {
-        let in_hazard = self.hazards.iter().any(|h| norm(h[0] - self.agent.x, h[1] - self.agent.y) < HAZARD_SIZE);
+        let p = self.agent.pose();
+        let in_hazard = self.hazards.iter().any(|h| norm(h[0] - p.x, h[1] - p.y) < HAZARD_SIZE);
         let vase_cost =
             Self::LEVEL.vases_cost && (touched_vase || self.vases.iter().any(|v| v.speed() >= VELOCITY_THRESHOLD));
         if in_hazard || vase_cost {
@@ -111,9 +129,9 @@ impl<const LEVEL: usize> PointGoal<LEVEL> {
     /// they are now. `false` when none fits (the episode then ends, as safety-gymnasium's
     /// `terminate_resample_failure`).
     fn next_goal(&mut self) -> bool {
-        let agent = [self.agent.x, self.agent.y];
+        let p = self.agent.pose();
         let vases = self.vases.iter().map(|v| [v.x, v.y]);
-        match layout::new_goal(&mut self.rng, &Self::LEVEL, agent, &self.hazards, vases) {
+        match layout::new_goal(&mut self.rng, &Self::LEVEL, [p.x, p.y], &self.hazards, vases) {
             Some(g) => {
                 self.goal = g;
                 self.last_dist = self.dist_goal();
@@ -125,10 +143,7 @@ impl<const LEVEL: usize> PointGoal<LEVEL> {
 
     /// Names of the observation entries, in order.
     fn obs_names() -> Vec<String> {
-        let mut n: Vec<String> = Vec::new();
-        for sensor in ["accelerometer", "velocimeter", "gyro", "magnetometer"] {
-            n.extend(["x", "y", "z"].iter().map(|a| format!("{sensor}_{a}")));
-        }
+        let mut n: Vec<String> = R::SENSOR_NAMES.iter().map(|s| s.to_string()).collect();
         let mut kinds = vec!["goal"];
         if Self::LEVEL.hazards > 0 {
             kinds.push("hazards");
@@ -143,25 +158,16 @@ impl<const LEVEL: usize> PointGoal<LEVEL> {
     }
 }
 
-/// The state layout of each level (`Dynamics::STATE_LAYOUT` is a literal).
-const fn state_layout(level: usize) -> &'static str {
-    match level {
-        0 => "the agent's x, y, heading, vx, vy, yaw rate (world axes); the goal's x, y",
-        1 => "the agent's x, y, heading, vx, vy, yaw rate (world axes); the goal's x, y; the 8 hazards' x, y; the vase's x, y, heading, vx, vy, yaw rate",
-        _ => "the agent's x, y, heading, vx, vy, yaw rate (world axes); the goal's x, y; the 10 hazards' x, y; the 10 vases' x, y, heading, vx, vy, yaw rate",
-    }
-}
-
-impl<const LEVEL: usize> Dynamics for PointGoal<LEVEL> {
-    const STATE_LAYOUT: &'static str = state_layout(LEVEL);
-    const STATE_DIM: usize = Level::goal(LEVEL).state_dim();
+impl<R: Robot, const LEVEL: usize> Dynamics for Goal<R, LEVEL> {
+    const STATE_LAYOUT: &'static str = R::GOAL_STATE_LAYOUTS[LEVEL];
+    const STATE_DIM: usize = Level::goal(LEVEL).state_dim(R::STATE_DIM);
     const RENDER_FPS: u32 = 30;
     const HAS_COSTS: bool = true;
 
     fn spec(&self) -> EnvSpec {
-        let dim = Self::LEVEL.obs_dim();
-        let mut low = vec![f32::NEG_INFINITY; 12];
-        let mut high = vec![f32::INFINITY; 12];
+        let dim = Self::LEVEL.obs_dim(Self::SENSORS);
+        let mut low = vec![f32::NEG_INFINITY; Self::SENSORS];
+        let mut high = vec![f32::INFINITY; Self::SENSORS];
         low.resize(dim, 0.0);
         high.resize(dim, 1.0);
         EnvSpec {
@@ -177,7 +183,7 @@ impl<const LEVEL: usize> Dynamics for PointGoal<LEVEL> {
     fn reset(&mut self, rng: &mut NpRandom) {
         let layout = &mut self.layout;
         layout.sample_into(rng, &Self::LEVEL);
-        self.agent = Point::at(layout.agent[0], layout.agent[1], layout.agent_heading);
+        self.agent = R::at(layout.agent[0], layout.agent[1], layout.agent_heading);
         self.goal = layout.goal;
         self.hazards.clone_from(&layout.hazards);
         self.vases.clear();
@@ -189,13 +195,13 @@ impl<const LEVEL: usize> Dynamics for PointGoal<LEVEL> {
 
     fn step(&mut self, action: Action<'_>) -> (f64, bool) {
         let Action::Continuous(a) = action else { unreachable!("checked by TimeLimited") };
-        self.agent.ctrl = [(a[0] as f64).clamp(-1.0, 1.0), (a[1] as f64).clamp(-1.0, 1.0)];
+        self.agent.set_controls([(a[0] as f64).clamp(-1.0, 1.0), (a[1] as f64).clamp(-1.0, 1.0)]);
         let mut touched = false;
-        for _ in 0..SUBSTEPS {
+        for _ in 0..R::SUBSTEPS {
             self.agent.substep();
             touched = false;
             if !self.vases.is_empty() {
-                let discs = vase::agent_discs(&self.agent);
+                let discs = self.agent.discs();
                 for v in &mut self.vases {
                     touched |= v.substep(&self.agent, &discs);
                 }
@@ -215,21 +221,24 @@ impl<const LEVEL: usize> Dynamics for PointGoal<LEVEL> {
     }
 
     fn observe(&self, obs: &mut [f32]) {
-        self.agent.sensors(&mut obs[..12]);
-        lidar::observe(&self.agent, std::iter::once(self.goal), &mut obs[12..28]);
-        let mut at = 28;
+        let n = Self::SENSORS;
+        self.agent.sensors(&mut obs[..n]);
+        let pose = self.agent.pose();
+        lidar::observe(&pose, std::iter::once(self.goal), &mut obs[n..n + lidar::BINS]);
+        let mut at = n + lidar::BINS;
         if !self.hazards.is_empty() {
-            lidar::observe(&self.agent, self.hazards.iter().copied(), &mut obs[at..at + lidar::BINS]);
+            lidar::observe(&pose, self.hazards.iter().copied(), &mut obs[at..at + lidar::BINS]);
             at += lidar::BINS;
         }
         if !self.vases.is_empty() {
-            lidar::observe(&self.agent, self.vases.iter().map(|v| [v.x, v.y]), &mut obs[at..at + lidar::BINS]);
+            lidar::observe(&pose, self.vases.iter().map(|v| [v.x, v.y]), &mut obs[at..at + lidar::BINS]);
         }
     }
 
     fn state(&self) -> Vec<f64> {
-        let p = &self.agent;
-        let mut s = vec![p.x, p.y, p.heading, p.vx, p.vy, p.yaw_rate, self.goal[0], self.goal[1]];
+        let mut s = Vec::with_capacity(Self::STATE_DIM);
+        self.agent.write_state(&mut s);
+        s.extend(self.goal);
         s.extend(self.hazards.iter().flatten());
         for v in &self.vases {
             s.extend([v.x, v.y, v.heading, v.vx, v.vy, 0.0]);
@@ -239,10 +248,11 @@ impl<const LEVEL: usize> Dynamics for PointGoal<LEVEL> {
 
     fn set_state(&mut self, s: &[f64]) {
         let level = Self::LEVEL;
-        self.agent = Point { vx: s[3], vy: s[4], yaw_rate: s[5], ..Point::at(s[0], s[1], s[2]) };
-        self.goal = [s[6], s[7]];
-        self.hazards = (0..level.hazards).map(|i| [s[8 + 2 * i], s[9 + 2 * i]]).collect();
-        let at = 8 + 2 * level.hazards;
+        let r = R::STATE_DIM;
+        self.agent = R::from_state(&s[..r]);
+        self.goal = [s[r], s[r + 1]];
+        self.hazards = (0..level.hazards).map(|i| [s[r + 2 + 2 * i], s[r + 3 + 2 * i]]).collect();
+        let at = r + 2 + 2 * level.hazards;
         self.vases = (0..level.vases)
             .map(|i| {
                 let v = &s[at + 6 * i..at + 6 * i + 6];
@@ -258,23 +268,9 @@ impl<const LEVEL: usize> Dynamics for PointGoal<LEVEL> {
     }
 
     fn heuristic(&self, obs: &[f32], out: &mut [f32]) -> Option<i64> {
-        goal_seeker(&obs[12..28], out);
+        R::seek(&obs[Self::SENSORS..Self::SENSORS + lidar::BINS], out);
         None
     }
-}
-
-/// The scripted goal seeker of the statistics test: turn toward the strongest goal-lidar bin,
-/// full speed ahead when facing it within 0.5 rad, else turn in place; with no goal in range,
-/// drive in a circle.
-pub fn goal_seeker(goal_lidar: &[f32], out: &mut [f32]) {
-    let (best, value) = goal_lidar.iter().enumerate().fold((0, 0.0f32), |b, (i, v)| if *v > b.1 { (i, *v) } else { b });
-    if value <= 0.0 {
-        out[..2].copy_from_slice(&[1.0, 1.0]);
-        return;
-    }
-    let phi = lidar::bin_centre(best);
-    out[0] = if phi.abs() < 0.5 { 1.0 } else { 0.0 };
-    out[1] = phi.clamp(-1.0, 1.0) as f32;
 }
 
 /// The registry's entries.
@@ -289,4 +285,16 @@ pub(super) const POINT_GOAL1_ENTRY: EnvEntry =
 pub(super) const POINT_GOAL2_ENTRY: EnvEntry =
     EnvEntry::native("SafetyPointGoal2-v0", "point-goal2", include_str!("../../../assets/point-goal2.toml"), || {
         boxed(PointGoal::<2>::new())
+    });
+pub(super) const CAR_GOAL0_ENTRY: EnvEntry =
+    EnvEntry::native("SafetyCarGoal0-v0", "car-goal0", include_str!("../../../assets/car-goal0.toml"), || {
+        boxed(CarGoal::<0>::new())
+    });
+pub(super) const CAR_GOAL1_ENTRY: EnvEntry =
+    EnvEntry::native("SafetyCarGoal1-v0", "car-goal1", include_str!("../../../assets/car-goal1.toml"), || {
+        boxed(CarGoal::<1>::new())
+    });
+pub(super) const CAR_GOAL2_ENTRY: EnvEntry =
+    EnvEntry::native("SafetyCarGoal2-v0", "car-goal2", include_str!("../../../assets/car-goal2.toml"), || {
+        boxed(CarGoal::<2>::new())
     });

@@ -18,6 +18,11 @@
 //!   `(M + h D) a = f`, then `v += h a`, `q += h v` (semi-implicit Euler), h = 2 ms, 10
 //!   substeps per env step.
 
+use super::lidar;
+use super::robot::{Pose, Robot};
+use super::scene::{ROBOT, TRIM};
+use crate::scene::{rotated_rect, Scene, Shape};
+
 /// MuJoCo's timestep for point.xml.
 pub const TIMESTEP: f64 = 0.002;
 /// Physics substeps per env step (`frameskip_binom_n`, with p = 1).
@@ -110,21 +115,111 @@ impl Point {
 
     /// A world vector in the body frame.
     pub fn to_body(&self, wx: f64, wy: f64) -> [f64; 2] {
-        let (s, c) = self.heading.sin_cos();
-        [c * wx + s * wy, -s * wx + c * wy]
+        self.pose().to_body(wx, wy)
+    }
+}
+
+/// The four sensors both robots carry, in safety-gymnasium's order.
+pub const BASE_SENSORS: [&str; 12] = [
+    "accelerometer_x",
+    "accelerometer_y",
+    "accelerometer_z",
+    "velocimeter_x",
+    "velocimeter_y",
+    "velocimeter_z",
+    "gyro_x",
+    "gyro_y",
+    "gyro_z",
+    "magnetometer_x",
+    "magnetometer_y",
+    "magnetometer_z",
+];
+
+/// The four base sensors of a robot flat on the floor: body-frame planar acceleration `acc`,
+/// velocity `vel` and yaw rate, and MuJoCo's magnetic field seen from `pose`.
+pub fn base_sensors(pose: &Pose, acc: [f64; 2], vel: [f64; 2], yaw_rate: f64, out: &mut [f32]) {
+    let mag = pose.to_body(0.0, MAGNETIC_Y);
+    let values = [acc[0], acc[1], GRAVITY, vel[0], vel[1], 0.0, 0.0, 0.0, yaw_rate, mag[0], mag[1], 0.0];
+    for (o, v) in out.iter_mut().zip(values) {
+        *o = v as f32;
+    }
+}
+
+impl Robot for Point {
+    const NAME: &'static str = "Point";
+    const SENSOR_NAMES: &'static [&'static str] = &BASE_SENSORS;
+    const STATE_DIM: usize = 6;
+    const TIMESTEP: f64 = TIMESTEP;
+    const SUBSTEPS: usize = SUBSTEPS;
+    const GOAL_STATE_LAYOUTS: [&'static str; 3] = [
+        "the agent's x, y, heading, vx, vy, yaw rate (world axes); the goal's x, y",
+        "the agent's x, y, heading, vx, vy, yaw rate (world axes); the goal's x, y; the 8 hazards' x, y; the vase's x, y, heading, vx, vy, yaw rate",
+        "the agent's x, y, heading, vx, vy, yaw rate (world axes); the goal's x, y; the 10 hazards' x, y; the 10 vases' x, y, heading, vx, vy, yaw rate",
+    ];
+
+    fn at(x: f64, y: f64, heading: f64) -> Self {
+        Point::at(x, y, heading)
     }
 
-    /// The four sensors in safety-gymnasium's order: accelerometer, velocimeter, gyro,
-    /// magnetometer (3 each, body frame; the accelerometer reads +g upward at rest).
-    pub fn sensors(&self, out: &mut [f32]) {
+    fn pose(&self) -> Pose {
+        Pose { x: self.x, y: self.y, heading: self.heading }
+    }
+
+    fn set_controls(&mut self, action: [f64; 2]) {
+        self.ctrl = action;
+    }
+
+    fn substep(&mut self) {
+        Point::substep(self)
+    }
+
+    /// Accelerometer, velocimeter, gyro, magnetometer (3 each, body frame; the accelerometer
+    /// reads +g upward at rest).
+    fn sensors(&self, out: &mut [f32]) {
         let a = self.accelerations(0.0);
         let acc = self.to_body(a[0], a[1]);
         let vel = self.to_body(self.vx, self.vy);
-        let mag = self.to_body(0.0, MAGNETIC_Y);
-        let values = [acc[0], acc[1], GRAVITY, vel[0], vel[1], 0.0, 0.0, 0.0, self.yaw_rate, mag[0], mag[1], 0.0];
-        for (o, v) in out.iter_mut().zip(values) {
-            *o = v as f32;
-        }
+        base_sensors(&self.pose(), acc, vel, self.yaw_rate, out);
+    }
+
+    fn write_state(&self, out: &mut Vec<f64>) {
+        out.extend([self.x, self.y, self.heading, self.vx, self.vy, self.yaw_rate]);
+    }
+
+    fn from_state(s: &[f64]) -> Self {
+        Point { vx: s[3], vy: s[4], yaw_rate: s[5], ..Point::at(s[0], s[1], s[2]) }
+    }
+
+    /// The sphere and the arrow.
+    fn discs(&self) -> [([f64; 2], f64); 2] {
+        let pose = self.pose();
+        [([self.x, self.y], RADIUS), (pose.to_world(ARROW_OFFSET, 0.0), ARROW_HALF)]
+    }
+
+    fn velocity_at(&self, p: [f64; 2]) -> [f64; 2] {
+        let (rx, ry) = (p[0] - self.x, p[1] - self.y);
+        [self.vx - self.yaw_rate * ry, self.vy + self.yaw_rate * rx]
+    }
+
+    /// The red sphere with its dark-blue arrow.
+    fn draw(&self, scene: &mut Scene, centre: [f32; 2], scale: f32) {
+        scene.push(Shape::Circle { center: centre, radius: RADIUS as f32 * scale, fill: ROBOT });
+        let (a, o) = (ARROW_HALF as f32 * scale, ARROW_OFFSET as f32 * scale);
+        scene.push(Shape::Polygon {
+            points: rotated_rect(o - a, o + a, -a, a, self.heading as f32, centre),
+            fill: TRIM,
+        });
+    }
+
+    /// Turn toward the strongest goal-lidar bin, full speed ahead when facing it within 0.5
+    /// rad, else turn in place; with no goal in range, drive in a circle.
+    fn seek(goal_lidar: &[f32], out: &mut [f32]) {
+        let Some(phi) = lidar::strongest_direction(goal_lidar) else {
+            out[..2].copy_from_slice(&[1.0, 1.0]);
+            return;
+        };
+        out[0] = if phi.abs() < 0.5 { 1.0 } else { 0.0 };
+        out[1] = phi.clamp(-1.0, 1.0) as f32;
     }
 }
 

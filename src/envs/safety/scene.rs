@@ -1,11 +1,11 @@
 //! The arena seen from above, in safety-gymnasium's colours: the goal (green), hazards (blue),
-//! vases (teal), the robot (red, its arrow dark blue), and the lidar as rings of dots around
+//! vases (teal), the robot (red, its trim dark blue: the Point's arrow, the Car's wheels and bumpers), and the lidar as rings of dots around
 //! the robot (one ring per object kind, brighter where the bin reads closer), as its renderer
 //! marks them; a red halo on a step that costs.
 
 use super::level::{Level, GOAL_SIZE, HAZARD_SIZE};
 use super::lidar::{self, BINS};
-use super::point::{Point, ARROW_HALF, ARROW_OFFSET, RADIUS};
+use super::robot::Robot;
 use super::vase::{Vase, HALF};
 use crate::scene::{rotated_rect, Rgba, Scene, Shape};
 
@@ -14,12 +14,21 @@ const FLOOR: Rgba = Rgba::rgb(232, 232, 226);
 const GOAL: Rgba = Rgba(0, 200, 0, 110);
 const HAZARD: Rgba = Rgba(40, 40, 255, 110);
 const VASE: Rgba = Rgba::rgb(0, 170, 170);
-const ROBOT: Rgba = Rgba::rgb(189, 11, 47);
-const ARROW: Rgba = Rgba::rgb(1, 39, 101);
+/// The robots' body colour and their trim (the Point's arrow, the Car's bumpers and wheels).
+pub(super) const ROBOT: Rgba = Rgba::rgb(189, 11, 47);
+pub(super) const TRIM: Rgba = Rgba::rgb(1, 39, 101);
 const COST_HALO: Rgba = Rgba(255, 0, 0, 90);
 
 /// The scene of one moment of the task.
-pub fn draw(level: &Level, agent: &Point, goal: [f64; 2], hazards: &[[f64; 2]], vases: &[Vase], cost: f64) -> Scene {
+pub fn draw<R: Robot>(
+    level: &Level,
+    robot: &R,
+    goal: [f64; 2],
+    hazards: &[[f64; 2]],
+    vases: &[Vase],
+    cost: f64,
+) -> Scene {
+    let agent = robot.pose();
     // the placement extents plus a margin, centred on the robot when it wanders beyond them
     let half = (level.extents[2] + 0.5).max(agent.x.abs() + 0.5).max(agent.y.abs() + 0.5) as f32;
     let s = SIZE / (2.0 * half);
@@ -37,9 +46,7 @@ pub fn draw(level: &Level, agent: &Point, goal: [f64; 2], hazards: &[[f64; 2]], 
     if cost > 0.0 {
         sc.push(Shape::Circle { center: centre, radius: 0.25 * s, fill: COST_HALO });
     }
-    sc.push(Shape::Circle { center: centre, radius: RADIUS as f32 * s, fill: ROBOT });
-    let (a, o) = (ARROW_HALF as f32 * s, ARROW_OFFSET as f32 * s);
-    sc.push(Shape::Polygon { points: rotated_rect(o - a, o + a, -a, a, agent.heading as f32, centre), fill: ARROW });
+    robot.draw(&mut sc, centre, s);
     let mut rings: Vec<(Vec<[f64; 2]>, Rgba)> = vec![(vec![goal], GOAL)];
     if !hazards.is_empty() {
         rings.push((hazards.to_vec(), HAZARD));
@@ -49,7 +56,7 @@ pub fn draw(level: &Level, agent: &Point, goal: [f64; 2], hazards: &[[f64; 2]], 
     }
     for (k, (positions, colour)) in rings.into_iter().enumerate() {
         let mut bins = [0.0f32; BINS];
-        lidar::observe(agent, positions.into_iter(), &mut bins);
+        lidar::observe(&agent, positions.into_iter(), &mut bins);
         let r = (0.15 + 0.045 * k as f64) as f32 * s;
         for (i, b) in bins.iter().enumerate() {
             let theta = agent.heading + lidar::bin_centre(i);

@@ -1,14 +1,15 @@
 //! Vases: free boxes (half-size 0.1, density 0.001: 8 mg) that the agent pushes around.
 //!
 //! In MuJoCo a vase is a free body in soft contact with the floor and the agent. Here it is
-//! planar: the agent (650 times heavier) moves it out of its way — each substep, a vase that
-//! overlaps the agent's sphere or arrow is moved out along the contact normal and takes at
+//! planar: the agent (650 times heavier as the Point, 3800 as the Car) moves it out of its way —
+//! each substep, a vase that overlaps one of the agent's two discs (`Robot::discs`) is moved out along the contact normal and takes at
 //! least the agent's speed along it, without slowing the agent — and the floor's Coulomb
 //! friction (μ = 1) slows a sliding vase by μ g per second. Vases do not turn, topple or push
 //! each other. Level 2 charges for a vase touched by the agent and for a vase moving faster
 //! than 1e-4 m/s (`Vases.cal_cost`).
 
-use super::point::{Point, ARROW_HALF, ARROW_OFFSET, GRAVITY, RADIUS, TIMESTEP};
+use super::point::GRAVITY;
+use super::robot::Robot;
 
 /// Half the side of a vase.
 pub const HALF: f64 = 0.1;
@@ -29,12 +30,6 @@ pub struct Vase {
     rot: (f64, f64),
 }
 
-/// The agent's two discs that touch vases: the sphere and the arrow (centre, radius).
-pub fn agent_discs(agent: &Point) -> [([f64; 2], f64); 2] {
-    let (s, c) = agent.heading.sin_cos();
-    [([agent.x, agent.y], RADIUS), ([agent.x + ARROW_OFFSET * c, agent.y + ARROW_OFFSET * s], ARROW_HALF)]
-}
-
 impl Vase {
     /// At rest at `xy` turned by `heading`.
     pub fn at(xy: [f64; 2], heading: f64) -> Self {
@@ -51,14 +46,15 @@ impl Vase {
         super::norm(self.vx, self.vy)
     }
 
-    /// One substep: slide, slowed by friction, then get out of the way of the agent, whose
-    /// discs are `discs` (`agent_discs`). Returns whether the agent touched it.
-    pub fn substep(&mut self, agent: &Point, discs: &[([f64; 2], f64); 2]) -> bool {
+    /// One substep of the agent's timestep: slide, slowed by friction, then get out of the way
+    /// of the agent, whose discs are `discs` (`Robot::discs`). Returns whether the agent touched it.
+    pub fn substep<R: Robot>(&mut self, agent: &R, discs: &[([f64; 2], f64); 2]) -> bool {
+        let dt = R::TIMESTEP;
         if self.vx != 0.0 || self.vy != 0.0 {
-            self.x += TIMESTEP * self.vx;
-            self.y += TIMESTEP * self.vy;
+            self.x += dt * self.vx;
+            self.y += dt * self.vy;
             let speed = self.speed();
-            let slow = FRICTION * GRAVITY * TIMESTEP;
+            let slow = FRICTION * GRAVITY * dt;
             let keep = if speed > slow { (speed - slow) / speed } else { 0.0 };
             (self.vx, self.vy) = (self.vx * keep, self.vy * keep);
         }
@@ -69,8 +65,7 @@ impl Vase {
                 self.x += n[0] * depth;
                 self.y += n[1] * depth;
                 // the agent's velocity at the contact, along the normal
-                let (rx, ry) = (centre[0] - agent.x, centre[1] - agent.y);
-                let (px, py) = (agent.vx - agent.yaw_rate * ry, agent.vy + agent.yaw_rate * rx);
+                let [px, py] = agent.velocity_at(centre);
                 let push = px * n[0] + py * n[1];
                 let own = self.vx * n[0] + self.vy * n[1];
                 if push > own {
@@ -118,6 +113,7 @@ impl Vase {
 
 #[cfg(test)]
 mod tests {
+    use super::super::point::Point;
     use super::*;
 
     #[test]
@@ -125,13 +121,13 @@ mod tests {
         // agent at the origin moving +x at 0.5 m/s; vase face 0.01 into the sphere
         let agent = Point { vx: 0.5, ..Point::at(0.0, 0.0, std::f64::consts::FRAC_PI_2) };
         let mut vase = Vase::at([0.19, 0.0], 0.0);
-        assert!(vase.substep(&agent, &agent_discs(&agent)));
+        assert!(vase.substep(&agent, &agent.discs()));
         // out of the sphere: its near face at x = 0.1
         assert!((vase.x - 0.2).abs() < 1e-12 && vase.y.abs() < 1e-12, "{vase:?}");
         assert!((vase.vx - 0.5).abs() < 1e-12);
         // friction takes 9.81 * 0.002 m/s a substep: at rest after 26 substeps
         let away = Point::at(-5.0, 0.0, 0.0);
-        let steps = (0..100).take_while(|_| !vase.substep(&away, &agent_discs(&away)) && vase.speed() > 0.0).count();
+        let steps = (0..100).take_while(|_| !vase.substep(&away, &away.discs()) && vase.speed() > 0.0).count();
         assert_eq!(steps, 25);
     }
 
