@@ -1,10 +1,10 @@
-"""Safety Gym's PointGoal tasks: safety-gymnasium 1.0.0 (MuJoCo) against ours, side by side in one
+"""Safety Gym's Goal tasks (Point and Car): safety-gymnasium 1.0.0 (MuJoCo) against ours, side by side in one
 run, one core each, uniform-random actions with autoreset.
 
 safety-gymnasium imports only under Python 3.10 here:
     PYENV_VERSION=3.10.13 python3.10 -m venv V && V/bin/pip install safety-gymnasium==1.0.0
     cargo build --release
-    V/bin/python benches/safety_speed.py [--seconds 10] [--levels 0 1 2]
+    V/bin/python benches/safety_speed.py [--seconds 10] [--levels 0 1 2] [--robots point car]
 Prints one line per task: both steps/s and their ratio (ours: `magnets bench envs --env ...`,
 one env on one thread)."""
 import argparse
@@ -48,11 +48,14 @@ def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--seconds", type=float, default=10.0)
     parser.add_argument("--levels", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--robots", nargs="+", default=["point", "car"], choices=["point", "car"])
     args = parser.parse_args()
-    for level in args.levels:
-        t = theirs(f"SafetyPointGoal{level}-v0", args.seconds)
-        o = ours(f"point-goal{level}", args.seconds)
-        print(f"SafetyPointGoal{level}-v0: safety-gymnasium {t:.4g} steps/s, ours {o:.4g} steps/s: {o / t:.0f}x", flush=True)
+    for robot in args.robots:
+        for level in args.levels:
+            task_id = f"Safety{robot.capitalize()}Goal{level}-v0"
+            t = theirs(task_id, args.seconds)
+            o = ours(f"{robot}-goal{level}", args.seconds)
+            print(f"{task_id}: safety-gymnasium {t:.4g} steps/s, ours {o:.4g} steps/s: {o / t:.0f}x", flush=True)
 
 
 if __name__ == "__main__":
