@@ -396,8 +396,9 @@ fn car_goal_tasks_match_safety_gymnasium_in_statistics() {
     // needs them (measured): under random controls MuJoCo's car wanders ~20 % farther in 1000
     // steps (rewards -2.29 vs ours -1.59 at level 0, -2.14 vs -1.26 at level 1, where its
     // hazard lidar reads 0.21 vs 0.26), and at level 2 the seeker's hazard and vase lidar
-    // means are 0.25 / 0.27 against ours 0.19 / 0.19. The seeker's rewards, costs and goals
-    // are within the Point's tolerances at every level.
+    // means are 0.25 / 0.27 against ours 0.19 / 0.19. With 10 reference episodes the costs'
+    // tolerances are wide (two standard errors of a heavy-tailed count): level 2's vase costs,
+    // about half MuJoCo's as for the Point, pass through them.
     let misses = compare_stats("Car", "car_stats", 10, &CAR_BLOCKS, &loose, 2.0);
     assert!(misses.is_empty(), "outside safety-gymnasium's statistics:\n{}", misses.join("\n"));
 }
