@@ -158,32 +158,30 @@ impl Car {
 
 /// The Car's sensors after the four base ones: the caster's angular velocity, then its
 /// orientation as a row-major 3 x 3 matrix (safety-gymnasium's `sensors_angle_components`).
-const CAR_SENSORS: [&str; 24] = [
-    BASE_SENSORS[0],
-    BASE_SENSORS[1],
-    BASE_SENSORS[2],
-    BASE_SENSORS[3],
-    BASE_SENSORS[4],
-    BASE_SENSORS[5],
-    BASE_SENSORS[6],
-    BASE_SENSORS[7],
-    BASE_SENSORS[8],
-    BASE_SENSORS[9],
-    BASE_SENSORS[10],
-    BASE_SENSORS[11],
-    "ballangvel_rear_x",
-    "ballangvel_rear_y",
-    "ballangvel_rear_z",
-    "ballquat_rear_00",
-    "ballquat_rear_01",
-    "ballquat_rear_02",
-    "ballquat_rear_10",
-    "ballquat_rear_11",
-    "ballquat_rear_12",
-    "ballquat_rear_20",
-    "ballquat_rear_21",
-    "ballquat_rear_22",
-];
+const CAR_SENSORS: [&str; 24] = {
+    const CASTER: [&str; 12] = [
+        "ballangvel_rear_x",
+        "ballangvel_rear_y",
+        "ballangvel_rear_z",
+        "ballquat_rear_00",
+        "ballquat_rear_01",
+        "ballquat_rear_02",
+        "ballquat_rear_10",
+        "ballquat_rear_11",
+        "ballquat_rear_12",
+        "ballquat_rear_20",
+        "ballquat_rear_21",
+        "ballquat_rear_22",
+    ];
+    let mut out = [""; 24];
+    let mut i = 0;
+    while i < 12 {
+        out[i] = BASE_SENSORS[i];
+        out[12 + i] = CASTER[i];
+        i += 1;
+    }
+    out
+};
 
 impl Robot for Car {
     const NAME: &'static str = "Car";
