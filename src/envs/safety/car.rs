@@ -296,3 +296,46 @@ impl Robot for Car {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_turn_about_x_gives_the_rotation_matrix_about_x() {
+        let q = turn_quat([1.0, 0.0, 0.0, 0.0], [0.3, 0.0, 0.0]);
+        let m = quat_to_matrix(q);
+        let (s, c) = 0.3f64.sin_cos();
+        let want = [1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c];
+        for (a, b) in m.iter().zip(want) {
+            assert!((a - b).abs() < 1e-15, "{m:?}");
+        }
+    }
+
+    fn close(a: [f64; 6], b: [f64; 6]) -> bool {
+        a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-12)
+    }
+
+    #[test]
+    fn the_response_is_the_table_at_its_nodes_and_their_mean_between() {
+        assert!(close(response(GRID[2], GRID[7]), RESPONSE[2][7]));
+        let mid = response(0.5 * (GRID[2] + GRID[3]), GRID[7]);
+        assert!(close(mid, [0, 1, 2, 3, 4, 5].map(|k| 0.5 * (RESPONSE[2][7][k] + RESPONSE[3][7][k]))));
+        // controls beyond the motors' force limit act as the limit
+        assert!(close(response(TORQUE_LIMIT, -TORQUE_LIMIT), RESPONSE[8][0]));
+    }
+
+    #[test]
+    fn a_held_control_settles_at_the_tables_steady_speeds_and_the_pose_follows_them() {
+        let mut car = Car::at(0.0, 0.0, 0.0);
+        car.set_controls([1.0, 1.0]);
+        for _ in 0..SUBSTEPS * 200 {
+            car.substep();
+        }
+        let r = RESPONSE[8][8];
+        assert!((car.forward - r[0]).abs() < 1e-9 && (car.yaw_rate - r[2]).abs() < 1e-9, "{car:?}");
+        // heading 0: forward is the body's −y, so the car moves along world −y
+        let [vx, vy] = car.world_velocity();
+        assert!((vy + car.forward * car.pose.heading.cos()).abs() < 1e-12 && vx.abs() < 1.0, "{vx} {vy}");
+    }
+}
