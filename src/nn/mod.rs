@@ -12,7 +12,7 @@ mod relu_net;
 pub use decision_tree::{DecisionTree, Guard, Leaf, Node};
 pub use dense::Dense;
 pub use magnets::Magnets;
-pub use net_f64::{LayerF64, NetF64};
+pub use net_f64::{dot, dot_centre_radius, LayerF64, NetF64};
 pub use relu_net::{ReluNet, Workspace};
 
 /// What can be wrong with a network or its file.

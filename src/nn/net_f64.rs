@@ -4,6 +4,49 @@
 
 use super::ReluNet;
 
+/// `Σ a_i b_i` over the shorter length, in four interleaved partial sums: the loop vectorizes and
+/// its additions do not wait on each other (a plain `sum` adds one term at a time). The result
+/// differs from the sequential sum by rounding only.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let mut tail = 0.0;
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        tail += x * y;
+    }
+    let mut s = [0.0f64; 4];
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            s[k] += x[k] * y[k];
+        }
+    }
+    (s[0] + s[2]) + (s[1] + s[3]) + tail
+}
+
+/// `(Σ w_i c_i, Σ |w_i| r_i)`: a row's value at a box's centre `c` and its spread over the box's
+/// radii `r` (interval arithmetic without branches), in the partial sums of [`dot`].
+#[inline]
+pub fn dot_centre_radius(w: &[f64], c: &[f64], r: &[f64]) -> (f64, f64) {
+    let n = w.len().min(c.len()).min(r.len());
+    let (w, c, r) = (&w[..n], &c[..n], &r[..n]);
+    let (cw, cc, cr) = (w.chunks_exact(4), c.chunks_exact(4), r.chunks_exact(4));
+    let (mut tc, mut tr) = (0.0, 0.0);
+    for ((x, y), z) in cw.remainder().iter().zip(cc.remainder()).zip(cr.remainder()) {
+        tc += x * y;
+        tr += x.abs() * z;
+    }
+    let (mut sc, mut sr) = ([0.0f64; 4], [0.0f64; 4]);
+    for ((x, y), z) in cw.zip(cc).zip(cr) {
+        for k in 0..4 {
+            sc[k] += x[k] * y[k];
+            sr[k] += x[k].abs() * z[k];
+        }
+    }
+    ((sc[0] + sc[2]) + (sc[1] + sc[3]) + tc, (sr[0] + sr[2]) + (sr[1] + sr[3]) + tr)
+}
+
 /// A dense layer in f64, row-major `w[o * n_in + i]`.
 #[derive(Clone, Debug)]
 pub struct LayerF64 {
@@ -73,7 +116,7 @@ impl NetF64 {
                 l.w.chunks_exact(l.n_in)
                     .zip(&l.b)
                     .map(|(row, b)| {
-                        let v = b + row.iter().zip(a).map(|(w, x)| w * x).sum::<f64>();
+                        let v = b + dot(row, a);
                         if l.relu {
                             v.max(0.0)
                         } else {
@@ -108,7 +151,7 @@ impl NetF64 {
         for l in &self.layers {
             b.clear();
             b.extend(l.w.chunks_exact(l.n_in).zip(&l.b).map(|(row, bias)| {
-                let v = bias + row.iter().zip(a.iter()).map(|(w, x)| w * x).sum::<f64>();
+                let v = bias + dot(row, a);
                 if l.relu {
                     v.max(0.0)
                 } else {

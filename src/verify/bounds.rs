@@ -4,6 +4,7 @@
 
 use super::InputBox;
 pub use crate::nn::{LayerF64, NetF64};
+use crate::nn::{dot, dot_centre_radius};
 
 /// Pre-activation bounds `[lo, hi]` of every layer.
 #[derive(Clone, Debug)]
@@ -119,7 +120,7 @@ fn backward_from(
             }
         }
         for (row, c_r) in coef.chunks_exact(n).zip(cst.iter_mut()) {
-            *c_r += row.iter().zip(&lj.b).map(|(c, b)| c * b).sum::<f64>();
+            *c_r += dot(row, &lj.b);
         }
         coef = matmul(&coef, m, n, &lj.w, lj.n_in);
     }
@@ -212,8 +213,7 @@ fn pre_bounds_upto(net: &NetF64, bx: &InputBox, upto: usize, all_linear: bool) -
         let mid: Vec<f64> = alo.iter().zip(&ahi).map(|(a, b)| 0.5 * (a + b)).collect();
         let rad: Vec<f64> = alo.iter().zip(&ahi).map(|(a, b)| 0.5 * (b - a)).collect();
         for (o, row) in l.w.chunks_exact(l.n_in).enumerate() {
-            let c: f64 = row.iter().zip(&mid).map(|(w, x)| w * x).sum();
-            let r: f64 = row.iter().zip(&rad).map(|(w, x)| w.abs() * x).sum();
+            let (c, r) = dot_centre_radius(row, &mid, &rad);
             lo[o] = l.b[o] + c - r;
             hi[o] = l.b[o] + c + r;
         }
