@@ -3,8 +3,8 @@
 //! f32 weights.
 
 use super::InputBox;
-pub use crate::nn::{LayerF64, NetF64};
 use crate::nn::{dot, dot_centre_radius};
+pub use crate::nn::{LayerF64, NetF64};
 
 /// Pre-activation bounds `[lo, hi]` of every layer.
 #[derive(Clone, Debug)]

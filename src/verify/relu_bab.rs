@@ -9,6 +9,10 @@
 //! (`a = max(z, 0)`) is exact. Otherwise the ReLU whose relaxation the solution leans on most is
 //! split. Unlike enumerating every activation region of the box, regions that cannot beat
 //! the best witness are never visited, so boxes with many unstable ReLUs close too.
+//!
+//! Only the root's LP is solved from scratch: a child is its parent's solved LP with the split
+//! ReLU's phase added as constraints (`a = z, z ≥ 0` or `a = 0, z ≤ 0`; the triangle then holds
+//! with no effect), re-solved by microlp's dual simplex from the parent's basis in a few pivots.
 
 use super::bounds::{NetF64, PreBounds};
 use super::{Bounded, InputBox};
@@ -51,8 +55,14 @@ struct Solved {
     a: Vec<Vec<f64>>,
 }
 
-/// Maximize `net`'s single output over `bx` under `phases`. `Ok(None)`: infeasible phases.
-fn solve(net: &NetF64, pre: &PreBounds, bx: &InputBox, phases: &[Vec<Phase>]) -> Result<Option<Solved>, ()> {
+/// The LP's variables: the input's and every hidden layer's activations.
+struct LpVars {
+    inputs: Vec<Variable>,
+    layers: Vec<Vec<Variable>>,
+}
+
+/// The root LP of the box (every unstable ReLU relaxed), solved. `Ok(None)`: infeasible.
+fn solve_root(net: &NetF64, pre: &PreBounds, bx: &InputBox) -> Result<Option<(microlp::Solution, LpVars)>, ()> {
     let last = net.layers.len() - 1;
     let mut lp = Problem::new(OptimizationDirection::Maximize);
     // the objective W · a + b of the last layer sits on the variables of the layer before it
@@ -60,23 +70,29 @@ fn solve(net: &NetF64, pre: &PreBounds, bx: &InputBox, phases: &[Vec<Phase>]) ->
     let mut prev: Vec<Variable> =
         bx.iter().enumerate().map(|(i, (lo, hi))| lp.add_var(objective(0, i), (*lo, *hi))).collect();
     let inputs = prev.clone();
-    let mut layer_vars: Vec<Vec<Variable>> = Vec::new();
+    let mut layers: Vec<Vec<Variable>> = Vec::new();
     for k in 0..last {
         let c: Vec<f64> = (0..net.layers[k].n_out).map(|o| objective(k + 1, o)).collect();
-        let vars = add_layer(&mut lp, net, k, pre, &phases[k], &prev, &c);
-        layer_vars.push(vars.clone());
+        let relaxed = vec![Phase::Relaxed; net.layers[k].n_out];
+        let vars = add_layer(&mut lp, net, k, pre, &relaxed, &prev, &c);
+        layers.push(vars.clone());
         prev = vars;
     }
     match lp.solve() {
-        Ok(sol) => {
-            let x: Vec<f64> = inputs.iter().zip(bx).map(|(v, (lo, hi))| sol[*v].clamp(*lo, *hi)).collect();
-            let a: Vec<Vec<f64>> = layer_vars.iter().map(|vs| vs.iter().map(|v| sol[*v]).collect()).collect();
-            let z = pre_activations(net, &x, &a);
-            Ok(Some(Solved { value: sol.objective() + net.layers[last].b[0], x, z, a }))
-        }
+        Ok(sol) => Ok(Some((sol, LpVars { inputs, layers }))),
         Err(microlp::Error::Infeasible) => Ok(None),
         Err(_) => Err(()),
     }
+}
+
+/// What a solved LP says: its optimum, its input point (run through the real network, a
+/// witness), and every layer's pre-activation and activation values.
+fn read_solution(net: &NetF64, bx: &InputBox, vars: &LpVars, sol: &microlp::Solution) -> Solved {
+    let last = net.layers.len() - 1;
+    let x: Vec<f64> = vars.inputs.iter().zip(bx).map(|(v, (lo, hi))| sol[*v].clamp(*lo, *hi)).collect();
+    let a: Vec<Vec<f64>> = vars.layers.iter().map(|vs| vs.iter().map(|v| sol[*v]).collect()).collect();
+    let z = pre_activations(net, &x, &a);
+    Solved { value: sol.objective() + net.layers[last].b[0], x, z, a }
 }
 
 /// The variables and constraints of hidden layer `k` over the previous layer's variables:
@@ -161,27 +177,34 @@ fn pre_activations(net: &NetF64, x: &[f64], a: &[Vec<f64>]) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// A node of the search: its solved LP, its phases, and the ReLU to split next.
+struct Node {
+    sol: microlp::Solution,
+    phases: Vec<Vec<Phase>>,
+    split: (usize, usize),
+}
+
 /// A ReLU branch and bound in progress over one box.
 struct Bab<'a> {
     net: &'a NetF64,
     pre: &'a PreBounds,
     bx: &'a InputBox,
+    vars: LpVars,
     floor: f64,
     tol: &'a dyn Fn(f64) -> f64,
     best: f64,
     arg: Vec<f64>,
     /// The largest bound of a node closed without being exact.
     closed_bound: f64,
-    heap: BinaryHeap<Bounded<Vec<Vec<Phase>>>>,
+    heap: BinaryHeap<Bounded<Node>>,
     lps: usize,
 }
 
 impl Bab<'_> {
-    /// Solve the node `phases`: keep its witness, close it, or split the ReLU its LP solution
-    /// leans on most into two children. `Err` when an LP fails.
-    fn expand(&mut self, phases: Vec<Vec<Phase>>) -> Result<(), ()> {
-        self.lps += 1;
-        let Some(s) = solve(self.net, self.pre, self.bx, &phases)? else { return Ok(()) };
+    /// A solved node: keep its witness, close it, or queue it with the ReLU its LP solution
+    /// leans on most as its split.
+    fn consider(&mut self, sol: microlp::Solution, phases: Vec<Vec<Phase>>) {
+        let s = read_solution(self.net, self.bx, &self.vars, &sol);
         let v = self.net.eval(&s.x);
         if v > self.best {
             self.best = v;
@@ -191,20 +214,69 @@ impl Bab<'_> {
         let known = self.best.max(self.floor);
         if bound - known <= (self.tol)(known) {
             self.closed_bound = self.closed_bound.max(bound);
-            return Ok(());
+            return;
         }
         match self.most_relaxed(&phases, &s) {
             // every ReLU honoured: the LP optimum is the network's value at its point
             None => self.closed_bound = self.closed_bound.max(bound),
-            Some((k, o)) => {
-                for phase in [Phase::Active, Phase::Inactive] {
-                    let mut child = phases.clone();
-                    child[k][o] = phase;
-                    self.heap.push(Bounded { bound, node: child });
+            Some(split) => self.heap.push(Bounded { bound, node: Node { sol, phases, split } }),
+        }
+    }
+
+    /// Split `node`'s ReLU both ways, each child its parent's LP with the phase's constraints
+    /// added and re-solved. `Err` when an LP fails for a reason other than infeasibility.
+    fn expand(&mut self, node: Node) -> Result<(), ()> {
+        let Node { sol, phases, split: (k, o) } = node;
+        for (phase, sol) in [(Phase::Active, sol.clone()), (Phase::Inactive, sol)] {
+            self.lps += 1;
+            match self.fix_phase(sol, k, o, phase) {
+                Ok(child) => {
+                    let mut p = phases.clone();
+                    p[k][o] = phase;
+                    self.consider(child, p);
                 }
+                Err(microlp::Error::Infeasible) => {}
+                Err(_) => return Err(()),
             }
         }
         Ok(())
+    }
+
+    /// `sol` with unit `o` of layer `k` fixed: active (`a = z`, `z ≥ 0`) or inactive (`a = 0`,
+    /// `z ≤ 0`), where `z = W_o · prev + b_o`.
+    fn fix_phase(
+        &self,
+        sol: microlp::Solution,
+        k: usize,
+        o: usize,
+        phase: Phase,
+    ) -> Result<microlp::Solution, microlp::Error> {
+        let l = &self.net.layers[k];
+        let prev = if k == 0 { &self.vars.inputs } else { &self.vars.layers[k - 1] };
+        let a = self.vars.layers[k][o];
+        let b = l.b[o];
+        // W_o · prev, plus `extra`
+        let z = |extra: Option<(Variable, f64)>| {
+            let mut e = LinearExpr::empty();
+            for (v, w) in prev.iter().zip(&l.w[o * l.n_in..(o + 1) * l.n_in]) {
+                if *w != 0.0 {
+                    e.add(*v, *w);
+                }
+            }
+            if let Some((v, c)) = extra {
+                e.add(v, c);
+            }
+            e
+        };
+        match phase {
+            Phase::Active => sol.add_constraint(z(Some((a, -1.0))), ComparisonOp::Eq, -b)?.add_constraint(
+                z(None),
+                ComparisonOp::Ge,
+                -b,
+            ),
+            Phase::Inactive => sol.fix_var(a, 0.0)?.add_constraint(z(None), ComparisonOp::Le, -b),
+            Phase::Relaxed => Ok(sol),
+        }
     }
 
     /// The relaxed unstable ReLU whose triangle the solution uses most (none above 1e-9).
@@ -239,21 +311,27 @@ pub fn maximize_relu_bab(
     max_lps: usize,
     deadline: Option<std::time::Instant>,
 ) -> Option<BabResult> {
-    let last = net.layers.len() - 1;
-    let root: Vec<Vec<Phase>> = net.layers[..last].iter().map(|l| vec![Phase::Relaxed; l.n_out]).collect();
+    let empty =
+        || BabResult { upper: f64::NEG_INFINITY, best: f64::NEG_INFINITY, arg: Vec::new(), closed: true, lps: 1 };
+    let Some((root, vars)) = solve_root(net, pre, bx).ok()? else {
+        // no point of the box satisfies the relaxation: nothing to maximize
+        return Some(empty());
+    };
     let mut b = Bab {
         net,
         pre,
         bx,
+        vars,
         floor,
         tol,
         best: f64::NEG_INFINITY,
         arg: Vec::new(),
         closed_bound: f64::NEG_INFINITY,
         heap: BinaryHeap::new(),
-        lps: 0,
+        lps: 1,
     };
-    b.expand(root).ok()?;
+    let phases = b.vars.layers.iter().map(|l| vec![Phase::Relaxed; l.len()]).collect();
+    b.consider(root, phases);
     while let Some(node) = b.heap.pop() {
         let known = b.best.max(floor);
         if node.bound - known <= tol(known) {
