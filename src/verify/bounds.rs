@@ -185,14 +185,21 @@ fn matmul(a: &[f64], m: usize, p: usize, b: &[f64], q: usize) -> Vec<f64> {
 /// Pre-activation bounds of every layer over `bx`: interval arithmetic intersected with
 /// backward linear bounds (each layer's bounds use the relaxations of the layers before it).
 pub fn pre_bounds(net: &NetF64, bx: &InputBox) -> PreBounds {
-    pre_bounds_upto(net, bx, net.layers.len(), true)
+    pre_bounds_upto(net, bx, net.layers.len(), true, None)
 }
 
 /// The upper bound of a one-output network over `bx`, the bound's input coefficients, and the
 /// pre-activation bounds (the last layer's lower bound by interval arithmetic only).
 pub fn objective_upper(net: &NetF64, bx: &InputBox) -> (f64, Vec<f64>, PreBounds) {
+    objective_upper_within(net, bx, None)
+}
+
+/// [`objective_upper`] on a box inside one whose bounds `outer` are known (a split box's
+/// parent): its bounds hold here too, so each layer's are intersected with them, and a unit
+/// they already fix needs no backward pass.
+pub fn objective_upper_within(net: &NetF64, bx: &InputBox, outer: Option<&PreBounds>) -> (f64, Vec<f64>, PreBounds) {
     let last = net.layers.len() - 1;
-    let mut pre = pre_bounds_upto(net, bx, last + 1, false);
+    let mut pre = pre_bounds_upto(net, bx, last + 1, false, outer);
     let (ub, coef) = backward_upper(net, last, &[1.0], 1, &pre, bx);
     let hi = pre.hi[last][0].min(ub[0]);
     pre.hi[last][0] = hi;
@@ -201,8 +208,9 @@ pub fn objective_upper(net: &NetF64, bx: &InputBox) -> (f64, Vec<f64>, PreBounds
 
 /// The bounds of layers `< upto`; `all_linear`: tighten linear layers by backward passes too
 /// (else only ReLU layers, whose relaxations use them; a linear layer's interval bounds stay
-/// sound for the linear programs, and the objective is bounded by `objective_upper`).
-fn pre_bounds_upto(net: &NetF64, bx: &InputBox, upto: usize, all_linear: bool) -> PreBounds {
+/// sound for the linear programs, and the objective is bounded by `objective_upper`); `outer`:
+/// bounds known over a box that contains `bx`.
+fn pre_bounds_upto(net: &NetF64, bx: &InputBox, upto: usize, all_linear: bool, outer: Option<&PreBounds>) -> PreBounds {
     let mut pre = PreBounds { lo: Vec::new(), hi: Vec::new() };
     // interval arithmetic, layer by layer
     let (mut alo, mut ahi): (Vec<f64>, Vec<f64>) = (bx.iter().map(|b| b.0).collect(), bx.iter().map(|b| b.1).collect());
@@ -216,6 +224,12 @@ fn pre_bounds_upto(net: &NetF64, bx: &InputBox, upto: usize, all_linear: bool) -
             let (c, r) = dot_centre_radius(row, &mid, &rad);
             lo[o] = l.b[o] + c - r;
             hi[o] = l.b[o] + c + r;
+        }
+        if let Some(outer) = outer.filter(|p| p.lo.len() > k) {
+            for o in 0..l.n_out {
+                lo[o] = lo[o].max(outer.lo[k][o]);
+                hi[o] = hi[o].min(outer.hi[k][o]);
+            }
         }
         if k > 0 && (l.relu || all_linear) {
             // a ReLU whose interval bounds already fix its phase is relaxed exactly whatever

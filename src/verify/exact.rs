@@ -4,7 +4,7 @@
 //! closed box by box by ReLU branch and bound with linear programs (`relu_bab.rs`), in boxes
 //! where at most `MAX_UNSTABLE` ReLUs are unstable.
 
-use super::bounds::{objective_upper, NetF64, PreBounds};
+use super::bounds::{objective_upper_within, NetF64, PreBounds};
 use super::relu_bab::maximize_relu_bab;
 use super::{Bounded, InputBox, Range};
 use crate::nn::ReluNet;
@@ -71,9 +71,11 @@ fn count_unstable(net: &NetF64, pre: &PreBounds) -> usize {
 struct Node {
     bx: InputBox,
     coef: Vec<f64>,
-    /// The box's pre-activation bounds while few enough ReLUs are unstable for ReLU branch and
-    /// bound to close it (done when the box comes to the top of the heap).
-    pre: Option<PreBounds>,
+    /// The box's pre-activation bounds (its halves start from them).
+    pre: PreBounds,
+    /// Whether few enough ReLUs are unstable for ReLU branch and bound to close the box (tried
+    /// when the box comes to the top of the heap).
+    lp: bool,
 }
 
 /// One maximization in progress: the open boxes, the best point found, the budgets.
@@ -99,8 +101,8 @@ struct Search<'a> {
 impl Search<'_> {
     /// A sound upper bound of the objective over `b`, the bound's input coefficients, and the
     /// box's pre-activation bounds.
-    fn bound(&self, b: &InputBox) -> (f64, Vec<f64>, PreBounds) {
-        objective_upper(&self.obj, b)
+    fn bound(&self, b: &InputBox, outer: Option<&PreBounds>) -> (f64, Vec<f64>, PreBounds) {
+        objective_upper_within(&self.obj, b, outer)
     }
 
     fn try_point(&mut self, x: Vec<f64>) {
@@ -125,14 +127,14 @@ impl Search<'_> {
     }
 
     /// The pre-activation bounds to keep for ReLU branch and bound, if it may take the box.
-    fn few_unstable(&self, pre: PreBounds) -> Option<PreBounds> {
-        (self.opts.relu_split && count_unstable(&self.obj, &pre) <= MAX_UNSTABLE).then_some(pre)
+    fn few_unstable(&self, pre: &PreBounds) -> bool {
+        self.opts.relu_split && count_unstable(&self.obj, pre) <= MAX_UNSTABLE
     }
 
     /// Bound a new box: try its centre and its bound's maximizing corner, then close it within
-    /// tolerance or queue it.
-    fn add_box(&mut self, bx: InputBox) {
-        let (ub, coef, pre) = self.bound(&bx);
+    /// tolerance or queue it. `outer`: the bounds of a box that holds it.
+    fn add_box(&mut self, bx: InputBox, outer: Option<&PreBounds>) {
+        let (ub, coef, pre) = self.bound(&bx, outer);
         let center = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
         let corner = bx.iter().zip(&coef).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
         self.try_point(center);
@@ -140,8 +142,8 @@ impl Search<'_> {
         if self.prune(ub) {
             self.pruned_ub = self.pruned_ub.max(ub);
         } else {
-            let pre = self.few_unstable(pre);
-            self.heap.push(Bounded { bound: ub, node: Node { bx, coef, pre } });
+            let lp = self.few_unstable(&pre);
+            self.heap.push(Bounded { bound: ub, node: Node { bx, coef, pre, lp } });
         }
     }
 
@@ -151,7 +153,9 @@ impl Search<'_> {
         // ReLU splitting pays only where input splitting stalls: easy extremes close within a
         // few boxes without a single LP
         let lp_cap = (MAX_LPS_PER_BOX >> self.failures.min(16)).min(self.lps_left);
-        let pre = node.pre.take().filter(|_| self.boxes >= RELU_SPLIT_AFTER && lp_cap >= MIN_LPS_PER_BOX)?;
+        if !std::mem::take(&mut node.lp) || self.boxes < RELU_SPLIT_AFTER || lp_cap < MIN_LPS_PER_BOX {
+            return None;
+        }
         let (best, opts) = (self.best, *self.opts);
         let tol_max = move |b: f64| opts.abs_tol + opts.rel_tol * b.abs();
         // deciding: a node closes once its bound is below 0 (its LP margin included)
@@ -160,7 +164,7 @@ impl Search<'_> {
             Goal::Maximize => (best, &tol_max),
             Goal::Decide => (0.0, &tol_decide),
         };
-        let r = maximize_relu_bab(&self.obj, &pre, &node.bx, floor, tol, lp_cap, self.deadline)?;
+        let r = maximize_relu_bab(&self.obj, &node.pre, &node.bx, floor, tol, lp_cap, self.deadline)?;
         self.lps_left = self.lps_left.saturating_sub(r.lps);
         self.failures = if r.closed { 0 } else { self.failures + 1 };
         if !r.arg.is_empty() {
@@ -183,7 +187,7 @@ impl Search<'_> {
             let mut child = node.bx.clone();
             child[d] = half;
             self.boxes += 1;
-            self.add_box(child);
+            self.add_box(child, Some(&node.pre));
         }
     }
 }
@@ -207,7 +211,7 @@ impl<'a> Search<'a> {
             deadline,
             scratch: (Vec::new(), Vec::new()),
         };
-        let (ub0, coef0, pre0) = s.bound(bx);
+        let (ub0, coef0, pre0) = s.bound(bx, None);
         let center = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
         let corner = bx.iter().zip(&coef0).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
         s.try_point(center);
@@ -215,8 +219,8 @@ impl<'a> Search<'a> {
         if s.prune(ub0) && goal == Goal::Decide {
             s.pruned_ub = ub0;
         } else {
-            let pre0 = s.few_unstable(pre0);
-            s.heap.push(Bounded { bound: ub0, node: Node { bx: bx.clone(), coef: coef0, pre: pre0 } });
+            let lp = s.few_unstable(&pre0);
+            s.heap.push(Bounded { bound: ub0, node: Node { bx: bx.clone(), coef: coef0, pre: pre0, lp } });
         }
         s
     }
