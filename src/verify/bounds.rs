@@ -188,22 +188,46 @@ pub fn pre_bounds(net: &NetF64, bx: &InputBox) -> PreBounds {
     pre_bounds_upto(net, bx, net.layers.len(), true, None)
 }
 
+/// A sound upper bound of a one-output network over a box.
+pub struct ObjectiveBound {
+    /// The bound: the smaller of the linear bound's maximum over the box and interval arithmetic's.
+    pub upper: f64,
+    /// The input coefficients of the linear bound `coef · x + c >= f(x)`, which holds over the
+    /// box and so over every box inside it.
+    pub coef: Vec<f64>,
+    /// The linear bound's maximum over the box (`>= upper`).
+    pub linear_max: f64,
+    /// Every layer's pre-activation bounds (the last layer's lower bound by interval arithmetic).
+    pub pre: PreBounds,
+}
+
+impl ObjectiveBound {
+    /// The linear bound's maximum over the box with dimension `d` narrowed to `(lo, hi)`, in
+    /// O(1): a sound bound there without bounding the narrower box.
+    pub fn linear_max_narrowed(&self, bx: &InputBox, d: usize, (lo, hi): (f64, f64)) -> f64 {
+        let c = self.coef[d];
+        let corner = |(l, h): (f64, f64)| if c >= 0.0 { c * h } else { c * l };
+        self.linear_max - corner(bx[d]) + corner((lo, hi))
+    }
+}
+
 /// The upper bound of a one-output network over `bx`, the bound's input coefficients, and the
 /// pre-activation bounds (the last layer's lower bound by interval arithmetic only).
 pub fn objective_upper(net: &NetF64, bx: &InputBox) -> (f64, Vec<f64>, PreBounds) {
-    objective_upper_within(net, bx, None)
+    let b = objective_upper_within(net, bx, None);
+    (b.upper, b.coef, b.pre)
 }
 
 /// [`objective_upper`] on a box inside one whose bounds `outer` are known (a split box's
 /// parent): its bounds hold here too, so each layer's are intersected with them, and a unit
 /// they already fix needs no backward pass.
-pub fn objective_upper_within(net: &NetF64, bx: &InputBox, outer: Option<&PreBounds>) -> (f64, Vec<f64>, PreBounds) {
+pub fn objective_upper_within(net: &NetF64, bx: &InputBox, outer: Option<&PreBounds>) -> ObjectiveBound {
     let last = net.layers.len() - 1;
     let mut pre = pre_bounds_upto(net, bx, last + 1, false, outer);
     let (ub, coef) = backward_upper(net, last, &[1.0], 1, &pre, bx);
-    let hi = pre.hi[last][0].min(ub[0]);
-    pre.hi[last][0] = hi;
-    (hi, coef, pre)
+    let upper = pre.hi[last][0].min(ub[0]);
+    pre.hi[last][0] = upper;
+    ObjectiveBound { upper, coef, linear_max: ub[0], pre }
 }
 
 /// The bounds of layers `< upto`; `all_linear`: tighten linear layers by backward passes too

@@ -4,7 +4,7 @@
 //! closed box by box by ReLU branch and bound with linear programs (`relu_bab.rs`), in boxes
 //! where at most `MAX_UNSTABLE` ReLUs are unstable.
 
-use super::bounds::{objective_upper_within, NetF64, PreBounds};
+use super::bounds::{objective_upper_within, NetF64, ObjectiveBound, PreBounds};
 use super::relu_bab::maximize_relu_bab;
 use super::{Bounded, InputBox, Range};
 use crate::nn::ReluNet;
@@ -70,9 +70,8 @@ fn count_unstable(net: &NetF64, pre: &PreBounds) -> usize {
 /// A box waiting in the heap (its upper bound is the heap entry's bound).
 struct Node {
     bx: InputBox,
-    coef: Vec<f64>,
-    /// The box's pre-activation bounds (its halves start from them).
-    pre: PreBounds,
+    /// The box's bound: its linear part and pre-activation bounds (its halves start from them).
+    bound: ObjectiveBound,
     /// Whether few enough ReLUs are unstable for ReLU branch and bound to close the box (tried
     /// when the box comes to the top of the heap).
     lp: bool,
@@ -101,7 +100,7 @@ struct Search<'a> {
 impl Search<'_> {
     /// A sound upper bound of the objective over `b`, the bound's input coefficients, and the
     /// box's pre-activation bounds.
-    fn bound(&self, b: &InputBox, outer: Option<&PreBounds>) -> (f64, Vec<f64>, PreBounds) {
+    fn bound(&self, b: &InputBox, outer: Option<&PreBounds>) -> ObjectiveBound {
         objective_upper_within(&self.obj, b, outer)
     }
 
@@ -134,16 +133,18 @@ impl Search<'_> {
     /// Bound a new box: try its centre and its bound's maximizing corner, then close it within
     /// tolerance or queue it. `outer`: the bounds of a box that holds it.
     fn add_box(&mut self, bx: InputBox, outer: Option<&PreBounds>) {
-        let (ub, coef, pre) = self.bound(&bx, outer);
+        let bound = self.bound(&bx, outer);
+        let ub = bound.upper;
         let center = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
-        let corner = bx.iter().zip(&coef).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
+        let corner =
+            bx.iter().zip(&bound.coef).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
         self.try_point(center);
         self.try_point(corner);
         if self.prune(ub) {
             self.pruned_ub = self.pruned_ub.max(ub);
         } else {
-            let lp = self.few_unstable(&pre);
-            self.heap.push(Bounded { bound: ub, node: Node { bx, coef, pre, lp } });
+            let lp = self.few_unstable(&bound.pre);
+            self.heap.push(Bounded { bound: ub, node: Node { bx, bound, lp } });
         }
     }
 
@@ -164,7 +165,7 @@ impl Search<'_> {
             Goal::Maximize => (best, &tol_max),
             Goal::Decide => (0.0, &tol_decide),
         };
-        let r = maximize_relu_bab(&self.obj, &node.pre, &node.bx, floor, tol, lp_cap, self.deadline)?;
+        let r = maximize_relu_bab(&self.obj, &node.bound.pre, &node.bx, floor, tol, lp_cap, self.deadline)?;
         self.lps_left = self.lps_left.saturating_sub(r.lps);
         self.failures = if r.closed { 0 } else { self.failures + 1 };
         if !r.arg.is_empty() {
@@ -178,16 +179,23 @@ impl Search<'_> {
         let width = |d: usize| node.bx[d].1 - node.bx[d].0;
         let d = (0..node.bx.len())
             .max_by(|&a, &b| {
-                let (sa, sb) = (node.coef[a].abs() * width(a), node.coef[b].abs() * width(b));
+                let (sa, sb) = (node.bound.coef[a].abs() * width(a), node.bound.coef[b].abs() * width(b));
                 sa.total_cmp(&sb).then(width(a).total_cmp(&width(b)))
             })
             .expect("non-empty box");
         let mid = 0.5 * (node.bx[d].0 + node.bx[d].1);
         for half in [(node.bx[d].0, mid), (mid, node.bx[d].1)] {
+            self.boxes += 1;
+            // the parent's linear bound holds over the half: where its maximum there already
+            // prunes, the half needs no bound of its own
+            let inherited = node.bound.linear_max_narrowed(&node.bx, d, half);
+            if self.prune(inherited) {
+                self.pruned_ub = self.pruned_ub.max(inherited);
+                continue;
+            }
             let mut child = node.bx.clone();
             child[d] = half;
-            self.boxes += 1;
-            self.add_box(child, Some(&node.pre));
+            self.add_box(child, Some(&node.bound.pre));
         }
     }
 }
@@ -211,16 +219,18 @@ impl<'a> Search<'a> {
             deadline,
             scratch: (Vec::new(), Vec::new()),
         };
-        let (ub0, coef0, pre0) = s.bound(bx, None);
+        let bound0 = s.bound(bx, None);
+        let ub0 = bound0.upper;
         let center = bx.iter().map(|(l, h)| 0.5 * (l + h)).collect::<Vec<f64>>();
-        let corner = bx.iter().zip(&coef0).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
+        let corner =
+            bx.iter().zip(&bound0.coef).map(|((l, h), c)| if *c >= 0.0 { *h } else { *l }).collect::<Vec<f64>>();
         s.try_point(center);
         s.try_point(corner);
         if s.prune(ub0) && goal == Goal::Decide {
             s.pruned_ub = ub0;
         } else {
-            let lp = s.few_unstable(&pre0);
-            s.heap.push(Bounded { bound: ub0, node: Node { bx: bx.clone(), coef: coef0, pre: pre0, lp } });
+            let lp = s.few_unstable(&bound0.pre);
+            s.heap.push(Bounded { bound: ub0, node: Node { bx: bx.clone(), bound: bound0, lp } });
         }
         s
     }
