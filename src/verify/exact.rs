@@ -98,8 +98,7 @@ struct Search<'a> {
 }
 
 impl Search<'_> {
-    /// A sound upper bound of the objective over `b`, the bound's input coefficients, and the
-    /// box's pre-activation bounds.
+    /// A sound upper bound of the objective over `b` (inside a box whose bounds are `outer`).
     fn bound(&self, b: &InputBox, outer: Option<&PreBounds>) -> ObjectiveBound {
         objective_upper_within(&self.obj, b, outer)
     }
@@ -125,7 +124,7 @@ impl Search<'_> {
         }
     }
 
-    /// The pre-activation bounds to keep for ReLU branch and bound, if it may take the box.
+    /// Whether ReLU branch and bound may take a box of pre-activation bounds `pre`.
     fn few_unstable(&self, pre: &PreBounds) -> bool {
         self.opts.relu_split && count_unstable(&self.obj, pre) <= MAX_UNSTABLE
     }

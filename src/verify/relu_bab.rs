@@ -73,8 +73,7 @@ fn solve_root(net: &NetF64, pre: &PreBounds, bx: &InputBox) -> Result<Option<(mi
     let mut layers: Vec<Vec<Variable>> = Vec::new();
     for k in 0..last {
         let c: Vec<f64> = (0..net.layers[k].n_out).map(|o| objective(k + 1, o)).collect();
-        let relaxed = vec![Phase::Relaxed; net.layers[k].n_out];
-        let vars = add_layer(&mut lp, net, k, pre, &relaxed, &prev, &c);
+        let vars = add_layer(&mut lp, net, k, pre, &prev, &c);
         layers.push(vars.clone());
         prev = vars;
     }
@@ -96,17 +95,10 @@ fn read_solution(net: &NetF64, bx: &InputBox, vars: &LpVars, sol: &microlp::Solu
 }
 
 /// The variables and constraints of hidden layer `k` over the previous layer's variables:
-/// each unit's activation, exact where its phase is fixed or decided by the box's bounds, its
-/// triangle relaxation where relaxed; `c` is each activation's objective coefficient.
-fn add_layer(
-    lp: &mut Problem,
-    net: &NetF64,
-    k: usize,
-    pre: &PreBounds,
-    phases: &[Phase],
-    prev: &[Variable],
-    c: &[f64],
-) -> Vec<Variable> {
+/// each unit's activation, exact where the box's bounds decide its phase, its triangle
+/// relaxation where they do not (a split fixes it later); `c` is each activation's objective
+/// coefficient.
+fn add_layer(lp: &mut Problem, net: &NetF64, k: usize, pre: &PreBounds, prev: &[Variable], c: &[f64]) -> Vec<Variable> {
     let l = &net.layers[k];
     // z_o = W_o · prev + b_o, as an expression over the previous layer's variables
     let expr = |o: usize, scale: f64, extra: Option<(Variable, f64)>| {
@@ -130,7 +122,7 @@ fn add_layer(
         } else if hi <= 0.0 {
             Phase::Inactive
         } else {
-            phases[o]
+            Phase::Relaxed
         };
         let v = match (l.relu, phase) {
             // a linear layer: a = z within the box's bounds
@@ -141,18 +133,10 @@ fn add_layer(
         };
         let b = l.b[o];
         match phase {
-            Phase::Active => {
-                // a - W·prev = b, and z >= 0 where the phase was chosen
-                lp.add_constraint(expr(o, -1.0, Some((v, 1.0))), ComparisonOp::Eq, b);
-                if l.relu && lo < 0.0 {
-                    lp.add_constraint(expr(o, 1.0, None), ComparisonOp::Ge, -b);
-                }
-            }
-            Phase::Inactive => {
-                if hi > 0.0 {
-                    lp.add_constraint(expr(o, 1.0, None), ComparisonOp::Le, -b);
-                }
-            }
+            // a - W·prev = b (the bounds already give z >= 0 for a ReLU)
+            Phase::Active => lp.add_constraint(expr(o, -1.0, Some((v, 1.0))), ComparisonOp::Eq, b),
+            // a = 0 by its bounds, z <= 0 by the box's
+            Phase::Inactive => {}
             Phase::Relaxed => {
                 // a >= z, and a <= s (z - lo) with s = hi / (hi - lo)
                 lp.add_constraint(expr(o, -1.0, Some((v, 1.0))), ComparisonOp::Ge, b);
