@@ -94,26 +94,36 @@ fn read_solution(net: &NetF64, bx: &InputBox, vars: &LpVars, sol: &microlp::Solu
     Solved { value: sol.objective() + net.layers[last].b[0], x, z, a }
 }
 
+/// `scale · W_o · prev` of unit `o` of layer `k` (its pre-activation without the bias) over the
+/// previous layer's variables, plus `extra`'s term.
+fn row_expr(
+    net: &NetF64,
+    k: usize,
+    o: usize,
+    prev: &[Variable],
+    scale: f64,
+    extra: Option<(Variable, f64)>,
+) -> LinearExpr {
+    let l = &net.layers[k];
+    let mut e = LinearExpr::empty();
+    for (v, w) in prev.iter().zip(&l.w[o * l.n_in..(o + 1) * l.n_in]) {
+        if *w != 0.0 {
+            e.add(*v, scale * w);
+        }
+    }
+    if let Some((v, c)) = extra {
+        e.add(v, c);
+    }
+    e
+}
+
 /// The variables and constraints of hidden layer `k` over the previous layer's variables:
 /// each unit's activation, exact where the box's bounds decide its phase, its triangle
 /// relaxation where they do not (a split fixes it later); `c` is each activation's objective
 /// coefficient.
 fn add_layer(lp: &mut Problem, net: &NetF64, k: usize, pre: &PreBounds, prev: &[Variable], c: &[f64]) -> Vec<Variable> {
     let l = &net.layers[k];
-    // z_o = W_o · prev + b_o, as an expression over the previous layer's variables
-    let expr = |o: usize, scale: f64, extra: Option<(Variable, f64)>| {
-        let mut e = LinearExpr::empty();
-        for (i, v) in prev.iter().enumerate() {
-            let w = l.w[o * l.n_in + i];
-            if w != 0.0 {
-                e.add(*v, scale * w);
-            }
-        }
-        if let Some((v, c)) = extra {
-            e.add(v, c);
-        }
-        e
-    };
+    let expr = |o: usize, scale: f64, extra: Option<(Variable, f64)>| row_expr(net, k, o, prev, scale, extra);
     let mut vars = Vec::with_capacity(l.n_out);
     for o in 0..l.n_out {
         let (lo, hi) = (pre.lo[k][o], pre.hi[k][o]);
@@ -213,7 +223,7 @@ impl Bab<'_> {
         let Node { sol, phases, split: (k, o) } = node;
         for (phase, sol) in [(Phase::Active, sol.clone()), (Phase::Inactive, sol)] {
             self.lps += 1;
-            match self.fix_phase(sol, k, o, phase) {
+            match self.fix_phase(sol, k, o, phase == Phase::Active) {
                 Ok(child) => {
                     let mut p = phases.clone();
                     p[k][o] = phase;
@@ -233,33 +243,16 @@ impl Bab<'_> {
         sol: microlp::Solution,
         k: usize,
         o: usize,
-        phase: Phase,
+        active: bool,
     ) -> Result<microlp::Solution, microlp::Error> {
-        let l = &self.net.layers[k];
         let prev = if k == 0 { &self.vars.inputs } else { &self.vars.layers[k - 1] };
         let a = self.vars.layers[k][o];
-        let b = l.b[o];
-        // W_o · prev, plus `extra`
-        let z = |extra: Option<(Variable, f64)>| {
-            let mut e = LinearExpr::empty();
-            for (v, w) in prev.iter().zip(&l.w[o * l.n_in..(o + 1) * l.n_in]) {
-                if *w != 0.0 {
-                    e.add(*v, *w);
-                }
-            }
-            if let Some((v, c)) = extra {
-                e.add(v, c);
-            }
-            e
-        };
-        match phase {
-            Phase::Active => sol.add_constraint(z(Some((a, -1.0))), ComparisonOp::Eq, -b)?.add_constraint(
-                z(None),
-                ComparisonOp::Ge,
-                -b,
-            ),
-            Phase::Inactive => sol.fix_var(a, 0.0)?.add_constraint(z(None), ComparisonOp::Le, -b),
-            Phase::Relaxed => Ok(sol),
+        let b = self.net.layers[k].b[o];
+        let z = |extra| row_expr(self.net, k, o, prev, 1.0, extra);
+        if active {
+            sol.add_constraint(z(Some((a, -1.0))), ComparisonOp::Eq, -b)?.add_constraint(z(None), ComparisonOp::Ge, -b)
+        } else {
+            sol.fix_var(a, 0.0)?.add_constraint(z(None), ComparisonOp::Le, -b)
         }
     }
 
@@ -295,11 +288,15 @@ pub fn maximize_relu_bab(
     max_lps: usize,
     deadline: Option<std::time::Instant>,
 ) -> Option<BabResult> {
-    let empty =
-        || BabResult { upper: f64::NEG_INFINITY, best: f64::NEG_INFINITY, arg: Vec::new(), closed: true, lps: 1 };
     let Some((root, vars)) = solve_root(net, pre, bx).ok()? else {
         // no point of the box satisfies the relaxation: nothing to maximize
-        return Some(empty());
+        return Some(BabResult {
+            upper: f64::NEG_INFINITY,
+            best: f64::NEG_INFINITY,
+            arg: Vec::new(),
+            closed: true,
+            lps: 1,
+        });
     };
     let mut b = Bab {
         net,
