@@ -232,10 +232,14 @@ impl World {
         let collider = &w.colliders[c];
         let body = &w.bodies[collider.parent().expect("the lander's colliders have bodies")];
         let pose = *body.position() * *collider.position_wrt_parent().expect("attached");
+        // a ground edge whose box is farther than the touching distance from the collider's
+        // box is farther from the collider too: only the edges near it are measured
+        let near = collider.shape().compute_aabb(&pose).loosened(TOUCH_DISTANCE);
         ground.iter().any(|g| {
             let g = &w.colliders[*g];
-            rapier2d::parry::query::distance(&pose, collider.shape(), g.position(), g.shape())
-                .is_ok_and(|d| d.distance < TOUCH_DISTANCE)
+            g.compute_aabb().intersects(&near)
+                && rapier2d::parry::query::distance(&pose, collider.shape(), g.position(), g.shape())
+                    .is_ok_and(|d| d.distance < TOUCH_DISTANCE)
         })
     }
 }
