@@ -362,7 +362,7 @@ impl Dynamics for LunarLander {
         self.sleep = SleepClock::default();
         self.prev_shaping = None;
         let world = self.world.as_ref().expect("built");
-        let touching = |c| World::touching(&world.w, c, &world.ground);
+        let touching = |c| world.touching(c);
         self.leg_contact = [touching(world.leg_colliders[0]), touching(world.leg_colliders[1])];
         let hull = world.velocities()[0];
         self.update_obs(hull);

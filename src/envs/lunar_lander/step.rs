@@ -89,11 +89,11 @@ impl LunarLander {
         let dt = (1.0 / FPS) as f32;
         let world = self.world.as_ref().expect("reset before step");
         let w = &world.w;
-        if World::touching(w, world.hull_collider, &world.ground) {
+        if world.touching(world.hull_collider) {
             self.game_over = true;
         }
         for k in 0..2 {
-            self.leg_contact[k] = World::touching(w, world.leg_colliders[k], &world.ground);
+            self.leg_contact[k] = world.touching(world.leg_colliders[k]);
         }
         let mut min_sleep = f32::MAX;
         let velocities = World::velocities_in(w, world.lander, world.legs);

@@ -18,6 +18,8 @@ pub(super) struct World {
     pub(super) leg_colliders: [ColliderHandle; 2],
     /// The moon's edges: the bottom of the viewport and the terrain chunks.
     pub(super) ground: [ColliderHandle; CHUNKS],
+    /// Their bounding boxes (the moon never moves).
+    ground_boxes: [Aabb; CHUNKS],
 }
 
 impl World {
@@ -213,7 +215,8 @@ impl World {
             (legs[k], leg_colliders[k]) = insert_leg(&mut w, lander, i);
         }
         seat(&mut w, lander, legs, pose);
-        World { w, lander, legs, hull_collider, leg_colliders, ground }
+        let ground_boxes = ground.map(|g| w.colliders[g].compute_aabb());
+        World { w, lander, legs, hull_collider, leg_colliders, ground, ground_boxes }
     }
 
     /// Whether collider `c` touched the ground in the step just taken: Box2D flags a contact
@@ -221,7 +224,8 @@ impl World {
     /// and unflags it only at the next step's start. Here: a contact with the ground pushed it
     /// during the step, or it lies within Box2D's touching distance at the pose after the step
     /// (rapier's manifolds are those found before the step moved the bodies).
-    pub(super) fn touching(w: &PhysicsWorld, c: ColliderHandle, ground: &[ColliderHandle]) -> bool {
+    pub(super) fn touching(&self, c: ColliderHandle) -> bool {
+        let w = &self.w;
         let pushed = w
             .narrow_phase
             .contact_pairs_with(c)
@@ -235,9 +239,9 @@ impl World {
         // a ground edge whose box is farther than the touching distance from the collider's
         // box is farther from the collider too: only the edges near it are measured
         let near = collider.shape().compute_aabb(&pose).loosened(TOUCH_DISTANCE);
-        ground.iter().any(|g| {
+        self.ground.iter().zip(&self.ground_boxes).any(|(g, g_box)| {
             let g = &w.colliders[*g];
-            g.compute_aabb().intersects(&near)
+            g_box.intersects(&near)
                 && rapier2d::parry::query::distance(&pose, collider.shape(), g.position(), g.shape())
                     .is_ok_and(|d| d.distance < TOUCH_DISTANCE)
         })
