@@ -361,12 +361,23 @@ fn a_run_that_fails_its_restart_check_continues_as_a_fresh_run_from_the_next_see
 
     // a bar every policy clears: no restart, the run is the seed's own
     cfg.restart_below = -1e9;
-    let (kept, dir) = train_stage(cfg, 5, "pass");
+    let (kept, dir) = train_stage(cfg.clone(), 5, "pass");
     assert_eq!(kept.attempt, 0);
     let mut t = Trainer::new("cartpole", &plain_cfg, 5).unwrap();
     while !t.done() {
         t.update().unwrap();
     }
-    assert_eq!(serde_json::to_string(&kept.policy.net).unwrap(), serde_json::to_string(&t.policy().net).unwrap());
+    let plain_net = serde_json::to_string(&t.policy().net).unwrap();
+    assert_eq!(serde_json::to_string(&kept.policy.net).unwrap(), plain_net);
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // a run that ends before its check (`train --steps` below restart_at) is never checked: no
+    // error, no restart, the seed's own run
+    cfg.restart_below = 1e9;
+    cfg.restart_at = cfg.total_steps + 1;
+    assert_eq!(cfg.validate(), Ok(()));
+    let (short, dir) = train_stage(cfg, 5, "short");
+    assert_eq!(short.attempt, 0);
+    assert_eq!(serde_json::to_string(&short.policy.net).unwrap(), plain_net);
     let _ = std::fs::remove_dir_all(&dir);
 }

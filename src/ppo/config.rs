@@ -184,7 +184,8 @@ pub struct PpoConfig {
     /// already clears the bar passes); below `restart_below` the run starts
     /// again from the next seed of its own (`seeds::restart_seed`), at most `restarts` times;
     /// the clock keeps running across attempts. For envs whose PPO sometimes never finds the
-    /// goal (MountainCar, MountainCarContinuous) or settles in a poor optimum (Acrobot).
+    /// goal (MountainCar, MountainCarContinuous) or settles in a poor optimum (Acrobot, CartPole's
+    /// modified policy). A run shorter than `restart_at` (`train --steps`) is never checked.
     #[serde(default)]
     pub restart_at: u64,
     #[serde(default)]
@@ -264,12 +265,6 @@ impl PpoConfig {
                     "ppo.restart_at needs ppo.restarts >= 1, ppo.select_episodes >= 1 and a finite ppo.restart_below"
                         .into(),
                 );
-            }
-            if self.restart_at >= self.total_steps {
-                return Err(format!(
-                    "ppo.restart_at ({}) must be below ppo.total_steps ({})",
-                    self.restart_at, self.total_steps
-                ));
             }
         }
         if self.style == UpdateStyle::Minibatch && (self.batch_size == 0 || self.n_epochs == 0) {
