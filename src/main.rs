@@ -3,6 +3,10 @@
 
 mod cli;
 
+/// mimalloc instead of glibc's malloc: rapier allocates ~25 times a physics step.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]

@@ -9,6 +9,11 @@ mod vector;
 
 use pyo3::prelude::*;
 
+/// mimalloc instead of glibc's malloc, as in the `magnets` binary: rapier allocates ~25 times a
+/// physics step (LunarLander, 64 envs on 2 threads: see the README's EnvPool table).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// The registered native envs: `(id, alias)` pairs, in the registry's order.
 #[pyfunction]
 fn native_envs() -> Vec<(String, String)> {
