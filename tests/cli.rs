@@ -483,3 +483,18 @@ fn ppo_lag_on_a_task_without_costs_is_one_clear_error() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && stderr.contains("no safety cost") && stderr.contains("point-goal1"), "{stderr}");
 }
+
+#[test]
+fn train_says_when_steps_round_up_to_whole_rollouts() {
+    let dir = std::env::temp_dir().join(format!("magnets-round-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    // CartPole's rollouts are 8 envs x 32 steps: 100 steps train one rollout of 256
+    let out = magnets(&["train", "cartpole", "--steps", "100", "--out", d], "");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--steps 100 rounded up to 256"), "{err}");
+    // a budget of whole rollouts says nothing of the kind
+    let out = magnets(&["train", "cartpole", "--steps", "512", "--out", d], "");
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("rounded up"));
+    std::fs::remove_dir_all(&dir).ok();
+}

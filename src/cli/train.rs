@@ -96,6 +96,12 @@ pub fn run(args: Args) -> Result<()> {
         };
         eprintln!("  last mean episode cost {:.2}{lag}", m.mean_cost);
     }
+    if let Some(asked) = args.steps.filter(|s| run.steps > *s) {
+        eprintln!(
+            "  (--steps {asked} rounded up to {}: training runs whole rollouts of ppo.n_envs x ppo.n_steps)",
+            run.steps
+        );
+    }
     eprintln!("policy: {}", run.policy_path.display());
     if run.attempt > 0 {
         eprintln!(
