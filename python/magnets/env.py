@@ -32,7 +32,9 @@ class MagnetsEnv(gym.Env):
 
     ``reset(seed=s)`` draws the same initial state as Gymnasium's env reset with ``s``. The env
     applies its own time limit (``max_episode_steps``) and refuses a step after the episode
-    ended. ``state`` / ``set_state`` read and place the internal state (``state_layout``)."""
+    ended. ``state`` / ``set_state`` read and place the internal state (``state_layout``). Safety
+    tasks (``has_costs``) put the step's cost in ``info["cost"]``, as safety-gymnasium's
+    Gymnasium wrapper does."""
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 30}
 
@@ -50,6 +52,8 @@ class MagnetsEnv(gym.Env):
         self.render_mode = render_mode
         self._discrete = isinstance(self.action_space, spaces.Discrete)
         self._action_shape = self.action_space.shape
+        #: whether ``step``'s info carries ``"cost"`` (Safety Gym's tasks)
+        self.has_costs: bool = self._native.has_costs()
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         """Start an episode; ``options={"state": [...]}`` starts it from that internal state."""
@@ -65,15 +69,15 @@ class MagnetsEnv(gym.Env):
 
     def step(self, action: Any):
         if self._discrete:
-            obs, reward, terminated, truncated = self._native.step_discrete(_discrete_action(self.env_id, action))
+            obs, reward, cost, terminated, truncated = self._native.step_discrete(_discrete_action(self.env_id, action))
         else:
             a = np.asarray(action, dtype=np.float32)
             if a.shape != self._action_shape:
                 raise ValueError(
                     f"{self.env_id}: action has shape {a.shape}, the action space {self.action_space} needs {self._action_shape}"
                 )
-            obs, reward, terminated, truncated = self._native.step_continuous(np.ascontiguousarray(a))
-        return obs, reward, terminated, truncated, {}
+            obs, reward, cost, terminated, truncated = self._native.step_continuous(np.ascontiguousarray(a))
+        return obs, reward, terminated, truncated, ({"cost": cost} if self.has_costs else {})
 
     def render(self):
         """The frame as an ``(height, width, 3)`` uint8 array (``render_mode="rgb_array"``), drawn

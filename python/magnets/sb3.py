@@ -20,8 +20,8 @@ from .vector import MagnetsVectorEnv
 
 class VecEnv(_SB3VecEnv):
     """SB3's vector-env interface (``reset() -> obs``, ``step_async``/``step_wait`` with ``dones``
-    and per-env ``infos`` carrying ``terminal_observation`` and ``TimeLimit.truncated``) over a
-    ``MagnetsVectorEnv``. Seeds follow SB3: ``seed(s)`` makes the next ``reset`` seed env ``i``
+    and per-env ``infos`` carrying ``terminal_observation``, ``TimeLimit.truncated`` and, for safety
+    tasks, ``cost``) over a ``MagnetsVectorEnv``. Seeds follow SB3: ``seed(s)`` makes the next ``reset`` seed env ``i``
     with ``s + i``; rewards are float32 as SB3's own vector envs hand them out."""
 
     def __init__(self, env_id: str, num_envs: int, num_threads: int | None = None, **options: Any):
@@ -44,7 +44,10 @@ class VecEnv(_SB3VecEnv):
         obs, rewards, terminated, truncated, infos = self.envs_native.step(self._actions)
         dones = terminated | truncated
         out: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
-        if infos:
+        if "cost" in infos:
+            for i, c in enumerate(infos["cost"]):
+                out[i]["cost"] = float(c)
+        if "final_obs" in infos:
             for i in np.flatnonzero(dones):
                 out[i]["terminal_observation"] = infos["final_obs"][i]
                 out[i]["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])

@@ -21,7 +21,9 @@ class MagnetsVectorEnv(VectorEnv):
     Autoreset is same-step (``metadata["autoreset_mode"]``): an episode that ends in ``step`` is
     reset in that call; the returned observation is the new episode's first, and
     ``infos["final_obs"][i]`` (where ``infos["_final_obs"][i]``) the ended episode's last.
-    ``reset(seed=s)`` seeds env ``i`` with ``s + i``, as Gymnasium's vector envs do."""
+    ``reset(seed=s)`` seeds env ``i`` with ``s + i``, as Gymnasium's vector envs do. Safety tasks
+    (``has_costs``) put every env's step cost in ``infos["cost"]`` (float64, ``infos["_cost"]``
+    all true)."""
 
     metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
 
@@ -31,6 +33,7 @@ class MagnetsVectorEnv(VectorEnv):
         if num_threads is not None and (not isinstance(num_threads, (int, np.integer)) or num_threads < 1):
             raise ValueError(f"num_threads must be a positive int or None, got {num_threads!r}")
         self._native = _native.NativeVecEnv(native_id(env_id, options), int(num_envs), num_threads)
+        self.has_costs: bool = self._native.has_costs()
         spec, obs_space, act_space = spaces_of(self._native.spec_json())
         self.env_id: str = spec["id"]
         self.max_episode_steps: int | None = spec.get("max_episode_steps")
@@ -63,18 +66,21 @@ class MagnetsVectorEnv(VectorEnv):
         if self._discrete:
             if type(actions) is not np.ndarray or actions.dtype != np.int64:
                 actions = _int_actions(self.env_id, actions)
-            obs, rewards, terminated, truncated, final = self._native.step_discrete(actions)
+            obs, rewards, terminated, truncated, final, costs = self._native.step_discrete(actions)
         else:
             if type(actions) is not np.ndarray or actions.dtype != np.float32 or not actions.flags.c_contiguous:
                 actions = np.ascontiguousarray(actions, dtype=np.float32)
-            obs, rewards, terminated, truncated, final = self._native.step_continuous(actions)
+            obs, rewards, terminated, truncated, final, costs = self._native.step_continuous(actions)
+        infos: dict[str, Any] = {}
+        if costs is not None:
+            infos["cost"], infos["_cost"] = costs, np.ones(self.num_envs, dtype=bool)
         if final is None:
-            return obs, rewards, terminated, truncated, {}
+            return obs, rewards, terminated, truncated, infos
         ended = terminated | truncated
         final_obs = np.full(self.num_envs, None, dtype=object)
         for i in np.flatnonzero(ended):
             final_obs[i] = final[i]
-        infos = {"final_obs": final_obs, "_final_obs": ended, "final_info": {}, "_final_info": ended.copy()}
+        infos.update({"final_obs": final_obs, "_final_obs": ended, "final_info": {}, "_final_info": ended.copy()})
         return obs, rewards, terminated, truncated, infos
 
     @property

@@ -8,8 +8,9 @@ use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
-/// What a step returns to Python: observation, reward, terminated, truncated.
-type StepTuple<'py> = (Bound<'py, PyArray1<f32>>, f64, bool, bool);
+/// What a step returns to Python: observation, reward, safety cost (0 for tasks without one),
+/// terminated, truncated.
+type StepTuple<'py> = (Bound<'py, PyArray1<f32>>, f64, f64, bool, bool);
 
 /// A native env (`magnets.envs.make_native`), driven from Python.
 #[pyclass(module = "magnets._native", unsendable)]
@@ -43,6 +44,11 @@ impl NativeEnv {
     /// Gymnasium's `metadata["render_fps"]`.
     fn render_fps(&self) -> u32 {
         self.env.render_fps()
+    }
+
+    /// Whether steps carry a safety cost (Safety Gym's tasks).
+    fn has_costs(&self) -> bool {
+        self.env.has_costs()
     }
 
     /// Start an episode (`seed`: reseed; `None`: the env's stream continues).
@@ -113,6 +119,6 @@ impl NativeEnv {
 impl NativeEnv {
     fn step<'py>(&mut self, py: Python<'py>, action: Action<'_>) -> PyResult<StepTuple<'py>> {
         let out = self.env.step_into(action, &mut self.obs).map_err(env_err)?;
-        Ok((PyArray1::from_slice(py, &self.obs), out.reward, out.terminated, out.truncated))
+        Ok((PyArray1::from_slice(py, &self.obs), out.reward, out.cost, out.terminated, out.truncated))
     }
 }

@@ -9,14 +9,15 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArr
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-/// What a step returns: obs, rewards, terminated, truncated, and the final observations of
-/// the episodes that ended (`None` when none did).
+/// What a step returns: obs, rewards, terminated, truncated, the final observations of the
+/// episodes that ended (`None` when none did), and the safety costs (`None` for tasks without).
 type VecStep<'py> = (
     Bound<'py, PyArray2<f32>>,
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<bool>>,
     Bound<'py, PyArray1<bool>>,
     Option<Bound<'py, PyArray2<f32>>>,
+    Option<Bound<'py, PyArray1<f64>>>,
 );
 
 /// A batch of native envs of one id.
@@ -25,6 +26,8 @@ pub struct NativeVecEnv {
     vec: VecEnv,
     /// The pool steps run in when they split into several tasks; `None`: rayon's global pool.
     pool: Option<rayon::ThreadPool>,
+    /// Whether steps carry a safety cost.
+    has_costs: bool,
 }
 
 #[pymethods]
@@ -38,6 +41,7 @@ impl NativeVecEnv {
             return Err(PyValueError::new_err("num_envs must be at least 1"));
         }
         let envs = (0..num_envs).map(|_| make_native(id)).collect::<Result<Vec<_>, _>>().map_err(env_err)?;
+        let has_costs = envs[0].has_costs();
         let mut vec = VecEnv::from_envs(envs);
         let pool = match num_threads {
             Some(0) => return Err(PyValueError::new_err("num_threads must be at least 1")),
@@ -52,7 +56,12 @@ impl NativeVecEnv {
             }
             None => None,
         };
-        Ok(NativeVecEnv { vec, pool })
+        Ok(NativeVecEnv { vec, pool, has_costs })
+    }
+
+    /// Whether steps carry a safety cost (Safety Gym's tasks).
+    fn has_costs(&self) -> bool {
+        self.has_costs
     }
 
     /// The envs' shared spec as JSON.
@@ -132,6 +141,7 @@ impl NativeVecEnv {
             PyArray1::from_slice(py, v.terminated()),
             PyArray1::from_slice(py, v.truncated()),
             ended.then(|| self.obs_array(py, v.final_obs())),
+            self.has_costs.then(|| PyArray1::from_slice(py, v.costs())),
         ))
     }
 

@@ -109,3 +109,41 @@ def test_render_rgb_array(can_render):
     assert magnets.make("CartPole-v1").render() is None
     with pytest.raises(ValueError, match="render_mode"):
         magnets.make("CartPole-v1", render_mode="human")
+
+
+def _hazard_cost(env) -> float:
+    """Safety Gym's hazard cost of the current state, from the state itself: 1 when the agent's
+    centre lies inside a hazard (radius 0.2, PointGoal1 has 8), else 0."""
+    s = env.state
+    agent, hazards = s[0:2], s[8:24].reshape(8, 2)
+    return float(np.any(np.hypot(*(hazards - agent).T) < 0.2))
+
+
+def test_safety_cost_in_info():
+    env = magnets.make("SafetyPointGoal1-v0")
+    assert env.has_costs
+    env.reset(seed=3)
+    state = env.state.copy()
+    # the agent at rest on hazard 0's centre, then far from every hazard (the arena's corner)
+    for x, y, inside in [(state[8], state[9], 1.0), (-1.9, -1.9, None)]:
+        placed = state.copy()
+        placed[0:2], placed[3:6] = (x, y), 0.0
+        env.set_state(placed)
+        _, _, _, _, info = env.step(np.zeros(2, dtype=np.float32))
+        assert set(info) == {"cost"}
+        assert info["cost"] == _hazard_cost(env)
+        if inside is not None:
+            assert info["cost"] == inside
+    # a random episode: the cost is the hazard indicator at every step (level 1 has no vase cost)
+    env.reset(seed=4)
+    env.action_space.seed(4)
+    for _ in range(300):
+        _, _, terminated, truncated, info = env.step(env.action_space.sample())
+        assert info["cost"] == _hazard_cost(env)
+        if terminated or truncated:
+            break
+    # tasks without a cost have no "cost" key
+    plain = magnets.make("CartPole-v1")
+    assert not plain.has_costs
+    plain.reset(seed=0)
+    assert plain.step(0)[4] == {}

@@ -52,7 +52,7 @@ def test_same_trajectories_as_one_env_per_index(env_id):
             np.testing.assert_array_equal(obs[i], o)
             assert (rew[i], term[i], trunc[i]) == (r, t, u)
             if final is None:
-                assert not infos or not infos["_final_obs"][i]
+                assert "_final_obs" not in infos or not infos["_final_obs"][i]
             else:
                 ended_somewhere = True
                 assert infos["_final_obs"][i] and infos["_final_info"][i]
@@ -120,3 +120,24 @@ def test_continuous_actions_any_float_dtype():
     vec.reset(seed=0)
     a64 = vec.step([[0.5], [-0.5]])
     np.testing.assert_array_equal(a32[0], a64[0])
+
+
+def test_safety_costs_in_infos_equal_one_env_per_index():
+    n, steps = 3, 40
+    vec = magnets.make_vec("SafetyPointGoal1-v0", n)
+    assert vec.has_costs
+    singles = [magnets.make("SafetyPointGoal1-v0") for _ in range(n)]
+    vec.reset(seed=11)
+    for i, e in enumerate(singles):
+        e.reset(seed=11 + i)
+    rng = np.random.default_rng(0)
+    for _ in range(steps):
+        actions = rng.uniform(-1, 1, size=(n, 2)).astype(np.float32)
+        _, _, _, _, infos = vec.step(actions)
+        want = [e.step(actions[i])[4]["cost"] for i, e in enumerate(singles)]
+        assert infos["cost"].dtype == np.float64
+        assert infos["_cost"].all()
+        assert list(infos["cost"]) == want
+    plain = magnets.make_vec("CartPole-v1", 2)
+    plain.reset(seed=0)
+    assert "cost" not in plain.step(np.zeros(2, dtype=np.int64))[4]
