@@ -2,7 +2,7 @@
 //! modified policy that keeps the teacher's return. The teachers are hand-written controllers
 //! whose returns Gymnasium confirms (see each test), read the way an ONNX teacher is read.
 
-use magnets::distill::split_modified;
+use magnets::distill::{collect, split_modified, Episodes};
 use magnets::imitate::{imitate, ImitationConfig, StudentShape};
 use magnets::policy::{evaluate, PolicyFile, PolicyKind};
 use magnets::seeds::REPORT_SEED;
@@ -38,7 +38,7 @@ fn dagger_keeps_a_cartpole_controllers_return() {
     assert_eq!(teacher.kind, PolicyKind::Imported);
     let t = evaluate(&teacher, "CartPole-v1", 20, REPORT_SEED).unwrap();
     assert_eq!(t.mean, 500.0);
-    let shape = StudentShape { hidden: &[32, 32], layer_m: 2 };
+    let shape = StudentShape { hidden: &[32, 32], layer_m: 2, log_std: -0.5 };
     let done = imitate(&teacher, "CartPole-v1", &shape, &small(), 1, |_, _| {}).unwrap();
     assert_eq!(done.rounds.len(), 3);
     assert!(done.rounds.windows(2).all(|w| w[1].states > w[0].states), "every round adds the student's states");
@@ -58,11 +58,18 @@ fn dagger_imitates_continuous_actions() {
     let (teacher, _) = PolicyFile::load_for(&path, "mountaincar-continuous").unwrap();
     let t = evaluate(&teacher, "MountainCarContinuous-v0", 10, REPORT_SEED).unwrap();
     assert!(t.mean > 80.0 && t.mean_length < 999.0, "the teacher reaches the flag: {t:?}");
-    let shape = StudentShape { hidden: &[32, 32], layer_m: 2 };
+    let shape = StudentShape { hidden: &[32, 32], layer_m: 2, log_std: -0.5 };
     let done = imitate(&teacher, "MountainCarContinuous-v0", &shape, &small(), 2, |_, _| {}).unwrap();
     assert!(done.fidelity < 0.2, "mean |action difference| {}", done.fidelity);
     let s = evaluate(&done.policy, "MountainCarContinuous-v0", 10, REPORT_SEED).unwrap();
     assert!(s.mean >= 0.95 * t.mean, "student {} against teacher {}", s.mean, t.mean);
+    // the ONNX teacher has no log-std: the student gets the shape's, so the distillation
+    // dataset's sampled episodes sample instead of repeating the deterministic ones
+    assert_eq!(done.policy.log_std, Some(vec![-0.5]));
+    let det = collect(&done.policy, "MountainCarContinuous-v0", Episodes::exactly(1, 0), 7).unwrap();
+    let sampled = collect(&done.policy, "MountainCarContinuous-v0", Episodes::exactly(0, 1), 7).unwrap();
+    assert_eq!(det.states[..2], sampled.states[..2], "both episodes start from reset(7)");
+    assert_ne!(det.states, sampled.states, "the sampled episode follows other actions");
 }
 
 #[test]

@@ -51,6 +51,10 @@ pub enum ImitateError {
 pub struct StudentShape<'a> {
     pub hidden: &'a [usize],
     pub layer_m: usize,
+    /// Continuous actions: the student's log standard deviation per action dimension where the
+    /// teacher has none (an ONNX network gives only the means): `ppo.log_std_init`. It makes
+    /// the student's sampled episodes (the distillation dataset's stochastic ones) sample.
+    pub log_std: f32,
 }
 
 /// Record `episodes` episodes of `env` from seeds `first_seed..` driven by `driver`, every
@@ -90,15 +94,22 @@ pub(crate) fn record(
     Ok(())
 }
 
-/// The student's network as a modified policy of the teacher's env.
-fn as_policy(student: &Student, teacher: &PolicyFile, layer_m: usize) -> PolicyFile {
+/// The student's network as a modified policy of the teacher's env; for continuous actions
+/// with the teacher's log-std, or `shape.log_std` where the teacher has none.
+fn as_policy(student: &Student, teacher: &PolicyFile, shape: &StudentShape) -> PolicyFile {
+    let log_std = match &teacher.action_space {
+        Space::Discrete(_) => None,
+        Space::Box(b) => {
+            Some(teacher.log_std.clone().filter(|l| l.len() == b.dim()).unwrap_or_else(|| vec![shape.log_std; b.dim()]))
+        }
+    };
     PolicyFile {
         env: teacher.env.clone(),
         kind: PolicyKind::Modified,
         action_space: teacher.action_space.clone(),
-        layer_m: (layer_m > 0).then_some(layer_m),
+        layer_m: (shape.layer_m > 0).then_some(shape.layer_m),
         net: PolicyNet::Relu(student.net()),
-        log_std: None,
+        log_std,
         live_neurons: None,
     }
 }
@@ -154,7 +165,7 @@ pub fn imitate(
             record(env_id, driver, &mut teacher_run, cfg.round_episodes, first, &mut data)?;
         }
         let loss = student.fit(&data, cfg.epochs, cfg.batch_size, cfg.lr, &mut rng);
-        let policy = as_policy(&student, teacher, shape.layer_m);
+        let policy = as_policy(&student, teacher, shape);
         let selection = evaluate(&policy, env_id, cfg.select_episodes, SELECTION_SEED)?.mean;
         rounds.push(Round { states: data.len(), loss, selection_return: selection });
         // a later round has seen more of the student's own states: it wins ties
