@@ -149,6 +149,8 @@ fn generate_clouds(rng: &mut NpRandom) -> Vec<([[f32; 2]; 5], f32, f32)> {
             let x = rng.uniform(0.0, TERRAIN_LENGTH as f64) * step;
             let y = (VIEWPORT_H / SCALE) * 3.0 / 4.0;
             let poly: [[f32; 2]; 5] = std::array::from_fn(|a| {
+                // Gymnasium's `_generate_clouds` writes 3.14, not pi: kept, so the clouds match
+                #[allow(clippy::approx_constant)]
                 let angle = 3.14 * 2.0 * a as f64 / 5.0;
                 let px = x + 15.0 * step * angle.sin() + rng.uniform(0.0, 5.0 * step);
                 let py = y + 5.0 * step * angle.cos() + rng.uniform(0.0, 5.0 * step);
