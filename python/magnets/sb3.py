@@ -20,9 +20,10 @@ from .vector import MagnetsVectorEnv
 
 class VecEnv(_SB3VecEnv):
     """SB3's vector-env interface (``reset() -> obs``, ``step_async``/``step_wait`` with ``dones``
-    and per-env ``infos`` carrying ``terminal_observation``, ``TimeLimit.truncated`` and, for safety
-    tasks, ``cost``) over a ``MagnetsVectorEnv``. Seeds follow SB3: ``seed(s)`` makes the next ``reset`` seed env ``i``
-    with ``s + i``; rewards are float32 as SB3's own vector envs hand them out."""
+    and per-env ``infos`` carrying ``terminal_observation``, ``TimeLimit.truncated`` and, for
+    safety tasks, ``cost``) over a ``MagnetsVectorEnv``. Seeds follow SB3: ``seed(s)`` makes the
+    next ``reset`` seed env ``i`` with ``s + i``; rewards are float32 as SB3's own vector envs
+    hand them out."""
 
     def __init__(self, env_id: str, num_envs: int, num_threads: int | None = None, **options: Any):
         self.envs_native = MagnetsVectorEnv(env_id, num_envs, num_threads=num_threads, **options)
