@@ -98,9 +98,24 @@ pub struct VerifyConfig {
     /// Boxes the exact method bounds per extreme of each cube before it settles for a sound,
     /// not exact, range.
     pub max_boxes: usize,
+    /// The same budget for MAGNets policies (default: `max_boxes`): they are small enough that
+    /// a larger budget closes cubes an original policy's grid could not afford to.
+    #[serde(default)]
+    pub magnets_max_boxes: Option<usize>,
     /// The `bayesopt` method's settings (`[verify.bayesopt]`: budget, initial, kernel, candidates).
     #[serde(default)]
     pub bayesopt: crate::verify::bayesopt::BayesOptOptions,
+}
+
+impl VerifyConfig {
+    /// The exact method's budget per extreme for a MAGNets policy (`magnets`) or any other.
+    pub fn max_boxes_for(&self, magnets: bool) -> usize {
+        if magnets {
+            self.magnets_max_boxes.unwrap_or(self.max_boxes)
+        } else {
+            self.max_boxes
+        }
+    }
 }
 
 /// A config that cannot be used.

@@ -86,7 +86,8 @@ struct MethodArgs {
     #[arg(long)]
     no_relu_split: bool,
     /// Boxes the exact method may bound per extreme, and ten linear programs per box
-    /// besides (default: 200000 for one box, the env's verify.max_boxes per cube on a grid).
+    /// besides (default: 200000 for one box; on a grid the env's verify.max_boxes per cube, or
+    /// verify.magnets_max_boxes for a MAGNets policy where the env sets it).
     #[arg(long)]
     max_boxes: Option<usize>,
 }
@@ -215,7 +216,8 @@ pub fn run(args: Args) -> Result<()> {
 fn grid(a: GridArgs) -> Result<()> {
     let (policy, spec) = PolicyFile::load_for(&a.policy, &a.env)?;
     let cfg = RunConfig::load(&a.env, a.grid.as_deref())?;
-    let method = a.method.choice().method(cfg.verify.bayesopt, a.method.max_boxes.unwrap_or(cfg.verify.max_boxes))?;
+    let budget = cfg.verify.max_boxes_for(policy.kind == magnets::policy::PolicyKind::Magnets);
+    let method = a.method.choice().method(cfg.verify.bayesopt, a.method.max_boxes.unwrap_or(budget))?;
     let g = &cfg.verify.grid;
     let shard = a.shard.as_deref().map(|s| Shard::parse(s, g.len())).transpose().map_err(anyhow::Error::msg)?;
     let opts = GridOptions { policy: &policy, grid: g, method, shard, out: &a.out };
