@@ -18,7 +18,7 @@ use crate::config::RunConfig;
 use crate::distill::{Dataset, Distilled};
 use crate::export::avr::ProfileOutcome;
 use crate::export::{ExportInput, Format};
-use crate::policy::{Actor, EvalResult, PolicyFile};
+use crate::policy::{Actor, EvalResult, PolicyFile, PolicyKind};
 use crate::progress::Progress;
 use crate::seeds::REPORT_SEED;
 use crate::stages::train::{Start, TrainOptions, TrainedRun};
@@ -430,15 +430,15 @@ fn evaluate(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError
 
 fn verify(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> {
     let grid = &run.cfg.verify.grid;
-    let grid_of = |policy: &PolicyFile, name: &str, magnets: bool| -> Result<GridReport, StageError> {
-        let max_boxes = run.cfg.verify.max_boxes_for(magnets);
+    let grid_of = |policy: &PolicyFile, name: &str| -> Result<GridReport, StageError> {
+        let max_boxes = run.cfg.verify.max_boxes_for(policy.kind == PolicyKind::Magnets);
         let method = Method::Exact(ExactOptions { max_boxes, ..ExactOptions::default() });
         let out = run.dir.join(format!("{name}.json"));
         let opts = GridOptions { policy, grid, method, shard: None, out: &out };
         Ok(stages::verify::grid(&opts, progress)?.report)
     };
-    let v_mag = grid_of(run.magnets(), "verify_magnets", true)?;
-    let v_orig = grid_of(run.original(), "verify_original", false)?;
+    let v_mag = grid_of(run.magnets(), "verify_magnets")?;
+    let v_orig = grid_of(run.original(), "verify_original")?;
     let line = format!(
         "verify ({} hypercubes, exact): MAGNets {:.2} s ({} exact), original {:.2} s ({} exact)",
         grid.len(),
