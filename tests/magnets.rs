@@ -5,6 +5,7 @@ use magnets::distill::{aggregate, collect, fit_magnets, magnets_policy, Episodes
 use magnets::envs::{make, Space};
 use magnets::nn::{Dense, ReluNet};
 use magnets::policy::{PolicyFile, PolicyKind, PolicyNet};
+use std::path::Path;
 
 /// A CartPole "modified policy" built by hand: Layer-M neurons
 /// h0 = relu(theta + 0.5 theta_dot + 0.3), h1 = relu(-1) = 0 (dead), h2 = relu(0.5 x + 0.2 x_dot + 0.5),
@@ -257,5 +258,32 @@ fn pipeline_on_a_tiny_budget_writes_a_complete_summary() {
     }
     assert!(notes[0].contains("train original") && notes[n - 1].contains("render"), "{notes:?}");
     assert_eq!(s["wall_s"].as_object().unwrap().len(), n, "{}", s["wall_s"]);
+
+    // run again into the same directory (as after an interruption): both trainings are this
+    // run's, finished, so they are reused — the same policies, no training
+    let pipeline = |config: &Path| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_magnets"))
+            .args(["pipeline", "cartpole", "--seed", "3", "--config"])
+            .arg(config)
+            .arg("--out")
+            .arg(&run)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    let first: Vec<Vec<u8>> =
+        ["original.json", "modified.json"].iter().map(|f| std::fs::read(run.join(f)).unwrap()).collect();
+    let err = pipeline(&cfg);
+    assert_eq!(err.matches("finished: reused").count(), 2, "{err}");
+    for (f, bytes) in ["original.json", "modified.json"].iter().zip(&first) {
+        assert_eq!(&std::fs::read(run.join(f)).unwrap(), bytes, "{f} changed when reused");
+    }
+    // another setting is another training: retrained, not reused
+    let other = dir.join("other.toml");
+    std::fs::write(&other, std::fs::read_to_string(&cfg).unwrap().replace("n_epochs = 2", "n_epochs = 3")).unwrap();
+    let err = pipeline(&other);
+    assert!(!err.contains("reused") && !err.contains("continued"), "{err}");
+    assert_ne!(std::fs::read(run.join("original.json")).unwrap(), first[0], "n_epochs = 3 trains another policy");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -177,3 +177,43 @@ fn table8_rows_are_the_finished_sizes_with_the_papers_values() {
     let out = magnets(&["table8", "--envs", "cartpole", "--out", out.to_str().unwrap()]);
     assert!(!out.status.success() && stderr(&out).contains("no table8 sweep"), "{}", stderr(&out));
 }
+
+#[test]
+fn a_sweeps_units_of_one_seed_share_their_trainings() {
+    let root = scratch("share");
+    std::fs::create_dir_all(&root).unwrap();
+    let cfg = root.join("tiny.toml");
+    std::fs::write(
+        &cfg,
+        "[ppo]\ntotal_steps = 512\nn_envs = 2\nn_steps = 128\nn_epochs = 1\nrestart_at = 0\n\
+         [magnets]\nepisodes_deterministic = 1\nepisodes_stochastic = 1\nepochs = 2\ndagger_rounds = 0\n\
+         [verify]\nmax_boxes = 4\n[reach]\npipeline_budget_s = 0.1\n[export]\navr_profile = false\n",
+    )
+    .unwrap();
+    let (runs, out) = (root.join("runs"), root.join("out"));
+    let o = ok(magnets(&[
+        "table8",
+        "--envs",
+        "acrobot",
+        "--seeds",
+        "0",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--runs",
+        runs.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    // the 6x6 unit trains both policies; 8x8 and 10x10 copy them from a finished sibling
+    let err = stderr(&o);
+    assert_eq!(err.matches("train-original copied from").count(), 2, "{err}");
+    assert_eq!(err.matches("train-modified copied from").count(), 2, "{err}");
+    assert_eq!(err.matches("finished: reused").count(), 4, "{err}");
+    let read = |k: usize, f: &str| std::fs::read(runs.join(format!("acrobot-s0-m1-k{k}")).join(f)).unwrap();
+    for k in [8, 10] {
+        assert_eq!(read(k, "original.json"), read(6, "original.json"));
+        assert_eq!(read(k, "modified.json"), read(6, "modified.json"));
+        assert_ne!(read(k, "magnets.json"), read(6, "magnets.json"), "each unit distils its own size");
+    }
+    std::fs::remove_dir_all(&root).unwrap();
+}

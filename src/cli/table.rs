@@ -29,7 +29,7 @@ pub struct Table2Args {
     #[command(subcommand)]
     command: Option<TableCommand>,
     /// Envs, comma-separated ids or aliases (default: cartpole, mountaincar-continuous,
-    /// acrobot, lunarlander, mountaincar, pendulum).
+    /// bipedalwalker, acrobot, lunarlander, mountaincar, pendulum).
     #[arg(long, value_delimiter = ',')]
     envs: Vec<String>,
     /// Seeds, comma-separated.

@@ -223,7 +223,8 @@ pub fn run(opts: &PipelineOptions, progress: &dyn Progress) -> Result<Summary, S
     Ok(summary)
 }
 
-/// Train a PPO policy with the run's settings and Layer-M `layer_m` (0: none) into `dir`.
+/// Train a PPO policy with the run's settings and Layer-M `layer_m` (0: none) into `dir`; a
+/// training of this run already there is reused when finished and continued when interrupted.
 fn train_policy(
     id: &str,
     cfg: &RunConfig,
@@ -234,7 +235,19 @@ fn train_policy(
 ) -> Result<TrainedRun, StageError> {
     let mut cfg = cfg.clone();
     cfg.ppo.layer_m = layer_m;
-    let opts = TrainOptions { env: id, cfg: &cfg, seed, dir, start: Start::Fresh, steps: None, periodic: None };
+    let start = match stages::train::matching_checkpoint(dir, id, &cfg.ppo, seed) {
+        Some(c) if c.finished() => {
+            progress.note(&format!("{}: this run's training, finished: reused", dir.display()));
+            Start::Resume
+        }
+        Some(c) => {
+            let line = format!("{}: this run's training, interrupted at {} steps: continued", dir.display(), c.steps);
+            progress.note(&line);
+            Start::Resume
+        }
+        None => Start::Fresh,
+    };
+    let opts = TrainOptions { env: id, cfg: &cfg, seed, dir, start, steps: None, periodic: None };
     stages::train::run(&opts, progress)
 }
 

@@ -3,11 +3,13 @@
 
 use super::{report_return, train_policy, PipelineOptions, ReturnStats};
 use crate::atomic_file::write_atomic;
+use crate::config::RunConfig;
 use crate::progress::Progress;
 use crate::stages::dataset::DatasetOptions;
 use crate::stages::distill::DistillOptions;
 use crate::stages::{self, io, StageError};
 use serde::Serialize;
+use std::path::{Path, PathBuf};
 
 /// One cell of a sweep: a Layer-M size and a MAGNet size.
 #[derive(Clone, Debug, Serialize)]
@@ -45,7 +47,7 @@ pub fn sweep(
     progress.note(&format!("original: {:.2}", r_orig.mean));
     let mut rows = Vec::new();
     for &lm in layer_ms {
-        let modified = train_policy(&id, cfg, lm, seed, &dir.join(format!("train-modified-m{lm}")), progress)?;
+        let modified = train_policy(&id, cfg, lm, seed, &modified_dir(dir, &id, cfg, lm, seed), progress)?;
         let r_mod = report_return(&modified.policy, &id, progress)?;
         let mut m = cfg.magnets.clone();
         m.layer_m = lm;
@@ -84,6 +86,19 @@ pub fn sweep(
     let md_path = dir.join("sweep.md");
     write_atomic(&md_path, sweep_markdown(&sweep).as_bytes()).map_err(io(&md_path))?;
     Ok(sweep)
+}
+
+/// Where the sweep trains its modified policy of Layer-M `lm`: `train-modified-m<lm>`, or the
+/// plain pipeline's `train-modified` when that holds this very training (a sweep run into a
+/// finished pipeline's directory reuses both of its trainings).
+fn modified_dir(dir: &Path, id: &str, cfg: &RunConfig, lm: usize, seed: u64) -> PathBuf {
+    let plain = dir.join("train-modified");
+    let mut ppo = cfg.ppo.clone();
+    ppo.layer_m = lm;
+    match stages::train::matching_checkpoint(&plain, id, &ppo, seed) {
+        Some(_) => plain,
+        None => dir.join(format!("train-modified-m{lm}")),
+    }
 }
 
 /// The sweep as a table: Layer-M size, MAGNets size, return of PPO (modified), return of MAGNets.

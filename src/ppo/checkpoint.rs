@@ -74,6 +74,11 @@ pub enum CheckpointError {
 }
 
 impl Checkpoint {
+    /// Whether the run had trained all its steps when this was written.
+    pub fn finished(&self) -> bool {
+        self.steps >= self.cfg.total_steps
+    }
+
     /// Write atomically.
     pub fn save(&self, path: &Path) -> Result<(), CheckpointError> {
         let text = serde_json::to_string(self).expect("checkpoint serializes");

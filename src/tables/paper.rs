@@ -71,12 +71,15 @@ pub const TABLE7_SIZES: [(&str, usize, usize); 9] = [
     ("halfcheetah", 4, 4),
 ];
 
-/// Table 8's sweep: (env alias, Layer-M, MAGNet size); BipedalWalker's row waits for its env.
-pub const TABLE8_SIZES: [(&str, usize, usize); 6] = [
+/// Table 8's sweep: (env alias, Layer-M, MAGNet size).
+pub const TABLE8_SIZES: [(&str, usize, usize); 9] = [
     ("acrobot", 1, 6),
     ("acrobot", 1, 8),
     ("acrobot", 1, 10),
     ("lunarlander", 4, 2),
     ("lunarlander", 4, 3),
     ("lunarlander", 4, 4),
+    ("bipedalwalker", 4, 4),
+    ("bipedalwalker", 4, 6),
+    ("bipedalwalker", 4, 8),
 ];

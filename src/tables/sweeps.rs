@@ -1,16 +1,16 @@
 //! The paper's sweeps. Table 7: Layer-M sizes at a fixed MAGNet size on the MuJoCo tasks
 //! through the Gymnasium bridge (Ant M = 4 / 10 / 14 with 4x4, Hopper M = 2 / 3 / 4 with 8x8,
 //! HalfCheetah M = 1 / 2 / 4 with 4x4; a build with `--features gym`). Table 8: MAGNet sizes at
-//! a fixed Layer-M (Acrobot 6x6 / 8x8 / 10x10 at M = 1, LunarLander 2x2 / 3x3 / 4x4 at M = 4;
-//! BipedalWalker's row waits for its env). A unit is one env, seed and size: the pipeline at
+//! a fixed Layer-M (Acrobot 6x6 / 8x8 / 10x10 at M = 1, LunarLander 2x2 / 3x3 / 4x4 at M = 4,
+//! BipedalWalker 4x4 / 6x6 / 8x8 at M = 4). A unit is one env, seed and size: the pipeline at
 //! that Layer-M and MAGNet size into `RUNS/<alias>-s<seed>-m<M>-k<k>/` (kept if its
-//! `summary.json` is there).
+//! `summary.json` is there; the trainings it shares with a sibling unit are copied from it).
 
 use super::{invalid, mean_std, paper, ShardFile, TableKind, TableOptions, UnitKey, UnitResult};
 use crate::config::RunConfig;
 use crate::pipeline::{self, PipelineOptions};
 use crate::progress::Progress;
-use crate::stages::StageError;
+use crate::stages::{self, StageError};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -42,6 +42,8 @@ pub fn run_unit(key: &UnitKey, opts: &TableOptions, progress: &dyn Progress) -> 
     let env = cfg.env_id(&key.env);
     let path = dir.join("summary.json");
     if !path.exists() {
+        let id = crate::envs::make(&env)?.spec().id.clone();
+        share_trainings(&dir, opts.runs, key, &id, &cfg, progress)?;
         pipeline::run(&PipelineOptions { env: &env, cfg: &cfg, seed: key.seed, dir: &dir, teacher: None }, progress)?;
     }
     let text = std::fs::read_to_string(&path).map_err(crate::stages::io(&path))?;
@@ -59,6 +61,63 @@ pub fn run_unit(key: &UnitKey, opts: &TableOptions, progress: &dyn Progress) -> 
     }
     let env_id = s["env"].as_str().unwrap_or(&env).to_string();
     Ok(UnitResult { key: key.clone(), env_id, returns, sizes })
+}
+
+/// A sweep's units of one env and seed train the same original policy, and those of one
+/// Layer-M the same modified one (the MAGNet size comes after training): before a unit runs,
+/// each training it lacks is copied from a sibling run directory under `runs` that holds it
+/// finished — another size's unit (`<alias>-s<seed>-m<M>-k<k>`) or Table 2's unit of the seed
+/// (`<alias>-s<seed>`) — and the pipeline then reuses it. Which trainings are the same is
+/// decided by their checkpoints (env, seed and every `[ppo]` setting), never by names alone.
+fn share_trainings(
+    dir: &Path,
+    runs: &Path,
+    key: &UnitKey,
+    id: &str,
+    cfg: &RunConfig,
+    progress: &dyn Progress,
+) -> Result<(), StageError> {
+    let Ok(entries) = std::fs::read_dir(runs) else { return Ok(()) };
+    let prefix = format!("{}-s{}", key.env, key.seed);
+    let mut siblings: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| {
+            let name = e.file_name().to_string_lossy().to_string();
+            name == prefix || name.strip_prefix(&prefix).is_some_and(|rest| rest.starts_with("-m"))
+        })
+        .map(|e| e.path())
+        .filter(|p| p != dir)
+        .collect();
+    siblings.sort();
+    let layer_m = key.layer_m.unwrap_or(cfg.magnets.layer_m);
+    for (name, m) in [("train-original", 0), ("train-modified", layer_m)] {
+        let mut ppo = cfg.ppo.clone();
+        ppo.layer_m = m;
+        let finished =
+            |d: &Path| stages::train::matching_checkpoint(d, id, &ppo, key.seed).is_some_and(|c| c.finished());
+        let target = dir.join(name);
+        if finished(&target) {
+            continue;
+        }
+        if let Some(source) = siblings.iter().map(|s| s.join(name)).find(|d| finished(d)) {
+            copy_files(&source, &target)?;
+            progress.note(&format!("{}: {} copied from {}", key.describe(), name, source.display()));
+        }
+    }
+    Ok(())
+}
+
+/// Copy the files of directory `from` (a training directory: no subdirectories) into `to`.
+fn copy_files(from: &Path, to: &Path) -> Result<(), StageError> {
+    std::fs::create_dir_all(to).map_err(stages::io(to))?;
+    for entry in std::fs::read_dir(from).map_err(stages::io(from))? {
+        let path = entry.map_err(stages::io(from))?.path();
+        if path.is_file() {
+            let dest = to.join(path.file_name().expect("a file has a name"));
+            std::fs::copy(&path, &dest).map_err(stages::io(&dest))?;
+        }
+    }
+    Ok(())
 }
 
 /// One row of `table7.json` / `table8.json`: an env at one Layer-M and MAGNet size.

@@ -25,10 +25,10 @@ pub const ROWS: [(&str, &str); 5] = [
     ("pirl", "PIRL"),
 ];
 
-/// The default envs: the paper's (CartPole, MountainCarContinuous, Acrobot, LunarLander;
-/// BipedalWalker once it is native) and MountainCar and Pendulum.
-pub const DEFAULT_ENVS: [&str; 6] =
-    ["cartpole", "mountaincar-continuous", "acrobot", "lunarlander", "mountaincar", "pendulum"];
+/// The default envs: the paper's five (CartPole, MountainCarContinuous, BipedalWalker, Acrobot,
+/// LunarLander) and MountainCar and Pendulum.
+pub const DEFAULT_ENVS: [&str; 7] =
+    ["cartpole", "mountaincar-continuous", "bipedalwalker", "acrobot", "lunarlander", "mountaincar", "pendulum"];
 
 /// A number out of a pipeline's `summary.json`.
 fn field(summary: &serde_json::Value, path: &[&str], file: &Path) -> Result<f64, StageError> {

@@ -94,6 +94,22 @@ pub fn default_dir(alias: &str, seed: u64, layer_m: usize) -> PathBuf {
     PathBuf::from(format!("runs/train-{alias}-s{seed}{suffix}"))
 }
 
+/// A training of exactly this run in `dir` — env (with its options), seed and `[ppo]` settings
+/// (a restarted run's later attempts included) — read from its checkpoint; `None` when there
+/// is none or it is another run's. Started with [`Start::Resume`], a finished one returns its
+/// policies without training (as a run that trained them would have: same files, same
+/// policy), an interrupted one continues from its checkpoint. What lets an interrupted
+/// pipeline, and a sweep's units that share a training, skip the work already done.
+pub fn matching_checkpoint(dir: &Path, env: &str, ppo: &crate::ppo::PpoConfig, seed: u64) -> Option<Checkpoint> {
+    let c = Checkpoint::load(&dir.join(CHECKPOINT_FILE)).ok()?;
+    let mut attempt_seed = seed;
+    for _ in 0..c.attempt {
+        attempt_seed = crate::seeds::restart_seed(attempt_seed);
+    }
+    let same_settings = serde_json::to_value(&c.cfg).ok()? == serde_json::to_value(ppo).ok()?;
+    (c.env == env && c.seed == attempt_seed && same_settings).then_some(c)
+}
+
 /// The return that counts as solved, checked before anything is written.
 fn periodic_target(opts: &TrainOptions) -> Result<Option<f64>, StageError> {
     let Some(p) = &opts.periodic else { return Ok(None) };
