@@ -225,6 +225,7 @@ pub fn run(opts: &PipelineOptions, progress: &dyn Progress) -> Result<Summary, S
 
 /// Train a PPO policy with the run's settings and Layer-M `layer_m` (0: none) into `dir`; a
 /// training of this run already there is reused when finished and continued when interrupted.
+/// Also returns how the line of the stage should say it was trained.
 fn train_policy(
     id: &str,
     cfg: &RunConfig,
@@ -232,23 +233,23 @@ fn train_policy(
     seed: u64,
     dir: &Path,
     progress: &dyn Progress,
-) -> Result<TrainedRun, StageError> {
+) -> Result<(TrainedRun, &'static str), StageError> {
     let mut cfg = cfg.clone();
     cfg.ppo.layer_m = layer_m;
-    let start = match stages::train::matching_checkpoint(dir, id, &cfg.ppo, seed) {
+    let (start, how) = match stages::train::matching_checkpoint(dir, id, &cfg.ppo, seed) {
         Some(c) if c.finished() => {
             progress.note(&format!("{}: this run's training, finished: reused", dir.display()));
-            Start::Resume
+            (Start::Resume, "reused from an earlier run: ")
         }
         Some(c) => {
             let line = format!("{}: this run's training, interrupted at {} steps: continued", dir.display(), c.steps);
             progress.note(&line);
-            Start::Resume
+            (Start::Resume, "continued: ")
         }
-        None => Start::Fresh,
+        None => (Start::Fresh, ""),
     };
     let opts = TrainOptions { env: id, cfg: &cfg, seed, dir, start, steps: None, periodic: None };
-    stages::train::run(&opts, progress)
+    Ok((stages::train::run(&opts, progress)?, how))
 }
 
 /// A policy's reported return: `EVAL_EPISODES` episodes from `REPORT_SEED`.
@@ -266,10 +267,11 @@ fn train_original(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
     if let Some(t) = run.teacher {
         return teacher(run, t, progress);
     }
-    let trained = train_policy(&run.id, run.cfg, 0, run.seed, &run.dir.join("train-original"), progress)?;
+    let (trained, how) = train_policy(&run.id, run.cfg, 0, run.seed, &run.dir.join("train-original"), progress)?;
     trained.policy.save(&run.dir.join("original.json"))?;
     let r = report_return(&trained.policy, &run.id, progress)?;
-    let line = format!("train original: {} steps in {:.1} s, return {}", trained.steps, run.seconds(), r.describe());
+    let (steps, secs) = (trained.steps, trained.wall_s);
+    let line = format!("train original: {how}{steps} steps in {secs:.1} s of training, return {}", r.describe());
     run.check_threshold("original", &r, progress);
     run.trained_original = (&trained).into();
     run.original = Some(trained.policy);
@@ -301,11 +303,12 @@ fn train_modified(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
         return imitate_teacher(run, t, progress);
     }
     let m = run.cfg.magnets.layer_m;
-    let trained = train_policy(&run.id, run.cfg, m, run.seed, &run.dir.join("train-modified"), progress)?;
+    let (trained, how) = train_policy(&run.id, run.cfg, m, run.seed, &run.dir.join("train-modified"), progress)?;
     trained.policy.save(&run.dir.join("modified.json"))?;
     let r = report_return(&trained.policy, &run.id, progress)?;
-    let secs = run.seconds();
-    let line = format!("train modified (Layer-M {m}): {} steps in {secs:.1} s, return {}", trained.steps, r.describe());
+    let (steps, secs) = (trained.steps, trained.wall_s);
+    let line =
+        format!("train modified (Layer-M {m}): {how}{steps} steps in {secs:.1} s of training, return {}", r.describe());
     run.check_threshold("modified", &r, progress);
     run.trained_modified = (&trained).into();
     run.modified = Some(trained.policy);

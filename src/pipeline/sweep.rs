@@ -42,12 +42,12 @@ pub fn sweep(
     let id = crate::envs::make(opts.env)?.spec().id.clone();
     let (cfg, seed, dir) = (opts.cfg, opts.seed, opts.dir);
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let original = train_policy(&id, cfg, 0, seed, &dir.join("train-original"), progress)?;
+    let (original, _) = train_policy(&id, cfg, 0, seed, &dir.join("train-original"), progress)?;
     let r_orig = report_return(&original.policy, &id, progress)?;
     progress.note(&format!("original: {:.2}", r_orig.mean));
     let mut rows = Vec::new();
     for &lm in layer_ms {
-        let modified = train_policy(&id, cfg, lm, seed, &modified_dir(dir, &id, cfg, lm, seed), progress)?;
+        let (modified, _) = train_policy(&id, cfg, lm, seed, &modified_dir(dir, &id, cfg, lm, seed), progress)?;
         let r_mod = report_return(&modified.policy, &id, progress)?;
         let mut m = cfg.magnets.clone();
         m.layer_m = lm;
