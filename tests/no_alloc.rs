@@ -4,14 +4,23 @@ use magnets::envs::{registered, Action, ActionBatch, Space, VecEnv};
 use magnets::nn::{DecisionTree, Dense, Guard, Leaf, Node, ReluNet};
 use magnets::policy::{PolicyFile, PolicyKind, PolicyNet};
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 struct Counting;
 static ALLOCS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations are counted: only the code under measurement's
+    /// thread (the test harness's own threads allocate when they like, e.g. as a test starts).
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::SeqCst);
+        if COUNTING.try_with(Cell::get).unwrap_or(false) {
+            ALLOCS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(l) }
     }
     unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
@@ -22,9 +31,13 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Allocations made on this thread while `f` runs (work `f` hands to other threads is not
+/// seen: the `VecEnv` below runs on a one-thread pool, inside it).
 fn allocations_during(f: impl FnOnce()) -> usize {
     let before = ALLOCS.load(Ordering::SeqCst);
+    COUNTING.with(|c| c.set(true));
     f();
+    COUNTING.with(|c| c.set(false));
     ALLOCS.load(Ordering::SeqCst) - before
 }
 
