@@ -12,21 +12,26 @@ pub(crate) const LINEAR_SLOP: f32 = 0.005;
 /// A body touches the ground within both skins and the slop: Box2D flags a contact at 2 skins
 /// and rests it one slop inside them; rapier rests it at 2 skins (measured 0.0203).
 pub(crate) const TOUCH_DISTANCE: f32 = 2.0 * SKIN + LINEAR_SLOP;
-/// One rapier substep per step with many solver iterations, like Box2D's step (Gymnasium runs
-/// 180 velocity and 60 position iterations): the same symplectic Euler step, so free flight
-/// follows Box2D's trajectory (substeps integrate gravity more exactly than Box2D does; at 16
-/// substeps LunarLander fell 2 mm per step behind Box2D's).
-const SUBSTEPS: usize = 1;
+/// Box2D's step is one symplectic Euler step of many solver iterations (Gymnasium runs 180
+/// velocity and 60 position iterations); rapier's substeps each take these iterations. One
+/// substep is Box2D's step exactly in free flight (substeps integrate gravity more exactly than
+/// Box2D does; at 16 substeps LunarLander fell 2 mm per step behind Box2D's), which is what
+/// LunarLander needs. A multibody standing on a contact needs two (BipedalWalker): rapier
+/// integrates positions from its biased pass, which solves no friction, and re-anchors a
+/// contact's friction only at the next substep, so with one substep a planted foot creeps
+/// however high its friction (the scripted walker's supporting foot: 16 mm back in 40 steps,
+/// at μ = 0.3 and at μ = 3 alike, where Box2D's holds to 0.4 mm).
+pub(crate) const ONE_SUBSTEP: usize = 1;
 const VELOCITY_ITERATIONS: usize = 30;
 const STABILIZATION_ITERATIONS: usize = 10;
 
-/// A rapier world with Box2D's step at `fps`: one substep of many solver iterations.
-pub(crate) fn physics_world(gravity: f32, fps: f64) -> PhysicsWorld {
+/// A rapier world with Box2D's step at `fps`: `substeps` substeps of many solver iterations.
+pub(crate) fn physics_world(gravity: f32, fps: f64, substeps: usize) -> PhysicsWorld {
     let mut w = PhysicsWorld::new();
     w.gravity = Vector::new(0.0, gravity);
     let p = &mut w.integration_parameters;
     p.dt = (1.0 / fps) as f32;
-    p.num_solver_iterations = SUBSTEPS;
+    p.num_solver_iterations = substeps;
     p.num_internal_pgs_iterations = VELOCITY_ITERATIONS;
     p.num_internal_stabilization_iterations = STABILIZATION_ITERATIONS;
     w

@@ -5,8 +5,11 @@
 //! links, the motors, the lidar, the observation and the reward are Gymnasium's, with its
 //! constants. Where rapier differs from Box2D, this port does what Box2D does (the rules
 //! LunarLander's port found and measured are shared in `envs/box2d.rs`):
-//! - *Step*: Box2D's one symplectic Euler step; here one rapier substep of many solver
-//!   iterations (`box2d::physics_world`), so a walker in the air follows Box2D step for step
+//! - *Step*: Box2D's one symplectic Euler step; here two rapier substeps of many solver
+//!   iterations (`box2d::physics_world`): with one, a walker in the air would follow Box2D
+//!   step for step, but a planted foot creeps (rapier integrates positions from its biased
+//!   pass, which solves no friction), and the scripted walker's gait fell apart; with two the
+//!   foot holds as Box2D's, and a walker in the air follows Box2D's within the drops' bounds
 //!   (tests/bipedal_walker.rs against Box2D drops).
 //! - *Joints*: rapier's impulse joints build no motor row on an axis that also has a limit, so
 //!   the hull and the four links form one multibody (reduced coordinates), whose revolute
@@ -98,6 +101,12 @@ const ANGULAR_SLOP: f32 = 2.0 / 180.0 * std::f32::consts::PI;
 /// Gain of the motors' velocity term, large enough to act as Box2D's rigid motor row up to
 /// its torque cap.
 const MOTOR_GAIN: f32 = 1.0e6;
+/// rapier substeps per step (`box2d::physics_world`): two, so that a planted foot holds as
+/// Box2D's does. With one the scripted walker's supporting foot crept back 16 mm in 40 steps
+/// (Box2D's: 0.4 mm) and the walker fell in 97.7 % of its episodes (Box2D: 78.0 %); with two
+/// 73.0 %, with four 77.3 %, at ~35 % fewer steps per second either way (two: same cost at 15
+/// or 30 iterations, the better statistics at 30).
+const SUBSTEPS: usize = 2;
 /// The walker's end of the terrain: past it the episode ends.
 const FINISH_X: f64 = (TERRAIN_LENGTH - TERRAIN_GRASS) as f64 * TERRAIN_STEP;
 const OBS_DIM: usize = 24;

@@ -167,7 +167,7 @@ fn hinge(anchor1: Vector, anchor2: Vector, limits: [f32; 2], reference: f32) -> 
 impl World {
     /// The world of `terrain` with the walker at `pose`.
     pub(super) fn build(terrain: &Terrain, pose: &WalkerPose) -> World {
-        let mut w = physics_world(-10.0, FPS);
+        let mut w = physics_world(-10.0, FPS, SUBSTEPS);
         let ground = insert_terrain(&mut w, terrain);
         let body = || RigidBodyBuilder::dynamic().can_sleep(false);
         let hull = w.bodies.insert(body());
