@@ -20,8 +20,7 @@ pub(crate) const TOUCH_DISTANCE: f32 = 2.0 * SKIN + LINEAR_SLOP;
 /// integrates positions from its biased pass, which solves no friction, and re-anchors a
 /// contact's friction only at the next substep, so with one substep a planted foot creeps
 /// however high its friction (the scripted walker's supporting foot: 16 mm back in 40 steps,
-/// at μ = 0.3 and at μ = 3 alike, where Box2D's holds to 0.4 mm).
-pub(crate) const ONE_SUBSTEP: usize = 1;
+/// at μ = 0.3 and at μ = 3 alike, where Box2D's holds to 0.4 mm). Each env says how many.
 const VELOCITY_ITERATIONS: usize = 30;
 const STABILIZATION_ITERATIONS: usize = 10;
 

@@ -87,6 +87,9 @@ const ANGULAR_SLEEP_TOL: f32 = 2.0 / 180.0 * std::f32::consts::PI;
 /// Gain of the leg motors' velocity term, large enough to act as Box2D's rigid motor row up
 /// to its torque cap.
 const MOTOR_GAIN: f32 = 1.0e6;
+/// rapier substeps per step (`box2d::physics_world`): one, Box2D's step, so a free flight
+/// follows Box2D's trajectory to the observation's digits.
+const SUBSTEPS: usize = 1;
 
 const GROUND_GROUP: Group = Group::GROUP_1;
 const LANDER_GROUP: Group = Group::GROUP_5;

@@ -206,7 +206,7 @@ fn insert_leg(w: &mut PhysicsWorld, lander: RigidBodyHandle, i: f32) -> (RigidBo
 impl World {
     /// The world of the terrain `smooth_y` with the lander at `pose`.
     pub(super) fn build(gravity: f32, smooth_y: &[f32; CHUNKS], pose: &LanderPose) -> World {
-        let mut w = super::super::box2d::physics_world(gravity, FPS, super::super::box2d::ONE_SUBSTEP);
+        let mut w = super::super::box2d::physics_world(gravity, FPS, SUBSTEPS);
         let ground = insert_ground(&mut w, smooth_y);
         let (lander, hull_collider) = insert_hull(&mut w);
         let mut legs = [lander; 2];
