@@ -104,8 +104,9 @@ const MOTOR_GAIN: f32 = 1.0e6;
 /// rapier substeps per step (`box2d::physics_world`): two, so that a planted foot holds as
 /// Box2D's does. With one the scripted walker's supporting foot crept back 16 mm in 40 steps
 /// (Box2D's: 0.4 mm) and the walker fell in 97.7 % of its episodes (Box2D: 78.0 %); with two
-/// 73.0 %, with four 77.3 %, at ~35 % fewer steps per second either way (two: same cost at 15
-/// or 30 iterations, the better statistics at 30).
+/// 73.0 %, with four 77.3 %. Two cost 30 % of the speed (3.06e4 steps/s against 4.36e4 with
+/// one, quiet machine); 15 iterations a substep instead of 30 ran ~30 % faster but put the
+/// scripted walker's return 15 % off Box2D's (6.5 % at 30).
 const SUBSTEPS: usize = 2;
 /// The walker's end of the terrain: past it the episode ends.
 const FINISH_X: f64 = (TERRAIN_LENGTH - TERRAIN_GRASS) as f64 * TERRAIN_STEP;
