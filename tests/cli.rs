@@ -298,6 +298,49 @@ fn train_keeps_the_best_policy_of_the_selection_evaluations() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Under PPO-Lagrangian, selection keeps the best policy within the cost limit, else the
+/// cheapest: re-evaluating policy.json on the selection seeds gives the recorded return and
+/// cost, and the last policy would not have replaced it under that rule (a limit of 0 makes
+/// nearly every candidate infeasible, so the rule's cost branch decides).
+#[test]
+fn ppo_lag_selection_keeps_the_policy_within_the_cost_limit() {
+    let dir = std::env::temp_dir().join(format!("magnets-select-cost-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("select.toml");
+    let toml = "[ppo]\nhidden = [16, 16]\nn_envs = 4\nselect_every = 4000\nselect_episodes = 4\ncost_limit = 0.0\n";
+    std::fs::write(&cfg, toml).unwrap();
+    let run = dir.join("run");
+    let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
+    let out = magnets(&["train", "point-goal1", "--steps", "16000", "--config", c, "--out", d], "");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let ckpt: Value = serde_json::from_str(&std::fs::read_to_string(run.join("checkpoint.json")).unwrap()).unwrap();
+    let (best, best_cost) = (&ckpt["selected"]["mean"], &ckpt["selected"]["cost"]);
+    let (best, best_cost) = (best.as_f64().expect("a selected policy"), best_cost.as_f64().expect("its cost"));
+    let score = |file: &str| -> (f64, f64) {
+        let p = run.join(file);
+        let e = magnets(
+            &["eval", "point-goal1", "--policy", p.to_str().unwrap(), "--episodes", "4", "--seed", "2000000", "--json"],
+            "",
+        );
+        let v: Value = serde_json::from_slice(&e.stdout).unwrap();
+        (v["mean"].as_f64().unwrap(), v["cost_mean"].as_f64().unwrap())
+    };
+    let (mean, cost) = score("policy.json");
+    assert!((mean - best).abs() < 1e-9 && (cost - best_cost).abs() < 1e-9, "policy.json is the selected policy");
+    let (last_mean, last_cost) = score("policy_last.json");
+    let last_wins = match (last_cost <= 0.0, best_cost <= 0.0) {
+        (true, false) => true,
+        (false, true) => false,
+        (true, true) => last_mean > best,
+        (false, false) => last_cost < best_cost,
+    };
+    assert!(
+        !last_wins,
+        "the last policy ({last_mean}, cost {last_cost}) beats the kept one ({best}, cost {best_cost})"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// `verify grid` and `verify box` answer exactly as today's short forms `verify <ENV> --policy`
 /// and `verify --net ... --box`; `verify` alone says which forms exist.
 #[test]

@@ -53,6 +53,7 @@ pub fn run(args: Args) -> Result<()> {
         dataset: &ds,
         cfg: &cfg.magnets,
         seed: args.seed,
+        cost_limit: cfg.ppo.enforced_cost_limit(),
         policy_path: Some(&path),
         plot_path: Some(&plot),
     };
@@ -68,9 +69,9 @@ pub fn run(args: Args) -> Result<()> {
         println!("mean |difference| of the action means from the modified policy's on held-out states: {e:.4}");
     }
     if let Some(kept) = d.dagger_kept {
-        let returns: Vec<String> = d.dagger_selection.iter().map(|r| format!("{r:.2}")).collect();
+        let returns: Vec<String> = d.dagger_selection.iter().map(|s| s.describe()).collect();
         println!(
-            "DAgger: selection returns per round [{}] (round 0: before DAgger); kept round {kept} (+{} states of the MAGNets policy's episodes)",
+            "DAgger: selection scores per round [{}] (round 0: before DAgger); kept round {kept} (+{} states of the MAGNets policy's episodes)",
             returns.join(", "),
             d.dagger_rows
         );

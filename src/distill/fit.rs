@@ -44,8 +44,8 @@ pub struct Distilled {
     pub val_rows: usize,
     /// Of those rows, the states DAgger added (the MAGNets policy's own episodes).
     pub dagger_rows: usize,
-    /// With DAgger: the selection return of each fit (the first, then one per round).
-    pub dagger_selection: Vec<f64>,
+    /// With DAgger: the selection score of each fit (the first, then one per round).
+    pub dagger_selection: Vec<crate::policy::Score>,
     /// With DAgger: which of those fits this is (the best).
     pub dagger_kept: Option<usize>,
 }

@@ -325,7 +325,7 @@ fn train_modified(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
             stages::train::read_cost_curve(&p).map_err(io(&p))
         };
         let costs = [("original", read_costs("train-original")?), ("modified", read_costs("train-modified")?)];
-        let limit = (run.cfg.ppo.algo == crate::ppo::Algo::PpoLag).then_some(run.cfg.ppo.cost_limit);
+        let limit = run.cfg.ppo.enforced_cost_limit();
         crate::render::plots::reward_cost_curve(&curve, &run.id, &runs, &costs, limit).map_err(io(&curve))?;
     } else {
         crate::render::plots::reward_curve(&curve, &run.id, &runs).map_err(io(&curve))?;
@@ -405,6 +405,7 @@ fn distill(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError>
         dataset: need(&run.dataset, "dataset"),
         cfg: &run.cfg.magnets,
         seed: run.seed,
+        cost_limit: run.cfg.ppo.enforced_cost_limit(),
         policy_path: Some(&policy_path),
         plot_path: Some(&plot_path),
     };
@@ -649,7 +650,8 @@ fn summary(run: &Run, wall: BTreeMap<String, f64>) -> Summary {
         magnet_fits: d.fits.clone(),
         dataset_rows: ds.len(),
         dagger_rows: d.dagger_rows,
-        dagger_selection_returns: d.dagger_selection.clone(),
+        dagger_selection_returns: d.dagger_selection.iter().map(|s| s.mean).collect(),
+        dagger_selection_costs: d.dagger_selection.iter().filter_map(|s| s.cost).collect(),
         train_steps_original: run.trained_original.steps,
         train_steps_modified: run.trained_modified.steps,
         train_attempt_original: run.trained_original.attempt,

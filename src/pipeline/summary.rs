@@ -67,6 +67,10 @@ pub struct Summary {
     /// With DAgger (`magnets.dagger_rounds`): the MAGNets policy's return on the selection seeds
     /// after each fit (the first, then one per round); the kept fit is the best of them.
     pub dagger_selection_returns: Vec<f64>,
+    /// On tasks with costs, their mean episode costs; under PPO-Lagrangian the kept fit is the
+    /// best of those within `ppo.cost_limit` (`policy::Score::beats`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub dagger_selection_costs: Vec<f64>,
     pub train_steps_original: u64,
     pub train_steps_modified: u64,
     /// Which attempt each trained policy comes from (0 unless `ppo.restart_at` restarted it).

@@ -62,6 +62,7 @@ pub fn sweep(
                 dataset: &ds,
                 cfg: &m,
                 seed,
+                cost_limit: cfg.ppo.enforced_cost_limit(),
                 policy_path: Some(&path),
                 plot_path: None,
             };

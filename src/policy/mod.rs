@@ -9,6 +9,7 @@ mod file;
 mod read;
 mod runner;
 mod sample;
+mod selection;
 
 pub use actor::{Actor, EpisodeActor};
 pub use eval::{evaluate, evaluate_actor, evaluate_heuristic, evaluate_random, EvalResult};
@@ -16,3 +17,4 @@ pub use file::{PolicyError, PolicyFile, PolicyKind, PolicyNet};
 pub use read::{read_net_file, NetFile, NET_FORMATS};
 pub use runner::{argmax, ActionOut, PolicyRunner};
 pub use sample::{random_action, sample_categorical, sample_gaussian};
+pub use selection::Score;

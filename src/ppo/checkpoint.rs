@@ -59,7 +59,17 @@ pub struct SelectedPolicy {
     pub steps: u64,
     /// Its mean deterministic return over the selection episodes.
     pub mean: f64,
+    /// Its mean episode cost over them (tasks with costs; checkpoints before costs have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost: Option<f64>,
     pub policy: crate::policy::PolicyFile,
+}
+
+impl SelectedPolicy {
+    /// Its selection score.
+    pub fn score(&self) -> crate::policy::Score {
+        crate::policy::Score { mean: self.mean, cost: self.cost }
+    }
 }
 
 /// What is wrong with a checkpoint file.

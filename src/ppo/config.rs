@@ -229,6 +229,12 @@ impl PpoConfig {
         self.critic_activation == Activation::Tanh
     }
 
+    /// The cost limit that training and selection hold to: `cost_limit` under PPO-Lagrangian,
+    /// none under plain PPO (which ignores costs).
+    pub fn enforced_cost_limit(&self) -> Option<f64> {
+        (self.algo == crate::ppo::Algo::PpoLag).then_some(self.cost_limit)
+    }
+
     /// Env steps collected per update.
     pub fn steps_per_update(&self) -> usize {
         self.n_envs * self.n_steps

@@ -3,7 +3,7 @@
 
 use super::{io, StageError};
 use crate::distill::{aggregate, fit_magnets, magnets_policy, Dataset, Distilled, MagnetsConfig};
-use crate::policy::{evaluate, PolicyFile};
+use crate::policy::{evaluate, PolicyFile, Score};
 use crate::progress::Progress;
 use crate::seeds;
 use std::path::Path;
@@ -19,6 +19,8 @@ pub struct DistillOptions<'a> {
     /// Seeds the MAGNets' initialization, the validation split and the minibatches; DAgger
     /// round r runs its episodes from `seed + r · seeds::DAGGER_ROUND_SEEDS`.
     pub seed: u64,
+    /// On a task with a cost limit (PPO-Lagrangian's), DAgger keeps the best fit within it.
+    pub cost_limit: Option<f64>,
     /// Where to write the MAGNets policy file, if anywhere.
     pub policy_path: Option<&'a Path>,
     /// Where to draw the fit (train and validation MSE per MAGNet), if anywhere.
@@ -28,24 +30,24 @@ pub struct DistillOptions<'a> {
 /// Distil; with `cfg.dagger_rounds` > 0, DAgger: after each fit, run the MAGNets policy, label
 /// the states it visits with the modified policy and fit again on the grown dataset, and keep
 /// the fit whose MAGNets policy returns most over `dagger_episodes` episodes on the selection
-/// seeds (as DAgger picks its best policy; rounds do not improve monotonically). Returns the
-/// kept fit and its policy file.
+/// seeds (as DAgger picks its best policy; rounds do not improve monotonically) — with
+/// `cost_limit`, the best within it (`Score::beats`). Returns the kept fit and its policy file.
 pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled, PolicyFile), StageError> {
     let cfg = opts.cfg;
     let mut best = fit(opts, opts.dataset, "distill", progress)?;
     if cfg.dagger_rounds > 0 {
         let mut ds = opts.dataset.clone();
-        let mut scores = vec![selection_return(opts, &best.1)?];
+        let mut scores = vec![selection_score(opts, &best.1)?];
         let (mut kept, mut kept_rows, mut driver) = (0, ds.len(), best.1.clone());
         for r in 1..=cfg.dagger_rounds {
             // each round runs the latest MAGNets policy, as DAgger does
             let seed = opts.seed + r as u64 * seeds::DAGGER_ROUND_SEEDS;
             aggregate(opts.modified, &driver, opts.env, cfg.dagger_episodes, seed, &mut ds)?;
             let next = fit(opts, &ds, &format!("DAgger {r}/{}", cfg.dagger_rounds), progress)?;
-            scores.push(selection_return(opts, &next.1)?);
-            progress.note(&format!("DAgger round {r}: {} states, selection return {:.2}", ds.len(), scores[r]));
+            scores.push(selection_score(opts, &next.1)?);
+            progress.note(&format!("DAgger round {r}: {} states, selection {}", ds.len(), scores[r].describe()));
             driver = next.1.clone();
-            if scores[r] > scores[kept] {
+            if scores[r].beats(&scores[kept], opts.cost_limit) {
                 (best, kept, kept_rows) = (next, r, ds.len());
             }
         }
@@ -63,10 +65,10 @@ pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled,
     Ok((d, policy))
 }
 
-/// The MAGNets policy's deterministic return on the selection seeds, which no reported
-/// number is measured on.
-fn selection_return(opts: &DistillOptions, policy: &PolicyFile) -> Result<f64, StageError> {
-    Ok(evaluate(policy, opts.env, opts.cfg.dagger_episodes, seeds::SELECTION_SEED)?.mean)
+/// The MAGNets policy's deterministic return (and cost) on the selection seeds, which no
+/// reported number is measured on.
+fn selection_score(opts: &DistillOptions, policy: &PolicyFile) -> Result<Score, StageError> {
+    Ok(Score::from(&evaluate(policy, opts.env, opts.cfg.dagger_episodes, seeds::SELECTION_SEED)?))
 }
 
 /// One fit of the MAGNets on `ds`.

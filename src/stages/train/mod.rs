@@ -85,6 +85,8 @@ pub struct Selected {
     pub steps: u64,
     /// Mean return over `episodes` selection episodes.
     pub mean: f64,
+    /// Mean episode cost over them (tasks with costs).
+    pub cost: Option<f64>,
     pub episodes: usize,
 }
 
@@ -275,8 +277,7 @@ fn finish(
     let env = &trainer.spec().id;
     if trainer.has_costs() {
         let costs = read_cost_curve(&files.metrics).map_err(io(&files.metrics))?;
-        let cfg = trainer.cfg();
-        let limit = (cfg.algo == crate::ppo::Algo::PpoLag).then_some(cfg.cost_limit);
+        let limit = trainer.cfg().enforced_cost_limit();
         crate::render::plots::reward_cost_curve(&files.reward_curve, env, &[("PPO", points)], &[("PPO", costs)], limit)
     } else {
         crate::render::plots::reward_curve(&files.reward_curve, env, &[("PPO", points)])
@@ -287,7 +288,7 @@ fn finish(
         Some(s) => {
             last.save(&files.policy_last)?;
             let episodes = trainer.cfg().select_episodes;
-            (s.policy, Some(Selected { steps: s.steps, mean: s.mean, episodes }))
+            (s.policy, Some(Selected { steps: s.steps, mean: s.mean, cost: s.cost, episodes }))
         }
         None => (last, None),
     };

@@ -3,7 +3,7 @@
 //! (`ppo.select_every`: keep the best policy of evaluations on seeds of their own).
 
 use super::files::append_line;
-use crate::policy::{evaluate, EvalResult, PolicyFile};
+use crate::policy::{evaluate, EvalResult, PolicyFile, Score};
 use crate::ppo::checkpoint::SelectedPolicy;
 use crate::ppo::{PpoError, Trainer};
 use crate::seeds;
@@ -111,10 +111,12 @@ impl PeriodicEvals {
 }
 
 /// Model selection: every `select_every` steps, the deterministic policy is scored on
-/// `select_episodes` episodes from `seeds::SELECTION_SEED`, and the best one is kept.
+/// `select_episodes` episodes from `seeds::SELECTION_SEED`, and the best one is kept — under
+/// PPO-Lagrangian the best within the cost limit (`policy::Score::beats`).
 pub struct Selection {
     every: u64,
     next: u64,
+    cost_limit: Option<f64>,
     pub best: Option<SelectedPolicy>,
 }
 
@@ -124,7 +126,8 @@ impl Selection {
     pub fn new(trainer: &Trainer, best: Option<SelectedPolicy>) -> Self {
         let every = trainer.cfg().select_every;
         let next = if every > 0 { next_multiple(trainer.steps(), every) } else { u64::MAX };
-        Selection { every, next, best }
+        let cost_limit = trainer.cfg().enforced_cost_limit();
+        Selection { every, next, cost_limit, best }
     }
 
     /// Score the policy if a selection evaluation is due, keeping it if it is the best so far.
@@ -136,8 +139,9 @@ impl Selection {
         let policy = trainer.policy();
         let episodes = trainer.cfg().select_episodes;
         let r = evaluate_off_the_clock(trainer, &policy, episodes, seeds::SELECTION_SEED)?;
-        if self.best.as_ref().is_none_or(|s| r.mean > s.mean) {
-            self.best = Some(SelectedPolicy { steps: trainer.steps(), mean: r.mean, policy });
+        let score = Score::from(&r);
+        if self.best.as_ref().is_none_or(|s| score.beats(&s.score(), self.cost_limit)) {
+            self.best = Some(SelectedPolicy { steps: trainer.steps(), mean: r.mean, cost: r.cost_mean, policy });
         }
         Ok(())
     }
