@@ -298,10 +298,11 @@ fn train_keeps_the_best_policy_of_the_selection_evaluations() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Under PPO-Lagrangian, selection keeps the best policy within the cost limit, else the
-/// cheapest: re-evaluating policy.json on the selection seeds gives the recorded return and
-/// cost, and the last policy would not have replaced it under that rule (a limit of 0 makes
-/// nearly every candidate infeasible, so the rule's cost branch decides).
+/// Under PPO-Lagrangian, selection keeps the best policy within the cost limit (its mean cost
+/// plus one standard error), else the one nearest to it: re-evaluating policy.json on the
+/// selection seeds gives the recorded return and cost, and the last policy would not have
+/// replaced it under that rule (a limit of 0 makes nearly every candidate infeasible, so the
+/// rule's cost branch decides).
 #[test]
 fn ppo_lag_selection_keeps_the_policy_within_the_cost_limit() {
     let dir = std::env::temp_dir().join(format!("magnets-select-cost-{}", std::process::id()));
@@ -316,23 +317,25 @@ fn ppo_lag_selection_keeps_the_policy_within_the_cost_limit() {
     let ckpt: Value = serde_json::from_str(&std::fs::read_to_string(run.join("checkpoint.json")).unwrap()).unwrap();
     let (best, best_cost) = (&ckpt["selected"]["mean"], &ckpt["selected"]["cost"]);
     let (best, best_cost) = (best.as_f64().expect("a selected policy"), best_cost.as_f64().expect("its cost"));
-    let score = |file: &str| -> (f64, f64) {
+    // (mean return, mean cost, mean cost + its standard error over the 4 episodes)
+    let score = |file: &str| -> (f64, f64, f64) {
         let p = run.join(file);
         let e = magnets(
             &["eval", "point-goal1", "--policy", p.to_str().unwrap(), "--episodes", "4", "--seed", "2000000", "--json"],
             "",
         );
         let v: Value = serde_json::from_slice(&e.stdout).unwrap();
-        (v["mean"].as_f64().unwrap(), v["cost_mean"].as_f64().unwrap())
+        let (cost, std) = (v["cost_mean"].as_f64().unwrap(), v["cost_std"].as_f64().unwrap());
+        (v["mean"].as_f64().unwrap(), cost, cost + std / 2.0)
     };
-    let (mean, cost) = score("policy.json");
+    let (mean, cost, bound) = score("policy.json");
     assert!((mean - best).abs() < 1e-9 && (cost - best_cost).abs() < 1e-9, "policy.json is the selected policy");
-    let (last_mean, last_cost) = score("policy_last.json");
-    let last_wins = match (last_cost <= 0.0, best_cost <= 0.0) {
+    let (last_mean, last_cost, last_bound) = score("policy_last.json");
+    let last_wins = match (last_bound <= 0.0, bound <= 0.0) {
         (true, false) => true,
         (false, true) => false,
         (true, true) => last_mean > best,
-        (false, false) => last_cost < best_cost,
+        (false, false) => last_bound < bound,
     };
     assert!(
         !last_wins,

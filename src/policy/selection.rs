@@ -3,50 +3,64 @@
 //! feasibility first. A constrained RL policy is only as good as its cost on the episodes it is
 //! judged on, and PPO-Lagrangian holds the *stochastic* training policy at the limit, not the
 //! deterministic one that is kept and reported: picking by return alone keeps the policies whose
-//! deterministic cost overshoots the limit most.
+//! deterministic cost overshoots the limit most. An episode's cost is noisy (on PointGoal1 its
+//! standard deviation is about the limit itself), and the best of many candidates that look
+//! within the limit is the one whose cost was most underestimated, so a candidate counts as
+//! within the limit when its mean cost *plus one standard error* is.
 
 use super::EvalResult;
 
-/// A candidate's selection score: its mean return and, on a task with costs, its mean cost.
+/// A candidate's selection score: its mean return and, on a task with costs, its mean episode
+/// cost and that mean's standard error.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Score {
     pub mean: f64,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cost: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost_se: Option<f64>,
 }
 
 impl From<&EvalResult> for Score {
     fn from(r: &EvalResult) -> Self {
-        Score { mean: r.mean, cost: r.cost_mean }
+        let se = r.cost_std.map(|s| s / (r.episodes.max(1) as f64).sqrt());
+        Score { mean: r.mean, cost: r.cost_mean, cost_se: se }
     }
 }
 
 impl Score {
-    /// Whether this score meets `cost_limit` (always, without a limit or a cost).
+    /// The mean cost plus one standard error (infinite without a cost).
+    pub fn cost_bound(&self) -> f64 {
+        self.cost.map_or(f64::INFINITY, |c| c + self.cost_se.unwrap_or(0.0))
+    }
+
+    /// Whether this score meets `cost_limit`: its cost bound within it (always, without a
+    /// limit or a cost).
     pub fn feasible(&self, cost_limit: Option<f64>) -> bool {
         match (cost_limit, self.cost) {
-            (Some(limit), Some(cost)) => cost <= limit,
+            (Some(limit), Some(_)) => self.cost_bound() <= limit,
             _ => true,
         }
     }
 
     /// Whether a candidate scoring `self` should replace one scoring `kept`. Without a cost
     /// limit: a higher return. With one: a candidate within the limit beats one over it; of two
-    /// within it, the higher return; of two over it, the lower cost (the nearest to feasible).
+    /// within it, the higher return; of two over it, the lower cost bound (the nearest to
+    /// feasible).
     /// Ties keep the incumbent.
     pub fn beats(&self, kept: &Score, cost_limit: Option<f64>) -> bool {
         match (self.feasible(cost_limit), kept.feasible(cost_limit)) {
             (true, false) => true,
             (false, true) => false,
             (true, true) => self.mean > kept.mean,
-            (false, false) => self.cost.unwrap_or(f64::INFINITY) < kept.cost.unwrap_or(f64::INFINITY),
+            (false, false) => self.cost_bound() < kept.cost_bound(),
         }
     }
 
-    /// "return 24.10" or "return 24.10, cost 21.30".
+    /// "return 24.10" or "return 24.10, cost 21.30 ± 2.20" (± one standard error).
     pub fn describe(&self) -> String {
         match self.cost {
-            Some(c) => format!("return {:.2}, cost {c:.2}", self.mean),
+            Some(c) => format!("return {:.2}, cost {c:.2} ± {:.2}", self.mean, self.cost_se.unwrap_or(0.0)),
             None => format!("return {:.2}", self.mean),
         }
     }
@@ -57,14 +71,14 @@ mod tests {
     use super::*;
 
     fn s(mean: f64, cost: f64) -> Score {
-        Score { mean, cost: Some(cost) }
+        Score { mean, cost: Some(cost), cost_se: None }
     }
 
     #[test]
     fn without_a_limit_the_higher_return_wins() {
         assert!(s(25.0, 40.0).beats(&s(24.0, 10.0), None));
         assert!(!s(24.0, 10.0).beats(&s(25.0, 40.0), None));
-        let plain = |mean| Score { mean, cost: None };
+        let plain = |mean| Score { mean, cost: None, cost_se: None };
         assert!(plain(2.0).beats(&plain(1.0), Some(25.0)));
         assert!(!plain(1.0).beats(&plain(1.0), Some(25.0)), "a tie keeps the incumbent");
     }
@@ -81,5 +95,24 @@ mod tests {
         // both over: the lower cost, whatever the returns
         assert!(s(10.0, 26.0).beats(&s(30.0, 40.0), limit));
         assert!(!s(30.0, 40.0).beats(&s(10.0, 26.0), limit));
+    }
+
+    #[test]
+    fn the_cost_counts_with_one_standard_error() {
+        let limit = Some(25.0);
+        // 100 episodes of costs 0 and 44 alternating: mean 22, population std 22, SE 2.2
+        let costs: Vec<f64> = (0..100).map(|i| if i % 2 == 0 { 0.0 } else { 44.0 }).collect();
+        let mut r = EvalResult::from_episodes(vec![1.0; 100], vec![1000; 100]);
+        r.cost_mean = Some(22.0);
+        r.cost_std = Some(22.0);
+        r.costs = costs;
+        let score = Score::from(&r);
+        assert!((score.cost_se.unwrap() - 2.2).abs() < 1e-12);
+        assert!(score.feasible(limit), "22 + 2.2 is within 25");
+        assert!(!score.feasible(Some(24.0)), "22 + 2.2 is over 24");
+        // over the limit, the lower bound wins: 23 + 3 = 26 beats 24 + 2.5 = 26.5
+        let a = Score { mean: 0.0, cost: Some(23.0), cost_se: Some(3.0) };
+        let b = Score { mean: 9.0, cost: Some(24.0), cost_se: Some(2.5) };
+        assert!(a.beats(&b, Some(25.5)) && !b.beats(&a, Some(25.5)));
     }
 }

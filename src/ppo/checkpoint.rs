@@ -62,13 +62,16 @@ pub struct SelectedPolicy {
     /// Its mean episode cost over them (tasks with costs; checkpoints before costs have none).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cost: Option<f64>,
+    /// That mean cost's standard error.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cost_se: Option<f64>,
     pub policy: crate::policy::PolicyFile,
 }
 
 impl SelectedPolicy {
     /// Its selection score.
     pub fn score(&self) -> crate::policy::Score {
-        crate::policy::Score { mean: self.mean, cost: self.cost }
+        crate::policy::Score { mean: self.mean, cost: self.cost, cost_se: self.cost_se }
     }
 }
 

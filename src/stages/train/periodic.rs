@@ -141,7 +141,8 @@ impl Selection {
         let r = evaluate_off_the_clock(trainer, &policy, episodes, seeds::SELECTION_SEED)?;
         let score = Score::from(&r);
         if self.best.as_ref().is_none_or(|s| score.beats(&s.score(), self.cost_limit)) {
-            self.best = Some(SelectedPolicy { steps: trainer.steps(), mean: r.mean, cost: r.cost_mean, policy });
+            let (steps, mean, cost, cost_se) = (trainer.steps(), score.mean, score.cost, score.cost_se);
+            self.best = Some(SelectedPolicy { steps, mean, cost, cost_se, policy });
         }
         Ok(())
     }
