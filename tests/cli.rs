@@ -341,6 +341,15 @@ fn ppo_lag_selection_keeps_the_policy_within_the_cost_limit() {
         !last_wins,
         "the last policy ({last_mean}, cost {last_cost}) beats the kept one ({best}, cost {best_cost})"
     );
+    // selection.csv: one row per evaluation (4000, 8000, 12000, 16000 steps); the last row
+    // marked kept is the selected policy
+    let table = std::fs::read_to_string(run.join("selection.csv")).unwrap();
+    let mut lines = table.lines();
+    assert_eq!(lines.next(), Some("steps,mean,std,cost_mean,cost_se,kept"));
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|f| f.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.iter().map(|r| r[0] as u64).collect::<Vec<_>>(), [4000, 8000, 12000, 16000]);
+    let kept = rows.iter().rev().find(|r| r[5] == 1.0).expect("a kept row");
+    assert_eq!((kept[0] as u64, kept[1], kept[3]), (ckpt["selected"]["steps"].as_u64().unwrap(), best, best_cost));
     std::fs::remove_dir_all(&dir).ok();
 }
 

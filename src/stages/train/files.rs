@@ -13,6 +13,11 @@ pub const METRICS_HEADER: &str =
 /// Column names of `eval.csv`, one row per periodic evaluation.
 pub const EVAL_HEADER: &str = "steps,wall_s,mean,std,mean_length";
 
+/// Column names of `selection.csv`, one row per selection evaluation (`ppo.select_every`):
+/// the deterministic policy's return and, on tasks with costs, its cost (mean and standard
+/// error of the mean; empty without costs), and whether it became the kept policy.
+pub const SELECTION_HEADER: &str = "steps,mean,std,cost_mean,cost_se,kept";
+
 /// Name of the checkpoint file in a training directory.
 pub const CHECKPOINT_FILE: &str = "checkpoint.json";
 
@@ -21,6 +26,7 @@ pub struct TrainFiles {
     pub config: PathBuf,
     pub metrics: PathBuf,
     pub evals: PathBuf,
+    pub selections: PathBuf,
     pub checkpoint: PathBuf,
     pub policy: PathBuf,
     pub policy_last: PathBuf,
@@ -34,6 +40,7 @@ impl TrainFiles {
             config: dir.join("config.toml"),
             metrics: dir.join("metrics.csv"),
             evals: dir.join("eval.csv"),
+            selections: dir.join("selection.csv"),
             checkpoint: dir.join(CHECKPOINT_FILE),
             policy: dir.join("policy.json"),
             policy_last: dir.join("policy_last.json"),
@@ -41,12 +48,15 @@ impl TrainFiles {
         }
     }
 
-    /// `metrics.csv` (and with periodic evaluation `eval.csv`) as a fresh run starts them: the
-    /// header alone.
-    pub fn start_tables(&self, periodic: bool) -> Result<(), StageError> {
+    /// `metrics.csv` (with periodic evaluation `eval.csv`, with model selection
+    /// `selection.csv`) as a fresh run starts them: the header alone.
+    pub fn start_tables(&self, periodic: bool, selection: bool) -> Result<(), StageError> {
         std::fs::write(&self.metrics, format!("{METRICS_HEADER}\n")).map_err(io(&self.metrics))?;
         if periodic {
             std::fs::write(&self.evals, format!("{EVAL_HEADER}\n")).map_err(io(&self.evals))?;
+        }
+        if selection {
+            std::fs::write(&self.selections, format!("{SELECTION_HEADER}\n")).map_err(io(&self.selections))?;
         }
         Ok(())
     }

@@ -13,6 +13,7 @@ mod restart;
 
 pub use files::{
     keep_rows_up_to, read_cost_curve, read_return_curve, TrainFiles, CHECKPOINT_FILE, EVAL_HEADER, METRICS_HEADER,
+    SELECTION_HEADER,
 };
 pub use periodic::{PeriodicEval, PeriodicEvalRow};
 
@@ -145,7 +146,7 @@ fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<Sel
             let trainer = Trainer::with_actor(opts.env, &ppo, opts.seed, actor)?;
             let cfg = RunConfig { ppo, ..opts.cfg.clone() };
             write_atomic(&files.config, cfg.to_toml().as_bytes()).map_err(io(&files.config))?;
-            files.start_tables(opts.periodic.is_some())?;
+            files.start_tables(opts.periodic.is_some(), cfg.ppo.select_every > 0)?;
             Ok((trainer, None, 0))
         }
         Start::Resume => {
@@ -168,6 +169,9 @@ fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<Sel
             keep_rows_up_to(&files.metrics, METRICS_HEADER, c.updates as u64).map_err(io(&files.metrics))?;
             if opts.periodic.is_some() {
                 keep_rows_up_to(&files.evals, EVAL_HEADER, c.steps).map_err(io(&files.evals))?;
+            }
+            if c.cfg.select_every > 0 {
+                keep_rows_up_to(&files.selections, SELECTION_HEADER, c.steps).map_err(io(&files.selections))?;
             }
             Ok((Trainer::resume(c, opts.steps)?, selected, attempt))
         }
@@ -213,7 +217,7 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
                 }
             }
         }
-        selection.maybe_run(&mut trainer)?;
+        selection.maybe_run(&mut trainer, &files.selections)?;
         if let Some(r) = restarts.maybe_restart(&mut trainer, selection.best.as_ref().map(|b| b.mean))? {
             progress.note(&format!(
                 "attempt {} returns {:.2} at {} steps (below ppo.restart_below): attempt {} starts from a fresh seed",
@@ -224,7 +228,7 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
             ));
             (trainer, metrics) = (r.trainer, Vec::new());
             drop(csv);
-            files.start_tables(opts.periodic.is_some())?;
+            files.start_tables(opts.periodic.is_some(), trainer.cfg().select_every > 0)?;
             csv = files.metrics_writer()?;
             evals = opts.periodic.clone().map(|p| PeriodicEvals::new(p, target, 0));
             selection = Selection::new(&trainer, None);

@@ -130,8 +130,9 @@ impl Selection {
         Selection { every, next, cost_limit, best }
     }
 
-    /// Score the policy if a selection evaluation is due, keeping it if it is the best so far.
-    pub fn maybe_run(&mut self, trainer: &mut Trainer) -> Result<(), PpoError> {
+    /// Score the policy if a selection evaluation is due, keeping it if it is the best so far;
+    /// its row goes to `selection.csv` at `path`.
+    pub fn maybe_run(&mut self, trainer: &mut Trainer, path: &Path) -> Result<(), PpoError> {
         if trainer.steps() < self.next {
             return Ok(());
         }
@@ -140,8 +141,12 @@ impl Selection {
         let episodes = trainer.cfg().select_episodes;
         let r = evaluate_off_the_clock(trainer, &policy, episodes, seeds::SELECTION_SEED)?;
         let score = Score::from(&r);
-        if self.best.as_ref().is_none_or(|s| score.beats(&s.score(), self.cost_limit)) {
-            let (steps, mean, cost, cost_se) = (trainer.steps(), score.mean, score.cost, score.cost_se);
+        let kept = self.best.as_ref().is_none_or(|s| score.beats(&s.score(), self.cost_limit));
+        let (steps, mean, cost, cost_se) = (trainer.steps(), score.mean, score.cost, score.cost_se);
+        let field = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
+        let row = format!("{steps},{mean},{},{},{},{}", r.std, field(cost), field(cost_se), kept as u8);
+        append_line(path, &row).map_err(|cause| PpoError::Io { path: path.display().to_string(), cause })?;
+        if kept {
             self.best = Some(SelectedPolicy { steps, mean, cost, cost_se, policy });
         }
         Ok(())
