@@ -561,3 +561,41 @@ fn avr_build_matches_the_ir_on_simavr() {
     assert!(p.cycles_min.unwrap() > 1000, "{p:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A program that cannot fit the flash (a CartPole policy of 256 x 256: 67,072 multiplies, each
+/// at least one 2-byte soft-float call as straight-line C, a 4-byte float as weight tables) is
+/// not compiled — avr-gcc would take minutes on it — and the profile says why; the 64 x 64
+/// policy's weight tables (18 KB) still are.
+#[test]
+fn avr_profile_skips_a_straight_line_program_past_the_flash() {
+    if let Err(line) = export::avr::tools_present() {
+        assert!(std::env::var("MAGNETS_REQUIRE_AVR").as_deref() != Ok("1"), "{line}");
+        eprintln!("{line}");
+        return;
+    }
+    let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+    let net = ReluNet::new(vec![
+        dense(&mut rng, 4, 256, true),
+        dense(&mut rng, 256, 256, true),
+        dense(&mut rng, 256, 2, false),
+    ])
+    .unwrap();
+    let policy = PolicyFile { net: PolicyNet::Relu(net), ..original_cartpole() };
+    let (names, space) = cartpole_space();
+    let dir = scratch("avr-past-flash");
+    let started = std::time::Instant::now();
+    let outcome = export::profile_avr(&input_of(&policy, names.clone(), space.clone()), &dir, 5).unwrap();
+    let export::avr::ProfileOutcome::Skipped(line) = outcome else { panic!("compiled: {outcome:?}") };
+    assert!(line.contains("67072 multiplies") && line.contains("not compiled"), "{line}");
+    assert!(!dir.join("policy.o").exists());
+    eprintln!("{line} ({:.2} s)", started.elapsed().as_secs_f64());
+    let tables = ExportInput { c_tables: true, ..input_of(&policy, names.clone(), space.clone()) };
+    let outcome = export::profile_avr(&tables, &dir, 5).unwrap();
+    let export::avr::ProfileOutcome::Skipped(line) = outcome else { panic!("compiled: {outcome:?}") };
+    assert!(line.contains("as weight tables: 67072 multiplies need at least 268288 B"), "{line}");
+    let small = original_cartpole();
+    let tables = ExportInput { c_tables: true, ..input_of(&small, names, space) };
+    let outcome = export::profile_avr(&tables, &dir, 5).unwrap();
+    assert!(matches!(outcome, export::avr::ProfileOutcome::Profiled(_)), "{outcome:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -205,7 +205,9 @@ fn write_layer_tables(s: &mut String, n: usize, d: &Dense) {
     let _ = writeln!(s);
     let act = if d.relu { "ReLU" } else { "linear" };
     let _ = writeln!(s, "/* layer {n}: {} -> {}, {act}; W{n} holds one row per output */", d.in_dim(), d.out_dim());
-    let _ = writeln!(s, "static const float W{n}[{} * {}] MAGNETS_TABLE = {{", d.out_dim(), d.in_dim());
+    // the size as one literal: `out * in` is an int product, which on AVR (16-bit int)
+    // overflows from 32768 weights on (a 256 x 256 layer's size came out 0)
+    let _ = writeln!(s, "static const float W{n}[{}] MAGNETS_TABLE = {{", d.out_dim() * d.in_dim());
     let all: Vec<String> = d.rows().into_iter().flatten().map(c_literal).collect();
     for chunk in all.chunks(8) {
         let _ = writeln!(s, "    {},", chunk.join(", "));

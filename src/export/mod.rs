@@ -363,6 +363,26 @@ pub fn profile_avr(input: &ExportInput, dir: &Path, seed: u64) -> Result<avr::Pr
             "the AVR profile times network programs; a decision tree is none".into(),
         ));
     };
+    // A lower bound on the program's flash, past which compiling (minutes for a 256 x 256
+    // network, and avr-gcc's timeout) could only say that it does not fit. Weight tables hold
+    // every nonzero weight as a 4-byte float. Straight-line code: the AVR has no floating-point
+    // unit, so each term `w * x` is a soft-float call (a multiply, and an add into its unit; a
+    // unit's first term by ±1 onto a zero bias may fold away), at least one 2-byte instruction,
+    // and gcc does not roll straight-line code into loops.
+    let multiplies = program.num_multiplies();
+    let units: usize = program.blocks.iter().map(|b| b.units.len()).sum::<usize>() + program.outputs.len();
+    let (least_flash, form, why) = if input.c_tables {
+        (4 * multiplies, "as weight tables", "a 4-byte float each")
+    } else {
+        (2 * multiplies.saturating_sub(units), "as straight-line C", "a soft-float call each")
+    };
+    if least_flash > avr::FLASH_BYTES {
+        let line = format!(
+            "does not fit an ATmega328P {form}: {multiplies} multiplies need at least {least_flash} B of flash ({why}), {} available; not compiled",
+            avr::FLASH_BYTES
+        );
+        return Ok(avr::ProfileOutcome::Skipped(line));
+    }
     let states = sample_states(&input.observation_space, PROFILE_STATES, seed);
     let reference = reference_outputs(&program_policy(input), &states);
     let outcome = avr::profile(program, dir, &states, &reference).map_err(ExportError::Invalid)?;
