@@ -46,8 +46,7 @@ impl Score {
     /// Whether a candidate scoring `self` should replace one scoring `kept`. Without a cost
     /// limit: a higher return. With one: a candidate within the limit beats one over it; of two
     /// within it, the higher return; of two over it, the lower cost bound (the nearest to
-    /// feasible).
-    /// Ties keep the incumbent.
+    /// feasible). Ties keep the incumbent.
     pub fn beats(&self, kept: &Score, cost_limit: Option<f64>) -> bool {
         match (self.feasible(cost_limit), kept.feasible(cost_limit)) {
             (true, false) => true,
@@ -101,11 +100,9 @@ mod tests {
     fn the_cost_counts_with_one_standard_error() {
         let limit = Some(25.0);
         // 100 episodes of costs 0 and 44 alternating: mean 22, population std 22, SE 2.2
-        let costs: Vec<f64> = (0..100).map(|i| if i % 2 == 0 { 0.0 } else { 44.0 }).collect();
         let mut r = EvalResult::from_episodes(vec![1.0; 100], vec![1000; 100]);
         r.cost_mean = Some(22.0);
         r.cost_std = Some(22.0);
-        r.costs = costs;
         let score = Score::from(&r);
         assert!((score.cost_se.unwrap() - 2.2).abs() < 1e-12);
         assert!(score.feasible(limit), "22 + 2.2 is within 25");
