@@ -41,6 +41,7 @@ fn config() -> MagnetsConfig {
         min_states: 0,
         dagger_rounds: 0,
         dagger_episodes: 20,
+        select_episodes: None,
     }
 }
 

@@ -34,6 +34,12 @@ pub struct MagnetsConfig {
     /// Deterministic MAGNets episodes per DAgger round.
     #[serde(default = "default_dagger_episodes")]
     pub dagger_episodes: usize,
+    /// Deterministic episodes each DAgger candidate (the first fit and every round's) is scored
+    /// on to choose the kept one (default: `dagger_episodes`). Under a cost limit the choice
+    /// turns on a mean cost whose spread is about the limit itself: 20 episodes cannot tell
+    /// 23 from 27, so the safety tasks score on 200.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub select_episodes: Option<usize>,
 }
 
 fn default_dagger_episodes() -> usize {
@@ -41,6 +47,11 @@ fn default_dagger_episodes() -> usize {
 }
 
 impl MagnetsConfig {
+    /// Episodes a DAgger candidate is scored on.
+    pub fn selection_episodes(&self) -> usize {
+        self.select_episodes.unwrap_or(self.dagger_episodes)
+    }
+
     /// Check values that would make distillation meaningless; the message names the key.
     pub fn validate(&self) -> Result<(), String> {
         if self.layer_m == 0 || self.magnet_size == 0 {
@@ -58,9 +69,31 @@ impl MagnetsConfig {
         if self.dagger_rounds > 0 && self.dagger_episodes == 0 {
             return Err("magnets.dagger_episodes must be at least 1 when magnets.dagger_rounds > 0".into());
         }
+        if self.select_episodes == Some(0) {
+            return Err("magnets.select_episodes must be at least 1".into());
+        }
         if !(0.0..0.9).contains(&self.val_fraction) {
             return Err(format!("magnets.val_fraction must be in [0, 0.9), got {}", self.val_fraction));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cfg(toml_text: &str) -> MagnetsConfig {
+        let base = "layer_m = 3\nmagnet_size = 10\nepisodes_deterministic = 20\nepisodes_stochastic = 20\n\
+                    lr = 0.003\nepochs = 250\nbatch_size = 1024\nval_fraction = 0.1\n";
+        toml::from_str(&format!("{base}{toml_text}")).unwrap()
+    }
+
+    #[test]
+    fn candidates_are_scored_on_the_dagger_episodes_unless_select_episodes_says() {
+        assert_eq!(cfg("dagger_rounds = 2\ndagger_episodes = 30\n").selection_episodes(), 30);
+        assert_eq!(cfg("dagger_rounds = 2\nselect_episodes = 200\n").selection_episodes(), 200);
+        let zero = cfg("dagger_rounds = 2\nselect_episodes = 0\n").validate().unwrap_err();
+        assert!(zero.contains("magnets.select_episodes"), "{zero}");
     }
 }

@@ -29,7 +29,7 @@ pub struct DistillOptions<'a> {
 
 /// Distil; with `cfg.dagger_rounds` > 0, DAgger: after each fit, run the MAGNets policy, label
 /// the states it visits with the modified policy and fit again on the grown dataset, and keep
-/// the fit whose MAGNets policy returns most over `dagger_episodes` episodes on the selection
+/// the fit whose MAGNets policy returns most over `select_episodes` episodes on the selection
 /// seeds (as DAgger picks its best policy; rounds do not improve monotonically) — with
 /// `cost_limit`, the best within it (`Score::beats`). Returns the kept fit and its policy file.
 pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled, PolicyFile), StageError> {
@@ -68,7 +68,7 @@ pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled,
 /// The MAGNets policy's deterministic return (and cost) on the selection seeds, which no
 /// reported number is measured on.
 fn selection_score(opts: &DistillOptions, policy: &PolicyFile) -> Result<Score, StageError> {
-    Ok(Score::from(&evaluate(policy, opts.env, opts.cfg.dagger_episodes, seeds::SELECTION_SEED)?))
+    Ok(Score::from(&evaluate(policy, opts.env, opts.cfg.selection_episodes(), seeds::SELECTION_SEED)?))
 }
 
 /// One fit of the MAGNets on `ds`.
