@@ -42,6 +42,7 @@ fn config() -> MagnetsConfig {
         dagger_rounds: 0,
         dagger_episodes: 20,
         select_episodes: None,
+        dagger_pool: 0,
     }
 }
 
@@ -122,12 +123,44 @@ fn the_dataset_grows_by_whole_episodes_until_it_has_min_states() {
 }
 
 #[test]
+fn targeted_dagger_adds_the_drivers_worst_episodes_of_its_pool() {
+    let modified = hand_built_modified();
+    let driver = always_right();
+    let mut ds = collect(&modified, "CartPole-v1", Episodes::exactly(1, 0), 0).unwrap();
+    let before = ds.len();
+    aggregate(&modified, &driver, "CartPole-v1", 2, 6, 500, &mut ds).unwrap();
+    // the reference: CartPole stepped by hand with action 1 from reset(500) .. reset(505); no
+    // costs, so the worst are the two shortest (lowest return), shortest first, earlier seed
+    // first on a tie
+    let mut env = make("cartpole").unwrap();
+    let mut episodes: Vec<(usize, u64, Vec<f32>)> = Vec::new();
+    for seed in 500..506 {
+        let mut o = env.reset(Some(seed));
+        let mut states = Vec::new();
+        loop {
+            states.extend_from_slice(&o);
+            let s = env.step(magnets::envs::Action::Discrete(1)).unwrap();
+            if s.terminated || s.truncated {
+                break;
+            }
+            o = s.obs;
+        }
+        episodes.push((states.len() / 4, seed, states));
+    }
+    episodes.sort_by_key(|(len, seed, _)| (*len, *seed));
+    let lengths: Vec<usize> = episodes.iter().map(|e| e.0).collect();
+    assert!(lengths[1] < lengths[5], "the pool's episodes must differ for the test to choose: {lengths:?}");
+    let want: Vec<f32> = episodes[..2].iter().flat_map(|e| e.2.iter().copied()).collect();
+    assert_eq!(&ds.states[before * 4..], &want[..]);
+}
+
+#[test]
 fn dagger_records_the_drivers_states_with_the_modified_policys_labels() {
     let modified = hand_built_modified();
     let driver = always_right();
     let mut ds = collect(&modified, "CartPole-v1", Episodes::exactly(1, 0), 0).unwrap();
     let before = ds.len();
-    aggregate(&modified, &driver, "CartPole-v1", 2, 77, &mut ds).unwrap();
+    aggregate(&modified, &driver, "CartPole-v1", 2, 0, 77, &mut ds).unwrap();
     // the reference: CartPole stepped by hand with action 1 from reset(77) and reset(78)
     let mut env = make("cartpole").unwrap();
     let mut want: Vec<[f32; 4]> = Vec::new();

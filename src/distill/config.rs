@@ -40,6 +40,15 @@ pub struct MagnetsConfig {
     /// 23 from 27, so the safety tasks score on 200.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub select_episodes: Option<usize>,
+    /// Targeted DAgger: run this many MAGNets episodes a round and add only the
+    /// `dagger_episodes` worst (the costliest, then the lowest returns; 0: plain DAgger, the
+    /// first `dagger_episodes`). A policy's rare failures are where its labels are missing.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub dagger_pool: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 fn default_dagger_episodes() -> usize {
@@ -69,6 +78,12 @@ impl MagnetsConfig {
         if self.dagger_rounds > 0 && self.dagger_episodes == 0 {
             return Err("magnets.dagger_episodes must be at least 1 when magnets.dagger_rounds > 0".into());
         }
+        if self.dagger_pool != 0 && self.dagger_pool < self.dagger_episodes {
+            return Err(format!(
+                "magnets.dagger_pool ({}) must be 0 or at least magnets.dagger_episodes ({})",
+                self.dagger_pool, self.dagger_episodes
+            ));
+        }
         if self.select_episodes == Some(0) {
             return Err("magnets.select_episodes must be at least 1".into());
         }
@@ -95,5 +110,7 @@ mod tests {
         assert_eq!(cfg("dagger_rounds = 2\nselect_episodes = 200\n").selection_episodes(), 200);
         let zero = cfg("dagger_rounds = 2\nselect_episodes = 0\n").validate().unwrap_err();
         assert!(zero.contains("magnets.select_episodes"), "{zero}");
+        let pool = cfg("dagger_rounds = 2\ndagger_episodes = 20\ndagger_pool = 10\n").validate().unwrap_err();
+        assert!(pool.contains("magnets.dagger_pool"), "{pool}");
     }
 }

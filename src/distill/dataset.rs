@@ -38,6 +38,12 @@ impl Dataset {
     pub fn is_empty(&self) -> bool {
         self.states.is_empty()
     }
+    /// Remove every row (the buffers keep their capacity).
+    pub fn clear(&mut self) {
+        self.states.clear();
+        self.activations.clear();
+        self.action_outputs.clear();
+    }
     /// Layer-M neurons that are zero on every state (they get no MAGNet).
     pub fn dead_neurons(&self) -> Vec<usize> {
         (0..self.layer_m)
@@ -117,6 +123,13 @@ impl Labeler {
     }
 }
 
+/// An episode's return and cost (0 on tasks without costs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Outcome {
+    ret: f64,
+    cost: f64,
+}
+
 /// Runs episodes and records them: the env, the modified policy as labeler, the sampling RNG.
 struct Recorder {
     env: Box<dyn Env>,
@@ -141,10 +154,12 @@ impl Recorder {
 
     /// One episode from `reset(seed)`, every visited state recorded with the modified policy's
     /// labels.
-    fn episode(&mut self, mut driver: Driver, seed: u64, ds: &mut Dataset) -> Result<(), DatasetError> {
+    /// Returns the episode's return and cost.
+    fn episode(&mut self, mut driver: Driver, seed: u64, ds: &mut Dataset) -> Result<Outcome, DatasetError> {
         let Recorder { env, labeler, log_std, rng, act } = self;
         let space = env.spec().action_space.clone();
         let mut obs = env.reset(Some(seed));
+        let mut outcome = Outcome::default();
         loop {
             labeler.record(&obs, ds);
             let out = &labeler.out;
@@ -174,8 +189,10 @@ impl Recorder {
                 }
             };
             let step = env.step_into(action, &mut obs)?;
+            outcome.ret += step.reward;
+            outcome.cost += step.cost;
             if step.terminated || step.truncated {
-                return Ok(());
+                return Ok(outcome);
             }
         }
     }
@@ -198,18 +215,37 @@ pub fn collect(policy: &PolicyFile, env_id: &str, episodes: Episodes, seed: u64)
 
 /// DAgger's step: run `episodes` deterministic episodes of `driver` (episode e from
 /// `reset(seed + e)`) and add the states it visits, labelled by the modified `policy`, to `ds`.
+/// With `pool` > `episodes`, `pool` episodes are run and only the `episodes` worst of them are
+/// added — the costliest, of equal costs the lowest returns: a learner's rare failures (a
+/// MAGNets policy stalling in a hazard in one episode of a hundred) are what plain DAgger's
+/// few episodes miss, and those are the states whose labels it lacks.
 pub fn aggregate(
     policy: &PolicyFile,
     driver: &PolicyFile,
     env_id: &str,
     episodes: usize,
+    pool: usize,
     seed: u64,
     ds: &mut Dataset,
 ) -> Result<(), DatasetError> {
     let mut rec = Recorder::new(policy, env_id, seed)?;
     let mut runner = driver.runner();
-    for e in 0..episodes {
-        rec.episode(Driver::Other(&mut runner), seed + e as u64, ds)?;
+    let chosen: Vec<u64> = if pool > episodes {
+        // the driver and the env are deterministic from a seed: an episode run again for its
+        // states is the one that was scored
+        let mut scratch = rec.empty_dataset();
+        let mut scored = Vec::with_capacity(pool);
+        for e in 0..pool as u64 {
+            scratch.clear();
+            scored.push((rec.episode(Driver::Other(&mut runner), seed + e, &mut scratch)?, e));
+        }
+        scored.sort_by(|(a, ea), (b, eb)| b.cost.total_cmp(&a.cost).then(a.ret.total_cmp(&b.ret)).then(ea.cmp(eb)));
+        scored.into_iter().take(episodes).map(|(_, e)| e).collect()
+    } else {
+        (0..episodes as u64).collect()
+    };
+    for e in chosen {
+        rec.episode(Driver::Other(&mut runner), seed + e, ds)?;
     }
     Ok(())
 }

@@ -42,7 +42,7 @@ pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled,
         for r in 1..=cfg.dagger_rounds {
             // each round runs the latest MAGNets policy, as DAgger does
             let seed = opts.seed + r as u64 * seeds::DAGGER_ROUND_SEEDS;
-            aggregate(opts.modified, &driver, opts.env, cfg.dagger_episodes, seed, &mut ds)?;
+            aggregate(opts.modified, &driver, opts.env, cfg.dagger_episodes, cfg.dagger_pool, seed, &mut ds)?;
             let next = fit(opts, &ds, &format!("DAgger {r}/{}", cfg.dagger_rounds), progress)?;
             scores.push(selection_score(opts, &next.1)?);
             progress.note(&format!("DAgger round {r}: {} states, selection {}", ds.len(), scores[r].describe()));
