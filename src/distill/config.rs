@@ -37,7 +37,7 @@ pub struct MagnetsConfig {
     /// Deterministic episodes each DAgger candidate (the first fit and every round's) is scored
     /// on to choose the kept one (default: `dagger_episodes`). Under a cost limit the choice
     /// turns on a mean cost whose spread is about the limit itself: 20 episodes cannot tell
-    /// 23 from 27, so the safety tasks score on 200.
+    /// 23 from 27, so the safety tasks score on 1000.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub select_episodes: Option<usize>,
     /// Targeted DAgger: run this many MAGNets episodes a round and add only the
