@@ -150,6 +150,12 @@ fn targeted_dagger_adds_the_drivers_worst_episodes_of_its_pool() {
     episodes.sort_by_key(|(len, seed, _)| (*len, *seed));
     let lengths: Vec<usize> = episodes.iter().map(|e| e.0).collect();
     assert!(lengths[1] < lengths[5], "the pool's episodes must differ for the test to choose: {lengths:?}");
+    let seeds: Vec<u64> = episodes[..2].iter().map(|e| e.1).collect();
+    assert_ne!(
+        seeds,
+        [500, 501],
+        "plain DAgger would add the same episodes: the test needs a pool whose worst are not its first"
+    );
     let want: Vec<f32> = episodes[..2].iter().flat_map(|e| e.2.iter().copied()).collect();
     assert_eq!(&ds.states[before * 4..], &want[..]);
 }
