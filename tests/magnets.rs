@@ -122,6 +122,21 @@ fn the_dataset_grows_by_whole_episodes_until_it_has_min_states() {
     assert_eq!(grown.states, want);
 }
 
+/// The states of a CartPole episode stepped by hand with action 1 from `reset(seed)`, flat.
+fn pushed_right_from(seed: u64) -> Vec<f32> {
+    let mut env = make("cartpole").unwrap();
+    let mut o = env.reset(Some(seed));
+    let mut states = Vec::new();
+    loop {
+        states.extend_from_slice(&o);
+        let s = env.step(magnets::envs::Action::Discrete(1)).unwrap();
+        if s.terminated || s.truncated {
+            return states;
+        }
+        o = s.obs;
+    }
+}
+
 #[test]
 fn targeted_dagger_adds_the_drivers_worst_episodes_of_its_pool() {
     let modified = hand_built_modified();
@@ -132,19 +147,9 @@ fn targeted_dagger_adds_the_drivers_worst_episodes_of_its_pool() {
     // the reference: CartPole stepped by hand with action 1 from reset(500) .. reset(505); no
     // costs, so the worst are the two shortest (lowest return), shortest first, earlier seed
     // first on a tie
-    let mut env = make("cartpole").unwrap();
     let mut episodes: Vec<(usize, u64, Vec<f32>)> = Vec::new();
     for seed in 500..506 {
-        let mut o = env.reset(Some(seed));
-        let mut states = Vec::new();
-        loop {
-            states.extend_from_slice(&o);
-            let s = env.step(magnets::envs::Action::Discrete(1)).unwrap();
-            if s.terminated || s.truncated {
-                break;
-            }
-            o = s.obs;
-        }
+        let states = pushed_right_from(seed);
         episodes.push((states.len() / 4, seed, states));
     }
     episodes.sort_by_key(|(len, seed, _)| (*len, *seed));
@@ -168,19 +173,13 @@ fn dagger_records_the_drivers_states_with_the_modified_policys_labels() {
     let before = ds.len();
     aggregate(&modified, &driver, "CartPole-v1", 2, 0, 77, &mut ds).unwrap();
     // the reference: CartPole stepped by hand with action 1 from reset(77) and reset(78)
-    let mut env = make("cartpole").unwrap();
-    let mut want: Vec<[f32; 4]> = Vec::new();
-    for seed in [77, 78] {
-        let mut o = env.reset(Some(seed));
-        loop {
-            want.push([o[0], o[1], o[2], o[3]]);
-            let s = env.step(magnets::envs::Action::Discrete(1)).unwrap();
-            if s.terminated || s.truncated {
-                break;
-            }
-            o = s.obs;
-        }
-    }
+    let want: Vec<[f32; 4]> = [77, 78]
+        .into_iter()
+        .flat_map(pushed_right_from)
+        .collect::<Vec<f32>>()
+        .chunks(4)
+        .map(|o| [o[0], o[1], o[2], o[3]])
+        .collect();
     assert_eq!(ds.len() - before, want.len());
     for (k, w) in want.iter().enumerate() {
         let r = before + k;
