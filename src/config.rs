@@ -16,6 +16,9 @@ pub struct RunConfig {
     pub verify: VerifyConfig,
     #[serde(default)]
     pub export: ExportConfig,
+    /// How the pipeline measures what it reports (`[report]`).
+    #[serde(default)]
+    pub report: ReportConfig,
     /// Closed-loop reachability (`[reach]`): the env's default property and the tube's
     /// settings; envs without dynamics over boxes have none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -34,6 +37,22 @@ pub struct RunConfig {
     /// (`LunarLander-v3:enable_wind=true,gravity=-5`, see `RunConfig::env_id`).
     #[serde(default, skip_serializing_if = "toml::Table::is_empty")]
     pub env: toml::Table,
+}
+
+/// What the pipeline reports on (`[report]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReportConfig {
+    /// Episodes per reported return (from `seeds::REPORT_SEED`): 100 by default; the safety
+    /// tasks report on 1000, where a 100-episode mean cost has a standard error of 2-4 against
+    /// a limit of 25.
+    pub episodes: usize,
+}
+
+impl Default for ReportConfig {
+    fn default() -> Self {
+        ReportConfig { episodes: 100 }
+    }
 }
 
 /// Export settings (`[export]`).
@@ -185,6 +204,10 @@ impl RunConfig {
         cfg.ppo.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
         cfg.magnets.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
         cfg.imitation.validate().map_err(|msg| ConfigError::Invalid { path: source.clone(), msg })?;
+        if cfg.report.episodes == 0 {
+            let msg = "report.episodes must be at least 1".to_string();
+            return Err(ConfigError::Invalid { path: source, msg });
+        }
         // an env without a default grid (a generic `gym:<Id>`) gets one from the user's config
         if !cfg.verify.grid.axes.is_empty() {
             let dims = crate::envs::make(env)?.spec().obs_dim();

@@ -49,13 +49,17 @@ pub const RANGE: u64 = 1_000_000;
 pub const EVAL_DEFAULT_SEED: u64 = 0;
 
 /// First reset seed of the episodes the pipeline reports (original, modified and MAGNets
-/// returns over 100 episodes), of the rounded programs' return check and of the rendered
+/// returns over `report.episodes` episodes, 100 by default), of the rounded programs' return check and of the rendered
 /// episode.
 pub const REPORT_SEED: u64 = RANGE;
 
 /// First reset seed of model selection's evaluations during training (`ppo.select_every`) and
 /// of DAgger's choice among its fits (`magnets.dagger_rounds`).
 pub const SELECTION_SEED: u64 = 2 * RANGE;
+
+/// First reset seed of the second look at model selection's finalists (`ppo.select_finalists`):
+/// the second half of the selection range, apart from the screening episodes and DAgger's.
+pub const FINALIST_SEED: u64 = SELECTION_SEED + RANGE / 2;
 
 /// First reset seed of `train --eval-every`'s evaluations, which `--stop-when-solved` stops on
 /// (`eval --seed 3000000` scores the same episodes as a row of `eval.csv`).

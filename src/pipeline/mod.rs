@@ -30,9 +30,6 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Evaluation episodes per reported return.
-pub const EVAL_EPISODES: usize = 100;
-
 /// Most frames the pipeline renders of one episode.
 pub const RENDER_MAX_FRAMES: usize = 1000;
 
@@ -252,12 +249,17 @@ fn train_policy(
     Ok((stages::train::run(&opts, progress)?, how))
 }
 
-/// A policy's reported return: `EVAL_EPISODES` episodes from `REPORT_SEED`.
-fn report_return(policy: &PolicyFile, id: &str, progress: &dyn Progress) -> Result<EvalResult, StageError> {
+/// A policy's reported return: `cfg.report.episodes` episodes from `REPORT_SEED`.
+fn report_return(
+    policy: &PolicyFile,
+    id: &str,
+    cfg: &RunConfig,
+    progress: &dyn Progress,
+) -> Result<EvalResult, StageError> {
     let opts = stages::evaluate::EvaluateOptions {
         actor: Actor::Policy(policy),
         env: id,
-        episodes: EVAL_EPISODES,
+        episodes: cfg.report.episodes,
         seed: REPORT_SEED,
     };
     stages::evaluate::run(&opts, progress)
@@ -269,7 +271,7 @@ fn train_original(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
     }
     let (trained, how) = train_policy(&run.id, run.cfg, 0, run.seed, &run.dir.join("train-original"), progress)?;
     trained.policy.save(&run.dir.join("original.json"))?;
-    let r = report_return(&trained.policy, &run.id, progress)?;
+    let r = report_return(&trained.policy, &run.id, run.cfg, progress)?;
     let (steps, secs) = (trained.steps, trained.wall_s);
     let line = format!("train original: {how}{steps} steps in {secs:.1} s of training, return {}", r.describe());
     run.check_threshold("original", &r, progress);
@@ -284,7 +286,7 @@ fn train_original(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
 fn teacher(run: &mut Run, t: TeacherOptions, progress: &dyn Progress) -> Result<String, StageError> {
     let (policy, _) = PolicyFile::load_for(t.path, &run.id)?;
     policy.save(&run.dir.join("original.json"))?;
-    let r = report_return(&policy, &run.id, progress)?;
+    let r = report_return(&policy, &run.id, run.cfg, progress)?;
     let line = format!(
         "teacher {} ({:?}, {} parameters): return {:.2}",
         t.path.display(),
@@ -305,7 +307,7 @@ fn train_modified(run: &mut Run, progress: &dyn Progress) -> Result<String, Stag
     let m = run.cfg.magnets.layer_m;
     let (trained, how) = train_policy(&run.id, run.cfg, m, run.seed, &run.dir.join("train-modified"), progress)?;
     trained.policy.save(&run.dir.join("modified.json"))?;
-    let r = report_return(&trained.policy, &run.id, progress)?;
+    let r = report_return(&trained.policy, &run.id, run.cfg, progress)?;
     let (steps, secs) = (trained.steps, trained.wall_s);
     let line =
         format!("train modified (Layer-M {m}): {how}{steps} steps in {secs:.1} s of training, return {}", r.describe());
@@ -369,7 +371,7 @@ fn imitate_teacher(run: &mut Run, t: TeacherOptions, progress: &dyn Progress) ->
         run.plots.push("reward_curve.png".into());
     }
     policy.save(&run.dir.join("modified.json"))?;
-    let r = report_return(&policy, &run.id, progress)?;
+    let r = report_return(&policy, &run.id, run.cfg, progress)?;
     line += &format!(": return {:.2}", r.mean);
     run.check_threshold("modified", &r, progress);
     run.imitation = Some(ImitationSummary {
@@ -432,7 +434,7 @@ fn distill(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError>
 
 /// The MAGNets policy's return (the trained policies' were measured as they finished).
 fn evaluate(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> {
-    let r_mag = report_return(run.magnets(), &run.id, progress)?;
+    let r_mag = report_return(run.magnets(), &run.id, run.cfg, progress)?;
     let (r_orig, r_mod) = (need(&run.r_original, "train_original"), need(&run.r_modified, "train_modified"));
     let line = format!(
         "evaluate: original {}, modified {}, MAGNets {}",
@@ -519,7 +521,7 @@ fn export(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> 
     let decimals = run.cfg.export.decimals;
     let rounded = ExportInput { decimals: Some(decimals), ..input(run.magnets(), v_mag) };
     let programs = [Format::Python, Format::C, Format::Rust];
-    let r_round = export_to(rounded, &programs, d_round, Some(EVAL_EPISODES))?.rounded_return.expect("asked for");
+    let r_round = export_to(rounded, &programs, d_round, Some(run.cfg.report.episodes))?.rounded_return.expect("asked for");
     let [avr_magnets, avr_original, avr_original_tables] = if run.cfg.export.avr_profile {
         let avr = run.dir.join("export/avr");
         let tables = ExportInput { c_tables: true, ..input(run.original(), v_orig) };

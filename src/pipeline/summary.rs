@@ -237,9 +237,10 @@ fn returns_table(s: &Summary) -> String {
             4 * params
         )
     };
-    let (cost_head, cost_rule) = if costs { (" cost (100 episodes) |", "---|") } else { ("", "") };
+    let n = s.return_original.episodes;
+    let (cost_head, cost_rule) = if costs { (format!(" cost ({n} episodes) |"), "---|") } else { (String::new(), "") };
     let mut md = format!(
-        "# {} — seed {}, Layer-M {}, MAGNets {}x{}\n\n| policy | return (100 episodes) |{cost_head} mean length | params | bytes (f32) | inference ns |\n|---|---|{cost_rule}---|---|---|---|\n",
+        "# {} — seed {}, Layer-M {}, MAGNets {}x{}\n\n| policy | return ({n} episodes) |{cost_head} mean length | params | bytes (f32) | inference ns |\n|---|---|{cost_rule}---|---|---|---|\n",
         s.env, s.seed, s.layer_m, s.magnet_size, s.magnet_size
     );
     let (original, modified) = match &s.imitation {

@@ -43,12 +43,12 @@ pub fn sweep(
     let (cfg, seed, dir) = (opts.cfg, opts.seed, opts.dir);
     std::fs::create_dir_all(dir).map_err(io(dir))?;
     let (original, _) = train_policy(&id, cfg, 0, seed, &dir.join("train-original"), progress)?;
-    let r_orig = report_return(&original.policy, &id, progress)?;
+    let r_orig = report_return(&original.policy, &id, cfg, progress)?;
     progress.note(&format!("original: {:.2}", r_orig.mean));
     let mut rows = Vec::new();
     for &lm in layer_ms {
         let (modified, _) = train_policy(&id, cfg, lm, seed, &modified_dir(dir, &id, cfg, lm, seed), progress)?;
-        let r_mod = report_return(&modified.policy, &id, progress)?;
+        let r_mod = report_return(&modified.policy, &id, cfg, progress)?;
         let mut m = cfg.magnets.clone();
         m.layer_m = lm;
         let ds_opts = DatasetOptions { modified: &modified.policy, env: &id, cfg: &m, seed };
@@ -67,7 +67,7 @@ pub fn sweep(
                 plot_path: None,
             };
             let (d, policy) = stages::distill::run(&d_opts, progress)?;
-            let r_mag = report_return(&policy, &id, progress)?;
+            let r_mag = report_return(&policy, &id, cfg, progress)?;
             progress
                 .note(&format!("Layer-M {lm}, MAGNets {k}x{k}: modified {:.2}, MAGNets {:.2}", r_mod.mean, r_mag.mean));
             rows.push(SweepRow {

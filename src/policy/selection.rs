@@ -56,6 +56,29 @@ impl Score {
         }
     }
 
+    /// Whether this score's cost could be within `cost_limit`: its mean cost *minus* one
+    /// standard error within it (always, without a limit or a cost). What makes a training
+    /// candidate worth scoring again on more episodes (`ppo.select_finalists`).
+    pub fn plausibly_feasible(&self, cost_limit: Option<f64>) -> bool {
+        match (cost_limit, self.cost) {
+            (Some(limit), Some(c)) => c - self.cost_se.unwrap_or(0.0) <= limit,
+            _ => true,
+        }
+    }
+
+    /// Whether this candidate ranks above `other` for a place among the finalists: plausibly
+    /// within the limit before not; of two plausibly within it, the higher return; of two not,
+    /// the lower cost bound. Looser than [`Score::beats`] on purpose: a candidate whose few
+    /// screening episodes read a little over the limit gets its second look.
+    pub fn outranks_as_finalist(&self, other: &Score, cost_limit: Option<f64>) -> bool {
+        match (self.plausibly_feasible(cost_limit), other.plausibly_feasible(cost_limit)) {
+            (true, false) => true,
+            (false, true) => false,
+            (true, true) => self.mean > other.mean,
+            (false, false) => self.cost_bound() < other.cost_bound(),
+        }
+    }
+
     /// "return 24.10" or "return 24.10, cost 21.30 ± 2.20" (± one standard error).
     pub fn describe(&self) -> String {
         match self.cost {
@@ -111,5 +134,21 @@ mod tests {
         let a = Score { mean: 0.0, cost: Some(23.0), cost_se: Some(3.0) };
         let b = Score { mean: 9.0, cost: Some(24.0), cost_se: Some(2.5) };
         assert!(a.beats(&b, Some(25.5)) && !b.beats(&a, Some(25.5)));
+    }
+
+    #[test]
+    fn finalists_are_ranked_by_return_among_the_plausibly_feasible() {
+        let limit = Some(25.0);
+        let c = |mean, cost, se| Score { mean, cost: Some(cost), cost_se: Some(se) };
+        // 26 - 1.5 = 24.5 could be within 25: it outranks a lower return that surely is
+        assert!(c(25.5, 26.0, 1.5).outranks_as_finalist(&c(24.0, 20.0, 1.5), limit));
+        assert!(!c(25.5, 26.0, 1.5).beats(&c(24.0, 20.0, 1.5), limit), "beats stays strict");
+        // 27 - 1.5 = 25.5 could not: a plausible one outranks it whatever the returns
+        assert!(c(10.0, 24.0, 1.5).outranks_as_finalist(&c(30.0, 27.0, 1.5), limit));
+        assert!(!c(30.0, 27.0, 1.5).outranks_as_finalist(&c(10.0, 24.0, 1.5), limit));
+        // neither plausible: the nearer to the limit
+        assert!(c(10.0, 27.0, 1.5).outranks_as_finalist(&c(30.0, 29.0, 1.5), limit));
+        // no limit: the return alone
+        assert!(c(2.0, 90.0, 1.0).outranks_as_finalist(&c(1.0, 0.0, 1.0), None));
     }
 }

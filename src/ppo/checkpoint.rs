@@ -42,6 +42,13 @@ pub struct Checkpoint {
     /// The best policy of the selection evaluations so far (`select_every`).
     #[serde(default)]
     pub selected: Option<SelectedPolicy>,
+    /// The best candidates so far for the second look (`select_finalists`), best first.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub finalists: Vec<SelectedPolicy>,
+    /// The finalist the second look kept (a finished run's, so that reusing it does not score
+    /// the finalists again).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub second_look: Option<SelectedPolicy>,
     /// Which attempt of a restarted run this is (0: the first; `ppo.restart_at`).
     #[serde(default)]
     pub attempt: usize,

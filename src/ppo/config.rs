@@ -179,6 +179,18 @@ pub struct PpoConfig {
     pub select_every: u64,
     #[serde(default = "default_select_episodes")]
     pub select_episodes: usize,
+    /// A second look (0: none): the `select_finalists` best candidates of the selection
+    /// evaluations (ranked by `policy::Score::outranks_as_finalist`: under a cost limit, by
+    /// return among those whose cost could be within it) are scored again at the end of
+    /// training on `select_final_episodes` episodes of their own (from
+    /// `seeds::FINALIST_SEED`), and the best of those scores is the saved policy. Where the
+    /// choice turns on a noisy mean (an episode cost's standard deviation is about the cost
+    /// limit itself), the best of many candidates scored on few episodes is the one whose
+    /// score was luckiest; scored again on many, it is not.
+    #[serde(default)]
+    pub select_finalists: usize,
+    #[serde(default)]
+    pub select_final_episodes: usize,
     /// Restart on a failed start: at `restart_at` steps (0: never) the deterministic policy is
     /// scored on `select_episodes` selection episodes (an attempt whose model-selection best
     /// already clears the bar passes); below `restart_below` the run starts
@@ -264,6 +276,9 @@ impl PpoConfig {
         }
         if self.select_every > 0 && self.select_episodes == 0 {
             return Err("ppo.select_episodes must be at least 1 when ppo.select_every is set".into());
+        }
+        if self.select_finalists > 0 && (self.select_every == 0 || self.select_final_episodes == 0) {
+            return Err("ppo.select_finalists needs ppo.select_every > 0 and ppo.select_final_episodes >= 1".into());
         }
         if self.restart_at > 0 {
             if self.restarts == 0 || self.select_episodes == 0 || !self.restart_below.is_finite() {

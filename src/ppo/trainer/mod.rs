@@ -267,6 +267,8 @@ impl Trainer {
             learner: self.learner.state(),
             wall_s: self.wall_s(),
             selected: None,
+            finalists: Vec::new(),
+            second_look: None,
             attempt: 0,
             recent_costs: self.recent_costs.iter().copied().collect(),
             cost_learner: self.cost.as_ref().map(CostLearner::state),

@@ -18,6 +18,12 @@ pub const EVAL_HEADER: &str = "steps,wall_s,mean,std,mean_length";
 /// error of the mean; empty without costs), and whether it became the kept policy.
 pub const SELECTION_HEADER: &str = "steps,mean,std,cost_mean,cost_se,kept";
 
+/// Column names of `finalists.csv`, one row per finalist of the second look
+/// (`ppo.select_finalists`): its step, its screening score (return and cost), then its second
+/// look's as `selection.csv` has them (kept: the best so far; the last such row is the saved
+/// policy).
+pub const FINALISTS_HEADER: &str = "steps,screened_mean,screened_cost_mean,mean,std,cost_mean,cost_se,kept";
+
 /// Name of the checkpoint file in a training directory.
 pub const CHECKPOINT_FILE: &str = "checkpoint.json";
 
@@ -27,6 +33,7 @@ pub struct TrainFiles {
     pub metrics: PathBuf,
     pub evals: PathBuf,
     pub selections: PathBuf,
+    pub finalists: PathBuf,
     pub checkpoint: PathBuf,
     pub policy: PathBuf,
     pub policy_last: PathBuf,
@@ -41,6 +48,7 @@ impl TrainFiles {
             metrics: dir.join("metrics.csv"),
             evals: dir.join("eval.csv"),
             selections: dir.join("selection.csv"),
+            finalists: dir.join("finalists.csv"),
             checkpoint: dir.join(CHECKPOINT_FILE),
             policy: dir.join("policy.json"),
             policy_last: dir.join("policy_last.json"),

@@ -21,11 +21,11 @@ use super::{io, StageError};
 use crate::atomic_file::write_atomic;
 use crate::config::RunConfig;
 use crate::policy::PolicyFile;
-use crate::ppo::checkpoint::{Checkpoint, SelectedPolicy};
+use crate::ppo::checkpoint::Checkpoint;
 use crate::ppo::{Trainer, UpdateMetrics};
 use crate::progress::Progress;
 use files::metrics_row;
-use periodic::{PeriodicEvals, Selection};
+use periodic::{PeriodicEvals, Selection, SelectionState};
 use restart::Restarts;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -89,6 +89,8 @@ pub struct Selected {
     /// Mean episode cost over them (tasks with costs).
     pub cost: Option<f64>,
     pub episodes: usize,
+    /// Whether the score is the second look's (`ppo.select_finalists`; `finalists.csv`).
+    pub second_look: bool,
 }
 
 /// The default training directory, `runs/train-<alias>-s<seed>[-m<M>]`.
@@ -132,7 +134,7 @@ fn periodic_target(opts: &TrainOptions) -> Result<Option<f64>, StageError> {
 
 /// The trainer, fresh or from the checkpoint, with the files set up for it to write; and the
 /// resumed run's selected policy and attempt.
-fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<SelectedPolicy>, usize), StageError> {
+fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, SelectionState, usize), StageError> {
     match &opts.start {
         Start::Fresh | Start::Warm(_) => {
             let mut ppo = opts.cfg.ppo.clone();
@@ -147,7 +149,7 @@ fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<Sel
             let cfg = RunConfig { ppo, ..opts.cfg.clone() };
             write_atomic(&files.config, cfg.to_toml().as_bytes()).map_err(io(&files.config))?;
             files.start_tables(opts.periodic.is_some(), cfg.ppo.select_every > 0)?;
-            Ok((trainer, None, 0))
+            Ok((trainer, SelectionState::default(), 0))
         }
         Start::Resume => {
             if !files.checkpoint.exists() {
@@ -165,7 +167,12 @@ fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, Option<Sel
                     opts.env
                 )));
             }
-            let (selected, attempt) = (c.selected.take(), c.attempt);
+            let selected = SelectionState {
+                best: c.selected.take(),
+                finalists: std::mem::take(&mut c.finalists),
+                looked: c.second_look.take(),
+            };
+            let attempt = c.attempt;
             keep_rows_up_to(&files.metrics, METRICS_HEADER, c.updates as u64).map_err(io(&files.metrics))?;
             if opts.periodic.is_some() {
                 keep_rows_up_to(&files.evals, EVAL_HEADER, c.steps).map_err(io(&files.evals))?;
@@ -212,13 +219,13 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
                 ));
                 if done.stop {
                     // the policy that solved the task is the one to keep, whatever selection kept
-                    selection.best = None;
+                    selection.forget();
                     break;
                 }
             }
         }
         selection.maybe_run(&mut trainer, &files.selections)?;
-        if let Some(r) = restarts.maybe_restart(&mut trainer, selection.best.as_ref().map(|b| b.mean))? {
+        if let Some(r) = restarts.maybe_restart(&mut trainer, selection.best().map(|b| b.mean))? {
             progress.note(&format!(
                 "attempt {} returns {:.2} at {} steps (below ppo.restart_below): attempt {} starts from a fresh seed",
                 restarts.attempt - 1,
@@ -231,7 +238,7 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
             files.start_tables(opts.periodic.is_some(), trainer.cfg().select_every > 0)?;
             csv = files.metrics_writer()?;
             evals = opts.periodic.clone().map(|p| PeriodicEvals::new(p, target, 0));
-            selection = Selection::new(&trainer, None);
+            selection = Selection::new(&trainer, SelectionState::default());
             // the tables were just restarted: the checkpoint must be the new attempt's too, or a
             // resume would continue the failed attempt past its check
             save_checkpoint(&trainer, &selection, restarts.attempt, &files)?;
@@ -253,7 +260,7 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
     }
     progress.end();
     csv.flush().map_err(io(&files.metrics))?;
-    finish(trainer, selection, evals, metrics, restarts.attempt, &files)
+    finish(trainer, selection, evals, metrics, restarts.attempt, &files, progress)
 }
 
 fn save_checkpoint(
@@ -262,20 +269,29 @@ fn save_checkpoint(
     attempt: usize,
     files: &TrainFiles,
 ) -> Result<(), StageError> {
-    let c = Checkpoint { selected: selection.best.clone(), attempt, ..trainer.checkpoint() };
+    let c = Checkpoint {
+        selected: selection.kept.best.clone(),
+        finalists: selection.kept.finalists.clone(),
+        second_look: selection.kept.looked.clone(),
+        attempt,
+        ..trainer.checkpoint()
+    };
     c.save(&files.checkpoint).map_err(crate::ppo::PpoError::from)?;
     Ok(())
 }
 
-/// The last checkpoint, the reward curve and the policy files.
+/// The second look at the finalists (when the config asks for one), the last checkpoint, the
+/// reward curve and the policy files.
 fn finish(
-    trainer: Trainer,
-    selection: Selection,
+    mut trainer: Trainer,
+    mut selection: Selection,
     evals: Option<PeriodicEvals>,
     metrics: Vec<UpdateMetrics>,
     attempt: usize,
     files: &TrainFiles,
+    progress: &dyn Progress,
 ) -> Result<TrainedRun, StageError> {
+    let looked = selection.second_look(&mut trainer, &files.finalists, &|line| progress.note(line))?;
     save_checkpoint(&trainer, &selection, attempt, files)?;
     let points = read_return_curve(&files.metrics).map_err(io(&files.metrics))?;
     let env = &trainer.spec().id;
@@ -288,11 +304,15 @@ fn finish(
     }
     .map_err(io(&files.reward_curve))?;
     let last = trainer.policy();
-    let (policy, selected) = match selection.best {
-        Some(s) => {
+    let kept = match (looked, selection.kept.best) {
+        (Some(look), _) => Some((look.kept, look.episodes, true)),
+        (None, Some(best)) => Some((best, trainer.cfg().select_episodes, false)),
+        (None, None) => None,
+    };
+    let (policy, selected) = match kept {
+        Some((s, episodes, second_look)) => {
             last.save(&files.policy_last)?;
-            let episodes = trainer.cfg().select_episodes;
-            (s.policy, Some(Selected { steps: s.steps, mean: s.mean, cost: s.cost, episodes }))
+            (s.policy, Some(Selected { steps: s.steps, mean: s.mean, cost: s.cost, episodes, second_look }))
         }
         None => (last, None),
     };

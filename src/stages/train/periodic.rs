@@ -112,26 +112,57 @@ impl PeriodicEvals {
 
 /// Model selection: every `select_every` steps, the deterministic policy is scored on
 /// `select_episodes` episodes from `seeds::SELECTION_SEED`, and the best one is kept — under
-/// PPO-Lagrangian the best within the cost limit (`policy::Score::beats`).
+/// PPO-Lagrangian the best within the cost limit (`policy::Score::beats`). With
+/// `select_finalists`, the best few are also kept for a second look at the end
+/// ([`Selection::second_look`]).
 pub struct Selection {
     every: u64,
     next: u64,
     cost_limit: Option<f64>,
+    pub kept: SelectionState,
+}
+
+/// What model selection has kept so far (a checkpoint holds it, so that a resumed run goes on
+/// choosing among the same candidates).
+#[derive(Clone, Debug, Default)]
+pub struct SelectionState {
+    /// The best candidate of the selection evaluations.
     pub best: Option<SelectedPolicy>,
+    /// The candidates for the second look, best first (at most `select_finalists`).
+    pub finalists: Vec<SelectedPolicy>,
+    /// The finalist the second look kept, once it has looked.
+    pub looked: Option<SelectedPolicy>,
+}
+
+/// What the second look found: the kept finalist and its score over the episodes it was
+/// scored on again.
+pub struct SecondLook {
+    pub kept: SelectedPolicy,
+    pub episodes: usize,
 }
 
 impl Selection {
     /// Selection as the trainer's config asks for (none when `select_every` is 0), continuing
-    /// from `best` (a resumed run's).
-    pub fn new(trainer: &Trainer, best: Option<SelectedPolicy>) -> Self {
+    /// from what a resumed run had kept.
+    pub fn new(trainer: &Trainer, kept: SelectionState) -> Self {
         let every = trainer.cfg().select_every;
         let next = if every > 0 { next_multiple(trainer.steps(), every) } else { u64::MAX };
         let cost_limit = trainer.cfg().enforced_cost_limit();
-        Selection { every, next, cost_limit, best }
+        Selection { every, next, cost_limit, kept }
     }
 
-    /// Score the policy if a selection evaluation is due, keeping it if it is the best so far;
-    /// its row goes to `selection.csv` at `path`.
+    /// The best candidate of the selection evaluations so far.
+    pub fn best(&self) -> Option<&SelectedPolicy> {
+        self.kept.best.as_ref()
+    }
+
+    /// Forget every candidate: the policy of the moment is the one to save (it solved the task).
+    pub fn forget(&mut self) {
+        self.kept = SelectionState::default();
+    }
+
+    /// Score the policy if a selection evaluation is due, keeping it if it is the best so far
+    /// (and among the finalists if it ranks there); its row goes to `selection.csv` at `path`.
     pub fn maybe_run(&mut self, trainer: &mut Trainer, path: &Path) -> Result<(), PpoError> {
         if trainer.steps() < self.next {
             return Ok(());
@@ -141,14 +172,81 @@ impl Selection {
         let episodes = trainer.cfg().select_episodes;
         let r = evaluate_off_the_clock(trainer, &policy, episodes, seeds::SELECTION_SEED)?;
         let score = Score::from(&r);
-        let kept = self.best.as_ref().is_none_or(|s| score.beats(&s.score(), self.cost_limit));
+        let kept = self.best().is_none_or(|s| score.beats(&s.score(), self.cost_limit));
         let (steps, mean, cost, cost_se) = (trainer.steps(), score.mean, score.cost, score.cost_se);
-        let field = |v: Option<f64>| v.map(|v| v.to_string()).unwrap_or_default();
-        let row = format!("{steps},{mean},{},{},{},{}", r.std, field(cost), field(cost_se), kept as u8);
-        append_line(path, &row).map_err(|cause| PpoError::Io { path: path.display().to_string(), cause })?;
+        append_line(path, &format!("{steps},{}", score_fields(&r, &score, kept)))
+            .map_err(|cause| PpoError::Io { path: path.display().to_string(), cause })?;
+        let candidate = SelectedPolicy { steps, mean, cost, cost_se, policy };
+        let places = trainer.cfg().select_finalists;
+        if places > 0 {
+            let limit = self.cost_limit;
+            let finalists = &mut self.kept.finalists;
+            let at = finalists.iter().position(|f| score.outranks_as_finalist(&f.score(), limit));
+            let at = at.unwrap_or(finalists.len());
+            if at < places {
+                finalists.insert(at, candidate.clone());
+                finalists.truncate(places);
+            }
+        }
         if kept {
-            self.best = Some(SelectedPolicy { steps, mean, cost, cost_se, policy });
+            self.kept.best = Some(candidate);
         }
         Ok(())
     }
+
+    /// The second look (`select_finalists`): every finalist, and the screening's best if it is
+    /// not one of them, scored again on `select_final_episodes` episodes from
+    /// `seeds::FINALIST_SEED`, one row each in `finalists.csv` at `path`, and the best of those
+    /// scores kept (`Score::beats`). `None` without finalists; a finished run's earlier look
+    /// when it has one. `note` hears of each finalist as it is scored.
+    pub fn second_look(
+        &mut self,
+        trainer: &mut Trainer,
+        path: &Path,
+        note: &dyn Fn(&str),
+    ) -> Result<Option<SecondLook>, PpoError> {
+        let episodes = trainer.cfg().select_final_episodes;
+        if let Some(kept) = &self.kept.looked {
+            return Ok(Some(SecondLook { kept: kept.clone(), episodes }));
+        }
+        if self.kept.finalists.is_empty() {
+            return Ok(None);
+        }
+        let io = |cause| PpoError::Io { path: path.display().to_string(), cause };
+        std::fs::write(path, format!("{}\n", super::files::FINALISTS_HEADER)).map_err(io)?;
+        let mut kept: Option<SelectedPolicy> = None;
+        let best = self.kept.best.iter().filter(|b| self.kept.finalists.iter().all(|f| f.steps != b.steps));
+        for f in self.kept.finalists.iter().chain(best) {
+            let r = evaluate_off_the_clock(trainer, &f.policy, episodes, seeds::FINALIST_SEED)?;
+            let score = Score::from(&r);
+            let better = kept.as_ref().is_none_or(|k| score.beats(&k.score(), self.cost_limit));
+            note(&format!(
+                "second look at step {}: {} over {episodes} episodes (screened: {}){}",
+                f.steps,
+                score.describe(),
+                f.score().describe(),
+                if better { ", best so far" } else { "" }
+            ));
+            let screened = f.score();
+            let row = format!("{},{},{},{}", f.steps, screened.mean, field(screened.cost), score_fields(&r, &score, better));
+            append_line(path, &row).map_err(io)?;
+            if better {
+                let (mean, cost, cost_se) = (score.mean, score.cost, score.cost_se);
+                kept = Some(SelectedPolicy { steps: f.steps, mean, cost, cost_se, policy: f.policy.clone() });
+            }
+        }
+        self.kept.looked = kept.clone();
+        Ok(kept.map(|kept| SecondLook { kept, episodes }))
+    }
+}
+
+/// An optional value as a CSV field (empty when there is none).
+fn field(v: Option<f64>) -> String {
+    v.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// A scored candidate's fields of `selection.csv` and `finalists.csv`: mean, std, cost mean,
+/// its standard error (the cost fields empty without costs), kept.
+fn score_fields(r: &EvalResult, score: &Score, kept: bool) -> String {
+    format!("{},{},{},{},{}", score.mean, r.std, field(score.cost), field(score.cost_se), kept as u8)
 }
