@@ -302,13 +302,14 @@ fn train_keeps_the_best_policy_of_the_selection_evaluations() {
 /// plus one standard error), else the one nearest to it: re-evaluating policy.json on the
 /// selection seeds gives the recorded return and cost, and the last policy would not have
 /// replaced it under that rule (a limit of 0 makes nearly every candidate infeasible, so the
-/// rule's cost branch decides).
+/// rule's cost branch decides). Screening alone: `select_finalists = 0`.
 #[test]
 fn ppo_lag_selection_keeps_the_policy_within_the_cost_limit() {
     let dir = std::env::temp_dir().join(format!("magnets-select-cost-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = dir.join("select.toml");
-    let toml = "[ppo]\nhidden = [16, 16]\nn_envs = 4\nselect_every = 4000\nselect_episodes = 4\ncost_limit = 0.0\n";
+    let toml = "[ppo]\nhidden = [16, 16]\nn_envs = 4\nselect_every = 4000\nselect_episodes = 4\ncost_limit = 0.0\n\
+                select_finalists = 0\n";
     std::fs::write(&cfg, toml).unwrap();
     let run = dir.join("run");
     let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
@@ -350,6 +351,101 @@ fn ppo_lag_selection_keeps_the_policy_within_the_cost_limit() {
     assert_eq!(rows.iter().map(|r| r[0] as u64).collect::<Vec<_>>(), [4000, 8000, 12000, 16000]);
     let kept = rows.iter().rev().find(|r| r[5] == 1.0).expect("a kept row");
     assert_eq!((kept[0] as u64, kept[1], kept[3]), (ckpt["selected"]["steps"].as_u64().unwrap(), best, best_cost));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The second look (`ppo.select_finalists`): the candidates that ranked best on the screening
+/// episodes — by return among those whose mean cost minus one standard error is within the
+/// limit, then by the lowest cost bound — plus the screening's own choice are scored again on
+/// episodes of their own (from 2,500,000), and the saved policy is the best of those scores by
+/// the selection rule. The expected finalists and winner are worked out here from the two
+/// tables; `magnets eval` on the finalist seeds reproduces the winner's row; a finished run
+/// reused with `--resume` does not look again.
+#[test]
+fn ppo_lag_second_look_rescores_the_finalists_on_episodes_of_their_own() {
+    let dir = std::env::temp_dir().join(format!("magnets-second-look-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("select.toml");
+    let toml = "[ppo]\nhidden = [16, 16]\nn_envs = 4\nselect_every = 4000\nselect_episodes = 4\n\
+                select_finalists = 2\nselect_final_episodes = 6\nrestart_at = 0\n";
+    std::fs::write(&cfg, toml).unwrap();
+    let run = dir.join("run");
+    let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
+    let args = ["train", "point-goal1", "--steps", "24000", "--config", c, "--out", d];
+    let out = magnets(&args, "");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let table = |file: &str| -> Vec<Vec<f64>> {
+        let text = std::fs::read_to_string(run.join(file)).unwrap();
+        text.lines().skip(1).map(|l| l.split(',').map(|f| f.parse().unwrap()).collect()).collect()
+    };
+    // selection.csv: steps, mean, std, cost_mean, cost_se, kept
+    let screened = table("selection.csv");
+    assert_eq!(screened.len(), 6);
+    let limit = 25.0;
+    let plausible = |r: &Vec<f64>| r[3] - r[4] <= limit;
+    let mut ranked = screened.clone();
+    ranked.sort_by(|a, b| match (plausible(a), plausible(b)) {
+        (true, false) => std::cmp::Ordering::Less,
+        (false, true) => std::cmp::Ordering::Greater,
+        (true, true) => b[1].total_cmp(&a[1]),
+        (false, false) => (a[3] + a[4]).total_cmp(&(b[3] + b[4])),
+    });
+    let mut expected: Vec<u64> = ranked[..2].iter().map(|r| r[0] as u64).collect();
+    let screening_choice = screened.iter().rev().find(|r| r[5] == 1.0).unwrap()[0] as u64;
+    if !expected.contains(&screening_choice) {
+        expected.push(screening_choice);
+    }
+    // finalists.csv: steps, screened_mean, screened_cost_mean, mean, std, cost_mean, cost_se, kept
+    let header = std::fs::read_to_string(run.join("finalists.csv")).unwrap();
+    assert!(header.starts_with("steps,screened_mean,screened_cost_mean,mean,std,cost_mean,cost_se,kept\n"));
+    let finals = table("finalists.csv");
+    assert_eq!(finals.iter().map(|r| r[0] as u64).collect::<Vec<_>>(), expected, "screened: {screened:?}");
+    for f in &finals {
+        let s = screened.iter().find(|s| s[0] == f[0]).unwrap();
+        assert_eq!((f[1], f[2]), (s[1], s[3]), "the screening score beside the second look's");
+    }
+    let feasible = |r: &Vec<f64>| r[5] + r[6] <= limit;
+    let winner = finals
+        .iter()
+        .reduce(|k, f| {
+            let better = match (feasible(f), feasible(k)) {
+                (true, false) => true,
+                (false, true) => false,
+                (true, true) => f[3] > k[3],
+                (false, false) => f[5] + f[6] < k[5] + k[6],
+            };
+            if better {
+                f
+            } else {
+                k
+            }
+        })
+        .unwrap();
+    assert_eq!(finals.iter().rev().find(|r| r[7] == 1.0).unwrap()[0], winner[0]);
+    let p = run.join("policy.json");
+    let e = magnets(
+        &["eval", "point-goal1", "--policy", p.to_str().unwrap(), "--episodes", "6", "--seed", "2500000", "--json"],
+        "",
+    );
+    let v: Value = serde_json::from_slice(&e.stdout).unwrap();
+    assert!((v["mean"].as_f64().unwrap() - winner[3]).abs() < 1e-9, "{v} vs {winner:?}");
+    assert!((v["cost_mean"].as_f64().unwrap() - winner[5]).abs() < 1e-9, "{v} vs {winner:?}");
+    // reused: the same policy, no second look
+    let before = std::fs::read(&p).unwrap();
+    let again = magnets(&[&args[..], &["--resume"]].concat(), "");
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    assert!(!String::from_utf8_lossy(&again.stderr).contains("second look at step"));
+    assert_eq!(std::fs::read(&p).unwrap(), before);
+    // bad settings are named before anything runs
+    for (bad, key) in [
+        ("[ppo]\nselect_finalists = 3\nselect_final_episodes = 0\n", "ppo.select_finalists"),
+        ("[report]\nepisodes = 0\n", "report.episodes"),
+    ] {
+        std::fs::write(&cfg, bad).unwrap();
+        let out = magnets(&["train", "point-goal1", "--steps", "4000", "--config", c, "--out", d], "");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && stderr.contains(key), "{stderr}");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

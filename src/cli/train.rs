@@ -111,7 +111,11 @@ pub fn run(args: Args) -> Result<()> {
     }
     if let Some(s) = run.selected {
         let cost = s.cost.map(|c| format!(", cost {c:.2}")).unwrap_or_default();
-        let how = if s.second_look { "second look at the selection's finalists (finalists.csv)" } else { "selection evaluations" };
+        let how = if s.second_look {
+            "second look at the selection's finalists (finalists.csv)"
+        } else {
+            "selection evaluations"
+        };
         eprintln!(
             "  the best of the {how}: step {} (mean {:.2}{cost} over {} episodes); the last policy is policy_last.json",
             s.steps, s.mean, s.episodes

@@ -521,7 +521,8 @@ fn export(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> 
     let decimals = run.cfg.export.decimals;
     let rounded = ExportInput { decimals: Some(decimals), ..input(run.magnets(), v_mag) };
     let programs = [Format::Python, Format::C, Format::Rust];
-    let r_round = export_to(rounded, &programs, d_round, Some(run.cfg.report.episodes))?.rounded_return.expect("asked for");
+    let r_round =
+        export_to(rounded, &programs, d_round, Some(run.cfg.report.episodes))?.rounded_return.expect("asked for");
     let [avr_magnets, avr_original, avr_original_tables] = if run.cfg.export.avr_profile {
         let avr = run.dir.join("export/avr");
         let tables = ExportInput { c_tables: true, ..input(run.original(), v_orig) };

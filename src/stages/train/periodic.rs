@@ -228,7 +228,8 @@ impl Selection {
                 if better { ", best so far" } else { "" }
             ));
             let screened = f.score();
-            let row = format!("{},{},{},{}", f.steps, screened.mean, field(screened.cost), score_fields(&r, &score, better));
+            let row =
+                format!("{},{},{},{}", f.steps, screened.mean, field(screened.cost), score_fields(&r, &score, better));
             append_line(path, &row).map_err(io)?;
             if better {
                 let (mean, cost, cost_se) = (score.mean, score.cost, score.cost_se);
