@@ -381,3 +381,31 @@ fn a_run_that_fails_its_restart_check_continues_as_a_fresh_run_from_the_next_see
     assert_eq!(serde_json::to_string(&short.policy.net).unwrap(), plain_net);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `kl_check = "epoch"` checks the KL stop over the whole rollout after each pass over it
+/// (OmniSafe's check), so every update makes at least one whole pass: 4 envs x 128 steps in
+/// minibatches of 64 are 8 policy steps a pass. With a target no step can stay under, the
+/// minibatch check ends each update after its first step (the first minibatch's KL is 0); the
+/// epoch check after exactly one pass; with a target no update reaches, both make all 4 passes.
+#[test]
+fn the_epoch_kl_check_makes_at_least_one_whole_pass_per_update() {
+    use magnets::ppo::KlCheck::{Epoch, Minibatch};
+    let pi_steps = |kl_check, target_kl| -> Vec<usize> {
+        let mut cfg = short_config("minibatch");
+        (cfg.n_epochs, cfg.target_kl, cfg.kl_check) = (4, target_kl, kl_check);
+        let mut t = Trainer::new("cartpole", &cfg, 7).unwrap();
+        let mut steps = Vec::new();
+        while !t.done() {
+            steps.push(t.update().unwrap().pi_steps);
+        }
+        steps
+    };
+    assert_eq!(pi_steps(Minibatch, 1e-12), [1; 4]);
+    assert_eq!(pi_steps(Epoch, 1e-12), [8; 4]);
+    assert_eq!(pi_steps(Minibatch, 1e9), [32; 4]);
+    assert_eq!(pi_steps(Epoch, 1e9), [32; 4]);
+    let mut spinup = short_config("spinup");
+    spinup.kl_check = Epoch;
+    let e = Trainer::new("cartpole", &spinup, 0).err().expect("refused").to_string();
+    assert!(e.contains("ppo.kl_check"), "{e}");
+}

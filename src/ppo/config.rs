@@ -63,6 +63,20 @@ pub enum Algo {
     PpoLag,
 }
 
+/// Where the minibatch style's KL early stop (`target_kl`) is checked.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KlCheck {
+    /// Before every minibatch step, on that minibatch: past 1.5 x `target_kl` the update ends
+    /// (SB3's check). On a minibatch of 64 the estimate is noisy, and an update can end after a
+    /// few dozen steps, long before one pass over the rollout.
+    #[default]
+    Minibatch,
+    /// After every pass over the rollout, on the whole rollout: past `target_kl` the update
+    /// ends (OmniSafe's check); every update makes at least one pass.
+    Epoch,
+}
+
 /// How gradients are clipped to `max_grad_norm`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -135,8 +149,11 @@ pub struct PpoConfig {
     /// through the joint clip.
     #[serde(default = "default_vf_coef")]
     pub vf_coef: f64,
-    /// Stop a policy update early once the approximate KL passes 1.5 x this (0: off).
+    /// Stop a policy update early once the approximate KL passes this (0: off): 1.5 x this on
+    /// a minibatch, or this over the rollout after a pass (`kl_check`).
     pub target_kl: f64,
+    #[serde(default)]
+    pub kl_check: KlCheck,
     /// Minibatch: passes over the rollout.
     #[serde(default = "default_epochs")]
     pub n_epochs: usize,
@@ -313,6 +330,9 @@ impl PpoConfig {
                     self.cost_limit, self.lagrangian_init
                 ));
             }
+        }
+        if self.kl_check == KlCheck::Epoch && self.style != UpdateStyle::Minibatch {
+            return Err("ppo.kl_check = \"epoch\" needs style = \"minibatch\"".into());
         }
         if self.clip_grad == GradClip::Joint {
             if self.style != UpdateStyle::Minibatch || self.engine != Engine::Native {

@@ -16,7 +16,7 @@ pub mod native;
 pub mod normalizer;
 pub mod trainer;
 
-pub use config::{Algo, Engine, GradClip, ObsNormalization, PpoConfig, UpdateStyle};
+pub use config::{Algo, Engine, GradClip, KlCheck, ObsNormalization, PpoConfig, UpdateStyle};
 pub use trainer::{Trainer, UpdateMetrics};
 
 /// What can go wrong in training.

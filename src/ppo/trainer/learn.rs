@@ -4,7 +4,7 @@
 
 use super::{Trainer, UpdateMetrics};
 use crate::envs::Space;
-use crate::ppo::config::UpdateStyle;
+use crate::ppo::config::{KlCheck, UpdateStyle};
 use crate::ppo::learner::{PiSettings, PiStep};
 use rand::seq::SliceRandom;
 
@@ -109,7 +109,8 @@ impl Trainer {
             lr: pi_lr,
             clip: clip as f32 as f64,
             ent_coef: self.cfg.ent_coef,
-            kl_stop: (self.cfg.target_kl > 0.0).then_some(1.5 * self.cfg.target_kl),
+            kl_stop: (self.cfg.target_kl > 0.0 && self.cfg.kl_check == KlCheck::Minibatch)
+                .then_some(1.5 * self.cfg.target_kl),
             max_grad_norm: self.cfg.max_grad_norm,
             joint_clip: (self.cfg.clip_grad == crate::ppo::GradClip::Joint).then_some(self.cfg.vf_coef),
         };
@@ -148,6 +149,11 @@ impl Trainer {
                         sums.add_v(v_loss);
                         self.cost_v_step(v_lr, &mut cv);
                     }
+                    if self.cfg.kl_check == KlCheck::Epoch && self.cfg.target_kl > 0.0 {
+                        if self.rollout_kl(&idx, &settings) > self.cfg.target_kl {
+                            break 'epochs;
+                        }
+                    }
                 }
             }
         }
@@ -156,6 +162,17 @@ impl Trainer {
             m.cv_loss = cv.0 / cv.1 as f64;
         }
         m
+    }
+
+    /// The approximate KL of the policy now from the rollout's over the whole rollout
+    /// (`kl_check = "epoch"`; `all` lists every row, in any order): a policy step on all of it
+    /// that the KL stop never lets through measures it without changing anything.
+    fn rollout_kl(&mut self, all: &[usize], settings: &PiSettings) -> f64 {
+        self.gather(all);
+        let measure = PiSettings { kl_stop: Some(f64::NEG_INFINITY), ..*settings };
+        let step = self.learner.pi_step(&self.batch, &measure);
+        debug_assert!(!step.stepped);
+        step.approx_kl
     }
 
     /// PPO-Lagrangian: the multiplier's step from the mean cost of the episodes that ended in
