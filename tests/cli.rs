@@ -355,9 +355,9 @@ fn ppo_lag_selection_keeps_the_policy_within_the_cost_limit() {
 }
 
 /// The second look (`ppo.select_finalists`): the candidates that ranked best on the screening
-/// episodes — by return among those whose mean cost minus one standard error is within the
-/// limit, then by the lowest cost bound — plus the screening's own choice are scored again on
-/// episodes of their own (from 2,500,000), and the saved policy is the best of those scores by
+/// episodes by each of two rankings — by return among those whose mean cost minus one standard
+/// error is within the limit, and by the selection rule (mean cost plus one standard error) —
+/// are scored again on episodes of their own (from 2,500,000), and the saved policy is the best of those scores by
 /// the selection rule. The expected finalists and winner are worked out here from the two
 /// tables; `magnets eval` on the finalist seeds reproduces the winner's row; a finished run
 /// reused with `--resume` does not look again.
@@ -383,18 +383,22 @@ fn ppo_lag_second_look_rescores_the_finalists_on_episodes_of_their_own() {
     assert_eq!(screened.len(), 6);
     let limit = 25.0;
     let plausible = |r: &Vec<f64>| r[3] - r[4] <= limit;
-    let mut ranked = screened.clone();
-    ranked.sort_by(|a, b| match (plausible(a), plausible(b)) {
-        (true, false) => std::cmp::Ordering::Less,
-        (false, true) => std::cmp::Ordering::Greater,
-        (true, true) => b[1].total_cmp(&a[1]),
-        (false, false) => (a[3] + a[4]).total_cmp(&(b[3] + b[4])),
-    });
-    let mut expected: Vec<u64> = ranked[..2].iter().map(|r| r[0] as u64).collect();
+    let within = |r: &Vec<f64>| r[3] + r[4] <= limit;
+    let ranked = |ok: &dyn Fn(&Vec<f64>) -> bool| -> Vec<u64> {
+        let mut rows = screened.clone();
+        rows.sort_by(|a, b| match (ok(a), ok(b)) {
+            (true, false) => std::cmp::Ordering::Less,
+            (false, true) => std::cmp::Ordering::Greater,
+            (true, true) => b[1].total_cmp(&a[1]),
+            (false, false) => (a[3] + a[4]).total_cmp(&(b[3] + b[4])),
+        });
+        rows[..2].iter().map(|r| r[0] as u64).collect()
+    };
+    let mut expected = ranked(&plausible);
+    let by_rule = ranked(&within);
     let screening_choice = screened.iter().rev().find(|r| r[5] == 1.0).unwrap()[0] as u64;
-    if !expected.contains(&screening_choice) {
-        expected.push(screening_choice);
-    }
+    assert_eq!(by_rule[0], screening_choice, "the selection rule's best is the screening's choice");
+    expected.extend(by_rule.into_iter().filter(|s| !expected.contains(s)).collect::<Vec<_>>());
     // finalists.csv: steps, screened_mean, screened_cost_mean, mean, std, cost_mean, cost_se, kept
     let header = std::fs::read_to_string(run.join("finalists.csv")).unwrap();
     assert!(header.starts_with("steps,screened_mean,screened_cost_mean,mean,std,cost_mean,cost_se,kept\n"));

@@ -42,9 +42,12 @@ pub struct Checkpoint {
     /// The best policy of the selection evaluations so far (`select_every`).
     #[serde(default)]
     pub selected: Option<SelectedPolicy>,
-    /// The best candidates so far for the second look (`select_finalists`), best first.
+    /// The best candidates so far for the second look (`select_finalists`), best first: by
+    /// return among those whose cost could be within the limit, and by the selection rule.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub finalists: Vec<SelectedPolicy>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub feasible_finalists: Vec<SelectedPolicy>,
     /// The finalist the second look kept (a finished run's, so that reusing it does not score
     /// the finalists again).
     #[serde(default, skip_serializing_if = "Option::is_none")]

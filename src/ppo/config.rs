@@ -197,10 +197,11 @@ pub struct PpoConfig {
     #[serde(default = "default_select_episodes")]
     pub select_episodes: usize,
     /// A second look (0: none): the `select_finalists` best candidates of the selection
-    /// evaluations (ranked by `policy::Score::outranks_as_finalist`: under a cost limit, by
-    /// return among those whose cost could be within it) are scored again at the end of
-    /// training on `select_final_episodes` episodes of their own (from
-    /// `seeds::FINALIST_SEED`), and the best of those scores is the saved policy. Where the
+    /// evaluations by each of two rankings — under a cost limit, by return among those whose
+    /// cost could be within it (`policy::Score::outranks_as_finalist`), and by the selection
+    /// rule itself (`Score::beats`) — are scored again at the end of training on
+    /// `select_final_episodes` episodes of their own (from `seeds::FINALIST_SEED`), and the
+    /// best of those scores is the saved policy. Where the
     /// choice turns on a noisy mean (an episode cost's standard deviation is about the cost
     /// limit itself), the best of many candidates scored on few episodes is the one whose
     /// score was luckiest; scored again on many, it is not.

@@ -268,6 +268,7 @@ impl Trainer {
             wall_s: self.wall_s(),
             selected: None,
             finalists: Vec::new(),
+            feasible_finalists: Vec::new(),
             second_look: None,
             attempt: 0,
             recent_costs: self.recent_costs.iter().copied().collect(),

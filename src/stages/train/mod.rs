@@ -170,6 +170,7 @@ fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, SelectionS
             let selected = SelectionState {
                 best: c.selected.take(),
                 finalists: std::mem::take(&mut c.finalists),
+                feasible_finalists: std::mem::take(&mut c.feasible_finalists),
                 looked: c.second_look.take(),
             };
             let attempt = c.attempt;
@@ -272,6 +273,7 @@ fn save_checkpoint(
     let c = Checkpoint {
         selected: selection.kept.best.clone(),
         finalists: selection.kept.finalists.clone(),
+        feasible_finalists: selection.kept.feasible_finalists.clone(),
         second_look: selection.kept.looked.clone(),
         attempt,
         ..trainer.checkpoint()

@@ -128,8 +128,12 @@ pub struct Selection {
 pub struct SelectionState {
     /// The best candidate of the selection evaluations.
     pub best: Option<SelectedPolicy>,
-    /// The candidates for the second look, best first (at most `select_finalists`).
+    /// The candidates for the second look by return among those whose cost could be within
+    /// the limit, best first (at most `select_finalists`; `Score::outranks_as_finalist`).
     pub finalists: Vec<SelectedPolicy>,
+    /// And by the selection rule itself, best first (at most `select_finalists`;
+    /// `Score::beats`): the candidates likeliest to be within the limit.
+    pub feasible_finalists: Vec<SelectedPolicy>,
     /// The finalist the second look kept, once it has looked.
     pub looked: Option<SelectedPolicy>,
 }
@@ -177,25 +181,17 @@ impl Selection {
         append_line(path, &format!("{steps},{}", score_fields(&r, &score, kept)))
             .map_err(|cause| PpoError::Io { path: path.display().to_string(), cause })?;
         let candidate = SelectedPolicy { steps, mean, cost, cost_se, policy };
-        let places = trainer.cfg().select_finalists;
-        if places > 0 {
-            let limit = self.cost_limit;
-            let finalists = &mut self.kept.finalists;
-            let at = finalists.iter().position(|f| score.outranks_as_finalist(&f.score(), limit));
-            let at = at.unwrap_or(finalists.len());
-            if at < places {
-                finalists.insert(at, candidate.clone());
-                finalists.truncate(places);
-            }
-        }
+        let (places, limit) = (trainer.cfg().select_finalists, self.cost_limit);
+        insert_ranked(&mut self.kept.finalists, &candidate, places, |a, b| a.outranks_as_finalist(b, limit));
+        insert_ranked(&mut self.kept.feasible_finalists, &candidate, places, |a, b| a.beats(b, limit));
         if kept {
             self.kept.best = Some(candidate);
         }
         Ok(())
     }
 
-    /// The second look (`select_finalists`): every finalist, and the screening's best if it is
-    /// not one of them, scored again on `select_final_episodes` episodes from
+    /// The second look (`select_finalists`): the finalists of both rankings (the screening's
+    /// best leads the second), each once, scored again on `select_final_episodes` episodes from
     /// `seeds::FINALIST_SEED`, one row each in `finalists.csv` at `path`, and the best of those
     /// scores kept (`Score::beats`). `None` without finalists; a finished run's earlier look
     /// when it has one. `note` hears of each finalist as it is scored.
@@ -209,14 +205,15 @@ impl Selection {
         if let Some(kept) = &self.kept.looked {
             return Ok(Some(SecondLook { kept: kept.clone(), episodes }));
         }
-        if self.kept.finalists.is_empty() {
+        if self.kept.finalists.is_empty() && self.kept.feasible_finalists.is_empty() {
             return Ok(None);
         }
         let io = |cause| PpoError::Io { path: path.display().to_string(), cause };
         std::fs::write(path, format!("{}\n", super::files::FINALISTS_HEADER)).map_err(io)?;
         let mut kept: Option<SelectedPolicy> = None;
-        let best = self.kept.best.iter().filter(|b| self.kept.finalists.iter().all(|f| f.steps != b.steps));
-        for f in self.kept.finalists.iter().chain(best) {
+        let by_return = &self.kept.finalists;
+        let by_rule = self.kept.feasible_finalists.iter().filter(|b| by_return.iter().all(|f| f.steps != b.steps));
+        for f in by_return.iter().chain(by_rule) {
             let r = evaluate_off_the_clock(trainer, &f.policy, episodes, seeds::FINALIST_SEED)?;
             let score = Score::from(&r);
             let better = kept.as_ref().is_none_or(|k| score.beats(&k.score(), self.cost_limit));
@@ -238,6 +235,21 @@ impl Selection {
         }
         self.kept.looked = kept.clone();
         Ok(kept.map(|kept| SecondLook { kept, episodes }))
+    }
+}
+
+/// Put `candidate` into `list` (best first by `outranks`, ties after the incumbents) if it
+/// ranks within its first `places`.
+fn insert_ranked(
+    list: &mut Vec<SelectedPolicy>,
+    candidate: &SelectedPolicy,
+    places: usize,
+    outranks: impl Fn(&Score, &Score) -> bool,
+) {
+    let at = list.iter().position(|f| outranks(&candidate.score(), &f.score())).unwrap_or(list.len());
+    if at < places {
+        list.insert(at, candidate.clone());
+        list.truncate(places);
     }
 }
 
