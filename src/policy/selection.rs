@@ -48,11 +48,17 @@ impl Score {
     /// within it, the higher return; of two over it, the lower cost bound (the nearest to
     /// feasible). Ties keep the incumbent.
     pub fn beats(&self, kept: &Score, cost_limit: Option<f64>) -> bool {
-        match (self.feasible(cost_limit), kept.feasible(cost_limit)) {
+        self.ranks_above(kept, |s| s.feasible(cost_limit))
+    }
+
+    /// Whether this score ranks above `other` when the scores that pass `within` come first:
+    /// of two that pass, the higher return; of two that do not, the lower cost bound.
+    fn ranks_above(&self, other: &Score, within: impl Fn(&Score) -> bool) -> bool {
+        match (within(self), within(other)) {
             (true, false) => true,
             (false, true) => false,
-            (true, true) => self.mean > kept.mean,
-            (false, false) => self.cost_bound() < kept.cost_bound(),
+            (true, true) => self.mean > other.mean,
+            (false, false) => self.cost_bound() < other.cost_bound(),
         }
     }
 
@@ -71,12 +77,7 @@ impl Score {
     /// the lower cost bound. Looser than [`Score::beats`] on purpose: a candidate whose few
     /// screening episodes read a little over the limit gets its second look.
     pub fn outranks_as_finalist(&self, other: &Score, cost_limit: Option<f64>) -> bool {
-        match (self.plausibly_feasible(cost_limit), other.plausibly_feasible(cost_limit)) {
-            (true, false) => true,
-            (false, true) => false,
-            (true, true) => self.mean > other.mean,
-            (false, false) => self.cost_bound() < other.cost_bound(),
-        }
+        self.ranks_above(other, |s| s.plausibly_feasible(cost_limit))
     }
 
     /// "return 24.10" or "return 24.10, cost 21.30 ± 2.20" (± one standard error).
