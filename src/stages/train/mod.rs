@@ -1,11 +1,12 @@
 //! The train stage: PPO into a training directory. It writes `config.toml` (the resolved
 //! config), `metrics.csv` (one row per update), `checkpoint.json` (every 30 s, when a stop is
-//! requested and at the end), `eval.csv` (with periodic evaluation), `reward_curve.png`, and
+//! requested and at the end), `eval.csv` (with periodic evaluation), `selection.csv` and
+//! `finalists.csv` (with model selection and its second look), `reward_curve.png`, and
 //! `policy.json` (the actor in the IR; under model selection the best one, with the last as
 //! `policy_last.json`, except after `--stop-when-solved` stopped it: then the policy that solved).
 //!
 //! The loop reads as the algorithm does: update, log, evaluate when due, select when due,
-//! checkpoint when due.
+//! checkpoint when due; at the end, the second look at the selection's finalists.
 
 mod files;
 mod periodic;
@@ -132,8 +133,8 @@ fn periodic_target(opts: &TrainOptions) -> Result<Option<f64>, StageError> {
     Ok(target)
 }
 
-/// The trainer, fresh or from the checkpoint, with the files set up for it to write; and the
-/// resumed run's selected policy and attempt.
+/// The trainer, fresh or from the checkpoint, with the files set up for it to write; and what
+/// the resumed run's selection had kept, and its attempt.
 fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, SelectionState, usize), StageError> {
     match &opts.start {
         Start::Fresh | Start::Warm(_) => {
