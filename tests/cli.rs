@@ -354,6 +354,38 @@ fn ppo_lag_selection_keeps_the_policy_within_the_cost_limit() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `ppo.lagrangian_target` is what the Lagrange multiplier steers toward, not `cost_limit`: after
+/// one update of four whole PointGoal1 episodes, the multiplier is Adam's first step from 0.001
+/// (lr 0.035) on `−(J − target)`, `J` their mean cost — a step of `0.035 g / (|g| + 1e-8)`,
+/// `g = target − J` — then clamped at 0. The limit is set to the other side of `J` each time,
+/// so a multiplier that followed it would step the other way.
+#[test]
+fn ppo_lag_multiplier_steers_toward_the_lagrangian_target() {
+    let dir = std::env::temp_dir().join(format!("magnets-lag-target-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (target, limit) in [(0.0, 1000.0), (1000.0, 0.0)] {
+        let cfg = dir.join("target.toml");
+        let toml = format!(
+            "[ppo]\nhidden = [16, 16]\nn_envs = 4\nn_steps = 1000\nselect_every = 0\nselect_finalists = 0\n\
+             cost_limit = {limit:?}\nlagrangian_target = {target:?}\n"
+        );
+        std::fs::write(&cfg, toml).unwrap();
+        let run = dir.join(format!("run-{target}"));
+        let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
+        let out = magnets(&["train", "point-goal1", "--steps", "4000", "--config", c, "--out", d], "");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+        let head: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+        let row: Vec<f64> = table.lines().nth(1).unwrap().split(',').map(|f| f.parse().unwrap()).collect();
+        let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
+        assert_eq!((col("update"), col("episodes")), (1.0, 4.0));
+        let g = target - col("mean_cost");
+        let want = (0.001 - 0.035 * g / (g.abs() + 1e-8)).max(0.0);
+        assert!((col("lagrange") - want).abs() < 1e-12, "target {target}: multiplier {} != {want}", col("lagrange"));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// The second look (`ppo.select_finalists`): the candidates that ranked best on the screening
 /// episodes by each of two rankings — by return among those whose mean cost minus one standard
 /// error is within the limit, and by the selection rule (mean cost plus one standard error) —

@@ -80,17 +80,25 @@ pub fn run(args: Args) -> Result<()> {
     };
     let run = train::run(&opts, &Bars::new())?;
     let layer_m = run.policy.layer_m.unwrap_or(0);
+    let last = match run.metrics.last() {
+        Some(m) => format!("last mean return {:.2}", m.mean_return),
+        // --resume of a run that had already finished: nothing was trained now
+        None => "it had finished already, no update this time".into(),
+    };
     eprintln!(
-        "trained {} ({}) for {} steps in {:.1} s: last mean return {:.2}",
+        "trained {} ({}) for {} steps in {:.1} s: {last}",
         run.policy.env,
         if layer_m > 0 { format!("modified, Layer-M {layer_m}") } else { "original".into() },
         run.steps,
         run.wall_s,
-        run.metrics.last().map_or(f64::NAN, |m| m.mean_return)
     );
     if let Some(m) = run.metrics.last().filter(|_| entry.make().is_ok_and(|e| e.has_costs())) {
         let lag = if cfg.ppo.algo == magnets::ppo::Algo::PpoLag {
-            format!(" (limit {}), Lagrange multiplier {:.4}", cfg.ppo.cost_limit, m.lagrange)
+            let target = match cfg.ppo.lagrangian_target {
+                Some(t) => format!(", multiplier's target {t}"),
+                None => String::new(),
+            };
+            format!(" (limit {}{target}), Lagrange multiplier {:.4}", cfg.ppo.cost_limit, m.lagrange)
         } else {
             String::new()
         };

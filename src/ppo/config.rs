@@ -96,9 +96,15 @@ pub struct PpoConfig {
     /// `ppo` (the default) or `ppo-lag` (PPO-Lagrangian, for tasks with a cost).
     #[serde(default)]
     pub algo: Algo,
-    /// PPO-Lagrangian: the episode cost the policy must keep below.
+    /// PPO-Lagrangian: the episode cost the policy must keep below. Model selection, DAgger's
+    /// choice and the pipeline summary hold the kept policies to it.
     #[serde(default = "default_cost_limit")]
     pub cost_limit: f64,
+    /// PPO-Lagrangian: the mean episode cost the multiplier holds the stochastic training policy
+    /// to; unset: `cost_limit`. Below `cost_limit` it trains with a margin, so that more of the
+    /// deterministic candidates that selection scores are within the limit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lagrangian_target: Option<f64>,
     /// PPO-Lagrangian: the multiplier's learning rate (its Adam step) ...
     #[serde(default = "default_lagrangian_lr")]
     pub lagrangian_lr: f64,
@@ -265,6 +271,12 @@ impl PpoConfig {
         (self.algo == crate::ppo::Algo::PpoLag).then_some(self.cost_limit)
     }
 
+    /// The mean episode cost the Lagrange multiplier steers toward: `lagrangian_target`, or
+    /// `cost_limit` when unset.
+    pub fn lagrangian_target(&self) -> f64 {
+        self.lagrangian_target.unwrap_or(self.cost_limit)
+    }
+
     /// Env steps collected per update.
     pub fn steps_per_update(&self) -> usize {
         self.n_envs * self.n_steps
@@ -330,6 +342,9 @@ impl PpoConfig {
                     "ppo.cost_limit and ppo.lagrangian_init must be finite and >= 0, got {} and {}",
                     self.cost_limit, self.lagrangian_init
                 ));
+            }
+            if let Some(t) = self.lagrangian_target.filter(|t| !(*t >= 0.0 && t.is_finite())) {
+                return Err(format!("ppo.lagrangian_target must be finite and >= 0, got {t}"));
             }
         }
         if self.kl_check == KlCheck::Epoch && self.style != UpdateStyle::Minibatch {

@@ -197,7 +197,7 @@ impl Trainer {
             if !venv.envs()[0].has_costs() {
                 return Err(PpoError::Env(crate::envs::EnvError::NoCosts { env: spec.id.clone() }));
             }
-            let lagrange = Lagrange::new(cfg.lagrangian_init, cfg.lagrangian_lr, cfg.cost_limit);
+            let lagrange = Lagrange::new(cfg.lagrangian_init, cfg.lagrangian_lr, cfg.lagrangian_target());
             let cost_critic = critic_ir(od, &cfg.hidden, cfg.critic_tanh(), &mut rng);
             Some(CostLearner::new(lagrange, &cost_critic, cfg.critic_tanh(), None, cfg.steps_per_update()))
         } else {
