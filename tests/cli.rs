@@ -386,6 +386,41 @@ fn ppo_lag_multiplier_steers_toward_the_lagrangian_target() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `ppo.lagrangian = "pid"` sets the multiplier by OmniSafe's CPPOPID controller (gains 0.1,
+/// 0.01, 0.01; moving averages at 0.95; integral from 0.001): after the first update on four
+/// whole PointGoal1 episodes of mean cost `J`, with the limit at 0, the error is `J`, the integral
+/// `0.001 + 0.01 J`, the proportional term `0.1 x 0.05 J`, and the derivative `0.01 x 0.05 J`
+/// (the smoothed cost `0.05 J` against 0), so λ = `0.001 + 0.0155 J`. Adam's first step would be
+/// `0.001 + 0.035` whatever `J`.
+#[test]
+fn ppo_lag_pid_multiplier_is_the_controllers_output() {
+    let dir = std::env::temp_dir().join(format!("magnets-lag-pid-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = dir.join("pid.toml");
+    let toml = "[ppo]\nhidden = [16, 16]\nn_envs = 4\nn_steps = 1000\nselect_every = 0\nselect_finalists = 0\n\
+                cost_limit = 0.0\nlagrangian = \"pid\"\n";
+    std::fs::write(&cfg, toml).unwrap();
+    let run = dir.join("run");
+    let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
+    let out = magnets(&["train", "point-goal1", "--steps", "4000", "--config", c, "--out", d], "");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("Lagrange multiplier (PID)"));
+    let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    let head: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+    let row: Vec<f64> = table.lines().nth(1).unwrap().split(',').map(|f| f.parse().unwrap()).collect();
+    let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
+    assert_eq!((col("update"), col("episodes")), (1.0, 4.0));
+    let j = col("mean_cost");
+    let want = 0.001 + 0.01 * j + 0.1 * 0.05 * j + 0.01 * 0.05 * j;
+    assert!((col("lagrange") - want).abs() < 1e-9, "J {j}: multiplier {} != {want}", col("lagrange"));
+    // a gain out of range is one error line naming the key
+    std::fs::write(&cfg, "[ppo]\nlagrangian = \"pid\"\npid_delta_p_ema_alpha = 1.0\n").unwrap();
+    let out = magnets(&["train", "point-goal1", "--steps", "4000", "--config", c, "--out", d], "");
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("ppo.pid_delta_p_ema_alpha must be in [0, 1)"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// The second look (`ppo.select_finalists`): the candidates that ranked best on the screening
 /// episodes by each of two rankings — by return among those whose mean cost minus one standard
 /// error is within the limit, and by the selection rule (mean cost plus one standard error) —

@@ -98,7 +98,8 @@ pub fn run(args: Args) -> Result<()> {
                 Some(t) => format!(", multiplier's target {t}"),
                 None => String::new(),
             };
-            format!(" (limit {}{target}), Lagrange multiplier {:.4}", cfg.ppo.cost_limit, m.lagrange)
+            let pid = if cfg.ppo.lagrangian == magnets::ppo::LagrangianUpdate::Pid { " (PID)" } else { "" };
+            format!(" (limit {}{target}), Lagrange multiplier{pid} {:.4}", cfg.ppo.cost_limit, m.lagrange)
         } else {
             String::new()
         };

@@ -63,6 +63,17 @@ pub enum Algo {
     PpoLag,
 }
 
+/// How PPO-Lagrangian updates its multiplier.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LagrangianUpdate {
+    /// One Adam step per update on `−λ (J_c − target)` at `lagrangian_lr` (OmniSafe's PPOLag).
+    #[default]
+    Adam,
+    /// A PID controller on `J_c − target` (`pid_*`; OmniSafe's CPPOPID).
+    Pid,
+}
+
 /// Where the minibatch style's KL early stop (`target_kl`) is checked.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -108,9 +119,30 @@ pub struct PpoConfig {
     /// PPO-Lagrangian: the multiplier's learning rate (its Adam step) ...
     #[serde(default = "default_lagrangian_lr")]
     pub lagrangian_lr: f64,
-    /// ... and its starting value.
+    /// ... and its starting value (under `pid`, the integral's).
     #[serde(default = "default_lagrangian_init")]
     pub lagrangian_init: f64,
+    /// PPO-Lagrangian: how the multiplier is updated, `adam` (OmniSafe's `PPOLag`, the default)
+    /// or `pid` (Stooke et al. 2020; OmniSafe's `CPPOPID`), with the `pid_*` gains.
+    #[serde(default)]
+    pub lagrangian: LagrangianUpdate,
+    /// `lagrangian = "pid"`: the proportional, integral and derivative gains (OmniSafe's
+    /// CPPOPID: 0.1, 0.01, 0.01) ...
+    #[serde(default = "default_pid_kp")]
+    pub pid_kp: f64,
+    #[serde(default = "default_pid_ki")]
+    pub pid_ki: f64,
+    #[serde(default = "default_pid_kd")]
+    pub pid_kd: f64,
+    /// ... the updates between the two smoothed costs of the derivative (10) ...
+    #[serde(default = "default_pid_d_delay")]
+    pub pid_d_delay: usize,
+    /// ... and the moving averages' weights on the old proportional error and the old smoothed
+    /// cost (0.95, 0.95).
+    #[serde(default = "default_pid_ema_alpha")]
+    pub pid_delta_p_ema_alpha: f64,
+    #[serde(default = "default_pid_ema_alpha")]
+    pub pid_delta_d_ema_alpha: f64,
     pub style: UpdateStyle,
     /// The engine that computes the updates (`native` by default; `burn` is the reference).
     #[serde(default)]
@@ -240,6 +272,22 @@ fn default_lagrangian_lr() -> f64 {
 fn default_lagrangian_init() -> f64 {
     0.001
 }
+/// OmniSafe's CPPOPID gains.
+fn default_pid_kp() -> f64 {
+    0.1
+}
+fn default_pid_ki() -> f64 {
+    0.01
+}
+fn default_pid_kd() -> f64 {
+    0.01
+}
+fn default_pid_d_delay() -> usize {
+    10
+}
+fn default_pid_ema_alpha() -> f64 {
+    0.95
+}
 
 fn default_vf_coef() -> f64 {
     0.5
@@ -275,6 +323,25 @@ impl PpoConfig {
     /// `cost_limit` when unset.
     pub fn lagrangian_target(&self) -> f64 {
         self.lagrangian_target.unwrap_or(self.cost_limit)
+    }
+
+    /// The multiplier this configuration trains with, at its starting value.
+    pub fn lagrange(&self) -> crate::ppo::lagrangian::Lagrange {
+        use crate::ppo::lagrangian::Lagrange;
+        match self.lagrangian {
+            LagrangianUpdate::Adam => Lagrange::new(self.lagrangian_init, self.lagrangian_lr, self.lagrangian_target()),
+            LagrangianUpdate::Pid => {
+                let gains = crate::ppo::pid_lagrangian::PidGains {
+                    kp: self.pid_kp,
+                    ki: self.pid_ki,
+                    kd: self.pid_kd,
+                    d_delay: self.pid_d_delay,
+                    delta_p_ema_alpha: self.pid_delta_p_ema_alpha,
+                    delta_d_ema_alpha: self.pid_delta_d_ema_alpha,
+                };
+                Lagrange::pid(gains, self.lagrangian_init, self.lagrangian_target())
+            }
+        }
     }
 
     /// Env steps collected per update.
@@ -345,6 +412,24 @@ impl PpoConfig {
             }
             if let Some(t) = self.lagrangian_target.filter(|t| !(*t >= 0.0 && t.is_finite())) {
                 return Err(format!("ppo.lagrangian_target must be finite and >= 0, got {t}"));
+            }
+            if self.lagrangian == LagrangianUpdate::Pid {
+                for (k, v) in [("pid_kp", self.pid_kp), ("pid_ki", self.pid_ki), ("pid_kd", self.pid_kd)] {
+                    if !(v >= 0.0 && v.is_finite()) {
+                        return Err(format!("ppo.{k} must be finite and >= 0, got {v}"));
+                    }
+                }
+                if self.pid_d_delay == 0 {
+                    return Err("ppo.pid_d_delay must be at least 1".into());
+                }
+                for (k, v) in [
+                    ("pid_delta_p_ema_alpha", self.pid_delta_p_ema_alpha),
+                    ("pid_delta_d_ema_alpha", self.pid_delta_d_ema_alpha),
+                ] {
+                    if !(0.0..1.0).contains(&v) {
+                        return Err(format!("ppo.{k} must be in [0, 1), got {v}"));
+                    }
+                }
             }
         }
         if self.kl_check == KlCheck::Epoch && self.style != UpdateStyle::Minibatch {

@@ -3,39 +3,57 @@
 //! `algorithms/on_policy/naive_lagrange/ppo_lag.py`) computes them:
 //! - the multiplier λ ≥ 0 is one parameter trained by Adam (torch's: β 0.9 / 0.999, ε 1e-8) on
 //!   the loss `−λ (J_c − cost_limit)`, `J_c` the mean cost of the episodes that ended in the
-//!   rollout, once per update before the policy steps, then clamped at 0;
+//!   rollout, once per update before the policy steps, then clamped at 0; or, with
+//!   `lagrangian = "pid"`, the output of a PID controller on `J_c − cost_limit`
+//!   (`super::pid_lagrangian`, OmniSafe's `CPPOPID`);
 //! - the cost critic is a second value network (the critic's shape) regressed on the cost
 //!   returns; cost advantages come from GAE over the costs with the reward's γ and λ;
 //! - the policy's advantage is `(A_r − λ A_c) / (1 + λ)`, with `A_r` standardized and `A_c`
 //!   centred over the whole rollout (OmniSafe's buffer), and not normalized again per minibatch.
 
 use super::native::{Adam, Hidden, NativeCritic};
+use super::pid_lagrangian::{PidGains, PidLagrangian};
 use crate::nn::ReluNet;
 use serde::{Deserialize, Serialize};
 
 /// torch.optim.Adam's ε, for the multiplier.
 const LAGRANGE_EPS: f64 = 1e-8;
 
-/// The Lagrange multiplier and its Adam state.
+/// The Lagrange multiplier and its Adam state (or its PID controller).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Lagrange {
     /// λ, never negative.
     pub value: f64,
     pub lr: f64,
+    /// The mean episode cost the multiplier steers toward.
     pub cost_limit: f64,
     moment_1: f64,
     moment_2: f64,
     steps: i32,
+    /// `lagrangian = "pid"`: the controller that sets λ instead of Adam.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pid: Option<PidLagrangian>,
 }
 
 impl Lagrange {
-    /// λ starting at `init`.
+    /// λ starting at `init`, stepped by Adam at `lr`.
     pub fn new(init: f64, lr: f64, cost_limit: f64) -> Self {
-        Lagrange { value: init.max(0.0), lr, cost_limit, moment_1: 0.0, moment_2: 0.0, steps: 0 }
+        Lagrange { value: init.max(0.0), lr, cost_limit, moment_1: 0.0, moment_2: 0.0, steps: 0, pid: None }
     }
 
-    /// One Adam step on `−λ (mean_episode_cost − cost_limit)`, then λ clamped at 0.
+    /// λ set by a PID controller whose integral starts at `init`; λ is 0 until the first
+    /// update, as OmniSafe's.
+    pub fn pid(gains: PidGains, init: f64, cost_limit: f64) -> Self {
+        Lagrange { value: 0.0, pid: Some(PidLagrangian::new(gains, init)), ..Lagrange::new(init, 0.0, cost_limit) }
+    }
+
+    /// One update from the mean episode cost: the PID controller's, or one Adam step on
+    /// `−λ (mean_episode_cost − cost_limit)`, then λ clamped at 0.
     pub fn update(&mut self, mean_episode_cost: f64) {
+        if let Some(pid) = &mut self.pid {
+            self.value = pid.update(mean_episode_cost, self.cost_limit);
+            return;
+        }
         let grad = -(mean_episode_cost - self.cost_limit);
         self.steps += 1;
         let (b1, b2) = (0.9f64, 0.999f64);

@@ -14,9 +14,10 @@ pub mod loss;
 pub mod model;
 pub mod native;
 pub mod normalizer;
+pub mod pid_lagrangian;
 pub mod trainer;
 
-pub use config::{Algo, Engine, GradClip, KlCheck, ObsNormalization, PpoConfig, UpdateStyle};
+pub use config::{Algo, Engine, GradClip, KlCheck, LagrangianUpdate, ObsNormalization, PpoConfig, UpdateStyle};
 pub use trainer::{Trainer, UpdateMetrics};
 
 /// What can go wrong in training.

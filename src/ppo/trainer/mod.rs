@@ -10,7 +10,7 @@ use super::checkpoint::{Checkpoint, CHECKPOINT_FORMAT};
 use super::config::Algo;
 use super::config::{Engine, ObsNormalization, PpoConfig};
 use super::init::{actor_ir, critic_ir};
-use super::lagrangian::{CostLearner, Lagrange};
+use super::lagrangian::CostLearner;
 use super::learner::{Learner, LearnerState, MiniBatch};
 use super::model::GaussianNoise;
 use super::native::{ActorHead, Hidden, NativeActor, NativeCritic, NativeLearner};
@@ -197,7 +197,7 @@ impl Trainer {
             if !venv.envs()[0].has_costs() {
                 return Err(PpoError::Env(crate::envs::EnvError::NoCosts { env: spec.id.clone() }));
             }
-            let lagrange = Lagrange::new(cfg.lagrangian_init, cfg.lagrangian_lr, cfg.lagrangian_target());
+            let lagrange = cfg.lagrange();
             let cost_critic = critic_ir(od, &cfg.hidden, cfg.critic_tanh(), &mut rng);
             Some(CostLearner::new(lagrange, &cost_critic, cfg.critic_tanh(), None, cfg.steps_per_update()))
         } else {
