@@ -421,6 +421,43 @@ fn ppo_lag_pid_multiplier_is_the_controllers_output() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// `ppo.lagrangian_window = n`: the multiplier sees the mean cost of the last `n` finished
+/// episodes, across rollouts (OmniSafe's window), not only the update's own. A PID controller
+/// with only its integral (`k_i` 0.01, limit 0) makes λ the sum of what it saw: after two
+/// updates of four PointGoal1 episodes each, under a window of 100 it saw the first four's mean
+/// and then all eight's — `metrics.csv`'s `mean_cost` at rows 1 and 2 (the last 100 episodes) —
+/// so λ = 0.001 + 0.01 (J_1 + J_{1..8}); with the rollout's episodes alone the second term would
+/// be the last four's mean, `2 J_{1..8} − J_1`.
+#[test]
+fn ppo_lag_window_averages_the_last_episodes_across_rollouts() {
+    let dir = std::env::temp_dir().join(format!("magnets-lag-window-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for window in [100, 0] {
+        let cfg = dir.join("window.toml");
+        let toml = format!(
+            "[ppo]\nhidden = [16, 16]\nn_envs = 4\nn_steps = 1000\nselect_every = 0\nselect_finalists = 0\n\
+             cost_limit = 0.0\nlagrangian = \"pid\"\npid_kp = 0.0\npid_kd = 0.0\nlagrangian_window = {window}\n"
+        );
+        std::fs::write(&cfg, toml).unwrap();
+        let run = dir.join(format!("run-{window}"));
+        let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
+        let out = magnets(&["train", "point-goal1", "--steps", "8000", "--config", c, "--out", d], "");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+        let head: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+        let rows: Vec<Vec<f64>> =
+            table.lines().skip(1).map(|l| l.split(',').map(|f| f.parse().unwrap()).collect()).collect();
+        let col = |r: usize, name: &str| rows[r][head.iter().position(|h| *h == name).unwrap()];
+        assert_eq!((col(1, "update"), col(1, "episodes")), (2.0, 8.0));
+        let (j1, j8) = (col(0, "mean_cost"), col(1, "mean_cost"));
+        assert!((j1 - j8).abs() > 0.1, "the two rollouts' costs must differ for this to tell the windows apart");
+        let seen = if window == 100 { j8 } else { 2.0 * j8 - j1 };
+        let want = 0.001 + 0.01 * (j1 + seen);
+        assert!((col(1, "lagrange") - want).abs() < 1e-9, "window {window}: {} != {want}", col(1, "lagrange"));
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// The second look (`ppo.select_finalists`): the candidates that ranked best on the screening
 /// episodes by each of two rankings — by return among those whose mean cost minus one standard
 /// error is within the limit, and by the selection rule (mean cost plus one standard error) —

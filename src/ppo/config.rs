@@ -122,6 +122,11 @@ pub struct PpoConfig {
     /// ... and its starting value (under `pid`, the integral's).
     #[serde(default = "default_lagrangian_init")]
     pub lagrangian_init: f64,
+    /// PPO-Lagrangian: the episodes whose mean cost the multiplier's update sees: 0 (the
+    /// default), those that ended in the update's rollout; `n` (1 to 100), the last `n` that
+    /// ended, across rollouts (OmniSafe's `window_lens`, 100 in its PPOLag settings).
+    #[serde(default)]
+    pub lagrangian_window: usize,
     /// PPO-Lagrangian: how the multiplier is updated, `adam` (OmniSafe's `PPOLag`, the default)
     /// or `pid` (Stooke et al. 2020; OmniSafe's `CPPOPID`), with the `pid_*` gains.
     #[serde(default)]
@@ -412,6 +417,9 @@ impl PpoConfig {
             }
             if let Some(t) = self.lagrangian_target.filter(|t| !(*t >= 0.0 && t.is_finite())) {
                 return Err(format!("ppo.lagrangian_target must be finite and >= 0, got {t}"));
+            }
+            if self.lagrangian_window > 100 {
+                return Err(format!("ppo.lagrangian_window must be 0 to 100 episodes, got {}", self.lagrangian_window));
             }
             if self.lagrangian == LagrangianUpdate::Pid {
                 for (k, v) in [("pid_kp", self.pid_kp), ("pid_ki", self.pid_ki), ("pid_kd", self.pid_kd)] {

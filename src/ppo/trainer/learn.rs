@@ -176,9 +176,17 @@ impl Trainer {
     }
 
     /// PPO-Lagrangian: the multiplier's step from the mean cost of the episodes that ended in
-    /// this rollout (none ended: no step).
+    /// this rollout, or (`lagrangian_window = n`) of the last `n` finished episodes, OmniSafe's
+    /// running window; none ended in this rollout: no step.
     fn update_lagrange(&mut self) {
-        let (sum, count) = self.rollout_costs;
+        let (sum, count) = match self.cfg.lagrangian_window {
+            _ if self.rollout_costs.1 == 0 => (0.0, 0),
+            0 => self.rollout_costs,
+            n => {
+                let last = self.recent_costs.iter().rev().take(n);
+                (last.clone().sum::<f64>(), last.count())
+            }
+        };
         if let (Some(c), true) = (&mut self.cost, count > 0) {
             c.lagrange.update(sum / count as f64);
         }
