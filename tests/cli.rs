@@ -354,6 +354,37 @@ fn ppo_lag_selection_keeps_the_policy_within_the_cost_limit() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// A short PPO-Lagrangian training of `point-goal1` into `dir/name`: 16 x 16 networks, updates of
+/// four whole episodes, no selection, and the `[ppo]` keys `keys`; the run's output and directory.
+fn short_lag_training(dir: &std::path::Path, name: &str, keys: &str, steps: &str) -> (Output, std::path::PathBuf) {
+    let cfg = dir.join(format!("{name}.toml"));
+    let toml =
+        format!("[ppo]\nhidden = [16, 16]\nn_envs = 4\nn_steps = 1000\nselect_every = 0\nselect_finalists = 0\n{keys}");
+    std::fs::write(&cfg, toml).unwrap();
+    let run = dir.join(name);
+    let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
+    (magnets(&["train", "point-goal1", "--steps", steps, "--config", c, "--out", d], ""), run)
+}
+
+/// A run's `metrics.csv`: one row per update, columns by name.
+struct Metrics {
+    head: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Metrics {
+    fn read(run: &std::path::Path) -> Self {
+        let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+        let head = table.lines().next().unwrap().split(',').map(String::from).collect();
+        let rows = table.lines().skip(1).map(|l| l.split(',').map(|f| f.parse().unwrap()).collect()).collect();
+        Metrics { head, rows }
+    }
+
+    fn get(&self, row: usize, name: &str) -> f64 {
+        self.rows[row][self.head.iter().position(|h| h == name).unwrap()]
+    }
+}
+
 /// `ppo.lagrangian_target` is what the Lagrange multiplier steers toward, not `cost_limit`: after
 /// one update of four whole PointGoal1 episodes, the multiplier is Adam's first step from 0.001
 /// (lr 0.035) on `−(J − target)`, `J` their mean cost — a step of `0.035 g / (|g| + 1e-8)`,
@@ -364,20 +395,11 @@ fn ppo_lag_multiplier_steers_toward_the_lagrangian_target() {
     let dir = std::env::temp_dir().join(format!("magnets-lag-target-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for (target, limit) in [(0.0, 1000.0), (1000.0, 0.0)] {
-        let cfg = dir.join("target.toml");
-        let toml = format!(
-            "[ppo]\nhidden = [16, 16]\nn_envs = 4\nn_steps = 1000\nselect_every = 0\nselect_finalists = 0\n\
-             cost_limit = {limit:?}\nlagrangian_target = {target:?}\n"
-        );
-        std::fs::write(&cfg, toml).unwrap();
-        let run = dir.join(format!("run-{target}"));
-        let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
-        let out = magnets(&["train", "point-goal1", "--steps", "4000", "--config", c, "--out", d], "");
+        let keys = format!("cost_limit = {limit:?}\nlagrangian_target = {target:?}\n");
+        let (out, run) = short_lag_training(&dir, &format!("run-{target}"), &keys, "4000");
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
-        let head: Vec<&str> = table.lines().next().unwrap().split(',').collect();
-        let row: Vec<f64> = table.lines().nth(1).unwrap().split(',').map(|f| f.parse().unwrap()).collect();
-        let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
+        let m = Metrics::read(&run);
+        let col = |name: &str| m.get(0, name);
         assert_eq!((col("update"), col("episodes")), (1.0, 4.0));
         let g = target - col("mean_cost");
         let want = (0.001 - 0.035 * g / (g.abs() + 1e-8)).max(0.0);
@@ -396,26 +418,17 @@ fn ppo_lag_multiplier_steers_toward_the_lagrangian_target() {
 fn ppo_lag_pid_multiplier_is_the_controllers_output() {
     let dir = std::env::temp_dir().join(format!("magnets-lag-pid-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let cfg = dir.join("pid.toml");
-    let toml = "[ppo]\nhidden = [16, 16]\nn_envs = 4\nn_steps = 1000\nselect_every = 0\nselect_finalists = 0\n\
-                cost_limit = 0.0\nlagrangian = \"pid\"\n";
-    std::fs::write(&cfg, toml).unwrap();
-    let run = dir.join("run");
-    let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
-    let out = magnets(&["train", "point-goal1", "--steps", "4000", "--config", c, "--out", d], "");
+    let (out, run) = short_lag_training(&dir, "run", "cost_limit = 0.0\nlagrangian = \"pid\"\n", "4000");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("Lagrange multiplier (PID)"));
-    let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
-    let head: Vec<&str> = table.lines().next().unwrap().split(',').collect();
-    let row: Vec<f64> = table.lines().nth(1).unwrap().split(',').map(|f| f.parse().unwrap()).collect();
-    let col = |name: &str| row[head.iter().position(|h| *h == name).unwrap()];
+    let m = Metrics::read(&run);
+    let col = |name: &str| m.get(0, name);
     assert_eq!((col("update"), col("episodes")), (1.0, 4.0));
     let j = col("mean_cost");
     let want = 0.001 + 0.01 * j + 0.1 * 0.05 * j + 0.01 * 0.05 * j;
     assert!((col("lagrange") - want).abs() < 1e-9, "J {j}: multiplier {} != {want}", col("lagrange"));
     // a gain out of range is one error line naming the key
-    std::fs::write(&cfg, "[ppo]\nlagrangian = \"pid\"\npid_delta_p_ema_alpha = 1.0\n").unwrap();
-    let out = magnets(&["train", "point-goal1", "--steps", "4000", "--config", c, "--out", d], "");
+    let (out, _) = short_lag_training(&dir, "bad", "lagrangian = \"pid\"\npid_delta_p_ema_alpha = 1.0\n", "4000");
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("ppo.pid_delta_p_ema_alpha must be in [0, 1)"));
     std::fs::remove_dir_all(&dir).ok();
@@ -433,21 +446,13 @@ fn ppo_lag_window_averages_the_last_episodes_across_rollouts() {
     let dir = std::env::temp_dir().join(format!("magnets-lag-window-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     for window in [100, 0] {
-        let cfg = dir.join("window.toml");
-        let toml = format!(
-            "[ppo]\nhidden = [16, 16]\nn_envs = 4\nn_steps = 1000\nselect_every = 0\nselect_finalists = 0\n\
-             cost_limit = 0.0\nlagrangian = \"pid\"\npid_kp = 0.0\npid_kd = 0.0\nlagrangian_window = {window}\n"
+        let keys = format!(
+            "cost_limit = 0.0\nlagrangian = \"pid\"\npid_kp = 0.0\npid_kd = 0.0\nlagrangian_window = {window}\n"
         );
-        std::fs::write(&cfg, toml).unwrap();
-        let run = dir.join(format!("run-{window}"));
-        let (d, c) = (run.to_str().unwrap(), cfg.to_str().unwrap());
-        let out = magnets(&["train", "point-goal1", "--steps", "8000", "--config", c, "--out", d], "");
+        let (out, run) = short_lag_training(&dir, &format!("run-{window}"), &keys, "8000");
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let table = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
-        let head: Vec<&str> = table.lines().next().unwrap().split(',').collect();
-        let rows: Vec<Vec<f64>> =
-            table.lines().skip(1).map(|l| l.split(',').map(|f| f.parse().unwrap()).collect()).collect();
-        let col = |r: usize, name: &str| rows[r][head.iter().position(|h| *h == name).unwrap()];
+        let m = Metrics::read(&run);
+        let col = |r: usize, name: &str| m.get(r, name);
         assert_eq!((col(1, "update"), col(1, "episodes")), (2.0, 8.0));
         let (j1, j8) = (col(0, "mean_cost"), col(1, "mean_cost"));
         assert!((j1 - j8).abs() > 0.1, "the two rollouts' costs must differ for this to tell the windows apart");
