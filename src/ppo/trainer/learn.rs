@@ -179,17 +179,18 @@ impl Trainer {
     /// this rollout, or (`lagrangian_window = n`) of the last `n` finished episodes, OmniSafe's
     /// running window; none ended in this rollout: no step.
     fn update_lagrange(&mut self) {
-        let (sum, count) = match self.cfg.lagrangian_window {
-            _ if self.rollout_costs.1 == 0 => (0.0, 0),
-            0 => self.rollout_costs,
+        let Some(c) = &mut self.cost else { return };
+        if self.rollout_costs.1 == 0 {
+            return;
+        }
+        let mean = match self.cfg.lagrangian_window {
+            0 => self.rollout_costs.0 / self.rollout_costs.1 as f64,
             n => {
-                let last = self.recent_costs.iter().rev().take(n);
-                (last.clone().sum::<f64>(), last.count())
+                let n = n.min(self.recent_costs.len());
+                self.recent_costs.iter().rev().take(n).sum::<f64>() / n as f64
             }
         };
-        if let (Some(c), true) = (&mut self.cost, count > 0) {
-            c.lagrange.update(sum / count as f64);
-        }
+        c.lagrange.update(mean);
     }
 
     /// PPO-Lagrangian: one cost-critic step on the gathered minibatch, its loss summed into `cv`.
