@@ -1,23 +1,22 @@
-//! Frames per second of the headless renderer: one 600x400 CartPole frame painted by egui
-//! into the offscreen wgpu texture and read back (the device is made once, outside the
-//! timing), and the same frame also encoded as PNG. Without a graphics adapter it says so
-//! and measures nothing.
+//! Frames per second of the two headless rasterizers: one 600x400 CartPole frame (with the
+//! overlay's text) painted by egui into the offscreen wgpu texture and read back (the device is
+//! made once, outside the timing), painted by tiny-skia on the CPU, and each also encoded as
+//! PNG. Without a graphics adapter the wgpu half says so and measures nothing.
 //!
 //! cargo bench --bench render
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use magnets::envs::{self, Env};
+use magnets::render::cpu::CpuRenderer;
+use magnets::render::frame::Rasterizer;
 use magnets::render::gpu::Renderer;
 
 fn frames(c: &mut Criterion) {
-    let mut r = match Renderer::new(600, 400) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("render bench skipped: {e}");
-            return;
-        }
-    };
-    eprintln!("adapter: {}", r.adapter);
+    let mut all: Vec<(&str, Box<dyn Rasterizer>)> = vec![("cpu", Box::new(CpuRenderer::new(600, 400).expect("cpu")))];
+    match Renderer::new(600, 400) {
+        Ok(r) => all.push(("wgpu", Box::new(r))),
+        Err(e) => eprintln!("wgpu half of the render bench skipped: {e}"),
+    }
     let mut env = envs::make("cartpole").expect("cartpole");
     env.reset(Some(0));
     let mut obs = vec![0.0; 4];
@@ -26,13 +25,16 @@ fn frames(c: &mut Criterion) {
     scene.overlay(&["step 0".into(), "return 0.00".into(), "action 1".into()]);
     let mut g = c.benchmark_group("render_600x400");
     g.throughput(Throughput::Elements(1));
-    g.bench_function("render+readback", |b| b.iter(|| r.render(&scene).expect("frame")));
-    g.bench_function("render+readback+png", |b| {
-        b.iter(|| {
-            let img = r.render(&scene).expect("frame");
-            magnets::render::png_file::encode_rgba(img.width, img.height, &img.pixels)
-        })
-    });
+    for (tag, r) in all.iter_mut() {
+        eprintln!("{tag}: {}", r.name());
+        g.bench_function(format!("{tag}/render+readback"), |b| b.iter(|| r.render(&scene).expect("frame")));
+        g.bench_function(format!("{tag}/render+readback+png"), |b| {
+            b.iter(|| {
+                let img = r.render(&scene).expect("frame");
+                magnets::render::png_file::encode_rgba(img.width, img.height, &img.pixels)
+            })
+        });
+    }
     g.finish();
 }
 

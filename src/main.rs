@@ -23,7 +23,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// List every env with its spaces, time limit and reward threshold.
-    Envs,
+    Envs(cli::envs::Args),
     #[cfg(feature = "gym")]
     #[command(hide = true)]
     GymWorker(cli::gym_worker::Args),
@@ -61,7 +61,7 @@ fn main() {
     // Ctrl-C: training loops checkpoint and stop after their current update.
     cli::progress::catch_ctrl_c();
     let result = match Cli::parse().command {
-        Command::Envs => cli::envs::run(),
+        Command::Envs(a) => cli::envs::run(a),
         #[cfg(feature = "gym")]
         Command::GymWorker(a) => cli::gym_worker::run(a),
         Command::Env(a) => cli::env::run(a),

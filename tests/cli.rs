@@ -124,6 +124,24 @@ fn envs_lists_every_env() {
     for id in ["CartPole-v1", "MountainCar-v0", "MountainCarContinuous-v0", "Acrobot-v1", "Pendulum-v1"] {
         assert!(text.contains(id), "{text}");
     }
+    // a wide box is summarized on its line: shape and the range of its bounds
+    let point = text.lines().find(|l| l.starts_with("SafetyPointGoal1")).expect("PointGoal1's row");
+    assert!(point.contains("Box((60,), low -inf..0, high 1..inf)") && point.len() < 160, "{point}");
+    let cartpole = text.lines().find(|l| l.starts_with("CartPole-v1")).unwrap();
+    assert!(cartpole.contains("Box([-4.8, -inf, -0.41887903, -inf], [4.8, inf, 0.41887903, inf], (4,))"), "{cartpole}");
+    // and given in full as JSON
+    let out = magnets(&["envs", "--json"], "");
+    assert!(out.status.success());
+    let rows: Vec<serde_json::Value> =
+        String::from_utf8_lossy(&out.stdout).lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let point = rows.iter().find(|r| r["id"] == "SafetyPointGoal1-v0").unwrap();
+    assert_eq!(point["observation_space"]["low"].as_array().unwrap().len(), 60);
+    assert_eq!(point["action_space"]["type"], "box");
+    let cartpole = rows.iter().find(|r| r["id"] == "CartPole-v1").unwrap();
+    assert_eq!(
+        (cartpole["max_episode_steps"].as_u64(), cartpole["reward_threshold"].as_f64()),
+        (Some(500), Some(475.0))
+    );
 }
 
 #[test]
@@ -166,21 +184,31 @@ learning_rate = 3
 }
 
 #[test]
-fn render_without_an_adapter_says_what_to_install() {
+fn render_without_an_adapter_draws_on_the_cpu_or_says_what_to_install() {
     // WGPU_BACKEND=metal leaves no backend on Linux: the same answer as a machine without EGL
     let dir = std::env::temp_dir().join(format!("magnets-noadapter-{}", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_magnets"))
-        .args(["render", "cartpole", "--frames", "2", "--out"])
-        .arg(&dir)
-        .env("WGPU_BACKEND", "metal")
-        .stdin(Stdio::null())
-        .output()
-        .unwrap();
+    let render = |rasterizer: &str| {
+        Command::new(env!("CARGO_BIN_EXE_magnets"))
+            .args(["render", "cartpole", "--frames", "2", "--rasterizer", rasterizer, "--out"])
+            .arg(&dir)
+            .env("WGPU_BACKEND", "metal")
+            .stdin(Stdio::null())
+            .output()
+            .unwrap()
+    };
+    let out = render("gpu");
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(err.contains("no graphics adapter") && err.contains("apt-get install libegl1"), "{err}");
     assert!(!dir.join("frame_0000.png").exists());
+    // the default falls back to the CPU rasterizer and says why
+    let out = render("auto");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(said.contains("CPU (tiny-skia; wgpu found no adapter"), "{said}");
+    assert!(dir.join("frame_0000.png").exists() && dir.join("frame_0001.png").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

@@ -321,13 +321,21 @@ fn checkpoints_of_every_default_config_round_trip() {
 
 /// Train through the train stage into a fresh directory; returns the run and its directory.
 fn train_stage(cfg: PpoConfig, seed: u64, tag: &str) -> (magnets::stages::train::TrainedRun, std::path::PathBuf) {
-    use magnets::stages::train::{run, Start, TrainOptions};
+    train_stage_from(cfg, seed, tag, magnets::stages::train::Start::Fresh)
+}
+
+fn train_stage_from(
+    cfg: PpoConfig,
+    seed: u64,
+    tag: &str,
+    start: magnets::stages::train::Start,
+) -> (magnets::stages::train::TrainedRun, std::path::PathBuf) {
+    use magnets::stages::train::{run, TrainOptions};
     let dir = std::env::temp_dir().join(format!("magnets-restart-{tag}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let mut rc = magnets::config::RunConfig::load("cartpole", None).unwrap();
     rc.ppo = cfg;
-    let opts =
-        TrainOptions { env: "cartpole", cfg: &rc, seed, dir: &dir, start: Start::Fresh, steps: None, periodic: None };
+    let opts = TrainOptions { env: "cartpole", cfg: &rc, seed, dir: &dir, start, steps: None, periodic: None };
     (run(&opts, &magnets::progress::Silent).unwrap(), dir)
 }
 
@@ -379,6 +387,61 @@ fn a_run_that_fails_its_restart_check_continues_as_a_fresh_run_from_the_next_see
     let (short, dir) = train_stage(cfg, 5, "short");
     assert_eq!(short.attempt, 0);
     assert_eq!(serde_json::to_string(&short.policy.net).unwrap(), plain_net);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A modified policy whose Layer-M fires on no state (here built so: zero weights, bias −1)
+/// gets no gradient into its body and stays dead; the train stage gives such an attempt up after
+/// `DEAD_LAYER_M_UPDATES` updates and goes on from the next seed, as a fresh run from that seed
+/// trains. With the check off the same start keeps its dead Layer-M to the end.
+#[test]
+fn a_dead_layer_m_restarts_the_attempt_from_the_next_seed() {
+    use magnets::nn::{Dense, ReluNet};
+    use magnets::policy::PolicyNet;
+    use magnets::stages::train::Start;
+    let mut cfg = short_config("minibatch");
+    cfg.normalize_obs = magnets::ppo::ObsNormalization::None;
+    // 4 envs x 128 steps an update: the check has its 5 updates in a row by 2560 steps
+    cfg.total_steps = 5120;
+    assert_eq!(magnets::ppo::config::DEAD_LAYER_M_UPDATES, 5);
+    let PolicyNet::Relu(net) = Trainer::new("cartpole", &cfg, 9).unwrap().policy().net else { unreachable!() };
+    let mut layers = net.layers().to_vec();
+    let k = layers.len() - 2;
+    let dead =
+        Dense::new(vec![vec![0.0; layers[k].in_dim()]; layers[k].out_dim()], vec![-1.0; layers[k].out_dim()], true);
+    layers[k] = dead.unwrap();
+    let dead_actor = ReluNet::new(layers).unwrap();
+    let share = |net: &PolicyNet, states: &[[f32; 4]]| {
+        let PolicyNet::Relu(n) = net else { unreachable!() };
+        let (body, _) = n.split_last().unwrap();
+        states.iter().filter(|s| body.eval(&s[..]).iter().any(|&h| h > 0.0)).count() as f64 / states.len() as f64
+    };
+    // CartPole states from its reset box and beyond it
+    let states: Vec<[f32; 4]> = (0..200)
+        .map(|i| {
+            let t = i as f32 / 199.0 - 0.5;
+            [0.5 * t, -1.3 * t, 0.2 * t.sin(), 2.0 * t.cos() - 1.0]
+        })
+        .collect();
+
+    let (restarted, dir) = train_stage_from(cfg.clone(), 9, "dead", Start::Warm(dead_actor.clone()));
+    assert_eq!((restarted.attempt, restarted.dead_restarts), (1, 1));
+    // the reference: a plain trainer from the next attempt's seed
+    let mut t = Trainer::new("cartpole", &cfg, magnets::seeds::restart_seed(9)).unwrap();
+    while !t.done() {
+        t.update().unwrap();
+    }
+    assert_eq!(serde_json::to_string(&restarted.policy.net).unwrap(), serde_json::to_string(&t.policy().net).unwrap());
+    assert!(share(&restarted.policy.net, &states) > 0.2, "the kept attempt's Layer-M fires");
+    let c = magnets::ppo::checkpoint::Checkpoint::load(&dir.join("checkpoint.json")).unwrap();
+    assert_eq!((c.attempt, c.dead_restarts), (1, 1));
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // the check off: the dead Layer-M is trained to the end and is still dead there
+    cfg.dead_layer_m_below = 0.0;
+    let (kept, dir) = train_stage_from(cfg, 9, "dead-off", Start::Warm(dead_actor));
+    assert_eq!((kept.attempt, kept.dead_restarts), (0, 0));
+    assert_eq!(share(&kept.policy.net, &states), 0.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -247,6 +247,13 @@ fn a_stable_baselines3_policy_exported_to_onnx_acts_as_it_does_in_sb3() {
     std::fs::write(&pts, serde_json::to_string(&points).unwrap()).unwrap();
     let out = Command::new("python3").arg(helper("sb3_policy_onnx.py")).arg(&onnx).arg(&pts).output().unwrap();
     if out.status.code() == Some(3) {
+        // CI installs SB3 and sets MAGNETS_REQUIRE_SB3=1: there a missing SB3 fails
+        assert_ne!(
+            std::env::var("MAGNETS_REQUIRE_SB3").as_deref(),
+            Ok("1"),
+            "MAGNETS_REQUIRE_SB3=1 but stable-baselines3 is missing: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         eprintln!("stable-baselines3 missing: skipped");
         return;
     }

@@ -3,7 +3,8 @@
 
 use crate::errors::env_err;
 use magnets::envs::{make_native, Action, Env};
-use magnets::render::gpu::Renderer;
+use magnets::render::cpu::CpuRenderer;
+use magnets::render::frame::Rasterizer;
 use numpy::{PyArray1, PyArray3, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -18,7 +19,8 @@ pub struct NativeEnv {
     env: Box<dyn Env>,
     obs: Vec<f32>,
     /// Made on the first frame: a GPU (or llvmpipe) context is costly and most envs never draw.
-    renderer: Option<Renderer>,
+    /// Frames are drawn on the CPU: no GPU stack (Mesa's LLVM) is loaded into the user's process.
+    renderer: Option<CpuRenderer>,
 }
 
 #[pymethods]
@@ -99,7 +101,7 @@ impl NativeEnv {
         let [x0, y0, x1, y1] = scene.view;
         let (w, h) = ((x1 - x0).round() as u32, (y1 - y0).round() as u32);
         if self.renderer.as_ref().is_none_or(|r| r.size() != (w, h)) {
-            let r = Renderer::new(w, h).map_err(|e| PyRuntimeError::new_err(format!("cannot render: {e}")))?;
+            let r = CpuRenderer::new(w, h).map_err(|e| PyRuntimeError::new_err(format!("cannot render: {e}")))?;
             self.renderer = Some(r);
         }
         let renderer = self.renderer.as_mut().expect("made above");

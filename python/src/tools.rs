@@ -92,7 +92,8 @@ pub fn verify_vnnlib<'py>(
 }
 
 /// Export a policy (any policy or network file) in `formats` (python, c, rust, onnx, nnet,
-/// vnnlib; empty: all) into `out_dir`; returns the paths written.
+/// vnnlib; empty: the export stage's defaults, `Subject::default_formats`) into `out_dir`;
+/// returns the paths written.
 #[pyfunction]
 #[pyo3(signature = (policy, formats, out_dir, decimals=None, env=None))]
 pub fn export(
@@ -104,8 +105,7 @@ pub fn export(
 ) -> PyResult<Vec<PathBuf>> {
     let s = Subject::read(&policy, env.as_deref()).map_err(stage_err)?;
     let formats = if formats.is_empty() {
-        // VNN-LIB properties need a grid: an env's policy has one, a bare network does not
-        Format::ALL.into_iter().filter(|f| s.is_env || *f != Format::Vnnlib).collect()
+        s.default_formats(false).0
     } else {
         formats.iter().map(|f| f.parse::<Format>()).collect::<Result<Vec<_>, _>>().map_err(PyValueError::new_err)?
     };

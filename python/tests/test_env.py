@@ -11,9 +11,9 @@ from conftest import CLASSIC
 
 
 @pytest.mark.parametrize("env_id", magnets.env_ids())
-def test_check_env_passes(env_id, can_render):
+def test_check_env_passes(env_id):
     env = magnets.make(env_id)
-    check_env(env, skip_render_check=not can_render)
+    check_env(env, skip_render_check=False)
 
 
 def test_every_native_env_is_registered():
@@ -97,9 +97,8 @@ def test_reset_option_state():
         env.reset(options={"stat": [0, 0, 0, 0]})
 
 
-def test_render_rgb_array(can_render):
-    if not can_render:
-        pytest.skip("no graphics adapter here")
+def test_render_rgb_array():
+    """Frames are drawn on the CPU (no graphics adapter needed), at Gymnasium's screen sizes."""
     for env_id, shape in [("CartPole-v1", (400, 600, 3)), ("Acrobot-v1", (500, 500, 3)), ("LunarLander-v3", (400, 600, 3))]:
         env = magnets.make(env_id, render_mode="rgb_array")
         env.reset(seed=0)

@@ -99,3 +99,29 @@ def test_export_programs_match_a_numpy_forward_pass(tmp_path):
         assert program.get_action(list(x)) == int(np.argmax(y))
     with pytest.raises(ValueError, match="unknown format"):
         magnets.export(policy, ["pdf"], tmp_path / "bad")
+
+
+def test_a_tree_policy_exports_its_programs_by_default(tmp_path):
+    """A decision tree (VIPER's form) exported with no formats gets its programs (python, c,
+    rust), as ``magnets export`` gives it: a tree is no network for ONNX, NNet or VNN-LIB.
+    The Python program acts as the tree read by hand: push right when the pole leans right
+    (x[2] > 0), unless the cart is far right (x[0] > 1)."""
+    tree = {"in_dim": 4, "out_dim": 2, "nodes": [
+        {"split": {"guard": {"terms": [[2, 1.0]], "threshold": 0.0}, "then": 1, "otherwise": 2}},
+        {"leaf": {"action": 0}},
+        {"split": {"guard": {"terms": [[0, 1.0]], "threshold": 1.0}, "then": 3, "otherwise": 4}},
+        {"leaf": {"action": 1}},
+        {"leaf": {"action": 0}},
+    ]}
+    policy = tmp_path / "tree.json"
+    doc = {"env": "CartPole-v1", "kind": "viper", "action_space": {"type": "discrete", "n": 2}, "net": {"tree": tree}}
+    policy.write_text(json.dumps(doc))
+    files = magnets.export(policy, [], tmp_path / "out")
+    assert sorted(Path(f).suffix for f in files if Path(f).stem == "policy") == [".c", ".py", ".rs"]
+    spec = importlib.util.spec_from_file_location("exported_tree", tmp_path / "out" / "policy.py")
+    program = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(program)
+    rng = np.random.default_rng(2)
+    for x in rng.uniform(-2, 2, size=(60, 4)):
+        want = 1 if x[2] > 0 and x[0] <= 1 else 0
+        assert program.get_action(list(x)) == want

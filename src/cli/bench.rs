@@ -36,11 +36,12 @@ enum Command {
     },
     /// How often random sampling and BayesOpt find the true max (and min) of a network over a
     /// box on the same budget, against exact extremes (default: the big-M MILP cases of
-    /// tests/fixtures/verify_milp.json).
+    /// tests/fixtures/verify_milp.json, built into the binary).
     Search {
-        /// Reference cases: {"cases": [{"net", "box", "outputs": [{"min", "max"}]}]}.
-        #[arg(long, default_value = "tests/fixtures/verify_milp.json")]
-        cases: PathBuf,
+        /// Reference cases: {"cases": [{"net", "box", "outputs": [{"min", "max"}]}]}; without it
+        /// the built-in copy of tests/fixtures/verify_milp.json, wherever the command runs.
+        #[arg(long)]
+        cases: Option<PathBuf>,
         /// Evaluations per extreme, one comparison per budget.
         #[arg(long, value_delimiter = ',', default_value = "25,50,100")]
         budget: Vec<usize>,
@@ -114,10 +115,20 @@ fn bench_envs(env: Option<String>, num_envs: usize, seconds: f64, json: bool) ->
     Ok(())
 }
 
-fn bench_search(cases: &PathBuf, budgets: &[usize], kernel: &str, tol: f64, json: bool) -> Result<()> {
-    let text = std::fs::read_to_string(cases).with_context(|| format!("reading {}", cases.display()))?;
+/// The big-M MILP reference cases (`tests/fixtures/make_verify_milp.py`), so that
+/// `bench search` runs from any directory.
+const BUILT_IN_CASES: &str = include_str!("../../tests/fixtures/verify_milp.json");
+
+fn bench_search(cases: &Option<PathBuf>, budgets: &[usize], kernel: &str, tol: f64, json: bool) -> Result<()> {
+    let (text, name) = match cases {
+        Some(path) => (
+            std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?,
+            path.display().to_string(),
+        ),
+        None => (BUILT_IN_CASES.to_string(), "the built-in tests/fixtures/verify_milp.json".to_string()),
+    };
     let file: ReferenceFile =
-        serde_json::from_str(&text).with_context(|| format!("{}: not a reference-case file", cases.display()))?;
+        serde_json::from_str(&text).with_context(|| format!("{name}: not a reference-case file"))?;
     if file.cases.is_empty() || budgets.is_empty() || budgets.contains(&0) {
         bail!("bench search needs at least one case and budgets of at least 1");
     }
@@ -133,11 +144,7 @@ fn bench_search(cases: &PathBuf, budgets: &[usize], kernel: &str, tol: f64, json
         }
         return Ok(());
     }
-    println!(
-        "{} cases from {}; a hit is within {tol:e} x max(1, |true|) of the exact extreme",
-        file.cases.len(),
-        cases.display()
-    );
+    println!("{} cases from {}; a hit is within {tol:e} x max(1, |true|) of the exact extreme", file.cases.len(), name);
     println!("| budget | extremes | random hits | BayesOpt hits | random mean gap | BayesOpt mean gap | random s | BayesOpt s |");
     println!("|---|---|---|---|---|---|---|---|");
     for r in &rows {

@@ -49,19 +49,14 @@ pub struct Args {
 /// Export, list the files, and compare the rounded policy's return with the exact one's.
 pub fn run(args: Args) -> Result<()> {
     let s = Subject::read(&args.policy, args.env.as_deref())?;
-    let is_tree = matches!(s.policy.net, magnets::policy::PolicyNet::Tree(_));
     let formats = if !args.format.is_empty() {
         args.format.clone()
-    } else if is_tree {
-        magnets::export::TREE_FORMATS.to_vec()
-    } else if s.is_env || args.verify.is_some() {
-        Format::ALL.to_vec()
     } else {
-        eprintln!(
-            "note: {} is a bare network: no VNN-LIB properties without a grid (--env ENV, or --verify verify.json)",
-            args.policy.display()
-        );
-        Format::ALL.into_iter().filter(|f| *f != Format::Vnnlib).collect()
+        let (formats, left_out) = s.default_formats(args.verify.is_some());
+        if let Some(why) = left_out {
+            eprintln!("note: {} is {why}", args.policy.display());
+        }
+        formats
     };
     let report = args.verify.as_deref().map(GridReport::load).transpose().map_err(anyhow::Error::msg)?;
     let grid = s.vnnlib_grid(&formats, report.as_ref(), args.grid.as_deref())?;

@@ -3,6 +3,7 @@
 use super::progress::Bars;
 use anyhow::Result;
 use magnets::policy::{Actor, PolicyFile};
+use magnets::render::frame::Choice;
 use magnets::stages::render::{self, RenderOptions};
 use std::path::PathBuf;
 
@@ -34,6 +35,27 @@ pub struct Args {
     width: u32,
     #[arg(long, default_value_t = 400)]
     height: u32,
+    /// Who draws: `gpu` (egui over wgpu; Mesa's llvmpipe without a GPU), `cpu` (tiny-skia), or
+    /// `auto`: wgpu where it finds an adapter, else the CPU.
+    #[arg(long, value_enum, default_value = "auto")]
+    rasterizer: Rasterizer,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Rasterizer {
+    Auto,
+    Gpu,
+    Cpu,
+}
+
+impl From<Rasterizer> for Choice {
+    fn from(r: Rasterizer) -> Choice {
+        match r {
+            Rasterizer::Auto => Choice::Auto,
+            Rasterizer::Gpu => Choice::Gpu,
+            Rasterizer::Cpu => Choice::Cpu,
+        }
+    }
 }
 
 /// Render, then say where the frames are.
@@ -57,6 +79,7 @@ pub fn run(args: Args) -> Result<()> {
         frames_dir: &args.out,
         gif: args.gif.then_some(gif.as_path()),
         size: (args.width, args.height),
+        rasterizer: args.rasterizer.into(),
     };
     let r = render::run(&opts, &Bars::new())?;
     let id = magnets::envs::make(&args.env)?.spec().id.clone();

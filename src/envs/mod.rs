@@ -35,7 +35,7 @@ pub use np_random::NpRandom;
 pub use pendulum::Pendulum;
 pub use registry::{is_gym_id, make, make_group, make_native, registered, resolve_id, split_id, EnvEntry, GYM_PREFIX};
 pub use safety::{CarGoal, PointGoal};
-pub use space::{BoxSpace, Space};
+pub use space::{describe_brief, BoxSpace, Space};
 pub use time_limit::{Dynamics, TimeLimited};
 pub use vec_env::{ActionBatch, VecEnv};
 

@@ -73,22 +73,42 @@ impl Space {
     }
 }
 
+/// A bound as Gymnasium prints it (`inf`, `-inf`, or the number).
+fn bound(v: f32) -> String {
+    match v {
+        f32::INFINITY => "inf".into(),
+        f32::NEG_INFINITY => "-inf".into(),
+        v => format!("{v}"),
+    }
+}
+
 /// Short human-readable form of a box.
 pub fn describe_box(b: &BoxSpace) -> String {
-    let fmt = |v: f32| {
-        if v.is_infinite() {
-            if v > 0.0 {
-                "inf".into()
-            } else {
-                "-inf".into()
-            }
-        } else {
-            format!("{v}")
-        }
-    };
-    let lows: Vec<String> = b.low.iter().map(|v| fmt(*v)).collect();
-    let highs: Vec<String> = b.high.iter().map(|v| fmt(*v)).collect();
+    let lows: Vec<String> = b.low.iter().map(|v| bound(*v)).collect();
+    let highs: Vec<String> = b.high.iter().map(|v| bound(*v)).collect();
     format!("Box([{}], [{}], ({},))", lows.join(", "), highs.join(", "), b.dim())
+}
+
+/// Boxes of more dimensions than this are summarized by `describe_brief`.
+const BRIEF_DIMS: usize = 8;
+
+/// A line's worth: `describe` for a box of up to 8 dimensions; past that its shape and the
+/// range of its bounds, e.g. `Box((60,), low -inf..-1, high 1..inf)`.
+pub fn describe_brief(space: &Space) -> String {
+    match space {
+        Space::Box(b) if b.dim() > BRIEF_DIMS => {
+            let range = |v: &[f32]| {
+                let (lo, hi) = v.iter().fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), &x| (l.min(x), h.max(x)));
+                if lo == hi {
+                    bound(lo)
+                } else {
+                    format!("{}..{}", bound(lo), bound(hi))
+                }
+            };
+            format!("Box(({},), low {}, high {})", b.dim(), range(&b.low), range(&b.high))
+        }
+        s => s.describe(),
+    }
 }
 
 impl Serialize for Space {

@@ -97,10 +97,6 @@ impl<D: Dynamics> TimeLimited<D> {
     pub fn dynamics(&self) -> &D {
         &self.dynamics
     }
-    /// Steps taken in the current episode.
-    pub fn elapsed_steps(&self) -> u32 {
-        self.elapsed
-    }
 }
 
 /// Whether `action` belongs to the action space of `spec`: a discrete index in range, or a

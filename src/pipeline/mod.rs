@@ -588,6 +588,7 @@ fn render(run: &mut Run, progress: &dyn Progress) -> Result<String, StageError> 
         frames_dir: &frames_dir,
         gif: Some(&gif),
         size: (600, 400),
+        rasterizer: crate::render::frame::Choice::Auto,
     };
     let mut summary = RenderSummary {
         skipped: None,

@@ -124,9 +124,9 @@ pub struct ReachSummary {
 /// The render stage: the MAGNets policy's first evaluation episode as frames and a GIF.
 #[derive(Clone, Debug, Serialize)]
 pub struct RenderSummary {
-    /// Why nothing was rendered (no graphics adapter), if so.
+    /// Why nothing was rendered (an env without native drawing), if so.
     pub skipped: Option<String>,
-    /// The adapter wgpu used, e.g. llvmpipe.
+    /// What drew: the adapter wgpu used (e.g. llvmpipe), or the CPU rasterizer.
     pub adapter: Option<String>,
     pub frames_dir: String,
     pub frames: usize,

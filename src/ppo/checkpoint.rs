@@ -52,9 +52,12 @@ pub struct Checkpoint {
     /// the finalists again).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub second_look: Option<SelectedPolicy>,
-    /// Which attempt of a restarted run this is (0: the first; `ppo.restart_at`).
+    /// Which attempt of a restarted run this is (0: the first; `ppo.restart_at`, a dead Layer-M).
     #[serde(default)]
     pub attempt: usize,
+    /// How many of those restarts a dead Layer-M made (`ppo.dead_layer_m_below`).
+    #[serde(default)]
+    pub dead_restarts: usize,
     /// Costs of the last 100 finished episodes (tasks with costs).
     #[serde(default)]
     pub recent_costs: Vec<f64>,

@@ -265,6 +265,26 @@ pub struct PpoConfig {
     pub restart_below: f64,
     #[serde(default)]
     pub restarts: usize,
+    /// Restart on a dead Layer-M (modified policies only): when fewer than this share of a
+    /// rollout's states fire any Layer-M neuron (`Trainer::layer_m_activity`) for
+    /// `DEAD_LAYER_M_UPDATES` updates in a row, the attempt starts again from the next seed, at
+    /// most `dead_layer_m_restarts` times (beside `restarts`). 0 turns the check off.
+    #[serde(default = "default_dead_layer_m_below")]
+    pub dead_layer_m_below: f64,
+    #[serde(default = "default_dead_layer_m_restarts")]
+    pub dead_layer_m_restarts: usize,
+}
+
+/// Updates in a row that a Layer-M must stay under `dead_layer_m_below` before its attempt is
+/// restarted: a dip is not a death (a dead Layer-M passes no gradient and stays dead).
+pub const DEAD_LAYER_M_UPDATES: usize = 5;
+
+/// A Layer-M firing on under 1 % of the states is as good as dead: the actions barely depend on the state.
+fn default_dead_layer_m_below() -> f64 {
+    0.01
+}
+fn default_dead_layer_m_restarts() -> usize {
+    3
 }
 
 /// OmniSafe's PPOLag defaults: cost limit 25, multiplier lr 0.035 from 0.001.
@@ -389,6 +409,9 @@ impl PpoConfig {
                         .into(),
                 );
             }
+        }
+        if !(0.0..=1.0).contains(&self.dead_layer_m_below) {
+            return Err(format!("ppo.dead_layer_m_below must be a share in [0, 1], got {}", self.dead_layer_m_below));
         }
         if self.style == UpdateStyle::Minibatch && (self.batch_size == 0 || self.n_epochs == 0) {
             return Err("ppo.batch_size and ppo.n_epochs must be at least 1".into());

@@ -1,7 +1,7 @@
 //! One episode as pictures: each step's scene with an overlay (step, return, action),
 //! rendered, written as `frame_0000.png`, ... and appended to an animated GIF.
 
-use super::gpu::{RenderError, Renderer, RgbaImage};
+use super::frame::{Rasterizer, RenderError, RgbaImage};
 use crate::envs::{Action, Env, EnvError};
 use crate::policy::Actor;
 use std::path::{Path, PathBuf};
@@ -113,7 +113,7 @@ fn gif_err(path: &Path, e: impl std::fmt::Display) -> EpisodeError {
 /// Render one episode of `actor` from `reset(seed)` into `rec`, until it ends or `rec` holds
 /// `max_frames` frames (the first frame is the reset state, each later one follows a step).
 pub fn render_episode(
-    renderer: &mut Renderer,
+    renderer: &mut dyn Rasterizer,
     env: &mut dyn Env,
     actor: Actor,
     seed: u64,

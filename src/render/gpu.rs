@@ -2,37 +2,9 @@
 //! read back as RGBA. The device, the egui context and the target are made once and reused for
 //! every frame. Without a GPU, wgpu finds Mesa's llvmpipe through EGL (GL backend).
 
+use super::frame::{check_size, Rasterizer, RenderError, RgbaImage};
 use crate::scene::{Rgba, Scene, Shape};
 use egui::{epaint, Color32, Pos2};
-
-/// An 8-bit sRGB RGBA image, rows top to bottom.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RgbaImage {
-    pub width: u32,
-    pub height: u32,
-    pub pixels: Vec<u8>,
-}
-
-impl RgbaImage {
-    /// The pixel at column `x`, row `y` (from the top).
-    pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
-        let i = 4 * (y as usize * self.width as usize + x as usize);
-        [self.pixels[i], self.pixels[i + 1], self.pixels[i + 2], self.pixels[i + 3]]
-    }
-}
-
-/// Why rendering is not possible here.
-#[derive(Debug, thiserror::Error)]
-pub enum RenderError {
-    #[error(
-        "no graphics adapter ({0}); rendering needs a GPU or Mesa's software renderer: apt-get install libegl1 libegl-mesa0 libgl1-mesa-dri"
-    )]
-    NoAdapter(String),
-    #[error("graphics device: {0}")]
-    Device(String),
-    #[error("image size {0}x{1}: width and height must be between 16 and 4096")]
-    Size(u32, u32),
-}
 
 /// Owns the wgpu device, the egui context and renderer, and the offscreen target.
 pub struct Renderer {
@@ -60,9 +32,7 @@ impl Renderer {
     /// A renderer of `width` x `height` images on the first adapter wgpu finds (GL or Vulkan,
     /// or the backends named by `WGPU_BACKEND`).
     pub fn new(width: u32, height: u32) -> Result<Self, RenderError> {
-        if !(16..=4096).contains(&width) || !(16..=4096).contains(&height) {
-            return Err(RenderError::Size(width, height));
-        }
+        check_size(width, height)?;
         // WGPU_BACKEND (e.g. `gl`, `vulkan`) narrows the choice, as in every wgpu program
         let backends = wgpu::Backends::from_env().unwrap_or(wgpu::Backends::GL | wgpu::Backends::VULKAN);
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
@@ -111,35 +81,6 @@ impl Renderer {
             padded_row,
             adapter: format!("{} ({:?})", info.name, info.backend),
         })
-    }
-
-    /// Image width and height.
-    pub fn size(&self) -> (u32, u32) {
-        (self.width, self.height)
-    }
-
-    /// Paint `scene` and read the frame back.
-    pub fn render(&mut self, scene: &Scene) -> Result<RgbaImage, RenderError> {
-        let output = self.paint(scene);
-        let prims = self.ctx.tessellate(output.shapes, output.pixels_per_point);
-        for (id, deltas) in &output.textures_delta.set {
-            for delta in deltas {
-                self.egui.update_texture(&self.device, &self.queue, *id, delta);
-            }
-        }
-        let screen = egui_wgpu::ScreenDescriptor {
-            size_in_pixels: [self.width, self.height],
-            pixels_per_point: output.pixels_per_point,
-        };
-        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        let extra = self.egui.update_buffers(&self.device, &self.queue, &mut encoder, &prims, &screen);
-        self.draw_pass(&mut encoder, scene.background, &prims, &screen);
-        self.copy_to_readback(&mut encoder);
-        self.queue.submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
-        for id in &output.textures_delta.free {
-            self.egui.free_texture(id);
-        }
-        self.read_back()
     }
 
     /// The scene's shapes as egui paints them, in pixels.
@@ -264,5 +205,38 @@ impl Renderer {
         }
         self.readback.unmap();
         Ok(RgbaImage { width: w, height: h, pixels })
+    }
+}
+
+impl Rasterizer for Renderer {
+    fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    fn render(&mut self, scene: &Scene) -> Result<RgbaImage, RenderError> {
+        let output = self.paint(scene);
+        let prims = self.ctx.tessellate(output.shapes, output.pixels_per_point);
+        for (id, deltas) in &output.textures_delta.set {
+            for delta in deltas {
+                self.egui.update_texture(&self.device, &self.queue, *id, delta);
+            }
+        }
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [self.width, self.height],
+            pixels_per_point: output.pixels_per_point,
+        };
+        let mut encoder = self.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let extra = self.egui.update_buffers(&self.device, &self.queue, &mut encoder, &prims, &screen);
+        self.draw_pass(&mut encoder, scene.background, &prims, &screen);
+        self.copy_to_readback(&mut encoder);
+        self.queue.submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
+        for id in &output.textures_delta.free {
+            self.egui.free_texture(id);
+        }
+        self.read_back()
+    }
+
+    fn name(&self) -> String {
+        self.adapter.clone()
     }
 }

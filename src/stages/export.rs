@@ -63,6 +63,21 @@ impl Subject {
         Ok(Subject { policy, names, observation_space: space, is_env: false })
     }
 
+    /// The formats an export writes when none are asked for: a decision tree's programs
+    /// (`TREE_FORMATS`: a tree is no network for ONNX, NNet or VNN-LIB); every format for an
+    /// env's policy or a network with a grid report; every format but VNN-LIB for a bare
+    /// network (its properties need a grid). The second value says why VNN-LIB was left out.
+    pub fn default_formats(&self, has_report: bool) -> (Vec<Format>, Option<String>) {
+        if matches!(self.policy.net, PolicyNet::Tree(_)) {
+            (crate::export::TREE_FORMATS.to_vec(), None)
+        } else if self.is_env || has_report {
+            (Format::ALL.to_vec(), None)
+        } else {
+            let why = "a bare network: no VNN-LIB properties without a grid (--env ENV, or --verify verify.json)";
+            (Format::ALL.into_iter().filter(|f| *f != Format::Vnnlib).collect(), Some(why.into()))
+        }
+    }
+
     /// The grid of VNN-LIB properties: the report's, else (for an env's policy) the env's
     /// default or the one in `grid_file`; `None` when no VNN-LIB is written.
     pub fn vnnlib_grid(

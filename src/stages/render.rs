@@ -5,7 +5,6 @@ use super::StageError;
 use crate::policy::Actor;
 use crate::progress::Progress;
 use crate::render::episode::{render_episode, EpisodeRender, Recorder};
-use crate::render::gpu::Renderer;
 use std::path::{Path, PathBuf};
 
 /// What to render, and where.
@@ -24,11 +23,13 @@ pub struct RenderOptions<'a> {
     pub gif: Option<&'a Path>,
     /// Width and height in pixels.
     pub size: (u32, u32),
+    /// wgpu, the CPU, or wgpu where it can (`Choice::Auto`).
+    pub rasterizer: crate::render::frame::Choice,
 }
 
 /// What was rendered.
 pub struct Rendered {
-    /// The adapter wgpu drew with, e.g. llvmpipe.
+    /// What drew: the adapter wgpu drew with (e.g. llvmpipe), or the CPU rasterizer.
     pub adapter: String,
     pub frames: Vec<PathBuf>,
     pub gif: Option<PathBuf>,
@@ -38,8 +39,9 @@ pub struct Rendered {
     pub render_s: f64,
 }
 
-/// Render. An env without native drawing, or a machine without a graphics adapter, is
-/// `StageError::CannotRender` (before anything is written).
+/// Render with the rasterizer `opts` name (`render::frame::open`). An env without native
+/// drawing, or `Choice::Gpu` without an adapter, is `StageError::CannotRender` (before anything
+/// is written).
 pub fn run(opts: &RenderOptions, progress: &dyn Progress) -> Result<Rendered, StageError> {
     if opts.episodes == 0 || opts.max_frames == 0 {
         return Err(StageError::Invalid("--episodes and --frames must be at least 1".into()));
@@ -52,7 +54,8 @@ pub fn run(opts: &RenderOptions, progress: &dyn Progress) -> Result<Rendered, St
         )));
     }
     let (width, height) = opts.size;
-    let mut renderer = Renderer::new(width, height).map_err(|e| StageError::CannotRender(e.to_string()))?;
+    let mut renderer = crate::render::frame::open(opts.rasterizer, width, height)
+        .map_err(|e| StageError::CannotRender(e.to_string()))?;
     let mut rec = Recorder::new(opts.frames_dir, width, height, env.render_fps(), opts.gif)?;
     let per_episode = env.spec().max_episode_steps.map_or(opts.max_frames, |m| m as usize + 1);
     progress.begin("render", Some(opts.max_frames.min(opts.episodes * per_episode) as u64), "frames");
@@ -62,7 +65,7 @@ pub fn run(opts: &RenderOptions, progress: &dyn Progress) -> Result<Rendered, St
             break;
         }
         let seed = opts.seed + ep as u64;
-        let r = render_episode(&mut renderer, env.as_mut(), opts.actor, seed, opts.max_frames, &mut rec, |n| {
+        let r = render_episode(renderer.as_mut(), env.as_mut(), opts.actor, seed, opts.max_frames, &mut rec, |n| {
             progress.set(n as u64)
         })?;
         episodes.push(r);
@@ -71,5 +74,5 @@ pub fn run(opts: &RenderOptions, progress: &dyn Progress) -> Result<Rendered, St
     let frames = rec.files.clone();
     let gif = rec.finish()?;
     let render_s = episodes.iter().map(|e| e.render_s).sum();
-    Ok(Rendered { adapter: renderer.adapter.clone(), frames, gif, episodes, render_s })
+    Ok(Rendered { adapter: renderer.name(), frames, gif, episodes, render_s })
 }

@@ -182,12 +182,6 @@ fn matmul(a: &[f64], m: usize, p: usize, b: &[f64], q: usize) -> Vec<f64> {
     out
 }
 
-/// Pre-activation bounds of every layer over `bx`: interval arithmetic intersected with
-/// backward linear bounds (each layer's bounds use the relaxations of the layers before it).
-pub fn pre_bounds(net: &NetF64, bx: &InputBox) -> PreBounds {
-    pre_bounds_upto(net, bx, net.layers.len(), true, None)
-}
-
 /// A sound upper bound of a one-output network over a box.
 pub struct ObjectiveBound {
     /// The bound: the smaller of the linear bound's maximum over the box and interval arithmetic's.
@@ -223,22 +217,22 @@ pub fn objective_upper(net: &NetF64, bx: &InputBox) -> (f64, Vec<f64>, PreBounds
 /// they already fix needs no backward pass.
 pub fn objective_upper_within(net: &NetF64, bx: &InputBox, outer: Option<&PreBounds>) -> ObjectiveBound {
     let last = net.layers.len() - 1;
-    let mut pre = pre_bounds_upto(net, bx, last + 1, false, outer);
+    let mut pre = pre_bounds_within(net, bx, outer);
     let (ub, coef) = backward_upper(net, last, &[1.0], 1, &pre, bx);
     let upper = pre.hi[last][0].min(ub[0]);
     pre.hi[last][0] = upper;
     ObjectiveBound { upper, coef, linear_max: ub[0], pre }
 }
 
-/// The bounds of layers `< upto`; `all_linear`: tighten linear layers by backward passes too
-/// (else only ReLU layers, whose relaxations use them; a linear layer's interval bounds stay
-/// sound for the linear programs, and the objective is bounded by `objective_upper`); `outer`:
-/// bounds known over a box that contains `bx`.
-fn pre_bounds_upto(net: &NetF64, bx: &InputBox, upto: usize, all_linear: bool, outer: Option<&PreBounds>) -> PreBounds {
+/// The pre-activation bounds of every layer over `bx`: interval arithmetic, with the unstable
+/// units of ReLU layers tightened by backward passes (their relaxations use them; a linear
+/// layer's interval bounds stay sound for the linear programs, and the objective is bounded by
+/// `objective_upper`); `outer`: bounds known over a box that contains `bx`.
+fn pre_bounds_within(net: &NetF64, bx: &InputBox, outer: Option<&PreBounds>) -> PreBounds {
     let mut pre = PreBounds { lo: Vec::new(), hi: Vec::new() };
     // interval arithmetic, layer by layer
     let (mut alo, mut ahi): (Vec<f64>, Vec<f64>) = (bx.iter().map(|b| b.0).collect(), bx.iter().map(|b| b.1).collect());
-    for (k, l) in net.layers.iter().enumerate().take(upto) {
+    for (k, l) in net.layers.iter().enumerate() {
         let mut lo = vec![0.0; l.n_out];
         let mut hi = vec![0.0; l.n_out];
         // centre and radius: branch-free, so the loop vectorizes
@@ -255,11 +249,10 @@ fn pre_bounds_upto(net: &NetF64, bx: &InputBox, upto: usize, all_linear: bool, o
                 hi[o] = hi[o].min(outer.hi[k][o]);
             }
         }
-        if k > 0 && (l.relu || all_linear) {
+        if k > 0 && l.relu {
             // a ReLU whose interval bounds already fix its phase is relaxed exactly whatever
-            // its bounds: only the unstable ones (and every unit of a linear layer) are
-            // tightened by the backward pass
-            let units: Vec<usize> = (0..l.n_out).filter(|&o| !l.relu || (lo[o] < 0.0 && hi[o] > 0.0)).collect();
+            // its bounds: only the unstable ones are tightened by the backward pass
+            let units: Vec<usize> = (0..l.n_out).filter(|&o| lo[o] < 0.0 && hi[o] > 0.0).collect();
             if !units.is_empty() {
                 let (u, l) = backward_unit_bounds(net, k, &units, &pre, bx);
                 for (r, o) in units.iter().enumerate() {

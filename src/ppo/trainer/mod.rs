@@ -1,6 +1,7 @@
 //! The PPO trainer: rollouts on a `VecEnv` with the policy in the plain-Rust IR (fast,
 //! allocation-free inference), updates by a learning engine (`native` or `burn`).
 
+mod layer_m;
 mod learn;
 mod rollout;
 mod sde;
@@ -271,6 +272,7 @@ impl Trainer {
             feasible_finalists: Vec::new(),
             second_look: None,
             attempt: 0,
+            dead_restarts: 0,
             recent_costs: self.recent_costs.iter().copied().collect(),
             cost_learner: self.cost.as_ref().map(CostLearner::state),
         }

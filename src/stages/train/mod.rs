@@ -27,7 +27,7 @@ use crate::ppo::{Trainer, UpdateMetrics};
 use crate::progress::Progress;
 use files::metrics_row;
 use periodic::{PeriodicEvals, Selection, SelectionState};
-use restart::Restarts;
+use restart::{Failure, Restarts};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -77,8 +77,11 @@ pub struct TrainedRun {
     pub selected: Option<Selected>,
     /// Episodes of each periodic evaluation.
     pub eval_episodes: usize,
-    /// Which attempt this policy comes from (0 unless `ppo.restart_at` restarted the run).
+    /// Which attempt this policy comes from (0 unless `ppo.restart_at` or a dead Layer-M
+    /// restarted the run).
     pub attempt: usize,
+    /// How many of the restarts a dead Layer-M made (`ppo.dead_layer_m_below`).
+    pub dead_restarts: usize,
 }
 
 /// The policy model selection kept: when, and its score.
@@ -133,9 +136,12 @@ fn periodic_target(opts: &TrainOptions) -> Result<Option<f64>, StageError> {
     Ok(target)
 }
 
+/// Where a run's restarts stand: its attempt, and how many restarts a dead Layer-M made.
+type Attempts = (usize, usize);
+
 /// The trainer, fresh or from the checkpoint, with the files set up for it to write; and what
-/// the resumed run's selection had kept, and its attempt.
-fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, SelectionState, usize), StageError> {
+/// the resumed run's selection had kept, and its attempts.
+fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, SelectionState, Attempts), StageError> {
     match &opts.start {
         Start::Fresh | Start::Warm(_) => {
             let mut ppo = opts.cfg.ppo.clone();
@@ -150,7 +156,7 @@ fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, SelectionS
             let cfg = RunConfig { ppo, ..opts.cfg.clone() };
             write_atomic(&files.config, cfg.to_toml().as_bytes()).map_err(io(&files.config))?;
             files.start_tables(opts.periodic.is_some(), cfg.ppo.select_every > 0)?;
-            Ok((trainer, SelectionState::default(), 0))
+            Ok((trainer, SelectionState::default(), (0, 0)))
         }
         Start::Resume => {
             if !files.checkpoint.exists() {
@@ -174,7 +180,7 @@ fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, SelectionS
                 feasible_finalists: std::mem::take(&mut c.feasible_finalists),
                 looked: c.second_look.take(),
             };
-            let attempt = c.attempt;
+            let attempts = (c.attempt, c.dead_restarts);
             keep_rows_up_to(&files.metrics, METRICS_HEADER, c.updates as u64).map_err(io(&files.metrics))?;
             if opts.periodic.is_some() {
                 keep_rows_up_to(&files.evals, EVAL_HEADER, c.steps).map_err(io(&files.evals))?;
@@ -182,7 +188,7 @@ fn start(opts: &TrainOptions, files: &TrainFiles) -> Result<(Trainer, SelectionS
             if c.cfg.select_every > 0 {
                 keep_rows_up_to(&files.selections, SELECTION_HEADER, c.steps).map_err(io(&files.selections))?;
             }
-            Ok((Trainer::resume(c, opts.steps)?, selected, attempt))
+            Ok((Trainer::resume(c, opts.steps)?, selected, attempts))
         }
     }
 }
@@ -192,11 +198,11 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
     let target = periodic_target(opts)?;
     std::fs::create_dir_all(opts.dir).map_err(io(opts.dir))?;
     let files = TrainFiles::in_dir(opts.dir);
-    let (mut trainer, selected, attempt) = start(opts, &files)?;
+    let (mut trainer, selected, (attempt, dead_restarts)) = start(opts, &files)?;
     let mut csv = files.metrics_writer()?;
     let mut evals = opts.periodic.clone().map(|p| PeriodicEvals::new(p, target, trainer.steps()));
     let mut selection = Selection::new(&trainer, selected);
-    let mut restarts = Restarts::new(opts.env, &trainer, attempt);
+    let mut restarts = Restarts::new(opts.env, &trainer, attempt, dead_restarts);
     let total = trainer.cfg().total_steps;
     progress.begin(&trainer.spec().id, Some(total), "steps");
     progress.set(trainer.steps().min(total));
@@ -228,11 +234,17 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
         }
         selection.maybe_run(&mut trainer, &files.selections)?;
         if let Some(r) = restarts.maybe_restart(&mut trainer, selection.best().map(|b| b.mean))? {
+            let why = match r.failure {
+                Failure::Score(score) => format!("returns {score:.2} at {} steps (below ppo.restart_below)", r.steps),
+                Failure::DeadLayerM(share) => format!(
+                    "has a dead Layer-M at {} steps ({:.2} % of the rollout's states fire it, below ppo.dead_layer_m_below)",
+                    r.steps,
+                    100.0 * share
+                ),
+            };
             progress.note(&format!(
-                "attempt {} returns {:.2} at {} steps (below ppo.restart_below): attempt {} starts from a fresh seed",
+                "attempt {} {why}: attempt {} starts from a fresh seed",
                 restarts.attempt - 1,
-                r.score,
-                r.steps,
                 restarts.attempt
             ));
             (trainer, metrics) = (r.trainer, Vec::new());
@@ -243,13 +255,13 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
             selection = Selection::new(&trainer, SelectionState::default());
             // the tables were just restarted: the checkpoint must be the new attempt's too, or a
             // resume would continue the failed attempt past its check
-            save_checkpoint(&trainer, &selection, restarts.attempt, &files)?;
+            save_checkpoint(&trainer, &selection, &restarts, &files)?;
             last_checkpoint = trainer.wall_s();
         }
         let stop = progress.stop_requested();
         if stop || trainer.wall_s() - last_checkpoint >= CHECKPOINT_EVERY_S {
             csv.flush().map_err(io(&files.metrics))?;
-            save_checkpoint(&trainer, &selection, restarts.attempt, &files)?;
+            save_checkpoint(&trainer, &selection, &restarts, &files)?;
             last_checkpoint = trainer.wall_s();
         }
         if stop {
@@ -262,13 +274,13 @@ pub fn run(opts: &TrainOptions, progress: &dyn Progress) -> Result<TrainedRun, S
     }
     progress.end();
     csv.flush().map_err(io(&files.metrics))?;
-    finish(trainer, selection, evals, metrics, restarts.attempt, &files, progress)
+    finish(trainer, selection, evals, metrics, &restarts, &files, progress)
 }
 
 fn save_checkpoint(
     trainer: &Trainer,
     selection: &Selection,
-    attempt: usize,
+    restarts: &Restarts,
     files: &TrainFiles,
 ) -> Result<(), StageError> {
     let c = Checkpoint {
@@ -276,7 +288,8 @@ fn save_checkpoint(
         finalists: selection.kept.finalists.clone(),
         feasible_finalists: selection.kept.feasible_finalists.clone(),
         second_look: selection.kept.looked.clone(),
-        attempt,
+        attempt: restarts.attempt,
+        dead_restarts: restarts.dead_restarts,
         ..trainer.checkpoint()
     };
     c.save(&files.checkpoint).map_err(crate::ppo::PpoError::from)?;
@@ -290,12 +303,12 @@ fn finish(
     mut selection: Selection,
     evals: Option<PeriodicEvals>,
     metrics: Vec<UpdateMetrics>,
-    attempt: usize,
+    restarts: &Restarts,
     files: &TrainFiles,
     progress: &dyn Progress,
 ) -> Result<TrainedRun, StageError> {
     let looked = selection.second_look(&mut trainer, &files.finalists, &|line| progress.note(line))?;
-    save_checkpoint(&trainer, &selection, attempt, files)?;
+    save_checkpoint(&trainer, &selection, restarts, files)?;
     let points = read_return_curve(&files.metrics).map_err(io(&files.metrics))?;
     let env = &trainer.spec().id;
     if trainer.has_costs() {
@@ -337,6 +350,7 @@ fn finish(
         solved,
         selected,
         eval_episodes,
-        attempt,
+        attempt: restarts.attempt,
+        dead_restarts: restarts.dead_restarts,
     })
 }
