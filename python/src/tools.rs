@@ -12,7 +12,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// One output's range as a dict: `min`, `max`, `argmin`, `argmax`, `exact`.
 fn range_dict<'py>(py: Python<'py>, r: &Range) -> PyResult<Bound<'py, PyDict>> {
@@ -28,7 +28,7 @@ fn range_dict<'py>(py: Python<'py>, r: &Range) -> PyResult<Bound<'py, PyDict>> {
 /// The range of every output of the network in `net_path` (any network or policy file) over
 /// the box `lo..hi`: `exact` (sound bounds, closed by branch and bound), `bayesopt` or `random`.
 #[pyfunction]
-#[pyo3(signature = (net_path, lo, hi, method="exact", samples=10_000, max_boxes=200_000))]
+#[pyo3(signature = (net_path, lo, hi, method="exact", samples=magnets::stages::verify::DEFAULT_SAMPLES, max_boxes=magnets::stages::verify::ONE_BOX_MAX_BOXES))]
 pub fn verify_box<'py>(
     py: Python<'py>,
     net_path: PathBuf,
@@ -61,7 +61,7 @@ pub fn verify_box<'py>(
 /// with `answer` (`sat`, `unsat`, `timeout`, `unknown`), `how`, `seconds`, and for `sat` the
 /// counterexample `x` and the network's outputs `y` there.
 #[pyfunction]
-#[pyo3(signature = (net_path, vnnlib_path, timeout=None, max_boxes=10_000_000))]
+#[pyo3(signature = (net_path, vnnlib_path, timeout=None, max_boxes=magnets::stages::property::DEFAULT_MAX_BOXES))]
 pub fn verify_vnnlib<'py>(
     py: Python<'py>,
     net_path: PathBuf,
@@ -69,14 +69,7 @@ pub fn verify_vnnlib<'py>(
     timeout: Option<f64>,
     max_boxes: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let started = Instant::now();
-    let deadline = match timeout {
-        Some(t) if !(t.is_finite() && t > 0.0) => {
-            return Err(PyValueError::new_err(format!("timeout must be a positive number of seconds, got {t}")))
-        }
-        Some(t) => started + Duration::from_secs_f64(t),
-        None => started + Duration::from_secs(100 * 365 * 24 * 3600),
-    };
+    let deadline = magnets::stages::property::deadline(Instant::now(), timeout, "timeout").map_err(stage_err)?;
     let opts = PropertyOptions { net: &net_path, property: &vnnlib_path, deadline, max_boxes, out: None };
     let done = py.detach(|| magnets::stages::property::run(&opts)).map_err(stage_err)?;
     let d = PyDict::new(py);

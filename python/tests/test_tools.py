@@ -117,7 +117,8 @@ def test_a_tree_policy_exports_its_programs_by_default(tmp_path):
     doc = {"env": "CartPole-v1", "kind": "viper", "action_space": {"type": "discrete", "n": 2}, "net": {"tree": tree}}
     policy.write_text(json.dumps(doc))
     files = magnets.export(policy, [], tmp_path / "out")
-    assert sorted(Path(f).suffix for f in files if Path(f).stem == "policy") == [".c", ".py", ".rs"]
+    suffixes = sorted(Path(f).suffix for f in files)
+    assert {".py", ".c", ".h", ".rs"} <= set(suffixes) and not {".onnx", ".nnet", ".vnnlib"} & set(suffixes), suffixes
     spec = importlib.util.spec_from_file_location("exported_tree", tmp_path / "out" / "policy.py")
     program = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(program)

@@ -15,7 +15,7 @@ use magnets::stages::verify::{self, GridOptions, MethodChoice};
 use magnets::verify::grid::{GridReport, Shard};
 use magnets::verify::parse_box;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 /// Output ranges of a policy over every hypercube of the env's grid (`verify grid`, or
 /// `verify <ENV> --policy FILE`), of any network over one box (`verify box`, or `verify --net
@@ -61,7 +61,7 @@ struct VnnlibArgs {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Boxes the branch and bound may bound per objective before answering `unknown`.
-    #[arg(long, default_value_t = 10_000_000)]
+    #[arg(long, default_value_t = magnets::stages::property::DEFAULT_MAX_BOXES)]
     max_boxes: usize,
 }
 
@@ -73,7 +73,7 @@ struct MethodArgs {
     #[arg(long, default_value = "exact")]
     method: String,
     /// Samples of the random method.
-    #[arg(long, default_value_t = 10_000)]
+    #[arg(long, default_value_t = verify::DEFAULT_SAMPLES)]
     samples: usize,
     /// Evaluations per extreme of the bayesopt method (default: the env's
     /// verify.bayesopt.budget, 50 for one box).
@@ -197,7 +197,7 @@ pub fn run(args: Args) -> Result<()> {
                     grid(GridArgs { env, policy, grid: s.grid, out, shard: s.shard, method: s.method })
                 }
                 (None, Some(net)) if s.vnnlib.is_some() => {
-                    let max_boxes = s.method.max_boxes.unwrap_or(10_000_000);
+                    let max_boxes = s.method.max_boxes.unwrap_or(magnets::stages::property::DEFAULT_MAX_BOXES);
                     let v = VnnlibArgs { net, vnnlib: s.vnnlib.expect("checked"), timeout: s.timeout, out: s.out, max_boxes };
                     property(v, started)
                 }
@@ -264,19 +264,15 @@ fn print_action_sets(r: &GridReport, n: usize) {
 fn one_box(a: BoxArgs) -> Result<()> {
     let net = read_net_file(&a.net)?.into_net("verify --net")?;
     let bx = parse_box(&a.bx).map_err(anyhow::Error::msg)?;
-    let method = a.method.choice().method(Default::default(), a.method.max_boxes.unwrap_or(200_000))?;
+    let method =
+        a.method.choice().method(Default::default(), a.method.max_boxes.unwrap_or(verify::ONE_BOX_MAX_BOXES))?;
     let ranges = verify::one_box(&net, &bx, method)?;
     println!("{}", serde_json::json!({ "outputs": ranges }));
     Ok(())
 }
 
 fn property(a: VnnlibArgs, started: Instant) -> Result<()> {
-    let deadline = match a.timeout {
-        Some(t) if !(t.is_finite() && t > 0.0) => bail!("--timeout must be a positive number of seconds, got {t}"),
-        Some(t) => started + Duration::from_secs_f64(t),
-        // no limit: a deadline far beyond any run
-        None => started + Duration::from_secs(100 * 365 * 24 * 3600),
-    };
+    let deadline = magnets::stages::property::deadline(started, a.timeout, "--timeout")?;
     let opts =
         PropertyOptions { net: &a.net, property: &a.vnnlib, deadline, max_boxes: a.max_boxes, out: a.out.as_deref() };
     let done = magnets::stages::property::run(&opts)?;

@@ -12,6 +12,23 @@ use crate::verify::vnnlib;
 use std::path::Path;
 use std::time::Instant;
 
+/// Boxes the branch and bound may bound per objective of a property unless a user gives them
+/// (`--max-boxes`, `verify_vnnlib(max_boxes=)`).
+pub const DEFAULT_MAX_BOXES: usize = 10_000_000;
+
+/// The deadline of a run that started at `started` and may take `timeout` seconds (none: no
+/// limit, a deadline far beyond any run); a timeout that is not a positive number is refused,
+/// naming it as the caller calls it (`name`: `--timeout`, `timeout`).
+pub fn deadline(started: Instant, timeout: Option<f64>, name: &str) -> Result<Instant, StageError> {
+    match timeout {
+        Some(t) if !(t.is_finite() && t > 0.0) => {
+            Err(StageError::Invalid(format!("{name} must be a positive number of seconds, got {t}")))
+        }
+        Some(t) => Ok(started + std::time::Duration::from_secs_f64(t)),
+        None => Ok(started + std::time::Duration::from_secs(100 * 365 * 24 * 3600)),
+    }
+}
+
 /// A property to decide.
 pub struct PropertyOptions<'a> {
     pub net: &'a Path,

@@ -6,10 +6,16 @@ use super::{io, StageError};
 use crate::nn::ReluNet;
 use crate::policy::PolicyFile;
 use crate::progress::Progress;
-use crate::verify::bayesopt::{bayesopt_ranges, BayesOptOptions};
+use crate::verify::bayesopt::BayesOptOptions;
 use crate::verify::grid::{merge as merge_reports, verify_policy_shard, Grid, GridReport, Method, Shard};
-use crate::verify::{exact_range, random_ranges, ExactOptions, InputBox, Range};
+use crate::verify::{ExactOptions, InputBox, Range};
 use std::path::{Path, PathBuf};
+
+/// Samples of the random method unless a user gives them (`--samples`, `verify_box(samples=)`).
+pub const DEFAULT_SAMPLES: usize = 10_000;
+/// Boxes the exact method may bound per extreme of one box (`verify --net --box`,
+/// `verify_box`) unless a user gives them; a grid's come from its env's `[verify]`.
+pub const ONE_BOX_MAX_BOXES: usize = 200_000;
 
 /// The method settings a user gives by name and flags (`--method`, `--samples`, ...).
 #[derive(Clone, Debug)]
@@ -101,11 +107,7 @@ pub fn one_box(net: &ReluNet, bx: &InputBox, method: Method) -> Result<Vec<Range
             net.in_dim()
         )));
     }
-    Ok(match method {
-        Method::Random { samples } => random_ranges(net, bx, samples, 0),
-        Method::BayesOpt(o) => bayesopt_ranges(net, bx, &o, 0),
-        Method::Exact(opts) => (0..net.out_dim()).map(|j| exact_range(net, bx, j, &opts)).collect(),
-    })
+    Ok(method.ranges(net, bx, 0))
 }
 
 /// Join the slice reports `files` of one grid into the whole report at `out`, with its heatmap

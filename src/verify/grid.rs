@@ -157,6 +157,18 @@ pub enum Method {
     Exact(ExactOptions),
 }
 
+impl Method {
+    /// The range of every output of `net` over `bx`; `seed` picks the sampling methods' stream
+    /// (a grid gives each cube its index).
+    pub fn ranges(&self, net: &ReluNet, bx: &InputBox, seed: u64) -> Vec<Range> {
+        match self {
+            Method::Random { samples } => random_ranges(net, bx, *samples, seed),
+            Method::BayesOpt(opts) => super::bayesopt::bayesopt_ranges(net, bx, opts, seed),
+            Method::Exact(opts) => (0..net.out_dim()).map(|j| exact_range(net, bx, j, opts)).collect(),
+        }
+    }
+}
+
 /// Actions the policy may take in a cube, by the paper's overlap rule.
 pub fn action_set(ranges: &[Range]) -> Vec<usize> {
     let best = (0..ranges.len()).max_by(|a, b| ranges[*a].max.total_cmp(&ranges[*b].max)).expect("outputs");
@@ -176,11 +188,7 @@ pub fn verify_grid(
         .into_par_iter()
         .map(|i| {
             let bx = grid.cube(i);
-            let ranges = match method {
-                Method::Random { samples } => random_ranges(net, &bx, samples, i as u64),
-                Method::BayesOpt(opts) => super::bayesopt::bayesopt_ranges(net, &bx, &opts, i as u64),
-                Method::Exact(opts) => (0..net.out_dim()).map(|j| exact_range(net, &bx, j, &opts)).collect(),
-            };
+            let ranges = method.ranges(net, &bx, i as u64);
             let discrete = matches!(space, Space::Discrete(_));
             let actions = if discrete { action_set(&ranges) } else { Vec::new() };
             let (argmax_actions, argmax_exact) = match method {
