@@ -1,5 +1,23 @@
-//! Acrobot-v1, ported from Gymnasium 1.x `acrobot.py`: "book" dynamics, one RK4 step of
-//! dt = 0.2, angle wrapping and velocity clipping, 500 steps.
+//! Acrobot-v1, ported from Gymnasium 1.x `acrobot.py` (Sutton's acrobot): two links joined in a
+//! chain, hanging from a fixed pivot, swung up by a torque at the joint between them only.
+//!
+//! - *Actions*: `Discrete(3)`: a torque of -1, 0 or +1 N·m at the actuated joint.
+//! - *Observation*: `Box(6)`: cos θ1, sin θ1, cos θ2, sin θ2 (θ1 the first link's angle from
+//!   hanging down, θ2 the second's relative to the first), and the angular velocities θ1' in
+//!   ±4π and θ2' in ±9π rad/s.
+//! - *Dynamics*: the "book" equations (Sutton and Barto; links 1 m, 1 kg, centres of mass
+//!   at 0.5 m, moments of inertia 1, g = 9.8), integrated by one RK4 step of 0.2 s, then
+//!   both angles wrapped into [-π, π) and the velocities clipped — Gymnasium's order,
+//!   bit-exact (tests/gym_parity.rs). No torque noise (Gymnasium's `torque_noise_max` is 0).
+//! - *Reward*: -1 for every step that does not end the episode, 0 for the one that does.
+//! - *Start*: all four state entries uniform in [-0.1, 0.1].
+//! - *End*: terminated when the free end rises above the pivot by more than one link,
+//!   -cos θ1 - cos(θ1 + θ2) > 1; truncated after 500 steps. Solved at an average return of -100.
+//! - *Arguments*: none (Gymnasium's dynamics are "book" by default; its "nips" variant is not
+//!   ported).
+//! - *Version*: v1, Gymnasium's current.
+//! - *Drawing*: Gymnasium's 500 x 500 screen (the links, the joints, the target line one link
+//!   above the pivot), 15 frames a second.
 
 use super::registry::{boxed, EnvEntry};
 use super::NpRandom;

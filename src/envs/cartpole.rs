@@ -1,4 +1,23 @@
-//! CartPole-v1, ported from Gymnasium 1.x `cartpole.py` (Euler integrator, 500 steps).
+//! CartPole-v1, ported from Gymnasium 1.x `cartpole.py` (Barto, Sutton and Anderson's cart-pole):
+//! a pole hinged on a cart that moves along a frictionless track, balanced by pushing the cart.
+//!
+//! - *Actions*: `Discrete(2)`: 0 pushes the cart left, 1 right, with a force of 10 N.
+//! - *Observation*: `Box(4)` of cart position (±4.8), cart velocity (unbounded), pole angle
+//!   (±0.418 rad, 24°) and pole angular velocity (unbounded); the bounds are twice the limits
+//!   at which an episode ends.
+//! - *Dynamics*: the classic equations of motion (cart 1 kg, pole 0.1 kg, half-length 0.5 m,
+//!   g = 9.8), one explicit Euler step of 0.02 s, in Gymnasium's operation order so that every
+//!   trajectory agrees with Gymnasium's to the last bit (tests/gym_parity.rs).
+//! - *Reward*: +1 for every step, the terminating one included.
+//! - *Start*: every state entry uniform in [-0.05, 0.05] (numpy's generator, seeded as
+//!   Gymnasium seeds it).
+//! - *End*: terminated when the pole leans past ±12° or the cart leaves ±2.4 m; truncated
+//!   after 500 steps. Solved at an average return of 475.
+//! - *Arguments*: none. Gymnasium's `sutton_barto_reward` (0 a step, -1 at the end) is not
+//!   taken, nor the Euler variant `kinematics_integrator = "semi-implicit"`.
+//! - *Version*: v1 (Gymnasium's current): 500 steps and threshold 475 (v0: 200 and 195).
+//! - *Drawing*: Gymnasium's 600 x 400 screen at 125 px a metre (the cart 50 x 30 px, the pole
+//!   10 x 125 px), 50 frames a second.
 
 use super::registry::{boxed, EnvEntry};
 use super::NpRandom;

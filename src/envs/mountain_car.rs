@@ -1,4 +1,19 @@
-//! MountainCar-v0, ported from Gymnasium 1.x `mountain_car.py` (200 steps).
+//! MountainCar-v0, ported from Gymnasium 1.x `mountain_car.py` (Moore's mountain car): a car in
+//! a valley, too weak to drive up the right hill directly, that must rock back and forth.
+//!
+//! - *Actions*: `Discrete(3)`: 0 accelerates left, 1 does nothing, 2 accelerates right.
+//! - *Observation*: `Box(2)`: position in [-1.2, 0.6] and velocity in [-0.07, 0.07].
+//! - *Dynamics*: velocity += (action - 1) · 0.001 - cos(3 · position) · 0.0025, clipped to
+//!   ±0.07; position += velocity, clipped to [-1.2, 0.6], where a car at the left wall stops
+//!   (velocity 0 when it hits -1.2 moving left). Bit-exact with Gymnasium (tests/gym_parity.rs).
+//! - *Reward*: -1 for every step.
+//! - *Start*: position uniform in [-0.6, -0.4], velocity 0.
+//! - *End*: terminated when position >= 0.5 (the flag) with velocity >= 0; truncated after 200
+//!   steps. Solved at an average return of -110.
+//! - *Arguments*: none (Gymnasium's `goal_velocity` is not taken: always 0).
+//! - *Version*: v0, Gymnasium's current.
+//! - *Drawing*: Gymnasium's 600 x 400 screen (the hill's curve, the car with its wheels, the
+//!   flag), 30 frames a second.
 
 use super::registry::{boxed, EnvEntry};
 use super::NpRandom;

@@ -1,4 +1,18 @@
-//! MountainCarContinuous-v0, ported from Gymnasium 1.x `continuous_mountain_car.py` (999 steps).
+//! MountainCarContinuous-v0, ported from Gymnasium 1.x `continuous_mountain_car.py`: the mountain
+//! car with a continuous engine, paying for the fuel it burns.
+//!
+//! - *Actions*: `Box(1)` in [-1, 1]: the engine's force (clipped to the box).
+//! - *Observation*: `Box(2)`: position in [-1.2, 0.6] and velocity in [-0.07, 0.07].
+//! - *Dynamics*: velocity += force · 0.0015 - 0.0025 · cos(3 · position), clipped to ±0.07;
+//!   position += velocity, clipped, a car at the left wall stopped — in Gymnasium's mix of
+//!   float32 and float64 (below), bit-exact (tests/gym_parity.rs).
+//! - *Reward*: -0.1 · force² every step, and +100 on reaching the goal.
+//! - *Start*: position uniform in [-0.6, -0.4], velocity 0.
+//! - *End*: terminated when position >= 0.45 with velocity >= 0; truncated after 999 steps.
+//!   Solved at an average return of 90.
+//! - *Arguments*: none (Gymnasium's `goal_velocity` is not taken: always 0).
+//! - *Version*: v0, Gymnasium's current.
+//! - *Drawing*: as MountainCar-v0's, 30 frames a second.
 //!
 //! Gymnasium computes this env with a mix of numpy float32 and Python floats and stores the
 //! state as float32 after every step. To agree to the last bit we replay numpy 2's promotion

@@ -1,4 +1,18 @@
-//! Pendulum-v1, ported from Gymnasium 1.x `pendulum.py` (semi-implicit Euler, 200 steps).
+//! Pendulum-v1, ported from Gymnasium 1.x `pendulum.py`: an inverted pendulum swung up from any
+//! angle and held upright by a torque at its pivot.
+//!
+//! - *Actions*: `Box(1)` in [-2, 2]: the torque at the pivot (clipped to the box).
+//! - *Observation*: `Box(3)`: cos θ, sin θ (θ = 0 upright) and the angular velocity in ±8 rad/s.
+//! - *Dynamics*: θ'' = 3g/(2l) sin θ + 3/(m l²) u (g = 10, m = 1 kg, l = 1 m), one
+//!   semi-implicit Euler step of 0.05 s: the velocity first (clipped to ±8), then the angle
+//!   with the new velocity. Bit-exact with Gymnasium (the float32 terms below).
+//! - *Reward*: -(θ² + 0.1 θ'² + 0.001 u²), θ normalized into [-π, π): 0 at best, about -16.3
+//!   at worst.
+//! - *Start*: θ uniform in [-π, π], θ' uniform in [-1, 1].
+//! - *End*: never terminated; truncated after 200 steps. No reward threshold.
+//! - *Arguments*: none (Gymnasium's `g` is not taken: always 10).
+//! - *Version*: v1, Gymnasium's current.
+//! - *Drawing*: Gymnasium's 500 x 500 screen (the rod, the axle), 30 frames a second.
 //!
 //! The torque is a numpy float32 in Gymnasium, so the terms that touch it are float32
 //! arithmetic (numpy 2 promotion); they are computed in f32 here for bit-exact parity.
