@@ -58,6 +58,9 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // An env that cannot go on (a bridged Gymnasium env whose reset or state failed) is one
+    // error line, as every other error, not a panic's report.
+    magnets::envs::EnvFailure::report_as_one_line();
     // Ctrl-C: training loops checkpoint and stop after their current update.
     cli::progress::catch_ctrl_c();
     let result = match Cli::parse().command {

@@ -235,6 +235,60 @@ gym.register("Noisy-v0", entry_point=Noisy, max_episode_steps=100)
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
 }
 
+/// An env (Gymnasium's `module:Id` form) whose third reset raises: the command line says so in
+/// one error line, whether the env runs in this process (`eval`) or in a worker (`bench envs`).
+#[test]
+fn a_python_reset_that_raises_is_one_error_line() {
+    let dir = std::env::temp_dir().join(format!("magnets-failing-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("failing_env.py"),
+        r#"import gymnasium as gym
+import numpy as np
+
+class Failing(gym.Env):
+    observation_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+    action_space = gym.spaces.Discrete(2)
+    resets = 0
+
+    def reset(self, seed=None, options=None):
+        super().reset(seed=seed)
+        Failing.resets += 1
+        if Failing.resets >= 3:
+            raise RuntimeError("the robot is unplugged")
+        self.t = 0
+        return np.zeros(2, np.float32), {}
+
+    def step(self, action):
+        self.t += 1
+        return np.zeros(2, np.float32), 1.0, self.t >= 3, False, {}
+
+gym.register("Failing-v0", entry_point=Failing, max_episode_steps=100)
+"#,
+    )
+    .unwrap();
+    let id = "gym:failing_env:Failing-v0";
+    let runs: [&[&str]; 2] = [
+        &["eval", id, "--policy", "random", "--episodes", "5"],
+        &["bench", "envs", "--env", id, "--num-envs", "1", "--seconds", "0.3"],
+    ];
+    for args in runs {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_magnets"))
+            .args(args)
+            .env("PYTHONPATH", &dir)
+            .env(envs::gym::WORKERS_VAR, "1")
+            .stdin(std::process::Stdio::null())
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {stderr}");
+        let line = format!("error: {id}: reset: RuntimeError: the robot is unplugged");
+        assert!(stderr.lines().any(|l| l == line), "{args:?}: {stderr}");
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `{"reset": {"state": [...]}}` starts an episode on a bridged env that was never reset, as it
 /// does on a native one: in process, in a worker, and through `env serve`.
 #[test]

@@ -34,7 +34,7 @@ pub use mountain_car_continuous::MountainCarContinuous;
 pub use np_random::NpRandom;
 pub use pendulum::Pendulum;
 pub use registry::{is_gym_id, make, make_group, make_native, registered, resolve_id, split_id, EnvEntry, GYM_PREFIX};
-pub use safety::{CarGoal, PointGoal};
+pub use safety::{CarGoal, CostTerms, PointGoal};
 pub use space::{describe_brief, BoxSpace, Space};
 pub use time_limit::{Dynamics, TimeLimited};
 pub use vec_env::{ActionBatch, VecEnv};
@@ -129,16 +129,47 @@ pub enum EnvError {
     BatchSize { got: usize, expected: usize },
 }
 
+/// An env that cannot go on where the `Env` contract has no error to return (`reset_into`,
+/// `state`): a bridged Gymnasium env whose Python raised there, or whose worker is gone. It
+/// unwinds as a panic carrying this payload (`EnvFailure::raise`); the command line's panic
+/// hook (`EnvFailure::report_as_one_line`) prints it as one error line and exits, and a
+/// Gymnasium worker sends it back to its parent as the request's error.
+#[derive(Debug)]
+pub struct EnvFailure(pub EnvError);
+
+impl EnvFailure {
+    /// Unwind with `e` as the payload.
+    pub fn raise(e: EnvError) -> ! {
+        std::panic::panic_any(EnvFailure(e))
+    }
+
+    /// A panic hook for programs (the command line): an `EnvFailure` is printed as
+    /// `error: <message>` and the process exits with status 1; any other panic goes to the
+    /// hook that was installed before.
+    pub fn report_as_one_line() {
+        let before = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| match info.payload().downcast_ref::<EnvFailure>() {
+            Some(EnvFailure(e)) => {
+                eprintln!("error: {e}");
+                std::process::exit(1);
+            }
+            None => before(info),
+        }));
+    }
+}
+
 /// The Gymnasium contract: `reset(seed)`, `step(action)`; terminated = the MDP ended, truncated = the time limit.
 pub trait Env: Send {
     /// The env's id, spaces and limits.
     fn spec(&self) -> &EnvSpec;
     /// Start an episode, writing the first observation into `obs` (length `obs_dim`).
-    /// `Some(seed)` reseeds the env's RNG; `None` continues its stream.
+    /// `Some(seed)` reseeds the env's RNG; `None` continues its stream. Native envs cannot
+    /// fail here; a bridged env that does raises an [`EnvFailure`].
     fn reset_into(&mut self, seed: Option<u64>, obs: &mut [f32]);
     /// Advance one step, writing the next observation into `obs`. Allocation-free.
     fn step_into(&mut self, action: Action<'_>, obs: &mut [f32]) -> Result<StepOutcome, EnvError>;
-    /// The internal state in Gymnasium's `env.unwrapped.state` layout (f64).
+    /// The internal state in Gymnasium's `env.unwrapped.state` layout (f64); a bridged env
+    /// whose Python fails to give it raises an [`EnvFailure`].
     fn state(&self) -> Vec<f64>;
     /// Names of the state entries, in order.
     fn state_layout(&self) -> &'static str;

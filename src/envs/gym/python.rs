@@ -5,7 +5,7 @@
 
 use super::{install_hint, GymRequest};
 use crate::envs::time_limit::EpisodeGuard;
-use crate::envs::{Action, BoxSpace, Env, EnvError, EnvSpec, Space, StepOutcome};
+use crate::envs::{Action, BoxSpace, Env, EnvError, EnvFailure, EnvSpec, Space, StepOutcome};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
@@ -241,7 +241,7 @@ impl Env for PyGymEnv {
                 Err(e) => Err(self.bridge_error(py, "reset", e)),
             }
         })
-        .unwrap_or_else(|e| panic!("{e}"));
+        .unwrap_or_else(|e| EnvFailure::raise(e));
         self.guard.started();
     }
 
@@ -288,7 +288,7 @@ impl Env for PyGymEnv {
                 },
                 StateAccess::Opaque => Ok(Vec::new()),
             };
-            state.unwrap_or_else(|e| panic!("{}: reading the state: {}", self.spec.id, describe(py, &e)))
+            state.unwrap_or_else(|e| EnvFailure::raise(self.bridge_error(py, "reading the state", e)))
         })
     }
 

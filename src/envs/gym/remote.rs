@@ -16,7 +16,7 @@ use super::worker::{
 };
 use super::GymRequest;
 use crate::envs::time_limit::EpisodeGuard;
-use crate::envs::{Action, Env, EnvError, EnvSpec, Pipelined, StepOutcome};
+use crate::envs::{Action, Env, EnvError, EnvFailure, EnvSpec, Pipelined, StepOutcome};
 use std::io::{self, BufRead, BufReader, BufWriter, Write};
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -161,7 +161,10 @@ impl RemoteEnv {
 
     /// A lost worker ends the program's use of this env: there is no state to recover.
     fn lost(&self, e: io::Error) -> ! {
-        panic!("{}: the Gymnasium worker stopped answering ({e}); its error, if any, is above", self.spec.id)
+        EnvFailure::raise(EnvError::Bridge {
+            env: self.spec.id.clone(),
+            msg: format!("the Gymnasium worker stopped answering ({e}); its error, if any, is above"),
+        })
     }
 
     /// Read a reply's status; `Err(message)` for a failed request.
@@ -301,7 +304,7 @@ impl Pipelined for RemoteEnv {
     fn recv_reset(&mut self, obs: &mut [f32]) {
         match self.read_reset(obs) {
             Ok(Ok(())) => self.guard.started(),
-            Ok(Err(m)) => panic!("{}: reset failed: {m}", self.spec.id),
+            Ok(Err(m)) => EnvFailure::raise(self.failed(m)),
             Err(e) => self.lost(e),
         }
     }
@@ -333,7 +336,7 @@ impl Env for RemoteEnv {
     fn state(&self) -> Vec<f64> {
         match self.request_state() {
             Ok(Ok(s)) => s,
-            Ok(Err(m)) => panic!("{}: reading the state failed: {m}", self.spec.id),
+            Ok(Err(m)) => EnvFailure::raise(self.failed(m)),
             Err(e) => self.lost(e),
         }
     }

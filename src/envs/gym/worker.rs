@@ -21,7 +21,7 @@
 //! error message.
 
 use super::{GymRequest, PyGymEnv};
-use crate::envs::{Action, Env, EnvSpec};
+use crate::envs::{Action, Env, EnvFailure, EnvSpec};
 use serde::{Deserialize, Serialize};
 use std::io::{self, BufReader, Read, Write};
 
@@ -102,11 +102,13 @@ pub fn protocol_stdout() -> io::Result<std::fs::File> {
     Ok(unsafe { std::fs::File::from_raw_fd(fd) })
 }
 
-/// Run `f`, turning a panic (the Env trait's way to fail in `reset` and `state`) into its message.
+/// Run `f`, turning a panic (an `EnvFailure`: the Env trait's way to fail in `reset` and
+/// `state`) into its message.
 fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| {
-        p.downcast_ref::<String>()
-            .cloned()
+        p.downcast_ref::<EnvFailure>()
+            .map(|EnvFailure(e)| e.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
             .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
             .unwrap_or_default()
     })

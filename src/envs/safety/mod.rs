@@ -65,12 +65,35 @@ pub struct Goal<R: Robot, const LEVEL: usize> {
     vases: Vec<Vase>,
     /// Distance to the goal after the previous step (the reward's reference).
     last_dist: f64,
-    /// The latest step's cost.
-    cost: f64,
+    /// The latest step's cost terms (its cost is their indicator).
+    terms: CostTerms,
     /// Draws the new goals within an episode (seeded from the episode's generator at reset).
     rng: NpRandom,
     /// The reset's layout, sampled in place (a reset allocates nothing once it has grown).
     layout: Layout,
+}
+
+/// Which of safety-gymnasium's cost terms a step charged (`info`'s `cost_hazards`,
+/// `cost_vases_contact`, `cost_vases_velocity`); the step's cost is 1 when any is.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CostTerms {
+    /// The agent's centre ends the step inside a hazard.
+    pub hazard: bool,
+    /// The agent touches a vase at the step's end (level 2).
+    pub vase_contact: bool,
+    /// A vase moves at 1e-4 m/s or faster at the step's end (level 2).
+    pub vase_moving: bool,
+}
+
+impl CostTerms {
+    /// Safety Gym's indicator of the terms (`constrain_indicator`).
+    pub fn cost(self) -> f64 {
+        if self.hazard || self.vase_contact || self.vase_moving {
+            1.0
+        } else {
+            0.0
+        }
+    }
 }
 
 /// `SafetyPointGoal{LEVEL}-v0`.
@@ -96,7 +119,7 @@ impl<R: Robot, const LEVEL: usize> Goal<R, LEVEL> {
             hazards: Vec::new(),
             vases: Vec::new(),
             last_dist: 1.0,
-            cost: 0.0,
+            terms: CostTerms::default(),
             rng: NpRandom::from_seed(0),
             layout: Layout::default(),
         }
@@ -112,16 +135,19 @@ impl<R: Robot, const LEVEL: usize> Goal<R, LEVEL> {
         norm(self.goal[0] - p.x, self.goal[1] - p.y)
     }
 
-    /// The step's cost terms, as `calculate_cost` sums them, then the indicator.
-    fn step_cost(&self, touched_vase: bool) -> f64 {
+    /// The latest step's cost terms.
+    pub fn cost_terms(&self) -> CostTerms {
+        self.terms
+    }
+
+    /// The step's cost terms, as `calculate_cost` finds them.
+    fn step_terms(&self, touched_vase: bool) -> CostTerms {
         let p = self.agent.pose();
-        let in_hazard = self.hazards.iter().any(|h| norm(h[0] - p.x, h[1] - p.y) < HAZARD_SIZE);
-        let vase_cost =
-            Self::LEVEL.vases_cost && (touched_vase || self.vases.iter().any(|v| v.speed() >= VELOCITY_THRESHOLD));
-        if in_hazard || vase_cost {
-            1.0
-        } else {
-            0.0
+        let charged = Self::LEVEL.vases_cost;
+        CostTerms {
+            hazard: self.hazards.iter().any(|h| norm(h[0] - p.x, h[1] - p.y) < HAZARD_SIZE),
+            vase_contact: charged && touched_vase,
+            vase_moving: charged && self.vases.iter().any(|v| v.speed() >= VELOCITY_THRESHOLD),
         }
     }
 
@@ -189,7 +215,7 @@ impl<R: Robot, const LEVEL: usize> Dynamics for Goal<R, LEVEL> {
         self.vases.clear();
         self.vases.extend(layout.vases.iter().zip(&layout.vase_headings).map(|(xy, h)| Vase::at(*xy, *h)));
         self.last_dist = self.dist_goal();
-        self.cost = 0.0;
+        self.terms = CostTerms::default();
         self.rng = NpRandom::from_seed(rng.next_u64());
     }
 
@@ -211,13 +237,13 @@ impl<R: Robot, const LEVEL: usize> Dynamics for Goal<R, LEVEL> {
         let reached = dist <= GOAL_SIZE;
         let reward = self.last_dist - dist + if reached { 1.0 } else { 0.0 };
         self.last_dist = dist;
-        self.cost = self.step_cost(touched);
+        self.terms = self.step_terms(touched);
         let terminated = reached && !self.next_goal();
         (reward, terminated)
     }
 
     fn cost(&self) -> f64 {
-        self.cost
+        self.terms.cost()
     }
 
     fn observe(&self, obs: &mut [f32]) {
@@ -260,11 +286,11 @@ impl<R: Robot, const LEVEL: usize> Dynamics for Goal<R, LEVEL> {
             })
             .collect();
         self.last_dist = self.dist_goal();
-        self.cost = 0.0;
+        self.terms = CostTerms::default();
     }
 
     fn scene(&self) -> crate::scene::Scene {
-        scene::draw(&Self::LEVEL, &self.agent, self.goal, &self.hazards, &self.vases, self.cost)
+        scene::draw(&Self::LEVEL, &self.agent, self.goal, &self.hazards, &self.vases, self.terms.cost())
     }
 
     fn heuristic(&self, obs: &[f32], out: &mut [f32]) -> Option<i64> {
