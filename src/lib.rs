@@ -8,6 +8,7 @@ pub mod envs;
 pub mod export;
 pub mod file_bytes;
 pub mod imitate;
+pub mod interval;
 pub mod nn;
 pub mod pipeline;
 pub mod policy;

@@ -58,9 +58,7 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    // An env that cannot go on (a bridged Gymnasium env whose reset or state failed) is one
-    // error line, as every other error, not a panic's report.
-    magnets::envs::EnvFailure::report_as_one_line();
+    report_env_failures_as_one_line();
     // Ctrl-C: training loops checkpoint and stop after their current update.
     cli::progress::catch_ctrl_c();
     let result = match Cli::parse().command {
@@ -88,4 +86,18 @@ fn main() {
         eprintln!("error: {e:#}");
         std::process::exit(1);
     }
+}
+
+/// An env that cannot go on (`EnvFailure`: a bridged Gymnasium env whose reset or state
+/// failed, or whose worker is gone) is one error line and exit status 1, as every other error,
+/// not a panic's report; any other panic goes to the default hook.
+fn report_env_failures_as_one_line() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| match info.payload().downcast_ref::<magnets::envs::EnvFailure>() {
+        Some(magnets::envs::EnvFailure(e)) => {
+            eprintln!("error: {e}");
+            std::process::exit(1);
+        }
+        None => default(info),
+    }));
 }

@@ -82,8 +82,10 @@ fn library_modules_import_each_other_one_way() {
         panic!("import cycle: {}", cycle.join(" -> "));
     }
     // the leaves import nothing of ours but each other
-    for leaf in ["scene", "seeds", "progress", "atomic_file"] {
-        assert!(graph[leaf].is_empty(), "{leaf} imports {:?}", graph[leaf]);
+    let leaves = ["scene", "seeds", "progress", "atomic_file", "interval"];
+    for leaf in leaves {
+        let others: Vec<&String> = graph[leaf].iter().filter(|m| !leaves.contains(&m.as_str())).collect();
+        assert!(others.is_empty(), "{leaf} imports {others:?}");
     }
     for (low, high) in [("envs", "render"), ("ppo", "config"), ("ppo", "render"), ("envs", "policy")] {
         assert!(!graph[low].contains(high), "{low} imports {high}");

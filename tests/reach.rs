@@ -192,9 +192,6 @@ const B: [f64; 2] = [0.005, 0.1];
 const K: [f32; 2] = [-1.0, -1.5];
 
 impl BoxDynamics for Linear {
-    fn env_id(&self) -> &'static str {
-        "linear"
-    }
     fn state_names(&self) -> &'static [&'static str] {
         &["p", "v"]
     }
@@ -210,9 +207,6 @@ impl BoxDynamics for Linear {
     }
     fn continuing(&self, s: &[Iv]) -> Option<IvBox> {
         Some(s.to_vec())
-    }
-    fn max_steps(&self) -> usize {
-        1000
     }
 }
 

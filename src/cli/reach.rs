@@ -78,7 +78,7 @@ pub fn run(args: Args) -> Result<()> {
         anyhow!(
             "{} has no dynamics over boxes: reach runs on {}",
             args.env,
-            magnets::reach::dynamics::ENVS_WITH_BOX_DYNAMICS
+            magnets::reach::dynamics::envs_with_box_dynamics()
         )
     })?;
     if args.no_default_property {

@@ -203,4 +203,5 @@ impl Dynamics for Acrobot {
 
 /// The registry's entry of Acrobot-v1.
 pub(super) const ENTRY: EnvEntry =
-    EnvEntry::native(ID, "acrobot", include_str!("../../assets/acrobot.toml"), || boxed(Acrobot::new()));
+    EnvEntry::native(ID, "acrobot", include_str!("../../assets/acrobot.toml"), || boxed(Acrobot::new()))
+        .with_box_dynamics(|| Box::new(super::box_dynamics::acrobot::AcrobotBox));

@@ -160,4 +160,5 @@ impl Dynamics for ArchSinglePendulum {
 pub(super) const ENTRY: EnvEntry =
     EnvEntry::native(ID, "arch-single-pendulum", include_str!("../../assets/arch-single-pendulum.toml"), || {
         boxed(ArchSinglePendulum::new())
-    });
+    })
+    .with_box_dynamics(|| Box::new(super::box_dynamics::arch_single_pendulum::ArchSinglePendulumBox));

@@ -31,18 +31,18 @@ const ID: &str = "CartPole-v1";
 const POLE_COLOR: Rgba = Rgba::rgb(202, 152, 101);
 const AXLE_COLOR: Rgba = Rgba::rgb(129, 132, 203);
 
-const GRAVITY: f64 = 9.8;
+pub(crate) const GRAVITY: f64 = 9.8;
 const MASS_CART: f64 = 1.0;
-const MASS_POLE: f64 = 0.1;
-const TOTAL_MASS: f64 = MASS_POLE + MASS_CART;
+pub(crate) const MASS_POLE: f64 = 0.1;
+pub(crate) const TOTAL_MASS: f64 = MASS_POLE + MASS_CART;
 /// Half the pole's length.
-const LENGTH: f64 = 0.5;
-const POLE_MASS_LENGTH: f64 = MASS_POLE * LENGTH;
-const FORCE_MAG: f64 = 10.0;
-const TAU: f64 = 0.02;
+pub(crate) const LENGTH: f64 = 0.5;
+pub(crate) const POLE_MASS_LENGTH: f64 = MASS_POLE * LENGTH;
+pub(crate) const FORCE_MAG: f64 = 10.0;
+pub(crate) const TAU: f64 = 0.02;
 /// 12 degrees, computed as Gymnasium does (12 * 2 * pi / 360).
-const THETA_THRESHOLD: f64 = 12.0 * 2.0 * std::f64::consts::PI / 360.0;
-const X_THRESHOLD: f64 = 2.4;
+pub(crate) const THETA_THRESHOLD: f64 = 12.0 * 2.0 * std::f64::consts::PI / 360.0;
+pub(crate) const X_THRESHOLD: f64 = 2.4;
 
 /// CartPole state: x, x_dot, theta, theta_dot.
 #[derive(Clone, Debug, Default)]
@@ -152,4 +152,5 @@ impl Dynamics for CartPole {
 
 /// The registry's entry of CartPole-v1.
 pub(super) const ENTRY: EnvEntry =
-    EnvEntry::native(ID, "cartpole", include_str!("../../assets/cartpole.toml"), || boxed(CartPole::new()));
+    EnvEntry::native(ID, "cartpole", include_str!("../../assets/cartpole.toml"), || boxed(CartPole::new()))
+        .with_box_dynamics(|| Box::new(super::box_dynamics::cartpole::CartPoleBox));

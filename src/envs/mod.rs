@@ -8,6 +8,7 @@ pub(crate) mod acrobot;
 pub mod arch_single_pendulum;
 pub mod bipedal_walker;
 mod box2d;
+pub mod box_dynamics;
 mod cartpole;
 #[cfg(feature = "gym")]
 pub mod gym;
@@ -132,8 +133,8 @@ pub enum EnvError {
 /// An env that cannot go on where the `Env` contract has no error to return (`reset_into`,
 /// `state`): a bridged Gymnasium env whose Python raised there, or whose worker is gone. It
 /// unwinds as a panic carrying this payload (`EnvFailure::raise`); the command line's panic
-/// hook (`EnvFailure::report_as_one_line`) prints it as one error line and exits, and a
-/// Gymnasium worker sends it back to its parent as the request's error.
+/// hook prints it as one error line and exits, and a Gymnasium worker sends it back to its
+/// parent as the request's error.
 #[derive(Debug)]
 pub struct EnvFailure(pub EnvError);
 
@@ -141,20 +142,6 @@ impl EnvFailure {
     /// Unwind with `e` as the payload.
     pub fn raise(e: EnvError) -> ! {
         std::panic::panic_any(EnvFailure(e))
-    }
-
-    /// A panic hook for programs (the command line): an `EnvFailure` is printed as
-    /// `error: <message>` and the process exits with status 1; any other panic goes to the
-    /// hook that was installed before.
-    pub fn report_as_one_line() {
-        let before = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| match info.payload().downcast_ref::<EnvFailure>() {
-            Some(EnvFailure(e)) => {
-                eprintln!("error: {e}");
-                std::process::exit(1);
-            }
-            None => before(info),
-        }));
     }
 }
 

@@ -23,13 +23,13 @@ use crate::scene::{pygame_view, rotated_rect, Rgba, Scene, Shape};
 /// Gymnasium's id.
 const ID: &str = "MountainCar-v0";
 
-const MIN_POSITION: f64 = -1.2;
-const MAX_POSITION: f64 = 0.6;
-const MAX_SPEED: f64 = 0.07;
-const GOAL_POSITION: f64 = 0.5;
+pub(crate) const MIN_POSITION: f64 = -1.2;
+pub(crate) const MAX_POSITION: f64 = 0.6;
+pub(crate) const MAX_SPEED: f64 = 0.07;
+pub(crate) const GOAL_POSITION: f64 = 0.5;
 const GOAL_VELOCITY: f64 = 0.0;
-const FORCE: f64 = 0.001;
-const GRAVITY: f64 = 0.0025;
+pub(crate) const FORCE: f64 = 0.001;
+pub(crate) const GRAVITY: f64 = 0.0025;
 
 /// MountainCar state: position, velocity.
 #[derive(Clone, Debug, Default)]
@@ -150,4 +150,5 @@ pub(crate) fn scene_at(position: f64) -> Scene {
 
 /// The registry's entry of MountainCar-v0.
 pub(super) const ENTRY: EnvEntry =
-    EnvEntry::native(ID, "mountaincar", include_str!("../../assets/mountaincar.toml"), || boxed(MountainCar::new()));
+    EnvEntry::native(ID, "mountaincar", include_str!("../../assets/mountaincar.toml"), || boxed(MountainCar::new()))
+        .with_box_dynamics(|| Box::new(super::box_dynamics::mountain_car::MountainCarBox));

@@ -27,14 +27,15 @@ use crate::scene::Scene;
 /// Gymnasium's id.
 const ID: &str = "MountainCarContinuous-v0";
 
-const MIN_ACTION: f64 = -1.0;
-const MAX_ACTION: f64 = 1.0;
+pub(crate) const MIN_ACTION: f64 = -1.0;
+pub(crate) const MAX_ACTION: f64 = 1.0;
 const MIN_POSITION: f64 = -1.2;
 const MAX_POSITION: f64 = 0.6;
 const MAX_SPEED: f64 = 0.07;
-const GOAL_POSITION: f64 = 0.45;
+pub(crate) const GOAL_POSITION: f64 = 0.45;
 const GOAL_VELOCITY: f64 = 0.0;
-const POWER: f64 = 0.0015;
+pub(crate) const POWER: f64 = 0.0015;
+pub(crate) const GRAVITY: f64 = 0.0025;
 
 /// How numpy would type a scalar: `np.float32`, `np.float64`, or a (weak) Python float.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -159,7 +160,7 @@ impl Dynamics for MountainCarContinuous {
             force = Num::py(MAX_ACTION);
         }
         let three_pos = Num::py(3.0).mul(position);
-        let hill = Num::py(0.0025 * three_pos.v.cos());
+        let hill = Num::py(GRAVITY * three_pos.v.cos());
         velocity = velocity.add(force.mul(Num::py(POWER)).sub(hill));
         if velocity.gt(Num::py(MAX_SPEED)) {
             velocity = Num::py(MAX_SPEED);
@@ -215,4 +216,5 @@ impl Dynamics for MountainCarContinuous {
 pub(super) const ENTRY: EnvEntry =
     EnvEntry::native(ID, "mountaincar-continuous", include_str!("../../assets/mountaincar-continuous.toml"), || {
         boxed(MountainCarContinuous::new())
-    });
+    })
+    .with_box_dynamics(|| Box::new(super::box_dynamics::mountain_car::MountainCarContinuousBox));

@@ -28,12 +28,12 @@ use std::f64::consts::PI;
 /// Gymnasium's id.
 const ID: &str = "Pendulum-v1";
 
-const MAX_SPEED: f64 = 8.0;
-const MAX_TORQUE: f32 = 2.0;
-const DT: f64 = 0.05;
-const G: f64 = 10.0;
+pub(crate) const MAX_SPEED: f64 = 8.0;
+pub(crate) const MAX_TORQUE: f32 = 2.0;
+pub(crate) const DT: f64 = 0.05;
+pub(crate) const G: f64 = 10.0;
 const M: f64 = 1.0;
-const L: f64 = 1.0;
+pub(crate) const L: f64 = 1.0;
 
 /// Pendulum state: theta, theta_dot.
 #[derive(Clone, Debug, Default)]
@@ -136,4 +136,5 @@ impl Dynamics for Pendulum {
 
 /// The registry's entry of Pendulum-v1.
 pub(super) const ENTRY: EnvEntry =
-    EnvEntry::native(ID, "pendulum", include_str!("../../assets/pendulum.toml"), || boxed(Pendulum::new()));
+    EnvEntry::native(ID, "pendulum", include_str!("../../assets/pendulum.toml"), || boxed(Pendulum::new()))
+        .with_box_dynamics(|| Box::new(super::box_dynamics::pendulum::PendulumBox));

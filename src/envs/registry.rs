@@ -4,6 +4,7 @@
 //! alias, constructor and its defaults file `assets/<alias>.toml` (which holds the verification
 //! grid too). Adding an env is its file plus one line in `ENTRIES`.
 
+use super::box_dynamics::BoxDynamics;
 use super::{
     acrobot, arch_single_pendulum, bipedal_walker, cartpole, lunar_lander, mountain_car, mountain_car_continuous,
     pendulum, safety,
@@ -25,6 +26,8 @@ pub struct EnvEntry {
     make: Option<fn() -> Box<dyn Env>>,
     /// Constructor with options, for envs that take any.
     make_with: Option<MakeWith>,
+    /// Its step over boxes of states (`envs/box_dynamics/`), for envs that `reach` runs on.
+    box_dynamics: Option<fn() -> Box<dyn BoxDynamics>>,
 }
 
 impl EnvEntry {
@@ -35,15 +38,23 @@ impl EnvEntry {
         defaults: &'static str,
         make: fn() -> Box<dyn Env>,
     ) -> Self {
-        EnvEntry { id, alias, defaults, make: Some(make), make_with: None }
+        EnvEntry { id, alias, defaults, make: Some(make), make_with: None, box_dynamics: None }
     }
     /// The same env taking options.
     pub(super) const fn with_options(self, make_with: MakeWith) -> Self {
         EnvEntry { make_with: Some(make_with), ..self }
     }
+    /// The same env with its step over boxes (what `reach` composes with a policy).
+    pub(super) const fn with_box_dynamics(self, box_dynamics: fn() -> Box<dyn BoxDynamics>) -> Self {
+        EnvEntry { box_dynamics: Some(box_dynamics), ..self }
+    }
+    /// Its step over boxes, if it has one.
+    pub fn box_dynamics(&self) -> Option<fn() -> Box<dyn BoxDynamics>> {
+        self.box_dynamics
+    }
     /// An env run by Python's Gymnasium through the `gym` feature's bridge.
     const fn bridged(id: &'static str, alias: &'static str, defaults: &'static str) -> Self {
-        EnvEntry { id, alias, defaults, make: None, make_with: None }
+        EnvEntry { id, alias, defaults, make: None, make_with: None, box_dynamics: None }
     }
     /// Whether the env runs in Python's Gymnasium through the `gym` feature's bridge.
     pub fn is_bridged(&self) -> bool {

@@ -8,11 +8,11 @@
 //! dropped, and so, in turn, is every cell whose image meets a dropped one. What remains is
 //! invariant (each kept cell's image lies in the union of kept cells it meets).
 
-use super::dynamics::{BoxDynamics, Termination};
-use super::interval::{box_within, Iv, IvBox};
 use super::policy_sets::PolicySets;
 use super::tube::with_actions;
 use super::ReachSettings;
+use crate::envs::box_dynamics::{BoxDynamics, Termination};
+use crate::interval::{box_within, Iv, IvBox};
 use rayon::prelude::*;
 
 /// The largest grid an invariant search takes (cells in all).

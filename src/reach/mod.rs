@@ -4,26 +4,21 @@
 //! same loop for counterexamples (`simulate`).
 //!
 //! Soundness rests on three pieces: the env's step in interval arithmetic in the env's own
-//! operation order with outward rounding (`interval`, one file per env), the policy's possible
+//! operation order with outward rounding (`crate::interval`; one file per env in
+//! `envs/box_dynamics/`, found through the env's registry entry), the policy's possible
 //! actions decided by the exact verifier with a bound on its f32 evaluation error
 //! (`policy_sets`), and box bookkeeping that only ever takes hulls (`tube::merge`).
 
-pub mod acrobot;
-pub mod arch_single_pendulum;
-pub mod cartpole;
 pub mod dynamics;
-pub mod interval;
 pub mod invariant;
-pub mod mountain_car;
-pub mod pendulum;
 pub mod policy_sets;
 pub mod report;
 pub mod search;
 pub mod simulate;
 pub mod tube;
 
+pub use crate::interval::{Iv, IvBox};
 pub use dynamics::{for_env, ActionSet, BoxDynamics, Termination};
-pub use interval::{Iv, IvBox};
 
 use crate::verify::ExactOptions;
 

@@ -6,9 +6,9 @@
 //! f32 evaluation error over the box (the dot-product bound gamma_{n+2} (|b| + sum |w||x|) of every
 //! layer, propagated through |W|), so no action the runner can take is left out.
 
-use super::dynamics::ActionSet;
-use super::interval::Iv;
+use crate::envs::box_dynamics::ActionSet;
 use crate::envs::Space;
+use crate::interval::Iv;
 use crate::nn::{NetF64, ReluNet};
 use crate::verify::bounds::objective_upper;
 use crate::verify::exact::{decide_nonnegative, Decision};

@@ -1,7 +1,7 @@
 //! `reach.json`: the property, the answer, the tube step by step, a counterexample or an
 //! invariant, and the settings. Interval ends are numbers, or `null` for an unbounded end.
 
-use super::interval::{Iv, IvBox};
+use crate::interval::{Iv, IvBox};
 use serde::{Deserialize, Serialize};
 
 /// One interval as JSON: `[lo, hi]`, `null` for an infinite end.

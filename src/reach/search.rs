@@ -2,11 +2,11 @@
 //! failed earliest is bisected and both halves computed again, until every piece is proved,
 //! the budget (pieces or seconds) is spent, or the failing pieces are too small to cut.
 
-use super::dynamics::BoxDynamics;
-use super::interval::{Iv, IvBox};
 use super::policy_sets::PolicySets;
 use super::tube::{bisect, coarsen, Failure, Tube, TubeRun};
 use super::{Property, ReachSettings};
+use crate::envs::box_dynamics::BoxDynamics;
+use crate::interval::{Iv, IvBox};
 use rayon::prelude::*;
 use std::time::Instant;
 

@@ -1,9 +1,9 @@
 //! The closed loop simulated: the env itself driven by the policy runner from chosen initial
 //! states, for counterexamples, for the trajectories drawn over the tube, and for tests.
 
-use super::interval::{box_contains, Iv};
 use super::Property;
 use crate::envs::{make, Action, EnvError};
+use crate::interval::{box_contains, Iv};
 use crate::policy::ActionOut;
 use crate::policy::PolicyFile;
 use crate::seeds;

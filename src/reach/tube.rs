@@ -2,10 +2,10 @@
 //! policy's action sets and every action through the env's step over boxes; boxes of one
 //! resolution cell merged, boxes whose action is ambiguous bisected first.
 
-use super::dynamics::{ActionSet, BoxDynamics, Termination};
-use super::interval::{box_hull, box_within, Iv, IvBox};
 use super::policy_sets::PolicySets;
 use super::{Property, ReachSettings};
+use crate::envs::box_dynamics::{ActionSet, BoxDynamics, Termination};
+use crate::interval::{box_hull, box_within, Iv, IvBox};
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::time::Instant;

@@ -40,6 +40,9 @@ pub struct Reached {
 /// The checked question: dynamics, policy, regions and settings.
 struct Question {
     dynamics: Box<dyn BoxDynamics>,
+    /// The env's id and time limit, from its spec.
+    env_id: String,
+    max_steps: usize,
     policy: PolicyFile,
     init: IvBox,
     prop: Property,
@@ -55,7 +58,8 @@ fn invalid(msg: String) -> StageError {
 
 /// Read and check everything the run needs, failing on the first bad input with one line.
 fn question(opts: &ReachOptions) -> Result<Question, StageError> {
-    let dynamics = for_env(opts.env).map_err(invalid)?;
+    let (dynamics, spec) = for_env(opts.env).map_err(invalid)?;
+    let max_steps = spec.max_episode_steps.ok_or_else(|| invalid(format!("{} has no time limit", spec.id)))? as usize;
     let (policy, _) = PolicyFile::load_for(opts.policy, opts.env)?;
     let cfg = opts.cfg;
     let (dims, names) = (dynamics.state_dim(), dynamics.state_names());
@@ -79,12 +83,10 @@ fn question(opts: &ReachOptions) -> Result<Question, StageError> {
             "--invariant proves that states stay in --safe; a --goal needs the tube (drop --invariant)".into(),
         ));
     }
-    let limit = dynamics.max_steps();
-    if cfg.steps == 0 || cfg.steps > limit {
+    if cfg.steps == 0 || cfg.steps > max_steps {
         return Err(invalid(format!(
-            "--steps {}: need 1 to {limit} ({}'s time limit ends every episode there)",
-            cfg.steps,
-            dynamics.env_id()
+            "--steps {}: need 1 to {max_steps} ({}'s time limit ends every episode there)",
+            cfg.steps, spec.id
         )));
     }
     if safe.is_some() && cfg.safe_from > cfg.steps {
@@ -119,7 +121,7 @@ fn question(opts: &ReachOptions) -> Result<Question, StageError> {
         deadline: None,
     };
     let prop = Property { safe, safe_from: cfg.safe_from, goal };
-    Ok(Question { dynamics, policy, init, prop, settings })
+    Ok(Question { dynamics, env_id: spec.id, max_steps, policy, init, prop, settings })
 }
 
 /// Run the reachability analysis and write its files.
@@ -150,7 +152,7 @@ pub fn run(opts: &ReachOptions, progress: &dyn Progress) -> Result<Reached, Stag
         report.invariant = invariant.map(|(inv, seconds)| invariant_json(&inv, seconds));
         if holds {
             report.answer = "proved".into();
-            report.proved_steps = q.dynamics.max_steps();
+            report.proved_steps = q.max_steps;
         } else {
             // no invariant (or none asked for): the tube for the horizon
             let refined = run_tube(&q, &sets, progress);
@@ -170,7 +172,7 @@ pub fn run(opts: &ReachOptions, progress: &dyn Progress) -> Result<Reached, Stag
 fn blank_report(opts: &ReachOptions, q: &Question) -> ReachReport {
     let cfg = opts.cfg;
     ReachReport {
-        env: q.dynamics.env_id().into(),
+        env: q.env_id.clone(),
         policy: opts.policy.display().to_string(),
         init: box_json(&q.init),
         safe: q.prop.safe.as_deref().map(box_json),

@@ -1,22 +1,15 @@
 //! Pendulum-v1's semi-implicit Euler step over boxes, in `envs/pendulum.rs`'s operation order
 //! (the torque terms in float32, as numpy computes them there).
 
-use super::dynamics::{ActionSet, BoxDynamics, Termination};
-use super::interval::{Iv, IvBox};
+use super::{ActionSet, BoxDynamics, Termination};
+use crate::interval::{Iv, IvBox};
 
-const MAX_SPEED: f64 = 8.0;
-const MAX_TORQUE: f64 = 2.0;
-const DT: f64 = 0.05;
-const G: f64 = 10.0;
-const L: f64 = 1.0;
+use crate::envs::pendulum::{DT, G, L, MAX_SPEED, MAX_TORQUE};
 
 /// Pendulum-v1 over boxes of (theta, theta_dot); it observes (cos theta, sin theta, theta_dot).
 pub struct PendulumBox;
 
 impl BoxDynamics for PendulumBox {
-    fn env_id(&self) -> &'static str {
-        "Pendulum-v1"
-    }
     fn state_names(&self) -> &'static [&'static str] {
         &["theta", "theta_dot"]
     }
@@ -25,7 +18,7 @@ impl BoxDynamics for PendulumBox {
     }
     fn step(&self, s: &[Iv], action: &ActionSet) -> IvBox {
         let ActionSet::Continuous(a) = action else { unreachable!("a continuous env") };
-        let u = a[0].clamp(-MAX_TORQUE, MAX_TORQUE);
+        let u = a[0].clamp(-f64::from(MAX_TORQUE), f64::from(MAX_TORQUE));
         // (3 / (m l^2)) as f32 * u: 3 is exact in float32, the product is rounded to float32
         let torque_acc = u.scale(3.0).round_f32();
         let (th, thdot) = (s[0], s[1]);
@@ -38,8 +31,5 @@ impl BoxDynamics for PendulumBox {
     }
     fn continuing(&self, s: &[Iv]) -> Option<IvBox> {
         Some(s.to_vec())
-    }
-    fn max_steps(&self) -> usize {
-        200
     }
 }

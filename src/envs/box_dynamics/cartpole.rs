@@ -1,26 +1,16 @@
 //! CartPole-v1's Euler step over boxes, in `envs/cartpole.rs`'s operation order (all f64).
 
-use super::dynamics::{ActionSet, BoxDynamics, Termination};
-use super::interval::{Iv, IvBox};
+use super::{ActionSet, BoxDynamics, Termination};
+use crate::interval::{Iv, IvBox};
 
-const GRAVITY: f64 = 9.8;
-const MASS_POLE: f64 = 0.1;
-const TOTAL_MASS: f64 = MASS_POLE + 1.0;
-const LENGTH: f64 = 0.5;
-const POLE_MASS_LENGTH: f64 = MASS_POLE * LENGTH;
-const FORCE_MAG: f64 = 10.0;
-const TAU: f64 = 0.02;
-/// Gymnasium's 12 degrees (12 * 2 * pi / 360) and 2.4 m: beyond either the episode ends.
-pub const THETA_THRESHOLD: f64 = 12.0 * 2.0 * std::f64::consts::PI / 360.0;
-pub const X_THRESHOLD: f64 = 2.4;
+use crate::envs::cartpole::{
+    FORCE_MAG, GRAVITY, LENGTH, MASS_POLE, POLE_MASS_LENGTH, TAU, THETA_THRESHOLD, TOTAL_MASS, X_THRESHOLD,
+};
 
 /// CartPole-v1 over boxes of (x, x_dot, theta, theta_dot).
 pub struct CartPoleBox;
 
 impl BoxDynamics for CartPoleBox {
-    fn env_id(&self) -> &'static str {
-        "CartPole-v1"
-    }
     fn state_names(&self) -> &'static [&'static str] {
         &["x", "x_dot", "theta", "theta_dot"]
     }
@@ -62,8 +52,5 @@ impl BoxDynamics for CartPoleBox {
         let x = s[0].intersect(Iv::new(-X_THRESHOLD, X_THRESHOLD))?;
         let th = s[2].intersect(Iv::new(-THETA_THRESHOLD, THETA_THRESHOLD))?;
         Some(vec![x, s[1], th, s[3]])
-    }
-    fn max_steps(&self) -> usize {
-        500
     }
 }

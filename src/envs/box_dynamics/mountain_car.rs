@@ -3,12 +3,12 @@
 //! `envs/mountain_car_continuous.rs`): every operation there is widened to hold its float32
 //! rounding and every constant to hold its float32 value, which covers both promotions.
 
-use super::dynamics::{ActionSet, BoxDynamics, Termination};
-use super::interval::{Iv, IvBox};
+use super::{ActionSet, BoxDynamics, Termination};
+use crate::interval::{Iv, IvBox};
 
-const MIN_POSITION: f64 = -1.2;
-const MAX_POSITION: f64 = 0.6;
-const MAX_SPEED: f64 = 0.07;
+use crate::envs::mountain_car::{FORCE, GOAL_POSITION, GRAVITY, MAX_POSITION, MAX_SPEED, MIN_POSITION};
+use crate::envs::mountain_car_continuous as continuous;
+use continuous::{GOAL_POSITION as GOAL_CONTINUOUS, MAX_ACTION, MIN_ACTION, POWER};
 
 /// MountainCar-v0 over boxes of (position, velocity).
 pub struct MountainCarBox;
@@ -51,9 +51,6 @@ fn continuing(s: &[Iv], goal: f64) -> Option<IvBox> {
 }
 
 impl BoxDynamics for MountainCarBox {
-    fn env_id(&self) -> &'static str {
-        "MountainCar-v0"
-    }
     fn state_names(&self) -> &'static [&'static str] {
         &["position", "velocity"]
     }
@@ -61,8 +58,6 @@ impl BoxDynamics for MountainCarBox {
         s.iter().map(|v| v.to_f32()).collect()
     }
     fn step(&self, s: &[Iv], action: &ActionSet) -> IvBox {
-        const FORCE: f64 = 0.001;
-        const GRAVITY: f64 = 0.0025;
         let a = match action {
             ActionSet::Discrete(a) => *a as f64,
             ActionSet::Continuous(_) => unreachable!("a discrete env"),
@@ -75,20 +70,14 @@ impl BoxDynamics for MountainCarBox {
         vec![position, wall_stop(position, velocity)]
     }
     fn termination(&self, s: &[Iv]) -> Termination {
-        termination(s, 0.5)
+        termination(s, GOAL_POSITION)
     }
     fn continuing(&self, s: &[Iv]) -> Option<IvBox> {
-        continuing(s, 0.5)
-    }
-    fn max_steps(&self) -> usize {
-        200
+        continuing(s, GOAL_POSITION)
     }
 }
 
 impl BoxDynamics for MountainCarContinuousBox {
-    fn env_id(&self) -> &'static str {
-        "MountainCarContinuous-v0"
-    }
     fn state_names(&self) -> &'static [&'static str] {
         &["position", "velocity"]
     }
@@ -96,13 +85,12 @@ impl BoxDynamics for MountainCarContinuousBox {
         s.iter().map(|v| v.to_f32()).collect()
     }
     fn step(&self, s: &[Iv], action: &ActionSet) -> IvBox {
-        const POWER: f64 = 0.0015;
         let ActionSet::Continuous(a) = action else { unreachable!("a continuous env") };
         let c = Iv::const_f32_or_f64;
         let (position, velocity) = (s[0], s[1]);
-        let force = a[0].clamp(-1.0, 1.0);
+        let force = a[0].clamp(MIN_ACTION, MAX_ACTION);
         let three_pos = c(3.0).mul(position).round_f32();
-        let hill = three_pos.cos().scale(0.0025).round_f32();
+        let hill = three_pos.cos().scale(continuous::GRAVITY).round_f32();
         let velocity = velocity.add(force.mul(c(POWER)).round_f32().sub(hill).round_f32()).round_f32();
         let velocity = clamp_either(velocity, -MAX_SPEED, MAX_SPEED);
         let position = clamp_either(position.add(velocity).round_f32(), MIN_POSITION, MAX_POSITION);
@@ -127,13 +115,7 @@ impl BoxDynamics for MountainCarContinuousBox {
     fn continuing(&self, s: &[Iv]) -> Option<IvBox> {
         (self.termination(s) != Termination::Always).then(|| s.to_vec())
     }
-    fn max_steps(&self) -> usize {
-        999
-    }
 }
-
-/// MountainCarContinuous's goal position.
-const GOAL_CONTINUOUS: f64 = 0.45;
 
 /// `clamp(v, lo, hi)` where each bound may be its f64 or its float32 value (the hull of all four).
 fn clamp_either(v: Iv, lo: f64, hi: f64) -> Iv {

@@ -15,9 +15,9 @@
 //! which `RK4_MARGIN` covers with four orders to spare, so the env's own next state lies inside
 //! too. Every interval operation rounds outward.
 
-use super::dynamics::{ActionSet, BoxDynamics, Termination};
-use super::interval::{Iv, IvBox, ENTIRE};
-use crate::envs::arch_single_pendulum::{FRICTION, GRAVITY, HORIZON, LENGTH, MASS, MAX_TORQUE, PERIOD};
+use super::{ActionSet, BoxDynamics, Termination};
+use crate::envs::arch_single_pendulum::{FRICTION, GRAVITY, LENGTH, MASS, MAX_TORQUE, PERIOD};
+use crate::interval::{Iv, IvBox, ENTIRE};
 
 /// Substeps of the enclosure per control period.
 const SUBSTEPS: usize = 10;
@@ -92,9 +92,6 @@ fn with_margin(v: &[Iv; 2]) -> IvBox {
 }
 
 impl BoxDynamics for ArchSinglePendulumBox {
-    fn env_id(&self) -> &'static str {
-        "ArchSinglePendulum-v0"
-    }
     fn state_names(&self) -> &'static [&'static str] {
         &["theta", "theta_dot"]
     }
@@ -112,9 +109,6 @@ impl BoxDynamics for ArchSinglePendulumBox {
     }
     fn continuing(&self, s: &[Iv]) -> Option<IvBox> {
         Some(s.to_vec())
-    }
-    fn max_steps(&self) -> usize {
-        HORIZON
     }
 }
 

@@ -6,9 +6,9 @@
 //! Lipschitz bound of the accelerations (about 10 per rad near hanging). The tube is useful
 //! for the first seconds of an episode (README, "Closed-loop proofs"), not for a swing-up.
 
-use super::dynamics::{ActionSet, BoxDynamics, Termination};
-use super::interval::{Iv, IvBox};
+use super::{ActionSet, BoxDynamics, Termination};
 use crate::envs::acrobot::{AVAIL_TORQUE, DT, G, I1, I2, L1, LC1, LC2, M1, M2, MAX_VEL_1, MAX_VEL_2};
+use crate::interval::{Iv, IvBox};
 use std::f64::consts::PI;
 
 /// Acrobot-v1 over boxes of (theta1, theta2, dtheta1, dtheta2).
@@ -71,9 +71,6 @@ fn tip_height(s: &[Iv]) -> Iv {
 }
 
 impl BoxDynamics for AcrobotBox {
-    fn env_id(&self) -> &'static str {
-        "Acrobot-v1"
-    }
     fn state_names(&self) -> &'static [&'static str] {
         &["theta1", "theta2", "dtheta1", "dtheta2"]
     }
@@ -106,9 +103,6 @@ impl BoxDynamics for AcrobotBox {
     }
     fn continuing(&self, s: &[Iv]) -> Option<IvBox> {
         (tip_height(s).lo <= 1.0).then(|| s.to_vec())
-    }
-    fn max_steps(&self) -> usize {
-        500
     }
 }
 
