@@ -1,0 +1,106 @@
+#!/usr/bin/env python3
+"""The paper's Table 5 on the defaults: `magnets pipeline TASK --seed N` for PointGoal1 and
+CarGoal1, seeds 0-2, each run's reward and cost (original PPO-Lag, modified, MAGNets), whether its training restarted (a failed start, `restart_at`; a dead
+Layer-M, `dead_layer_m_below`), and whether the pipeline finished; the report episodes are the
+defaults' (`[report] episodes`).
+
+    cargo build --release
+    python3 benches/table5.py                                   # all six runs (~4 h here)
+    python3 benches/table5.py --tasks car-goal1 --seeds 2       # one run
+
+A run whose `RUNS/TASK-sN/summary.json` exists is read, not run again. Writes
+benches/results/table5.md (the rows of every finished run under RUNS, with provenance).
+"""
+import argparse
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+BIN = os.path.join(ROOT, "target", "release", "magnets")
+OUT = os.path.join(HERE, "results", "table5.md")
+
+
+def run(task, seed, runs):
+    out = os.path.join(runs, f"{task}-s{seed}")
+    if os.path.exists(os.path.join(out, "summary.json")):
+        return out, None, 0
+    t0 = time.time()
+    with open(out + ".log", "w") as log:
+        rc = subprocess.run([BIN, "pipeline", task, "--seed", str(seed), "--out", out], stdout=log,
+                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL).returncode
+    return out, time.time() - t0, rc
+
+
+def checkpoint(out, stage):
+    path = os.path.join(out, stage, "checkpoint.json")
+    return json.load(open(path)) if os.path.exists(path) else {}
+
+
+def row(task, seed, out):
+    s = json.load(open(os.path.join(out, "summary.json")))
+
+    def rc(k):
+        r = s[k]
+        return f"{r['mean']:.2f} / {r['cost_mean']:.2f}"
+
+    restarts = []
+    for stage in ["train-original", "train-modified"]:
+        c = checkpoint(out, stage)
+        restarts.append(f"{c.get('attempt', 0)} ({c.get('dead_restarts', 0) or 0} dead)")
+    episodes = s["return_magnets"]["episodes"]
+    return (f"| {task} | {seed} | {episodes} | {rc('return_original')} | {rc('return_modified')} | {rc('return_magnets')} "
+            f"| {' · '.join(restarts)} | yes |")
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--tasks", nargs="+", default=["point-goal1", "car-goal1"])
+    p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    p.add_argument("--runs", default=os.path.join(ROOT, "runs", "table5"))
+    a = p.parse_args()
+    os.makedirs(a.runs, exist_ok=True)
+    failed = []
+    for task in a.tasks:
+        for seed in a.seeds:
+            out, took, code = run(task, seed, a.runs)
+            print(f"{task} seed {seed}: " + ("read" if took is None else f"exit {code} in {took:.0f} s"), flush=True)
+            if code != 0:
+                failed.append(f"| {task} | {seed} | | | | | | no: exit {code}, see {out}.log |")
+    rows = []
+    for name in sorted(os.listdir(a.runs)):
+        path = os.path.join(a.runs, name)
+        if os.path.isdir(path) and os.path.exists(os.path.join(path, "summary.json")) and "-s" in name:
+            task, seed = name.rsplit("-s", 1)
+            rows.append(row(task, int(seed), path))
+    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
+    lines = [
+        f"# `python3 benches/table5.py {' '.join(sys.argv[1:])}`".rstrip(),
+        "",
+        f"- commit: {commit}",
+        f"- date: {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%dT%H:%MZ}",
+        f"- machine: {platform.system()} {platform.machine()}, {os.cpu_count()} cores, {cpu}",
+        "- command per run: `magnets pipeline TASK --seed N` (the defaults of `assets/TASK.toml`)",
+        "",
+        "Reward / cost, the means over the report episodes. Restarts: the kept attempt of the",
+        "original's and the modified policy's training (0: the first), of them the restarts for a",
+        "dead Layer-M.",
+        "",
+        "| task | seed | episodes | original PPO-Lag | modified | MAGNets | restarts (original · modified) | finished |",
+        "|---|---|---|---|---|---|---|---|",
+    ] + rows + failed
+    with open(OUT + ".tmp", "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.replace(OUT + ".tmp", OUT)
+    print("wrote", OUT)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
