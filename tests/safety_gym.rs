@@ -316,8 +316,7 @@ fn vase_cost_split<R: Robot, const L: usize>(env: &mut TimeLimited<Goal<R, L>>, 
 
 #[test]
 fn level_2_charges_vase_contacts_and_sliding_vases_as_safety_gymnasium() {
-    let fx = &serde_json::from_str::<Value>(&std::fs::read_to_string("/tmp/probe/vase_pushes.json").unwrap()).unwrap()
-        ["vase_pushes"];
+    let fx = &fixture()["vase_pushes"];
     let mut misses = Vec::new();
     let mut car_sliding = None;
     for (id, ours) in [
