@@ -87,6 +87,7 @@ def main():
         f"- date: {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%dT%H:%MZ}",
         f"- machine: {platform.system()} {platform.machine()}, {os.cpu_count()} cores, {cpu}",
         "- command per run: `magnets pipeline TASK --seed N` (the defaults of `assets/TASK.toml`)",
+        f"- rows: every finished run under `{os.path.relpath(a.runs, ROOT)}`, whichever invocation ran it",
         "",
         "Reward / cost, the means over the report episodes. Restarts: the kept attempt of the",
         "original's and the modified policy's training (0: the first), of them the restarts for a",
