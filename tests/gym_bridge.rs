@@ -235,15 +235,17 @@ gym.register("Noisy-v0", entry_point=Noisy, max_episode_steps=100)
     assert!(v["steps_per_s"].as_f64().unwrap() > 0.0);
 }
 
-/// An env (Gymnasium's `module:Id` form) whose third reset raises: the command line says so in
-/// one error line, whether the env runs in this process (`eval`) or in a worker (`bench envs`).
+/// An env (Gymnasium's `module:Id` form) whose reset number `FAIL_AT_RESET` raises: the command
+/// line says so in one error line, whether the env runs in this process (`eval`, the third of
+/// its five resets) or in a worker (`bench envs`, its first reset, before any timing).
 #[test]
 fn a_python_reset_that_raises_is_one_error_line() {
     let dir = std::env::temp_dir().join(format!("magnets-failing-env-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(
         dir.join("failing_env.py"),
-        r#"import gymnasium as gym
+        r#"import os
+import gymnasium as gym
 import numpy as np
 
 class Failing(gym.Env):
@@ -254,7 +256,7 @@ class Failing(gym.Env):
     def reset(self, seed=None, options=None):
         super().reset(seed=seed)
         Failing.resets += 1
-        if Failing.resets >= 3:
+        if Failing.resets >= int(os.environ["FAIL_AT_RESET"]):
             raise RuntimeError("the robot is unplugged")
         self.t = 0
         return np.zeros(2, np.float32), {}
@@ -268,14 +270,15 @@ gym.register("Failing-v0", entry_point=Failing, max_episode_steps=100)
     )
     .unwrap();
     let id = "gym:failing_env:Failing-v0";
-    let runs: [&[&str]; 2] = [
-        &["eval", id, "--policy", "random", "--episodes", "5"],
-        &["bench", "envs", "--env", id, "--num-envs", "1", "--seconds", "0.3"],
+    let runs: [(&str, &[&str]); 2] = [
+        ("3", &["eval", id, "--policy", "random", "--episodes", "5"]),
+        ("1", &["bench", "envs", "--env", id, "--num-envs", "1", "--seconds", "0.3"]),
     ];
-    for args in runs {
+    for (fail_at, args) in runs {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_magnets"))
             .args(args)
             .env("PYTHONPATH", &dir)
+            .env("FAIL_AT_RESET", fail_at)
             .env(envs::gym::WORKERS_VAR, "1")
             .stdin(std::process::Stdio::null())
             .output()

@@ -305,7 +305,7 @@ fn vase_cost_split<R: Robot, const L: usize>(env: &mut TimeLimited<Goal<R, L>>, 
             if s.terminated || s.truncated {
                 break;
             }
-            obs.clone_from(&s.obs.to_vec());
+            obs = s.obs;
         }
         for k in 0..3 {
             split[k].push(n[k]);
