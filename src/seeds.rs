@@ -38,8 +38,8 @@ pub fn mix(seed: u64, index: u64) -> u64 {
 // *select or stop*: `SELECTION_SEED..` (model selection) and `PERIODIC_EVAL_SEED..`
 // (`--eval-every`, `--stop-when-solved`). Each range is `RANGE` seeds long and no two overlap,
 // so a reported return is never measured on the episodes a policy was picked or stopped on.
-// (The distillation dataset's episodes start at the run's seed, DAgger round r's at seed +
-// r * `DAGGER_ROUND_SEEDS`: they train, they do not report;
+// (The distillation dataset's episodes start at the run's seed, DAgger round r's at
+// `dagger_round_seed(seed, r, _)`: they train, they do not report;
 // `magnets eval` of a MAGNets policy without `--seed` can share a few of them.)
 
 /// Seeds per range: more episodes than any evaluation runs.
@@ -66,8 +66,38 @@ pub const FINALIST_SEED: u64 = SELECTION_SEED + RANGE / 2;
 pub const PERIODIC_EVAL_SEED: u64 = 3 * RANGE;
 
 /// Seeds between the first episodes of consecutive DAgger rounds (round 0: the dataset's own
-/// episodes, from the run's seed).
+/// episodes, from the run's seed); see [`dagger_round_seed`].
 pub const DAGGER_ROUND_SEEDS: u64 = 100_000;
+
+/// Seeds between a DAgger round and the round ten later ([`dagger_round_seed`]), and the most
+/// episodes one round may run.
+pub const DAGGER_LAP_SEEDS: u64 = 10_000;
+
+/// DAgger rounds whose first seeds are `DAGGER_ROUND_SEEDS` apart before they wrap.
+const DAGGER_ROUNDS_PER_LAP: usize = (RANGE / DAGGER_ROUND_SEEDS) as usize;
+
+/// The first episode seed of DAgger round `round` (its `episodes` episodes reset with that
+/// seed and the next ones) in a run seeded `seed`: `seed + (round mod 10) · DAGGER_ROUND_SEEDS
+/// + ⌊round / 10⌋ · DAGGER_LAP_SEEDS` — rounds 0–9 100 000 apart, and every tenth round after
+/// offset by 10 000 more, so that no two rounds share an episode and every round stays below
+/// the report seeds. (Rounds 10 and later once went on at `seed + round · 100 000`, into the
+/// report and selection ranges: VIPER's 20 rounds fitted on states of the episodes it was
+/// reported and selected on.) A round that would not fit is an error naming it.
+pub fn dagger_round_seed(seed: u64, round: usize, episodes: usize) -> Result<u64, String> {
+    let (slot, lap) = ((round % DAGGER_ROUNDS_PER_LAP) as u64, (round / DAGGER_ROUNDS_PER_LAP) as u64);
+    let start = seed
+        .checked_add(slot * DAGGER_ROUND_SEEDS + lap * DAGGER_LAP_SEEDS)
+        .filter(|s| s.saturating_add(episodes as u64) <= REPORT_SEED);
+    match start {
+        Some(s) if (episodes as u64) <= DAGGER_LAP_SEEDS && lap < DAGGER_ROUND_SEEDS / DAGGER_LAP_SEEDS => Ok(s),
+        _ => Err(format!(
+            "DAgger round {round} of seed {seed} ({episodes} episodes) does not fit below the report seeds \
+             (from {REPORT_SEED}): rounds run at most {DAGGER_LAP_SEEDS} episodes each, at most {} rounds, \
+             and the run's seed must leave room below {REPORT_SEED}",
+            DAGGER_ROUNDS_PER_LAP as u64 * (DAGGER_ROUND_SEEDS / DAGGER_LAP_SEEDS)
+        )),
+    }
+}
 
 /// What a `VecEnv`'s env `i` is seeded with on `reset(seed)`: `mix(seed, i)`. A resumed
 /// training run restarts its envs with `reset(mix(run seed, updates + 1))`.
@@ -135,5 +165,25 @@ mod tests {
             }
         }
         assert!(!overlap(SELECTION_SEED, PERIODIC_EVAL_SEED));
+    }
+
+    #[test]
+    fn dagger_rounds_share_no_episode_and_stay_below_the_report_seeds() {
+        let (seed, episodes) = (3, 200);
+        let starts: Vec<u64> = (0..=40).map(|r| dagger_round_seed(seed, r, episodes).unwrap()).collect();
+        // rounds 0-9 as they always were: committed runs keep their episodes
+        assert_eq!(starts[2], 3 + 2 * DAGGER_ROUND_SEEDS);
+        assert_eq!(starts[10], 3 + DAGGER_LAP_SEEDS);
+        for (i, a) in starts.iter().enumerate() {
+            assert!(a + episodes as u64 <= REPORT_SEED, "round {i} reaches the report seeds");
+            for b in &starts[i + 1..] {
+                assert!(a + (episodes as u64) <= *b || b + (episodes as u64) <= *a, "rounds at {a} and {b} overlap");
+            }
+        }
+        let err = dagger_round_seed(999_990, 0, 20).unwrap_err();
+        assert!(err.contains("round 0 of seed 999990"), "{err}");
+        assert!(dagger_round_seed(0, 1, 10_001).is_err(), "a round longer than a lap");
+        assert!(dagger_round_seed(0, 100, 1).is_err(), "more rounds than the range holds");
+        assert!(dagger_round_seed(0, 99, 1).is_ok());
     }
 }

@@ -83,6 +83,8 @@ pub enum BaselineError {
     Config(String),
     #[error(transparent)]
     Env(#[from] EnvError),
+    #[error(transparent)]
+    Schedule(#[from] crate::imitate::ScheduleError),
 }
 
 /// `tree` as a policy file of the teacher's env.
@@ -105,29 +107,6 @@ fn teacher_outputs(teacher: &PolicyFile, data: &Labelled, from: usize, out: &mut
     let sd = data.state_dim;
     for k in from..data.len() {
         out.extend_from_slice(run.outputs(&data.states[k * sd..(k + 1) * sd]));
-    }
-}
-
-/// DAgger round `r`'s episodes into `data`, labelled by the teacher: round 0 the teacher's own
-/// `first` episodes from `seed`; a later round `later` episodes of `driver` (the previous
-/// round's student) from `seed + r * DAGGER_ROUND_SEEDS`.
-#[allow(clippy::too_many_arguments)]
-fn gather(
-    env_id: &str,
-    teacher: &PolicyFile,
-    teacher_run: &mut crate::policy::PolicyRunner<'_>,
-    driver: Option<&PolicyFile>,
-    r: usize,
-    (first, later): (usize, usize),
-    seed: u64,
-    data: &mut Labelled,
-) -> Result<(), EnvError> {
-    match driver {
-        None => crate::imitate::record(env_id, teacher, teacher_run, first, seed, data),
-        Some(d) => {
-            let from = seed + r as u64 * crate::seeds::DAGGER_ROUND_SEEDS;
-            crate::imitate::record(env_id, d, teacher_run, later, from, data)
-        }
     }
 }
 

@@ -15,18 +15,19 @@
 //! search is over the partition only. The search starts each guard at the split of a CART
 //! tree of the same depth (then free to tilt into any linear guard); states are standardized
 //! for the search and the program written back in the env's raw units. Candidates — every
-//! sketch of every round — are ranked by their mean return on held-out episodes; each round's
-//! best drives the next round's episodes, labelled by the teacher. Verma et al. tune with
+//! sketch of a round — are ranked by their mean return on held-out episodes (then by imitation
+//! loss, then by size); each round's best drives the next round's episodes, labelled by the
+//! teacher, and the best round's is kept (`imitate::dagger`: ties keep the earlier round). Verma et al. tune with
 //! Bayesian optimization; CMA-ES is used here because the loss is piecewise constant in the
 //! guards (a guard moves whole states between leaves), where a Gaussian process's smoothness
 //! buys nothing, and because it scales to the 27 guard constants of a depth-2 LunarLander sketch.
 
 use super::cart::{self, CartOptions, Targets};
-use super::{cmaes, gather, labels, teacher_outputs, tree_policy, BaselineError, Fitted, PirlConfig, Round};
+use super::{cmaes, labels, teacher_outputs, tree_policy, BaselineError, Fitted, PirlConfig, Round};
 use crate::envs::{make, Space};
-use crate::imitate::{fidelity, Labelled};
+use crate::imitate::{dagger, fidelity, record, Labelled, Schedule};
 use crate::nn::{DecisionTree, Guard, Leaf, Node};
-use crate::policy::{evaluate, PolicyFile, PolicyKind};
+use crate::policy::{evaluate, PolicyFile, PolicyKind, Score};
 use crate::seeds::{self, SELECTION_SEED};
 use nalgebra::{DMatrix, DVector};
 use rand::seq::SliceRandom;
@@ -304,8 +305,9 @@ fn problem(
     Problem { n_in, z, teach }
 }
 
-/// Whether a candidate returning `ret` (its round `r`) ranks above one returning `b` (`s`):
-/// by return, then by imitation loss, then by fewer constants.
+/// Whether a sketch returning `ret` (its fit `r`) ranks above one returning `b` (`s`) as its
+/// round's candidate: by return, then by imitation loss, then by fewer constants. (Across
+/// rounds the DAgger loop's rule decides: ties keep the earlier round.)
 fn better(ret: f64, r: &Round, b: f64, s: &Round) -> bool {
     ret > b || (ret == b && (r.loss < s.loss || (r.loss == s.loss && r.constants < s.constants)))
 }
@@ -331,17 +333,21 @@ pub fn pirl(
     let mut outputs = Vec::new();
     // each sketch's guard constants, carried from round to round (None: start from CART)
     let mut starts: Vec<Option<Vec<f64>>> = vec![None; cfg.max_depth + 1];
-    let (mut rounds, mut best): (Vec<Round>, Option<(f64, usize, Round, PolicyFile)>) = (Vec::new(), None);
-    let mut driver: Option<PolicyFile> = None;
-    for r in 0..=cfg.rounds {
+    let mut rounds = Vec::new();
+    let schedule =
+        Schedule { rounds: cfg.rounds, seed, first_episodes: cfg.teacher_episodes, round_episodes: cfg.round_episodes };
+    let kept = dagger(&schedule, None, |r, first, driver: Option<&PolicyFile>| {
         on_round(r, cfg.rounds);
-        let episodes = (cfg.teacher_episodes, cfg.round_episodes);
-        gather(env_id, teacher, &mut teacher_run, driver.as_ref(), r, episodes, seed, &mut data)?;
+        let (driver, episodes) = match driver {
+            None => (teacher, cfg.teacher_episodes),
+            Some(d) => (d, cfg.round_episodes),
+        };
+        record(env_id, driver, &mut teacher_run, episodes, first, &mut data)?;
         let from = outputs.len() / teacher.out_dim();
         teacher_outputs(teacher, &data, from, &mut outputs);
         let std = Standard::of(&data);
         let prob = problem(&data, &outputs, &std, &spec.action_space, cfg.fit_states, &mut rng);
-        let mut round_best: Option<(f64, Round, PolicyFile)> = None;
+        let mut round_best: Option<(Score, Round, PolicyFile)> = None;
         for depth in 0..=cfg.max_depth {
             // restart 0 goes on from the sketch's last constants, the others from CART's splits
             // (their CMA-ES samples differ); the candidate that returns most carries on
@@ -361,26 +367,25 @@ pub fn pirl(
                 let tree = program(&tuned, depth, &leaves, &std, out_dim);
                 let (nodes, constants) = (tree.num_nodes(), tree.num_constants());
                 let policy = tree_policy(tree, teacher, PolicyKind::Pirl);
-                let ret = evaluate(&policy, env_id, cfg.select_episodes, SELECTION_SEED)?.mean;
+                let score = Score::from(&evaluate(&policy, env_id, cfg.select_episodes, SELECTION_SEED)?);
+                let ret = score.mean;
                 if depth_best.as_ref().is_none_or(|(b, l, _)| ret > *b || (ret == *b && loss < *l)) {
                     depth_best = Some((ret, loss, tuned));
                 }
                 let round = Round { states: data.len(), selection_return: ret, nodes, constants, loss };
-                // equal returns (CartPole's 500s): the closer imitation wins, then the smaller program
-                if round_best.as_ref().is_none_or(|(b, r, _)| better(ret, &round, *b, r)) {
-                    round_best = Some((ret, round, policy));
+                // the round's candidate among its sketches; equal returns (CartPole's 500s): the
+                // closer imitation wins, then the smaller program
+                if round_best.as_ref().is_none_or(|(b, r, _)| better(ret, &round, b.mean, r)) {
+                    round_best = Some((score, round, policy));
                 }
             }
             starts[depth] = depth_best.map(|(_, _, p)| p);
         }
-        let (ret, round, policy) = round_best.expect("depth 0 always runs");
-        if best.as_ref().is_none_or(|(b, _, kept, _)| better(ret, &round, *b, kept)) {
-            best = Some((ret, r, round.clone(), policy.clone()));
-        }
+        let (score, round, policy) = round_best.expect("depth 0 always runs");
         rounds.push(round);
-        driver = Some(policy);
-    }
-    let (_, kept, _, policy) = best.expect("round 0 always runs");
+        Ok::<_, BaselineError>((policy, score))
+    })?;
+    let (policy, kept) = (kept.candidate, kept.round);
     let fidelity = fidelity(&policy, &data);
     Ok(Fitted { policy, rounds, kept, fidelity })
 }

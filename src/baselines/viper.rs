@@ -1,7 +1,8 @@
 //! VIPER (Bastani, Pu and Solar-Lezama 2018, "Verifiable Reinforcement Learning via Policy
 //! Extraction"): DAgger over a teacher into CART trees, each fit on states drawn from the
 //! dataset with probability proportional to the state's weight — how much it costs there to
-//! act wrongly — and the round whose tree returns most on held-out episodes kept.
+//! act wrongly — and the round whose tree returns most on held-out episodes kept (the one
+//! DAgger loop, `imitate::dagger`: ties keep the earlier round).
 //!
 //! The weight. VIPER's is `V(s) − min_a Q(s, a)` from the teacher's Q-function. A PPO
 //! teacher has no Q-function in its policy file (the critic stays behind; an imported ONNX
@@ -16,10 +17,10 @@
 //! the same, and the tree is a regression tree of the clipped means.
 
 use super::cart::{self, CartOptions, Targets};
-use super::{gather, teacher_outputs, tree_policy, BaselineError, Fitted, Round, ViperConfig};
+use super::{teacher_outputs, tree_policy, BaselineError, Fitted, Round, ViperConfig};
 use crate::envs::{make, Space};
-use crate::imitate::{fidelity, Labelled};
-use crate::policy::{evaluate, PolicyFile, PolicyKind};
+use crate::imitate::{dagger, fidelity, record, Labelled, Schedule};
+use crate::policy::{evaluate, PolicyFile, PolicyKind, Score};
 use crate::seeds::{self, SELECTION_SEED};
 use rand::RngExt;
 
@@ -107,12 +108,16 @@ pub fn viper(
     let mut data = Labelled { state_dim: spec.obs_dim(), action_dim, ..Default::default() };
     let (mut outputs, mut w) = (Vec::new(), Vec::new());
     let width = teacher.out_dim();
-    let (mut rounds, mut best): (Vec<Round>, Option<(f64, usize, PolicyFile)>) = (Vec::new(), None);
-    let mut current: Option<PolicyFile> = None;
-    for r in 0..=cfg.rounds {
+    let mut rounds = Vec::new();
+    let schedule =
+        Schedule { rounds: cfg.rounds, seed, first_episodes: cfg.teacher_episodes, round_episodes: cfg.round_episodes };
+    let kept = dagger(&schedule, None, |r, first, driver: Option<&PolicyFile>| {
         on_round(r, cfg.rounds);
-        let episodes = (cfg.teacher_episodes, cfg.round_episodes);
-        gather(env_id, teacher, &mut teacher_run, current.as_ref(), r, episodes, seed, &mut data)?;
+        let (driver, episodes) = match driver {
+            None => (teacher, cfg.teacher_episodes),
+            Some(d) => (d, cfg.round_episodes),
+        };
+        record(env_id, driver, &mut teacher_run, episodes, first, &mut data)?;
         let from = outputs.len() / width;
         teacher_outputs(teacher, &data, from, &mut outputs);
         w.extend(weights(&outputs[from * width..], width, discrete.is_some()));
@@ -122,14 +127,11 @@ pub fn viper(
         let (tree, loss) = fit_tree(&data, &idx, discrete, &opts);
         let (nodes, constants) = (tree.num_nodes(), tree.num_constants());
         let policy = tree_policy(tree, teacher, PolicyKind::Viper);
-        let selection = evaluate(&policy, env_id, cfg.select_episodes, SELECTION_SEED)?.mean;
-        rounds.push(Round { states: data.len(), selection_return: selection, nodes, constants, loss });
-        if best.as_ref().is_none_or(|(b, _, _)| selection >= *b) {
-            best = Some((selection, r, policy.clone()));
-        }
-        current = Some(policy);
-    }
-    let (_, kept, policy) = best.expect("round 0 always runs");
+        let selection = Score::from(&evaluate(&policy, env_id, cfg.select_episodes, SELECTION_SEED)?);
+        rounds.push(Round { states: data.len(), selection_return: selection.mean, nodes, constants, loss });
+        Ok::<_, BaselineError>((policy, selection))
+    })?;
+    let (policy, kept) = (kept.candidate, kept.round);
     let fidelity = fidelity(&policy, &data);
     Ok(Fitted { policy, rounds, kept, fidelity })
 }

@@ -2,17 +2,19 @@
 //! DAgger on a policy trained elsewhere — the teacher's own episodes first, then rounds of the
 //! student's episodes labelled with the teacher's actions (Ross et al. 2011), each round
 //! refitting on everything gathered; the round whose student returns most on the selection
-//! episodes is kept.
+//! episodes is kept (`dagger.rs`, the loop every imitation here runs).
 
 mod config;
+pub mod dagger;
 mod student;
 
 pub use config::ImitationConfig;
+pub use dagger::{dagger, Kept, Schedule, ScheduleError};
 pub use student::{Labelled, Student};
 
 use crate::envs::{make, Action, EnvError, Space};
-use crate::policy::{evaluate, ActionOut, PolicyFile, PolicyKind, PolicyNet, PolicyRunner};
-use crate::seeds::{self, DAGGER_ROUND_SEEDS, SELECTION_SEED};
+use crate::policy::{evaluate, ActionOut, PolicyFile, PolicyKind, PolicyNet, PolicyRunner, Score};
+use crate::seeds::{self, SELECTION_SEED};
 use serde::Serialize;
 
 /// One DAgger round: the data it fitted on and how its student did.
@@ -45,6 +47,8 @@ pub enum ImitateError {
     Config(String),
     #[error(transparent)]
     Env(#[from] EnvError),
+    #[error(transparent)]
+    Schedule(#[from] ScheduleError),
 }
 
 /// What the network of an imitating student looks like.
@@ -152,29 +156,25 @@ pub fn imitate(
     let mut rng = seeds::stream(seed, seeds::IMITATION);
     let mut teacher_run = teacher.runner();
     let mut data = Labelled { state_dim: spec.obs_dim(), action_dim, ..Default::default() };
-    record(env_id, teacher, &mut teacher_run, cfg.teacher_episodes, seed, &mut data)?;
     let outputs = spec.action_space.num_outputs();
-    let mut student = Student::new(&data, shape.hidden, shape.layer_m, outputs, discrete, &mut rng);
-    let (mut rounds, mut best): (Vec<Round>, Option<(f64, usize, PolicyFile)>) = (Vec::new(), None);
-    // the student as the previous round left it: it drives this round's episodes
-    let mut current: Option<PolicyFile> = None;
-    for r in 0..=cfg.rounds {
+    let mut student: Option<Student> = None;
+    let mut rounds = Vec::new();
+    let schedule =
+        Schedule { rounds: cfg.rounds, seed, first_episodes: cfg.teacher_episodes, round_episodes: cfg.round_episodes };
+    let kept = dagger(&schedule, None, |r, first, driver: Option<&PolicyFile>| {
         on_round(r, cfg.rounds);
-        if let Some(driver) = &current {
-            let first = seed + r as u64 * DAGGER_ROUND_SEEDS;
-            record(env_id, driver, &mut teacher_run, cfg.round_episodes, first, &mut data)?;
-        }
+        let episodes = if driver.is_some() { cfg.round_episodes } else { cfg.teacher_episodes };
+        record(env_id, driver.unwrap_or(teacher), &mut teacher_run, episodes, first, &mut data)?;
+        // the student's first weights see the teacher's states (its input scaling)
+        let student = student
+            .get_or_insert_with(|| Student::new(&data, shape.hidden, shape.layer_m, outputs, discrete, &mut rng));
         let loss = student.fit(&data, cfg.epochs, cfg.batch_size, cfg.lr, &mut rng);
-        let policy = as_policy(&student, teacher, shape);
-        let selection = evaluate(&policy, env_id, cfg.select_episodes, SELECTION_SEED)?.mean;
-        rounds.push(Round { states: data.len(), loss, selection_return: selection });
-        // a later round has seen more of the student's own states: it wins ties
-        if best.as_ref().is_none_or(|(b, _, _)| selection >= *b) {
-            best = Some((selection, r, policy.clone()));
-        }
-        current = Some(policy);
-    }
-    let (_, kept, policy) = best.expect("round 0 always runs");
+        let policy = as_policy(student, teacher, shape);
+        let selection = Score::from(&evaluate(&policy, env_id, cfg.select_episodes, SELECTION_SEED)?);
+        rounds.push(Round { states: data.len(), loss, selection_return: selection.mean });
+        Ok::<_, ImitateError>((policy, selection))
+    })?;
+    let (policy, kept) = (kept.candidate, kept.round);
     let fidelity = fidelity(&policy, &data);
     Ok(Imitated { policy, rounds, kept, fidelity })
 }

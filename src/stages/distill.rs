@@ -3,6 +3,7 @@
 
 use super::{io, StageError};
 use crate::distill::{aggregate, fit_magnets, magnets_policy, Dataset, Distilled, MagnetsConfig};
+use crate::imitate::{dagger, Schedule};
 use crate::policy::{evaluate, PolicyFile, Score};
 use crate::progress::Progress;
 use crate::seeds;
@@ -17,7 +18,7 @@ pub struct DistillOptions<'a> {
     /// MAGNet size and the regression's settings.
     pub cfg: &'a MagnetsConfig,
     /// Seeds the MAGNets' initialization, the validation split and the minibatches; DAgger
-    /// round r runs its episodes from `seed + r · seeds::DAGGER_ROUND_SEEDS`.
+    /// round r runs its episodes from `seeds::dagger_round_seed(seed, r, _)`.
     pub seed: u64,
     /// On a task with a cost limit (PPO-Lagrangian's), DAgger keeps the best fit within it.
     pub cost_limit: Option<f64>,
@@ -34,27 +35,36 @@ pub struct DistillOptions<'a> {
 /// `cost_limit`, the best within it (`Score::beats`). Returns the kept fit and its policy file.
 pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled, PolicyFile), StageError> {
     let cfg = opts.cfg;
-    let mut best = fit(opts, opts.dataset, "distill", progress)?;
-    if cfg.dagger_rounds > 0 {
+    let best = if cfg.dagger_rounds == 0 {
+        fit(opts, opts.dataset, "distill", progress)?
+    } else {
         let mut ds = opts.dataset.clone();
-        let mut scores = vec![selection_score(opts, &best.1)?];
-        let (mut kept, mut kept_rows, mut driver) = (0, ds.len(), best.1.clone());
-        for r in 1..=cfg.dagger_rounds {
-            // each round runs the latest MAGNets policy, as DAgger does
-            let seed = opts.seed + r as u64 * seeds::DAGGER_ROUND_SEEDS;
-            aggregate(opts.modified, &driver, opts.env, cfg.dagger_episodes, cfg.dagger_pool, seed, &mut ds)?;
-            let next = fit(opts, &ds, &format!("DAgger {r}/{}", cfg.dagger_rounds), progress)?;
-            scores.push(selection_score(opts, &next.1)?);
-            progress.note(&format!("DAgger round {r}: {} states, selection {}", ds.len(), scores[r].describe()));
-            driver = next.1.clone();
-            if scores[r].beats(&scores[kept], opts.cost_limit) {
-                (best, kept, kept_rows) = (next, r, ds.len());
+        let mut rows = Vec::new();
+        // round 0 fits the dataset as given; a round with a pool scores that many episodes
+        let round_episodes = cfg.dagger_episodes.max(cfg.dagger_pool);
+        let schedule = Schedule { rounds: cfg.dagger_rounds, seed: opts.seed, first_episodes: 0, round_episodes };
+        let kept = dagger(&schedule, opts.cost_limit, |r, seed, driver: Option<&(Distilled, PolicyFile)>| {
+            let label = match driver {
+                None => "distill".to_string(),
+                Some((_, driver)) => {
+                    aggregate(opts.modified, driver, opts.env, cfg.dagger_episodes, cfg.dagger_pool, seed, &mut ds)?;
+                    format!("DAgger {r}/{}", cfg.dagger_rounds)
+                }
+            };
+            let next = fit(opts, &ds, &label, progress)?;
+            let score = selection_score(opts, &next.1)?;
+            if r > 0 {
+                progress.note(&format!("DAgger round {r}: {} states, selection {}", ds.len(), score.describe()));
             }
-        }
-        best.0.dagger_rows = kept_rows - opts.dataset.len();
-        best.0.dagger_selection = scores;
-        best.0.dagger_kept = Some(kept);
-    }
+            rows.push(ds.len());
+            Ok::<_, StageError>((next, score))
+        })?;
+        let mut best = kept.candidate;
+        best.0.dagger_rows = rows[kept.round] - opts.dataset.len();
+        best.0.dagger_selection = kept.scores;
+        best.0.dagger_kept = Some(kept.round);
+        best
+    };
     let (d, policy) = best;
     if let Some(p) = opts.policy_path {
         policy.save(p)?;

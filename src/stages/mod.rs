@@ -35,6 +35,8 @@ pub enum StageError {
     #[error(transparent)]
     Imitate(#[from] crate::imitate::ImitateError),
     #[error(transparent)]
+    Schedule(#[from] crate::imitate::ScheduleError),
+    #[error(transparent)]
     Policy(#[from] crate::policy::PolicyError),
     #[error(transparent)]
     Export(#[from] crate::export::ExportError),
