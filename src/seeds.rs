@@ -84,19 +84,34 @@ const DAGGER_ROUNDS_PER_LAP: usize = (RANGE / DAGGER_ROUND_SEEDS) as usize;
 /// report and selection ranges: VIPER's 20 rounds fitted on states of the episodes it was
 /// reported and selected on.) A round that would not fit is an error naming it.
 pub fn dagger_round_seed(seed: u64, round: usize, episodes: usize) -> Result<u64, String> {
-    let (slot, lap) = ((round % DAGGER_ROUNDS_PER_LAP) as u64, (round / DAGGER_ROUNDS_PER_LAP) as u64);
-    let start = seed
-        .checked_add(slot * DAGGER_ROUND_SEEDS + lap * DAGGER_LAP_SEEDS)
-        .filter(|s| s.saturating_add(episodes as u64) <= REPORT_SEED);
-    match start {
-        Some(s) if (episodes as u64) <= DAGGER_LAP_SEEDS && lap < DAGGER_ROUND_SEEDS / DAGGER_LAP_SEEDS => Ok(s),
-        _ => Err(format!(
-            "DAgger round {round} of seed {seed} ({episodes} episodes) does not fit below the report seeds \
-             (from {REPORT_SEED}): rounds run at most {DAGGER_LAP_SEEDS} episodes each, at most {} rounds, \
-             and the run's seed must leave room below {REPORT_SEED}",
-            DAGGER_ROUNDS_PER_LAP as u64 * (DAGGER_ROUND_SEEDS / DAGGER_LAP_SEEDS)
-        )),
+    let room = dagger_round_room(round, episodes)?;
+    if seed > room {
+        return Err(format!(
+            "DAgger round {round} of seed {seed} ({episodes} episodes) would run into the report seeds \
+             (from {REPORT_SEED}): the round fits seeds up to {room}"
+        ));
     }
+    Ok(seed + dagger_round_offset(round))
+}
+
+/// The largest run seed whose DAgger round `round` of `episodes` episodes stays below the
+/// report seeds, or why no seed does.
+pub fn dagger_round_room(round: usize, episodes: usize) -> Result<u64, String> {
+    let laps = DAGGER_ROUND_SEEDS / DAGGER_LAP_SEEDS;
+    if episodes as u64 > DAGGER_LAP_SEEDS {
+        return Err(format!("a DAgger round runs at most {DAGGER_LAP_SEEDS} episodes, not {episodes}"));
+    }
+    if round as u64 >= DAGGER_ROUNDS_PER_LAP as u64 * laps {
+        return Err(format!("DAgger runs at most {} rounds, not {round}", DAGGER_ROUNDS_PER_LAP as u64 * laps - 1));
+    }
+    REPORT_SEED
+        .checked_sub(dagger_round_offset(round) + episodes as u64)
+        .ok_or_else(|| format!("DAgger round {round} ({episodes} episodes) does not fit below {REPORT_SEED}"))
+}
+
+fn dagger_round_offset(round: usize) -> u64 {
+    let (slot, lap) = ((round % DAGGER_ROUNDS_PER_LAP) as u64, (round / DAGGER_ROUNDS_PER_LAP) as u64);
+    slot * DAGGER_ROUND_SEEDS + lap * DAGGER_LAP_SEEDS
 }
 
 /// What a `VecEnv`'s env `i` is seeded with on `reset(seed)`: `mix(seed, i)`. A resumed
@@ -181,7 +196,9 @@ mod tests {
             }
         }
         let err = dagger_round_seed(999_990, 0, 20).unwrap_err();
-        assert!(err.contains("round 0 of seed 999990"), "{err}");
+        assert!(err.contains("round 0 of seed 999990") && err.contains("seeds up to 999980"), "{err}");
+        assert_eq!(dagger_round_room(2, 20), Ok(REPORT_SEED - 2 * DAGGER_ROUND_SEEDS - 20));
+        assert!(dagger_round_seed(799_980, 2, 20).is_ok() && dagger_round_seed(799_981, 2, 20).is_err());
         assert!(dagger_round_seed(0, 1, 10_001).is_err(), "a round longer than a lap");
         assert!(dagger_round_seed(0, 100, 1).is_err(), "more rounds than the range holds");
         assert!(dagger_round_seed(0, 99, 1).is_ok());

@@ -166,6 +166,14 @@ fn pipeline_rejects_bad_input_with_one_clear_line() {
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("magnets.layer_m"), "{err}");
+    // a seed whose DAgger rounds (CartPole: 2 of 20 episodes) would reach the report seeds
+    // (from 1,000,000) is refused before anything trains or is written
+    let run_dir = std::env::temp_dir().join(format!("magnets-lateseed-{}", std::process::id()));
+    let out = magnets(&["pipeline", "cartpole", "--seed", "800000", "--out", run_dir.to_str().unwrap()], "");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.lines().last().is_some_and(|l| l.contains("DAgger round 2 of seed 800000")), "{err}");
+    assert!(!run_dir.exists(), "nothing is written");
     let dir = std::env::temp_dir().join(format!("magnets-badcfg-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let cfg = dir.join("bad.toml");

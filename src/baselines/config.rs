@@ -85,6 +85,12 @@ fn at_least_one(values: &[(&str, usize)]) -> Result<(), String> {
 }
 
 impl ViperConfig {
+    /// DAgger's rounds of a fit seeded `seed`: the teacher's episodes, then the candidate's.
+    pub fn dagger_schedule(&self, seed: u64) -> crate::imitate::Schedule {
+        let (first_episodes, round_episodes) = (self.teacher_episodes, self.round_episodes);
+        crate::imitate::Schedule { rounds: self.rounds, seed, first_episodes, round_episodes }
+    }
+
     /// Check values that would make the fit meaningless; the message names the key.
     pub fn validate(&self) -> Result<(), String> {
         at_least_one(&[
@@ -102,6 +108,12 @@ impl ViperConfig {
 }
 
 impl PirlConfig {
+    /// DAgger's rounds of a fit seeded `seed`: the teacher's episodes, then the candidate's.
+    pub fn dagger_schedule(&self, seed: u64) -> crate::imitate::Schedule {
+        let (first_episodes, round_episodes) = (self.teacher_episodes, self.round_episodes);
+        crate::imitate::Schedule { rounds: self.rounds, seed, first_episodes, round_episodes }
+    }
+
     /// Check values that would make the search meaningless; the message names the key.
     pub fn validate(&self) -> Result<(), String> {
         at_least_one(&[

@@ -25,7 +25,7 @@
 use super::cart::{self, CartOptions, Targets};
 use super::{cmaes, labels, teacher_outputs, tree_policy, BaselineError, Fitted, PirlConfig, Round};
 use crate::envs::{make, Space};
-use crate::imitate::{dagger, fidelity, record, Labelled, Schedule};
+use crate::imitate::{dagger, fidelity, record, Labelled};
 use crate::nn::{DecisionTree, Guard, Leaf, Node};
 use crate::policy::{evaluate, PolicyFile, PolicyKind, Score};
 use crate::seeds::{self, SELECTION_SEED};
@@ -334,9 +334,7 @@ pub fn pirl(
     // each sketch's guard constants, carried from round to round (None: start from CART)
     let mut starts: Vec<Option<Vec<f64>>> = vec![None; cfg.max_depth + 1];
     let mut rounds = Vec::new();
-    let schedule =
-        Schedule { rounds: cfg.rounds, seed, first_episodes: cfg.teacher_episodes, round_episodes: cfg.round_episodes };
-    let kept = dagger(&schedule, None, |r, first, driver: Option<&PolicyFile>| {
+    let kept = dagger(&cfg.dagger_schedule(seed), None, |r, first, driver: Option<&PolicyFile>| {
         on_round(r, cfg.rounds);
         let (driver, episodes) = match driver {
             None => (teacher, cfg.teacher_episodes),

@@ -19,7 +19,7 @@
 use super::cart::{self, CartOptions, Targets};
 use super::{teacher_outputs, tree_policy, BaselineError, Fitted, Round, ViperConfig};
 use crate::envs::{make, Space};
-use crate::imitate::{dagger, fidelity, record, Labelled, Schedule};
+use crate::imitate::{dagger, fidelity, record, Labelled};
 use crate::policy::{evaluate, PolicyFile, PolicyKind, Score};
 use crate::seeds::{self, SELECTION_SEED};
 use rand::RngExt;
@@ -109,9 +109,7 @@ pub fn viper(
     let (mut outputs, mut w) = (Vec::new(), Vec::new());
     let width = teacher.out_dim();
     let mut rounds = Vec::new();
-    let schedule =
-        Schedule { rounds: cfg.rounds, seed, first_episodes: cfg.teacher_episodes, round_episodes: cfg.round_episodes };
-    let kept = dagger(&schedule, None, |r, first, driver: Option<&PolicyFile>| {
+    let kept = dagger(&cfg.dagger_schedule(seed), None, |r, first, driver: Option<&PolicyFile>| {
         on_round(r, cfg.rounds);
         let (driver, episodes) = match driver {
             None => (teacher, cfg.teacher_episodes),

@@ -56,6 +56,13 @@ fn default_dagger_episodes() -> usize {
 }
 
 impl MagnetsConfig {
+    /// DAgger's rounds of a run seeded `seed`: round 0 fits the dataset as given, a later round
+    /// runs `dagger_pool` episodes (targeted) or `dagger_episodes`.
+    pub fn dagger_schedule(&self, seed: u64) -> crate::imitate::Schedule {
+        let round_episodes = self.dagger_episodes.max(self.dagger_pool);
+        crate::imitate::Schedule { rounds: self.dagger_rounds, seed, first_episodes: 0, round_episodes }
+    }
+
     /// Episodes a DAgger candidate is scored on.
     pub fn selection_episodes(&self) -> usize {
         self.select_episodes.unwrap_or(self.dagger_episodes)

@@ -37,6 +37,12 @@ impl Default for ImitationConfig {
 }
 
 impl ImitationConfig {
+    /// DAgger's rounds of a run seeded `seed`: the teacher's episodes, then the student's.
+    pub fn dagger_schedule(&self, seed: u64) -> super::Schedule {
+        let (first_episodes, round_episodes) = (self.teacher_episodes, self.round_episodes);
+        super::Schedule { rounds: self.rounds, seed, first_episodes, round_episodes }
+    }
+
     /// Check values that would make imitation meaningless; the message names the key.
     pub fn validate(&self) -> Result<(), String> {
         if self.teacher_episodes == 0 {

@@ -14,7 +14,7 @@
 //!   from round 0 on).
 
 use crate::policy::Score;
-use crate::seeds::dagger_round_seed;
+use crate::seeds::{dagger_round_room, dagger_round_seed};
 
 /// Which rounds run and from which episode seeds.
 #[derive(Clone, Copy, Debug)]
@@ -37,10 +37,20 @@ impl Schedule {
     /// Every round's first episode seed (`seeds::dagger_round_seed`), or the first round that
     /// does not fit.
     pub fn episode_seeds(&self) -> Result<Vec<u64>, ScheduleError> {
+        let episodes = |r| if r == 0 { self.first_episodes } else { self.round_episodes };
         (0..=self.rounds)
             .map(|r| {
-                let episodes = if r == 0 { self.first_episodes } else { self.round_episodes };
-                dagger_round_seed(self.seed, r, episodes).map_err(ScheduleError)
+                dagger_round_seed(self.seed, r, episodes(r)).map_err(|why| {
+                    // the largest seed the whole schedule fits, where one does
+                    let rooms: Result<Vec<u64>, String> =
+                        (0..=self.rounds).map(|r| dagger_round_room(r, episodes(r))).collect();
+                    match rooms.ok().and_then(|rooms| rooms.into_iter().min()) {
+                        Some(room) => {
+                            ScheduleError(format!("{why}; all {} rounds fit seeds up to {room}", self.rounds))
+                        }
+                        None => ScheduleError(why),
+                    }
+                })
             })
             .collect()
     }

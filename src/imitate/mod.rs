@@ -159,9 +159,7 @@ pub fn imitate(
     let outputs = spec.action_space.num_outputs();
     let mut student: Option<Student> = None;
     let mut rounds = Vec::new();
-    let schedule =
-        Schedule { rounds: cfg.rounds, seed, first_episodes: cfg.teacher_episodes, round_episodes: cfg.round_episodes };
-    let kept = dagger(&schedule, None, |r, first, driver: Option<&PolicyFile>| {
+    let kept = dagger(&cfg.dagger_schedule(seed), None, |r, first, driver: Option<&PolicyFile>| {
         on_round(r, cfg.rounds);
         let episodes = if driver.is_some() { cfg.round_episodes } else { cfg.teacher_episodes };
         record(env_id, driver.unwrap_or(teacher), &mut teacher_run, episodes, first, &mut data)?;

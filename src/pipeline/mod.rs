@@ -174,6 +174,11 @@ pub fn run(opts: &PipelineOptions, progress: &dyn Progress) -> Result<Summary, S
             opts.env
         )));
     }
+    // DAgger rounds that would run on report seeds are refused before anything trains
+    opts.cfg.magnets.dagger_schedule(opts.seed).episode_seeds()?;
+    if opts.teacher.is_some() {
+        opts.cfg.imitation.dagger_schedule(opts.seed).episode_seeds()?;
+    }
     let spec = crate::envs::make(opts.env)?.spec().clone();
     let (id, threshold) = (spec.id, spec.reward_threshold);
     std::fs::create_dir_all(opts.dir).map_err(io(opts.dir))?;

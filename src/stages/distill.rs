@@ -3,7 +3,7 @@
 
 use super::{io, StageError};
 use crate::distill::{aggregate, fit_magnets, magnets_policy, Dataset, Distilled, MagnetsConfig};
-use crate::imitate::{dagger, Schedule};
+use crate::imitate::dagger;
 use crate::policy::{evaluate, PolicyFile, Score};
 use crate::progress::Progress;
 use crate::seeds;
@@ -40,25 +40,34 @@ pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled,
     } else {
         let mut ds = opts.dataset.clone();
         let mut rows = Vec::new();
-        // round 0 fits the dataset as given; a round with a pool scores that many episodes
-        let round_episodes = cfg.dagger_episodes.max(cfg.dagger_pool);
-        let schedule = Schedule { rounds: cfg.dagger_rounds, seed: opts.seed, first_episodes: 0, round_episodes };
-        let kept = dagger(&schedule, opts.cost_limit, |r, seed, driver: Option<&(Distilled, PolicyFile)>| {
-            let label = match driver {
-                None => "distill".to_string(),
-                Some((_, driver)) => {
-                    aggregate(opts.modified, driver, opts.env, cfg.dagger_episodes, cfg.dagger_pool, seed, &mut ds)?;
-                    format!("DAgger {r}/{}", cfg.dagger_rounds)
+        let kept = dagger(
+            &cfg.dagger_schedule(opts.seed),
+            opts.cost_limit,
+            |r, seed, driver: Option<&(Distilled, PolicyFile)>| {
+                let label = match driver {
+                    None => "distill".to_string(),
+                    Some((_, driver)) => {
+                        aggregate(
+                            opts.modified,
+                            driver,
+                            opts.env,
+                            cfg.dagger_episodes,
+                            cfg.dagger_pool,
+                            seed,
+                            &mut ds,
+                        )?;
+                        format!("DAgger {r}/{}", cfg.dagger_rounds)
+                    }
+                };
+                let next = fit(opts, &ds, &label, progress)?;
+                let score = selection_score(opts, &next.1)?;
+                if r > 0 {
+                    progress.note(&format!("DAgger round {r}: {} states, selection {}", ds.len(), score.describe()));
                 }
-            };
-            let next = fit(opts, &ds, &label, progress)?;
-            let score = selection_score(opts, &next.1)?;
-            if r > 0 {
-                progress.note(&format!("DAgger round {r}: {} states, selection {}", ds.len(), score.describe()));
-            }
-            rows.push(ds.len());
-            Ok::<_, StageError>((next, score))
-        })?;
+                rows.push(ds.len());
+                Ok::<_, StageError>((next, score))
+            },
+        )?;
         let mut best = kept.candidate;
         best.0.dagger_rows = rows[kept.round] - opts.dataset.len();
         best.0.dagger_selection = kept.scores;
