@@ -77,8 +77,9 @@ pub const DAGGER_LAP_SEEDS: u64 = 10_000;
 const DAGGER_ROUNDS_PER_LAP: usize = (RANGE / DAGGER_ROUND_SEEDS) as usize;
 
 /// The first episode seed of DAgger round `round` (its `episodes` episodes reset with that
-/// seed and the next ones) in a run seeded `seed`: `seed + (round mod 10) · DAGGER_ROUND_SEEDS
-/// + ⌊round / 10⌋ · DAGGER_LAP_SEEDS` — rounds 0–9 100 000 apart, and every tenth round after
+/// seed and the next ones) in a run seeded `seed`:
+/// `seed + (round mod 10) · DAGGER_ROUND_SEEDS + ⌊round / 10⌋ · DAGGER_LAP_SEEDS`, so rounds
+/// 0–9 start 100 000 apart, and every tenth round after
 /// offset by 10 000 more, so that no two rounds share an episode and every round stays below
 /// the report seeds. (Rounds 10 and later once went on at `seed + round · 100 000`, into the
 /// report and selection ranges: VIPER's 20 rounds fitted on states of the episodes it was
