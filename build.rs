@@ -1,4 +1,4 @@
-//! `MAGNETS_COMMIT`: the git commit the binary was built from (`magnets --version`; "unknown"
+//! `$OUT_DIR/commit.txt`: the git commit the binary was built from (`magnets --version`; "unknown"
 //! outside a git checkout, as in a crates.io package), so that a results file can name the
 //! commit of the binary that measured it. Uncommitted changes do not show in it.
 //!
@@ -17,7 +17,10 @@ fn git(args: &[&str]) -> Option<String> {
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     let commit = git(&["rev-parse", "--short=7", "HEAD"]);
-    println!("cargo:rustc-env=MAGNETS_COMMIT={}", commit.as_deref().unwrap_or("unknown"));
+    // a file the binary includes, not an env var: a new commit then relinks the binary alone,
+    // where a changed `rustc-env` would rebuild the library and every test
+    let out = std::path::PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("commit.txt");
+    std::fs::write(&out, commit.as_deref().unwrap_or("unknown")).expect("OUT_DIR is writable");
     if commit.is_some() {
         // a new commit or a checkout moves HEAD or the branch it names
         for path in ["HEAD", "packed-refs"] {
