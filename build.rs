@@ -1,6 +1,7 @@
-//! `$OUT_DIR/commit.txt`: the git commit the binary was built from (`magnets --version`; "unknown"
+//! `MAGNETS_COMMIT`: the git commit the binary was built from (`magnets --version`; "unknown"
 //! outside a git checkout, as in a crates.io package), so that a results file can name the
-//! commit of the binary that measured it. Uncommitted changes do not show in it.
+//! commit of the binary that measured it. Uncommitted changes do not show in it. (A new commit
+//! reruns this script, and cargo then rebuilds the library too: about a minute and a half here.)
 //!
 //! With the `gym` feature (alias `mujoco`), the binaries embed the Python that pyo3 was configured against;
 //! an rpath to its library directory makes them load that Python (and its site-packages, where
@@ -17,19 +18,15 @@ fn git(args: &[&str]) -> Option<String> {
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     let commit = git(&["rev-parse", "--short=7", "HEAD"]);
-    // a file the binary includes, not an env var: a new commit then relinks the binary alone,
-    // where a changed `rustc-env` would rebuild the library and every test
-    let out = std::path::PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("commit.txt");
-    std::fs::write(&out, commit.as_deref().unwrap_or("unknown")).expect("OUT_DIR is writable");
+    println!("cargo:rustc-env=MAGNETS_COMMIT={}", commit.as_deref().unwrap_or("unknown"));
     if commit.is_some() {
         // a new commit or a checkout moves HEAD or the branch it names
-        for path in ["HEAD", "packed-refs"] {
-            if let Some(p) = git(&["rev-parse", "--git-path", path]) {
+        // (a path that does not exist would rerun this script on every build)
+        let branch = git(&["symbolic-ref", "-q", "HEAD"]);
+        for path in ["HEAD", "packed-refs"].into_iter().chain(branch.as_deref()) {
+            if let Some(p) = git(&["rev-parse", "--git-path", path]).filter(|p| std::path::Path::new(p).exists()) {
                 println!("cargo:rerun-if-changed={p}");
             }
-        }
-        if let Some(p) = git(&["symbolic-ref", "-q", "HEAD"]).and_then(|r| git(&["rev-parse", "--git-path", &r])) {
-            println!("cargo:rerun-if-changed={p}");
         }
     }
     #[cfg(feature = "gym")]

@@ -12,7 +12,7 @@ use clap::{Parser, Subcommand};
 #[derive(Parser)]
 #[command(
     name = "magnets",
-    version = concat!(env!("CARGO_PKG_VERSION"), " (commit ", include_str!(concat!(env!("OUT_DIR"), "/commit.txt")), ")"),
+    version = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("MAGNETS_COMMIT"), ")"),
     about = "From a control task to a small, verified policy: Gymnasium-exact envs, PPO, MAGNets"
 )]
 struct Cli {
