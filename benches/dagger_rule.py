@@ -14,14 +14,14 @@ its and the table's tree (`docs/baselines/viper_cartpole{_depth2,}_heatmap.png`,
 Writes benches/results/dagger_rule.md.
 """
 import argparse
-import datetime
 import json
 import os
-import platform
 import shutil
 import statistics
 import subprocess
 import sys
+
+from provenance import header, note_binary
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -31,6 +31,9 @@ SEEDS = [0, 1, 2, 3]
 
 
 def table2(binary, runs):
+    """Table 2's CartPole units into `runs` (finished units are reused, their binary kept)."""
+    if not all(os.path.exists(os.path.join(runs, f"cartpole-s{s}", b, "summary.json")) for s in SEEDS for b in ["viper", "pirl"]):
+        note_binary(binary, runs)
     seeds = ",".join(map(str, SEEDS))
     with open(runs + ".log", "a") as log:
         subprocess.run([binary, "table2", "--envs", "cartpole", "--seeds", seeds, "--out", runs], stdout=log,
@@ -47,6 +50,7 @@ def depth2(binary, runs):
     out = os.path.join(runs, "viper-depth2")
     teacher = os.path.join(runs, "cartpole-s0", "original.json")
     if not os.path.exists(os.path.join(out, "summary.json")):
+        note_binary(binary, out)
         run([binary, "baseline", "viper", "cartpole", "--teacher", teacher, "--depth", "2", "--out", out], out + ".log")
     run([binary, "export", "--policy", os.path.join(out, "policy.json"), "--format", "python", "--out",
          os.path.join(out, "export")], out + ".log")
@@ -82,13 +86,8 @@ def main():
             shutil.rmtree(unit, ignore_errors=True)
             shutil.copytree(os.path.join(old, f"cartpole-s{s}"), unit, ignore=shutil.ignore_patterns("viper", "pirl"))
     table2(BIN, new)
-    lines = [
-        f"# `python3 benches/dagger_rule.py {' '.join(sys.argv[1:])}`",
-        "",
-        f"- commit: {subprocess.run(['git', '-C', ROOT, 'rev-parse', '--short', 'HEAD'], capture_output=True, text=True).stdout.strip()} (after), {a.old_commit} (before)",
-        f"- date: {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%dT%H:%MZ}",
-        f"- machine: {platform.system()} {platform.machine()}, {os.cpu_count()} cores, "
-        + next((l.split(':', 1)[1].strip() for l in open('/proc/cpuinfo') if l.startswith('model name')), '?'),
+    lines = header(f"python3 benches/dagger_rule.py {' '.join(sys.argv[1:])}", [old, new, os.path.join(old, "viper-depth2"), os.path.join(new, "viper-depth2")]) + [
+        f"- before: the binary of commit {a.old_commit}; after: the binary of the one DAgger loop",
         "- command: `magnets table2 --envs cartpole --seeds 0,1,2,3` by each binary; the pipelines are the "
         "before binary's, shared",
         "",

@@ -12,17 +12,18 @@ PIRL fitted to the same teacher (`magnets baseline viper|pirl cartpole --teacher
 A teacher or run already under RUNS is read, not made again. Writes benches/results/imitation.md.
 """
 import argparse
-import datetime
 import json
 import os
-import platform
 import subprocess
 import sys
+
+from provenance import header, note_binary
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 BIN = os.path.join(ROOT, "target", "release", "magnets")
 OUT = os.path.join(HERE, "results", "imitation.md")
+USED = []  # the run directories the file is rendered from
 
 
 def teacher(runs, timesteps):
@@ -36,7 +37,9 @@ def teacher(runs, timesteps):
 
 def pipeline(onnx, seed, runs, timesteps):
     out = os.path.join(runs, f"cartpole-teacher{timesteps}-s{seed}")
+    USED.append(out)
     if not os.path.exists(os.path.join(out, "summary.json")):
+        note_binary(BIN, out)
         with open(out + ".log", "w") as log:
             subprocess.run([BIN, "pipeline", "cartpole", "--teacher", onnx, "--seed", str(seed), "--out", out],
                            stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, check=True)
@@ -45,7 +48,9 @@ def pipeline(onnx, seed, runs, timesteps):
 
 def baseline(onnx, name, runs, timesteps):
     out = os.path.join(runs, f"{name}-teacher{timesteps}-s0")
+    USED.append(out)
     if not os.path.exists(os.path.join(out, "summary.json")):
+        note_binary(BIN, out)
         with open(out + ".log", "w") as log:
             subprocess.run([BIN, "baseline", name, "cartpole", "--teacher", onnx, "--out", out], stdout=log,
                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, check=True)
@@ -84,15 +89,7 @@ def main():
         b = baseline(onnx, name, a.runs, a.timesteps)
         fitted.append(f"| {name.upper() if name == 'viper' else 'PIRL'} | {b['return']['mean']:.2f} ± {b['return']['std']:.2f} "
                       f"| {b['size']['nodes']} | {b['size']['constants']} | {b['kept_round']} of {len(b['rounds']) - 1} |")
-    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True,
-                            text=True).stdout.strip()
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
-    lines = [
-        f"# `python3 benches/imitation.py {' '.join(sys.argv[1:])}`".rstrip(),
-        "",
-        f"- commit: {commit}",
-        f"- date: {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%dT%H:%MZ}",
-        f"- machine: {platform.system()} {platform.machine()}, {os.cpu_count()} cores, {cpu}",
+    lines = header(f"python3 benches/imitation.py {' '.join(sys.argv[1:])}", USED) + [
         f"- teacher: `benches/python/sb3_teacher.py --timesteps {a.timesteps}` (stable-baselines3 "
         f"{version('stable_baselines3')}, torch {version('torch')}), `{os.path.relpath(onnx, ROOT)}`",
         "- command per seed: `magnets pipeline cartpole --teacher TEACHER.onnx --seed N` (the defaults of "

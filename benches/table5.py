@@ -12,13 +12,13 @@ A run whose `RUNS/TASK-sN/summary.json` exists is read, not run again. Writes
 benches/results/table5.md (the rows of every finished run under RUNS, with provenance).
 """
 import argparse
-import datetime
 import json
 import os
-import platform
 import subprocess
 import sys
 import time
+
+from provenance import header, note_binary
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -31,6 +31,7 @@ def run(task, seed, runs):
     if os.path.exists(os.path.join(out, "summary.json")):
         return out, None, 0
     t0 = time.time()
+    note_binary(BIN, out)
     with open(out + ".log", "w") as log:
         rc = subprocess.run([BIN, "pipeline", task, "--seed", str(seed), "--out", out], stdout=log,
                             stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL).returncode
@@ -72,20 +73,14 @@ def main():
             print(f"{task} seed {seed}: " + ("read" if took is None else f"exit {code} in {took:.0f} s"), flush=True)
             if code != 0:
                 failed.append(f"| {task} | {seed} | | | | | | no: exit {code}, see {out}.log |")
-    rows = []
+    rows, used = [], []
     for name in sorted(os.listdir(a.runs)):
         path = os.path.join(a.runs, name)
         if os.path.isdir(path) and os.path.exists(os.path.join(path, "summary.json")) and "-s" in name:
             task, seed = name.rsplit("-s", 1)
             rows.append(row(task, int(seed), path))
-    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
-    cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), "?")
-    lines = [
-        f"# `python3 benches/table5.py {' '.join(sys.argv[1:])}`".rstrip(),
-        "",
-        f"- commit: {commit}",
-        f"- date: {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%dT%H:%MZ}",
-        f"- machine: {platform.system()} {platform.machine()}, {os.cpu_count()} cores, {cpu}",
+            used.append(path)
+    lines = header(f"python3 benches/table5.py {' '.join(sys.argv[1:])}", used) + [
         "- command per run: `magnets pipeline TASK --seed N` (the defaults of `assets/TASK.toml`)",
         f"- rows: every finished run under `{os.path.relpath(a.runs, ROOT)}`, whichever invocation ran it",
         "",
