@@ -35,26 +35,24 @@ def teacher(runs, timesteps):
     return onnx
 
 
-def pipeline(onnx, seed, runs, timesteps):
-    out = os.path.join(runs, f"cartpole-teacher{timesteps}-s{seed}")
+def made(out, args):
+    """The summary of the run `BIN ARGS --out OUT`, run first unless it is finished."""
     USED.append(out)
     if not os.path.exists(os.path.join(out, "summary.json")):
         note_binary(BIN, out)
         with open(out + ".log", "w") as log:
-            subprocess.run([BIN, "pipeline", "cartpole", "--teacher", onnx, "--seed", str(seed), "--out", out],
-                           stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, check=True)
+            subprocess.run([BIN, *args, "--out", out], stdout=log, stderr=subprocess.STDOUT,
+                           stdin=subprocess.DEVNULL, check=True)
     return json.load(open(os.path.join(out, "summary.json")))
+
+
+def pipeline(onnx, seed, runs, timesteps):
+    out = os.path.join(runs, f"cartpole-teacher{timesteps}-s{seed}")
+    return made(out, ["pipeline", "cartpole", "--teacher", onnx, "--seed", str(seed)])
 
 
 def baseline(onnx, name, runs, timesteps):
-    out = os.path.join(runs, f"{name}-teacher{timesteps}-s0")
-    USED.append(out)
-    if not os.path.exists(os.path.join(out, "summary.json")):
-        note_binary(BIN, out)
-        with open(out + ".log", "w") as log:
-            subprocess.run([BIN, "baseline", name, "cartpole", "--teacher", onnx, "--out", out], stdout=log,
-                           stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, check=True)
-    return json.load(open(os.path.join(out, "summary.json")))
+    return made(os.path.join(runs, f"{name}-teacher{timesteps}-s0"), ["baseline", name, "cartpole", "--teacher", onnx])
 
 
 def version(module):
