@@ -16,8 +16,9 @@ def _git(*args):
 
 
 def tree_commit():
-    """HEAD, marked where tracked files differ from it."""
-    dirty = _git("status", "--porcelain", "--untracked-files=no")
+    """HEAD, marked where tracked files differ from it (results files aside: they are what
+    these scripts write)."""
+    dirty = _git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!benches/results")
     return _git("rev-parse", "--short", "HEAD") + (" (with uncommitted changes)" if dirty else "")
 
 
