@@ -48,7 +48,8 @@
 //! let grid = GridOptions { policy: &magnets, grid: &cfg.verify.grid, method, shard: None, out: &out };
 //! let report = stages::verify::grid(&grid, &Silent)?.report;
 //! assert_eq!(report.exact_cubes, 1024); // every cube's action set is exact
-//! println!("{}", magnets::policy::evaluate(&magnets, env, 10, magnets::seeds::REPORT_SEED)?.describe());
+//! let returns = magnets::policy::evaluate(&magnets, env, 10, magnets::seeds::REPORT_SEED)?;
+//! assert_eq!(returns.episodes, 10); // `returns.mean`: the MAGNets policy's mean return
 //! std::fs::remove_dir_all(&dir)?;
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
