@@ -17,10 +17,11 @@
 //! for the search and the program written back in the env's raw units. Candidates — every
 //! sketch of a round — are ranked by their mean return on held-out episodes (then by imitation
 //! loss, then by size); each round's best drives the next round's episodes, labelled by the
-//! teacher, and the best round's is kept (`imitate::dagger`: ties keep the earlier round). Verma et al. tune with
-//! Bayesian optimization; CMA-ES is used here because the loss is piecewise constant in the
-//! guards (a guard moves whole states between leaves), where a Gaussian process's smoothness
-//! buys nothing, and because it scales to the 27 guard constants of a depth-2 LunarLander sketch.
+//! teacher, and the best round's is kept (`imitate::dagger`: ties keep the earlier round).
+//! Verma et al. tune with Bayesian optimization; CMA-ES is used here because the loss is
+//! piecewise constant in the guards (a guard moves whole states between leaves), where a
+//! Gaussian process's smoothness buys nothing, and because it scales to the 27 guard constants
+//! of a depth-2 LunarLander sketch.
 
 use super::cart::{self, CartOptions, Targets};
 use super::{cmaes, labels, teacher_outputs, tree_policy, BaselineError, Fitted, PirlConfig, Round};
