@@ -122,6 +122,19 @@ fn the_dataset_grows_by_whole_episodes_until_it_has_min_states() {
     assert_eq!(grown.states, want);
 }
 
+#[test]
+fn a_dataset_that_would_need_dagger_s_seeds_is_refused_by_name() {
+    // the hand-written policy's CartPole episodes are short: 10,000 of them hold far fewer than
+    // ten million states, so the dataset would run on into DAgger round 10's seeds
+    let episodes = Episodes { deterministic: 1, stochastic: 0, min_states: 10_000_000 };
+    let err = collect(&hand_built_modified(), "CartPole-v1", episodes, 0).unwrap_err().to_string();
+    assert!(err.contains("after 10000 episodes from seed 0") && err.contains("magnets.min_states"), "{err}");
+    // and a run seed near the report seeds: its first episode would be a report episode
+    let episodes = Episodes { deterministic: 1, stochastic: 0, min_states: 0 };
+    let err = collect(&hand_built_modified(), "CartPole-v1", episodes, magnets::seeds::REPORT_SEED).unwrap_err();
+    assert!(err.to_string().contains("after 0 episodes"), "{err}");
+}
+
 /// The states of a CartPole episode stepped by hand with action 1 from `reset(seed)`, flat.
 fn pushed_right_from(seed: u64) -> Vec<f32> {
     let mut env = make("cartpole").unwrap();
