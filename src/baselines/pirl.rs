@@ -335,13 +335,9 @@ pub fn pirl(
     // each sketch's guard constants, carried from round to round (None: start from CART)
     let mut starts: Vec<Option<Vec<f64>>> = vec![None; cfg.max_depth + 1];
     let mut rounds = Vec::new();
-    let kept = dagger(&cfg.dagger_schedule(seed), None, |r, first, driver: Option<&PolicyFile>| {
+    let kept = dagger(&cfg.dagger_schedule(seed), None, |r, eps, driver: Option<&PolicyFile>| {
         on_round(r, cfg.rounds);
-        let (driver, episodes) = match driver {
-            None => (teacher, cfg.teacher_episodes),
-            Some(d) => (d, cfg.round_episodes),
-        };
-        record(env_id, driver, &mut teacher_run, episodes, first, &mut data)?;
+        record(env_id, driver.unwrap_or(teacher), &mut teacher_run, eps.count, eps.first_seed, &mut data)?;
         let from = outputs.len() / teacher.out_dim();
         teacher_outputs(teacher, &data, from, &mut outputs);
         let std = Standard::of(&data);

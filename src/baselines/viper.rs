@@ -109,13 +109,9 @@ pub fn viper(
     let (mut outputs, mut w) = (Vec::new(), Vec::new());
     let width = teacher.out_dim();
     let mut rounds = Vec::new();
-    let kept = dagger(&cfg.dagger_schedule(seed), None, |r, first, driver: Option<&PolicyFile>| {
+    let kept = dagger(&cfg.dagger_schedule(seed), None, |r, eps, driver: Option<&PolicyFile>| {
         on_round(r, cfg.rounds);
-        let (driver, episodes) = match driver {
-            None => (teacher, cfg.teacher_episodes),
-            Some(d) => (d, cfg.round_episodes),
-        };
-        record(env_id, driver, &mut teacher_run, episodes, first, &mut data)?;
+        record(env_id, driver.unwrap_or(teacher), &mut teacher_run, eps.count, eps.first_seed, &mut data)?;
         let from = outputs.len() / width;
         teacher_outputs(teacher, &data, from, &mut outputs);
         w.extend(weights(&outputs[from * width..], width, discrete.is_some()));

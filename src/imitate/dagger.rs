@@ -33,14 +33,30 @@ pub struct Schedule {
 #[error("{0}")]
 pub struct ScheduleError(String);
 
+/// The episodes one round runs: `count` of them, reset with `first_seed`, `first_seed + 1`, ...
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RoundEpisodes {
+    pub first_seed: u64,
+    pub count: usize,
+}
+
 impl Schedule {
-    /// Every round's first episode seed (`seeds::dagger_round_seed`), or the first round that
-    /// does not fit.
-    pub fn episode_seeds(&self) -> Result<Vec<u64>, ScheduleError> {
-        let episodes = |r| if r == 0 { self.first_episodes } else { self.round_episodes };
+    /// Episodes round `r` runs.
+    pub fn episodes(&self, r: usize) -> usize {
+        if r == 0 {
+            self.first_episodes
+        } else {
+            self.round_episodes
+        }
+    }
+
+    /// Every round's episodes (their first seed from `seeds::dagger_round_seed`), or the first
+    /// round that does not fit.
+    pub fn round_episodes(&self) -> Result<Vec<RoundEpisodes>, ScheduleError> {
+        let episodes = |r| self.episodes(r);
         (0..=self.rounds)
             .map(|r| {
-                dagger_round_seed(self.seed, r, episodes(r)).map_err(|why| {
+                let first_seed = dagger_round_seed(self.seed, r, episodes(r)).map_err(|why| {
                     // the largest seed the whole schedule fits, where one does
                     let rooms: Result<Vec<u64>, String> =
                         (0..=self.rounds).map(|r| dagger_round_room(r, episodes(r))).collect();
@@ -50,7 +66,8 @@ impl Schedule {
                         }
                         None => ScheduleError(why),
                     }
-                })
+                })?;
+                Ok(RoundEpisodes { first_seed, count: episodes(r) })
             })
             .collect()
     }
@@ -64,22 +81,22 @@ pub struct Kept<C> {
     pub scores: Vec<Score>,
 }
 
-/// Rounds `0..=schedule.rounds`: `round(r, first_seed, driver)` gathers round r's episodes
-/// from `first_seed` on — driven by `driver`, round r − 1's candidate (`None` in round 0) —,
-/// fits on everything gathered so far, and returns its candidate with its selection score.
-/// The best candidate by `Score::beats` under `cost_limit` is kept; ties keep the earlier
-/// round. A schedule that does not fit is refused before round 0 runs.
+/// Rounds `0..=schedule.rounds`: `round(r, episodes, driver)` gathers round r's `episodes` —
+/// driven by `driver`, round r − 1's candidate (`None` in round 0) —, fits on everything
+/// gathered so far, and returns its candidate with its selection score. The best candidate by
+/// `Score::beats` under `cost_limit` is kept; ties keep the earlier round. A schedule that does
+/// not fit is refused before round 0 runs.
 pub fn dagger<C: Clone, E: From<ScheduleError>>(
     schedule: &Schedule,
     cost_limit: Option<f64>,
-    mut round: impl FnMut(usize, u64, Option<&C>) -> Result<(C, Score), E>,
+    mut round: impl FnMut(usize, RoundEpisodes, Option<&C>) -> Result<(C, Score), E>,
 ) -> Result<Kept<C>, E> {
-    let seeds = schedule.episode_seeds()?;
-    let (first, score) = round(0, seeds[0], None)?;
+    let episodes = schedule.round_episodes()?;
+    let (first, score) = round(0, episodes[0], None)?;
     let mut kept = Kept { candidate: first.clone(), round: 0, scores: vec![score] };
     let mut driver = first;
-    for (r, seed) in seeds.iter().enumerate().skip(1) {
-        let (next, score) = round(r, *seed, Some(&driver))?;
+    for (r, eps) in episodes.iter().enumerate().skip(1) {
+        let (next, score) = round(r, *eps, Some(&driver))?;
         if score.beats(&kept.scores[kept.round], cost_limit) {
             (kept.candidate, kept.round) = (next.clone(), r);
         }
@@ -105,8 +122,9 @@ mod tests {
 
     fn run(scores: &[Score], cost_limit: Option<f64>) -> (usize, Vec<Option<usize>>) {
         let mut drivers = Vec::new();
-        let kept = dagger::<usize, ScheduleError>(&schedule(scores.len() - 1), cost_limit, |r, first, d| {
-            assert_eq!(first, crate::seeds::dagger_round_seed(4, r, if r == 0 { 10 } else { 20 }).unwrap());
+        let kept = dagger::<usize, ScheduleError>(&schedule(scores.len() - 1), cost_limit, |r, eps, d| {
+            let count = if r == 0 { 10 } else { 20 };
+            assert_eq!(eps, RoundEpisodes { first_seed: crate::seeds::dagger_round_seed(4, r, count).unwrap(), count });
             drivers.push(d.copied());
             Ok((r, scores[r]))
         })

@@ -9,7 +9,7 @@ pub mod dagger;
 mod student;
 
 pub use config::ImitationConfig;
-pub use dagger::{dagger, Kept, Schedule, ScheduleError};
+pub use dagger::{dagger, Kept, RoundEpisodes, Schedule, ScheduleError};
 pub use student::{Labelled, Student};
 
 use crate::envs::{make, Action, EnvError, Space};
@@ -159,10 +159,9 @@ pub fn imitate(
     let outputs = spec.action_space.num_outputs();
     let mut student: Option<Student> = None;
     let mut rounds = Vec::new();
-    let kept = dagger(&cfg.dagger_schedule(seed), None, |r, first, driver: Option<&PolicyFile>| {
+    let kept = dagger(&cfg.dagger_schedule(seed), None, |r, eps, driver: Option<&PolicyFile>| {
         on_round(r, cfg.rounds);
-        let episodes = if driver.is_some() { cfg.round_episodes } else { cfg.teacher_episodes };
-        record(env_id, driver.unwrap_or(teacher), &mut teacher_run, episodes, first, &mut data)?;
+        record(env_id, driver.unwrap_or(teacher), &mut teacher_run, eps.count, eps.first_seed, &mut data)?;
         // the student's first weights see the teacher's states (its input scaling)
         let student = student
             .get_or_insert_with(|| Student::new(&data, shape.hidden, shape.layer_m, outputs, discrete, &mut rng));

@@ -175,9 +175,9 @@ pub fn run(opts: &PipelineOptions, progress: &dyn Progress) -> Result<Summary, S
         )));
     }
     // DAgger rounds that would run on report seeds are refused before anything trains
-    opts.cfg.magnets.dagger_schedule(opts.seed).episode_seeds()?;
+    opts.cfg.magnets.dagger_schedule(opts.seed).round_episodes()?;
     if opts.teacher.is_some() {
-        opts.cfg.imitation.dagger_schedule(opts.seed).episode_seeds()?;
+        opts.cfg.imitation.dagger_schedule(opts.seed).round_episodes()?;
     }
     let spec = crate::envs::make(opts.env)?.spec().clone();
     let (id, threshold) = (spec.id, spec.reward_threshold);

@@ -3,7 +3,7 @@
 
 use super::{io, StageError};
 use crate::distill::{aggregate, fit_magnets, magnets_policy, Dataset, Distilled, MagnetsConfig};
-use crate::imitate::dagger;
+use crate::imitate::{dagger, RoundEpisodes};
 use crate::policy::{evaluate, PolicyFile, Score};
 use crate::progress::Progress;
 use crate::seeds;
@@ -43,7 +43,7 @@ pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled,
         let kept = dagger(
             &cfg.dagger_schedule(opts.seed),
             opts.cost_limit,
-            |r, seed, driver: Option<&(Distilled, PolicyFile)>| {
+            |r, eps: RoundEpisodes, driver: Option<&(Distilled, PolicyFile)>| {
                 let label = match driver {
                     None => "distill".to_string(),
                     Some((_, driver)) => {
@@ -53,7 +53,7 @@ pub fn run(opts: &DistillOptions, progress: &dyn Progress) -> Result<(Distilled,
                             opts.env,
                             cfg.dagger_episodes,
                             cfg.dagger_pool,
-                            seed,
+                            eps.first_seed, // the round runs `eps.count` episodes: the pool, where there is one
                             &mut ds,
                         )?;
                         format!("DAgger {r}/{}", cfg.dagger_rounds)
