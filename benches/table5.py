@@ -50,13 +50,14 @@ def row(task, seed, out):
         r = s[k]
         return f"{r['mean']:.2f} / {r['cost_mean']:.2f}"
 
-    restarts = []
+    restarts, train_s = [], []
     for stage in ["train-original", "train-modified"]:
         c = checkpoint(out, stage)
         restarts.append(f"{c.get('attempt', 0)} ({c.get('dead_restarts', 0) or 0} dead)")
+        train_s.append(f"{c['wall_s']:.0f}" if "wall_s" in c else "?")
     episodes = s["return_magnets"]["episodes"]
     return (f"| {task} | {seed} | {episodes} | {rc('return_original')} | {rc('return_modified')} | {rc('return_magnets')} "
-            f"| {' · '.join(restarts)} | yes |")
+            f"| {' · '.join(restarts)} | {' · '.join(train_s)} | yes |")
 
 
 def main():
@@ -72,7 +73,7 @@ def main():
             out, took, code = run(task, seed, a.runs)
             print(f"{task} seed {seed}: " + ("read" if took is None else f"exit {code} in {took:.0f} s"), flush=True)
             if code != 0:
-                failed.append(f"| {task} | {seed} | | | | | | no: exit {code}, see {out}.log |")
+                failed.append(f"| {task} | {seed} | | | | | | | no: exit {code}, see {out}.log |")
     rows, used = [], []
     for name in sorted(os.listdir(a.runs)):
         path = os.path.join(a.runs, name)
@@ -86,10 +87,10 @@ def main():
         "",
         "Reward / cost, the means over the report episodes. Restarts: the kept attempt of the",
         "original's and the modified policy's training (0: the first), of them the restarts for a",
-        "dead Layer-M.",
+        "dead Layer-M. Training s: each training's wall seconds (its checkpoint's `wall_s`).",
         "",
-        "| task | seed | episodes | original PPO-Lag | modified | MAGNets | restarts (original · modified) | finished |",
-        "|---|---|---|---|---|---|---|---|",
+        "| task | seed | episodes | original PPO-Lag | modified | MAGNets | restarts (original · modified) | training s (original · modified) | finished |",
+        "|---|---|---|---|---|---|---|---|---|",
     ] + rows + failed
     with open(OUT + ".tmp", "w") as f:
         f.write("\n".join(lines) + "\n")

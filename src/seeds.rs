@@ -78,10 +78,9 @@ const DAGGER_ROUNDS_PER_LAP: usize = (RANGE / DAGGER_ROUND_SEEDS) as usize;
 
 /// The first episode seed of DAgger round `round` (its `episodes` episodes reset with that
 /// seed and the next ones) in a run seeded `seed`:
-/// `seed + (round mod 10) · DAGGER_ROUND_SEEDS + ⌊round / 10⌋ · DAGGER_LAP_SEEDS`, so rounds
-/// 0–9 start 100 000 apart, and every tenth round after
-/// offset by 10 000 more, so that no two rounds share an episode and every round stays below
-/// the report seeds. (Rounds 10 and later once went on at `seed + round · 100 000`, into the
+/// `seed + (round mod 10) · DAGGER_ROUND_SEEDS + ⌊round / 10⌋ · DAGGER_LAP_SEEDS`: rounds 0–9
+/// start 100 000 apart and each later lap of ten 10 000 further on, so that no two rounds
+/// share an episode and every round stays below the report seeds. (Rounds 10 and later once went on at `seed + round · 100 000`, into the
 /// report and selection ranges: VIPER's 20 rounds fitted on states of the episodes it was
 /// reported and selected on.) A round that would not fit is an error naming it.
 pub fn dagger_round_seed(seed: u64, round: usize, episodes: usize) -> Result<u64, String> {
@@ -108,6 +107,14 @@ pub fn dagger_round_room(round: usize, episodes: usize) -> Result<u64, String> {
     REPORT_SEED
         .checked_sub(dagger_round_offset(round) + episodes as u64)
         .ok_or_else(|| format!("DAgger round {round} ({episodes} episodes) does not fit below {REPORT_SEED}"))
+}
+
+/// The seed of the distillation dataset's episode `episode` in a run seeded `seed` (round 0's
+/// data): `seed + episode`, while that stays below DAgger round 10's first seed and the report
+/// seeds; `None` past them.
+pub fn dataset_episode_seed(seed: u64, episode: usize) -> Option<u64> {
+    let s = seed.checked_add(episode as u64)?;
+    ((episode as u64) < DAGGER_LAP_SEEDS && s < REPORT_SEED).then_some(s)
 }
 
 fn dagger_round_offset(round: usize) -> u64 {

@@ -209,18 +209,15 @@ pub fn collect(policy: &PolicyFile, env_id: &str, episodes: Episodes, seed: u64)
     let per_round = episodes.deterministic + episodes.stochastic;
     let mut e = 0;
     while per_round > 0 && (e < per_round || ds.len() < episodes.min_states) {
-        // the dataset's episodes stay apart from DAgger's (the nearest, round 10's, start
-        // DAGGER_LAP_SEEDS on) and below the report seeds
-        let episode_seed = seed + e as u64;
-        if e as u64 >= crate::seeds::DAGGER_LAP_SEEDS || episode_seed >= crate::seeds::REPORT_SEED {
+        let Some(episode_seed) = crate::seeds::dataset_episode_seed(seed, e) else {
             return Err(DatasetError::TooManyEpisodes(format!(
                 "the dataset has {} states after {e} episodes from seed {seed}, short of magnets.min_states = {}; \
                  its episodes may not reach seed {} (DAgger's or the report's): lower magnets.min_states or the seed",
                 ds.len(),
                 episodes.min_states,
-                (seed + crate::seeds::DAGGER_LAP_SEEDS).min(crate::seeds::REPORT_SEED)
+                seed.saturating_add(crate::seeds::DAGGER_LAP_SEEDS).min(crate::seeds::REPORT_SEED)
             )));
-        }
+        };
         let driver = Driver::Modified { sample: e % per_round >= episodes.deterministic };
         rec.episode(driver, episode_seed, &mut ds)?;
         e += 1;

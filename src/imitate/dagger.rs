@@ -53,13 +53,12 @@ impl Schedule {
     /// Every round's episodes (their first seed from `seeds::dagger_round_seed`), or the first
     /// round that does not fit.
     pub fn round_episodes(&self) -> Result<Vec<RoundEpisodes>, ScheduleError> {
-        let episodes = |r| self.episodes(r);
         (0..=self.rounds)
             .map(|r| {
-                let first_seed = dagger_round_seed(self.seed, r, episodes(r)).map_err(|why| {
+                let first_seed = dagger_round_seed(self.seed, r, self.episodes(r)).map_err(|why| {
                     // the largest seed the whole schedule fits, where one does
                     let rooms: Result<Vec<u64>, String> =
-                        (0..=self.rounds).map(|r| dagger_round_room(r, episodes(r))).collect();
+                        (0..=self.rounds).map(|r| dagger_round_room(r, self.episodes(r))).collect();
                     match rooms.ok().and_then(|rooms| rooms.into_iter().min()) {
                         Some(room) => {
                             ScheduleError(format!("{why}; all {} rounds fit seeds up to {room}", self.rounds))
@@ -67,7 +66,7 @@ impl Schedule {
                         None => ScheduleError(why),
                     }
                 })?;
-                Ok(RoundEpisodes { first_seed, count: episodes(r) })
+                Ok(RoundEpisodes { first_seed, count: self.episodes(r) })
             })
             .collect()
     }
@@ -114,12 +113,12 @@ mod tests {
         Score { mean, cost: None, cost_se: None }
     }
 
-    /// Runs the loop over fixed scores; candidate r is r. Returns the kept round and the
-    /// driver each round saw.
     fn schedule(rounds: usize) -> Schedule {
         Schedule { rounds, seed: 4, first_episodes: 10, round_episodes: 20 }
     }
 
+    /// Runs the loop over fixed scores; candidate r is r. Returns the kept round and the
+    /// driver each round saw.
     fn run(scores: &[Score], cost_limit: Option<f64>) -> (usize, Vec<Option<usize>>) {
         let mut drivers = Vec::new();
         let kept = dagger::<usize, ScheduleError>(&schedule(scores.len() - 1), cost_limit, |r, eps, d| {
