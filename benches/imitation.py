@@ -9,7 +9,7 @@ PIRL fitted to the same teacher (`magnets baseline viper|pirl cartpole --teacher
     python3 benches/imitation.py                       # teacher 2e5 steps, seeds 0 1 2
     python3 benches/imitation.py --seeds 0 --timesteps 100000
 
-A teacher or run already under RUNS is read, not made again. Writes benches/results/imitation.md.
+A teacher or run already under RUNS is read, not made again. Writes benches/results/imitation.json and its rendering.
 """
 import argparse
 import json
@@ -17,12 +17,11 @@ import os
 import subprocess
 import sys
 
-from provenance import header, note_binary
+from provenance import column, note_binary, provenance, this_command, write_results
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 BIN = os.path.join(ROOT, "target", "release", "magnets")
-OUT = os.path.join(HERE, "results", "imitation.md")
 USED = []  # the run directories the file is rendered from
 
 
@@ -74,44 +73,39 @@ def main():
     for seed in a.seeds:
         s = pipeline(onnx, seed, a.runs, a.timesteps)
         im = s["imitation"]
-        ret = lambda k: f"{s[k]['mean']:.2f} ± {s[k]['std']:.2f}"
-        rounds = len(im["rounds"]) - 1
         selection = " ".join(f"{r['selection_return']:.1f}" for r in im["rounds"])
-        rows.append(
-            f"| {seed} | {ret('return_original')} | {ret('return_modified')} | {ret('return_magnets')} "
-            f"| {im['kept']} of {rounds} | {im['fidelity']:.3f} on {im['rounds'][-1]['states']:,} | "
-            f"{selection} | "
-            f"{s['verify_s_original']:.2f} s · {s['verify_s_magnets']:.2f} s |")
+        rows.append([seed, s["return_original"]["mean"], s["return_original"]["std"], s["return_modified"]["mean"],
+                     s["return_modified"]["std"], s["return_magnets"]["mean"], s["return_magnets"]["std"], im["kept"],
+                     len(im["rounds"]) - 1, im["fidelity"], im["rounds"][-1]["states"], selection,
+                     s["verify_s_original"], s["verify_s_magnets"]])
     fitted = []
     for name in ["viper", "pirl"]:
         b = baseline(onnx, name, a.runs, a.timesteps)
-        fitted.append(f"| {name.upper() if name == 'viper' else 'PIRL'} | {b['return']['mean']:.2f} ± {b['return']['std']:.2f} "
-                      f"| {b['size']['nodes']} | {b['size']['constants']} | {b['kept_round']} of {len(b['rounds']) - 1} |")
-    lines = header(f"python3 benches/imitation.py {' '.join(sys.argv[1:])}", USED) + [
-        f"- teacher: `benches/python/sb3_teacher.py --timesteps {a.timesteps}` (stable-baselines3 "
-        f"{version('stable_baselines3')}, torch {version('torch')}), `{os.path.relpath(onnx, ROOT)}`",
-        "- command per seed: `magnets pipeline cartpole --teacher TEACHER.onnx --seed N` (the defaults of "
-        "`assets/cartpole.toml`, `[imitation]`)",
-        "",
-        "Returns: mean ± std over the report episodes (100, from seed 1,000,000). Kept: DAgger's kept round "
-        "of its rounds after round 0 (ties keep the earlier round); agreement: the kept student's share "
-        "of the teacher's action on every state gathered; selection: each round's mean return on the "
-        "selection episodes. Verify: exact verification of the grid, the teacher · the MAGNets.",
-        "",
-        "| seed | SB3 teacher | modified, imitating | MAGNets | kept | agreement on states | selection per round | verify |",
-        "|---|---|---|---|---|---|---|---|",
-    ] + rows + [
-        "",
-        "The interpretable baselines on the same teacher (seed 0, the defaults of `[viper]` and `[pirl]`; "
-        "report episodes as above):",
-        "",
-        "| baseline | return | nodes | constants | kept round |",
-        "|---|---|---|---|---|",
-    ] + fitted
-    with open(OUT + ".tmp", "w") as f:
-        f.write("\n".join(lines) + "\n")
-    os.replace(OUT + ".tmp", OUT)
-    print("wrote", OUT)
+        fitted.append([name.upper() if name == "viper" else "PIRL", b["return"]["mean"], b["return"]["std"],
+                       b["size"]["nodes"], b["size"]["constants"], b["kept_round"], len(b["rounds"]) - 1])
+    peers = {"stable-baselines3": version("stable_baselines3"), "torch": version("torch")}
+    notes = [f"teacher: `benches/python/sb3_teacher.py --timesteps {a.timesteps}`, `{os.path.relpath(onnx, ROOT)}`",
+             "command per seed: `magnets pipeline cartpole --teacher TEACHER.onnx --seed N` (the defaults of "
+             "`assets/cartpole.toml`, `[imitation]`)"]
+    text = ("Returns: mean and std over the report episodes (100, from seed 1,000,000). Kept: DAgger's kept round "
+            "of its rounds after round 0 (ties keep the earlier round); agreement: the kept student's share of the "
+            "teacher's action on every state gathered; selection: each round's mean return on the selection "
+            "episodes. Verify: exact verification of the grid, seconds. The baselines: seed 0, the defaults of "
+            "`[viper]` and `[pirl]`, report episodes as above.")
+    seeds = [column("seed", "seed"), column("teacher", "SB3 teacher", 2), column("teacher_std", "std", 2),
+             column("modified", "modified, imitating", 2), column("modified_std", "std", 2),
+             column("magnets", "MAGNets", 2), column("magnets_std", "std", 2), column("kept", "kept round"),
+             column("rounds", "of rounds"), column("agreement", "agreement", 3), column("states", "on states"),
+             column("selection", "selection per round"), column("verify_teacher_s", "verify s, teacher", 2),
+             column("verify_magnets_s", "verify s, MAGNets", 2)]
+    baselines = [column("baseline", "baseline"), column("return", "return", 2), column("std", "std", 2),
+                 column("nodes", "nodes"), column("constants", "constants"), column("kept", "kept round"),
+                 column("rounds", "of rounds")]
+    write_results("imitation", "A teacher trained elsewhere (SB3 PPO on CartPole), imitated",
+                  provenance(this_command(), USED, peers),
+                  [{"id": "seeds", "caption": "The pipeline on the teacher", "columns": seeds, "rows": rows},
+                   {"id": "baselines", "caption": "VIPER and PIRL on the same teacher", "columns": baselines,
+                    "rows": fitted}], notes, text)
 
 
 if __name__ == "__main__":

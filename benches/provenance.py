@@ -1,12 +1,16 @@
-"""The provenance every results file in benches/results/ opens with: the command line, the
+"""The provenance every results file in benches/results/ carries: the command line, the
 commit of the tree, the binaries that made its runs (`magnets --version`, which names the commit
 a binary was built from, recorded beside each run as `RUN.version` when the run is made: a
 results file re-rendered later from finished runs still names the binary that made them), the
-date and the machine. Imported by the scripts beside it."""
+date, the machine and the peer tools' versions; and the writing of a results file (`NAME.json`, the
+format `src/results/file.rs` documents, then `magnets results render` for its `NAME.md` and the
+tables README.md and docs/ quote). Imported by the scripts beside it."""
 import datetime
 import os
 import platform
 import subprocess
+import json
+import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -54,3 +58,46 @@ def header(command, runs=()):
         lines.append(f"- runs made by: {'; '.join(made_by(runs))}")
     lines += [f"- date: {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%dT%H:%MZ}", f"- machine: {machine()}"]
     return lines
+
+
+def provenance(command, runs=(), peers=None):
+    """The `provenance` object of a results file: `command` (its arguments appended when None is
+    not given), the commit, the binaries that made `runs`, the date, the machine, `peers` (name:
+    version)."""
+    p = {"command": command.rstrip(), "commit": tree_commit(),
+         "date": f"{datetime.datetime.now(datetime.timezone.utc):%Y-%m-%dT%H:%MZ}", "machine": machine()}
+    if runs:
+        p["runs_made_by"] = made_by(runs)
+    if peers:
+        p["peers"] = dict(peers)
+    return p
+
+
+def this_command():
+    """The command line this script was started with, as the results file names it."""
+    script = os.path.relpath(os.path.abspath(sys.argv[0]), ROOT)
+    return " ".join(["python3", script, *sys.argv[1:]])
+
+
+def column(key, name, decimals=None):
+    c = {"key": key, "name": name}
+    if decimals is not None:
+        c["decimals"] = decimals
+    return c
+
+
+def write_results(name, title, provenance, tables, notes=(), text=None, binary=None):
+    """Write benches/results/NAME.json (whole, then renamed into place) and render it: NAME.md and
+    every quoted table of README.md and docs/ (`magnets results render`, by `binary`)."""
+    doc = {"title": title, "provenance": provenance, "notes": list(notes)}
+    if text:
+        doc["text"] = text
+    doc["tables"] = tables
+    path = os.path.join(ROOT, "benches", "results", name + ".json")
+    with open(path + ".tmp", "w") as f:
+        json.dump(doc, f, indent=1, ensure_ascii=False)
+        f.write("\n")
+    os.replace(path + ".tmp", path)
+    binary = binary or os.path.join(ROOT, "target", "release", "magnets")
+    subprocess.run([binary, "results", "render", "--root", ROOT], check=True, stdin=subprocess.DEVNULL)
+    print("wrote", path)

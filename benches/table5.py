@@ -9,7 +9,8 @@ defaults' (`[report] episodes`).
     python3 benches/table5.py --tasks car-goal1 --seeds 2       # one run
 
 A run whose `RUNS/TASK-sN/summary.json` exists is read, not run again. Writes
-benches/results/table5.md (the rows of every finished run under RUNS, with provenance).
+benches/results/table5.json (the rows of every finished run under RUNS, with provenance) and its
+rendering.
 """
 import argparse
 import json
@@ -18,12 +19,11 @@ import subprocess
 import sys
 import time
 
-from provenance import header, note_binary
+from provenance import column, note_binary, provenance, this_command, write_results
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 BIN = os.path.join(ROOT, "target", "release", "magnets")
-OUT = os.path.join(HERE, "results", "table5.md")
 
 
 def run(task, seed, runs):
@@ -45,19 +45,13 @@ def checkpoint(out, stage):
 
 def row(task, seed, out):
     s = json.load(open(os.path.join(out, "summary.json")))
-
-    def rc(k):
-        r = s[k]
-        return f"{r['mean']:.2f} / {r['cost_mean']:.2f}"
-
-    restarts, train_s = [], []
+    cells = [task, seed, s["return_magnets"]["episodes"]]
+    for k in ["return_original", "return_modified", "return_magnets"]:
+        cells += [s[k]["mean"], s[k]["cost_mean"]]
     for stage in ["train-original", "train-modified"]:
         c = checkpoint(out, stage)
-        restarts.append(f"{c.get('attempt', 0)} ({c.get('dead_restarts', 0) or 0} dead)")
-        train_s.append(f"{c['wall_s']:.0f}" if "wall_s" in c else "?")
-    episodes = s["return_magnets"]["episodes"]
-    return (f"| {task} | {seed} | {episodes} | {rc('return_original')} | {rc('return_modified')} | {rc('return_magnets')} "
-            f"| {' · '.join(restarts)} | {' · '.join(train_s)} | yes |")
+        cells += [c.get("attempt", 0), c.get("dead_restarts", 0) or 0, c.get("wall_s")]
+    return cells + [True]
 
 
 def main():
@@ -73,7 +67,7 @@ def main():
             out, took, code = run(task, seed, a.runs)
             print(f"{task} seed {seed}: " + ("read" if took is None else f"exit {code} in {took:.0f} s"), flush=True)
             if code != 0:
-                failed.append(f"| {task} | {seed} | | | | | | | no: exit {code}, see {out}.log |")
+                failed.append([task, seed] + [None] * 13 + [False])
     rows, used = [], []
     for name in sorted(os.listdir(a.runs)):
         path = os.path.join(a.runs, name)
@@ -81,21 +75,20 @@ def main():
             task, seed = name.rsplit("-s", 1)
             rows.append(row(task, int(seed), path))
             used.append(path)
-    lines = header(f"python3 benches/table5.py {' '.join(sys.argv[1:])}", used) + [
-        "- command per run: `magnets pipeline TASK --seed N` (the defaults of `assets/TASK.toml`)",
-        f"- rows: every finished run under `{os.path.relpath(a.runs, ROOT)}`, whichever invocation ran it",
-        "",
-        "Reward / cost, the means over the report episodes. Restarts: the kept attempt of the",
-        "original's and the modified policy's training (0: the first), of them the restarts for a",
-        "dead Layer-M. Training s: each training's wall seconds (its checkpoint's `wall_s`).",
-        "",
-        "| task | seed | episodes | original PPO-Lag | modified | MAGNets | restarts (original · modified) | training s (original · modified) | finished |",
-        "|---|---|---|---|---|---|---|---|---|",
-    ] + rows + failed
-    with open(OUT + ".tmp", "w") as f:
-        f.write("\n".join(lines) + "\n")
-    os.replace(OUT + ".tmp", OUT)
-    print("wrote", OUT)
+    columns = [column("task", "task"), column("seed", "seed"), column("episodes", "episodes")]
+    for key, name in [("original", "original PPO-Lag"), ("modified", "modified"), ("magnets", "MAGNets")]:
+        columns += [column(f"{key}_reward", f"{name} reward", 2), column(f"{key}_cost", f"{name} cost", 2)]
+    for key, name in [("original", "original"), ("modified", "modified")]:
+        columns += [column(f"{key}_attempt", f"kept attempt, {name}"), column(f"{key}_dead", f"dead restarts, {name}"),
+                    column(f"{key}_train_s", f"training s, {name}", 0)]
+    columns.append(column("finished", "finished"))
+    notes = ["command per run: `magnets pipeline TASK --seed N` (the defaults of `assets/TASK.toml`)",
+             f"rows: every finished run under `{os.path.relpath(a.runs, ROOT)}`, whichever invocation ran it"]
+    text = ("Reward / cost: the means over the report episodes. Kept attempt: the attempt of the training "
+            "that was kept (0: the first); dead restarts: of them, the restarts for a dead Layer-M. "
+            "Training s: each training's wall seconds (its checkpoint's `wall_s`).")
+    write_results("table5", "The paper's Table 5 on the defaults", provenance(this_command(), used),
+                  [{"id": "runs", "columns": columns, "rows": rows + failed}], notes, text)
     return 1 if failed else 0
 
 

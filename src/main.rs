@@ -39,6 +39,8 @@ enum Command {
     Profile(cli::profile::Args),
     Render(cli::render::Args),
     Distill(cli::distill::Args),
+    /// The Markdown renderings of the results files (benches/results/*.json): rewrite or check them.
+    Results(cli::results::Args),
     Baseline(cli::baseline::Args),
     Table2(cli::table::Table2Args),
     /// The paper's Table 7: Layer-M sizes at a fixed MAGNet size on Ant, Hopper and HalfCheetah
@@ -81,6 +83,7 @@ fn main() {
         Command::Profile(a) => cli::profile::run(a),
         Command::Render(a) => cli::render::run(a),
         Command::Distill(a) => cli::distill::run(a),
+        Command::Results(a) => cli::results::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
