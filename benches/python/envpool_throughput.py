@@ -6,13 +6,16 @@ Both sides autoreset (EnvPool's own mode; ours same-step).
 
     pip install ./python envpool
     python3 benches/python/envpool_throughput.py [--seconds 3] [--repeats 5] [--json out.json]
+    python3 benches/python/envpool_throughput.py --results     # benches/results/envpool.json (~2 min)
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
+import sys
 import time
 
 import numpy as np
@@ -67,6 +70,7 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--json", help="write the results here")
+    p.add_argument("--results", action="store_true", help="write benches/results/envpool.json and its rendering")
     a = p.parse_args()
     results = []
     print(f"{'env':<16} {'envs':>4} {'magnets steps/s':>16} {'envpool steps/s':>16} {'ratio':>7}")
@@ -79,6 +83,29 @@ def main() -> None:
     if a.json:
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1)
+    if a.results:
+        write(results, a)
+
+
+def write(results: list[dict], a) -> None:
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    from provenance import column, provenance, this_command, write_results
+    import envpool
+    import gymnasium
+
+    rows = [[r["env"], r["num_envs"], r["magnets_steps_per_s"], r["envpool_steps_per_s"], r["ratio"],
+             min(r["runs"]["ours"]) / max(r["runs"]["envpool"]), max(r["runs"]["ours"]) / min(r["runs"]["envpool"])]
+            for r in results]
+    columns = [column("env", "env"), column("envs", "envs"), column("magnets", "magnets.make_vec steps/s", 0),
+               column("envpool", "EnvPool steps/s", 0), column("ratio", "ratio of the medians", 2),
+               column("ratio_low", "lowest ratio of a pair of runs", 2), column("ratio_high", "highest", 2)]
+    peers = {"envpool": envpool.__version__, "gymnasium": gymnasium.__version__, "numpy": np.__version__}
+    text = (f"Random actions drawn before the clock starts, batched calls, {a.threads} threads, both sides "
+            f"autoresetting; the median of {a.repeats} timed runs of {a.seconds} s each, ours and EnvPool's "
+            "interleaved. The last two columns bound the ratio over the runs (our slowest against their fastest, "
+            "and the reverse).")
+    write_results("envpool", "Steps/s from Python: magnets.make_vec against EnvPool", provenance(this_command(), peers=peers),
+                  [{"id": "throughput", "columns": columns, "rows": rows}], text=text)
 
 
 if __name__ == "__main__":
