@@ -172,10 +172,6 @@ README = {
         "The defaults on seeds they were not tuned on: the summary of thresholds_seeds30-49",
         "python3 benches/ppo_thresholds.py --seeds ...",
         [("summary", None, "| env | unseen seeds, final defaults |", 0)]),
-    "time_to_solve_summary": (
-        "Time to solve against Stable-Baselines3: the medians of time_to_solve",
-        "python3 benches/time_to_solve.py --envs ENV",
-        [("summary", None, "| env | magnets | SB3 (rl-zoo) | ratio |", 0)]),
 }
 
 

@@ -141,8 +141,10 @@ fn a_malformed_results_file_or_marker_is_refused_by_name() {
     assert!(err.starts_with("line 1:") && err.contains("never closed"), "{err}");
 }
 
-/// The numbers of one Markdown table row: words that start with a digit (after a sign or a
-/// point), outside code spans and link targets.
+/// The measurement-like numbers of one Markdown table row, outside code spans and link targets:
+/// words that start with a digit (after a sign or a point) and hold a decimal point, a percent or
+/// a ratio's `x`, or have three digits or more. Small whole numbers in prose ("Table 2", "dims
+/// 3–4") are names, not measurements; a setting belongs in a code span (`--episodes 100`).
 fn numbers_in_row(row: &str) -> Vec<String> {
     let mut text = String::new();
     let mut in_code = false;
@@ -160,17 +162,29 @@ fn numbers_in_row(row: &str) -> Vec<String> {
             text.push(c);
         }
     }
-    let word = |c: char| c.is_alphanumeric() || "_.%+-−×x/".contains(c);
+    let word = |c: char| c.is_alphanumeric() || "_.,%+-−×x".contains(c);
+    let measured = |w: &str| {
+        let digits = w.chars().filter(char::is_ascii_digit).count();
+        w.contains('.') || w.contains('%') || w.ends_with('x') || w.contains('×') || digits >= 3
+    };
     text.split(|c: char| !word(c))
+        .map(|w| w.trim_end_matches(['.', ',']))
         .filter(|w| w.trim_start_matches(['+', '-', '−', '.']).starts_with(|c: char| c.is_ascii_digit()))
+        .filter(|w| measured(w))
         .map(str::to_string)
         .collect()
 }
 
 #[test]
 fn a_number_in_a_table_row_is_found_outside_code_and_links() {
-    assert_eq!(numbers_in_row("| CartPole-v1 | `--episodes 100` | [x](a/b2.md) |"), Vec::<String>::new());
-    assert_eq!(numbers_in_row("| VIPER | 498.68 | −5.2 % | 8x8 |"), vec!["498.68", "−5.2", "8x8"]);
+    assert_eq!(
+        numbers_in_row("| CartPole-v1 | `--episodes 100` | [x](a/b123.md) | Table 2, dims 3–4 |"),
+        Vec::<String>::new()
+    );
+    assert_eq!(
+        numbers_in_row("| VIPER | 498.68 | −5.2% | 3.8x | 1024 cubes | 1,000 |"),
+        vec!["498.68", "−5.2%", "3.8x", "1024", "1,000"]
+    );
 }
 
 #[test]
@@ -256,4 +270,20 @@ fn the_readme_is_a_guide_that_opens_with_the_two_commands() {
     let opening: String = readme.lines().take(8).collect::<Vec<_>>().join("\n");
     assert!(opening.contains("cargo run --release -- pipeline cartpole"), "{opening}");
     assert!(opening.contains(".ci/run") || opening.contains("cargo test --release"), "{opening}");
+}
+
+#[test]
+fn the_results_index_names_every_results_file() {
+    let index = std::fs::read_to_string(root().join("benches/results/README.md")).unwrap();
+    let mut missing = Vec::new();
+    for e in std::fs::read_dir(root().join("benches/results")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "json") {
+            let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+            if !index.contains(&format!("`{name}`")) {
+                missing.push(name);
+            }
+        }
+    }
+    assert!(missing.is_empty(), "benches/results/README.md does not name {missing:?}");
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Check the answers of run_benchmark.py against the MILP reference and each other, check every
-`sat` counterexample in onnxruntime, and print the table for the README.
+`sat` counterexample in onnxruntime, and print the table (benches/results/vnncomp_generated.json holds its last one).
 
 Usage:  python3 benches/vnncomp/compare.py DIR [--tools magnets,marabou]
 

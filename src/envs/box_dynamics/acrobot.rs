@@ -4,7 +4,7 @@
 //! How far it gets: RK4 evaluated naively over boxes re-uses the state in every stage, so
 //! each step multiplies a box's width by roughly (1 + dt·L + ...) where L is the interval
 //! Lipschitz bound of the accelerations (about 10 per rad near hanging). The tube is useful
-//! for the first seconds of an episode (README, "Closed-loop proofs"), not for a swing-up.
+//! for the first seconds of an episode (docs/reach.md), not for a swing-up.
 
 use super::{ActionSet, BoxDynamics, Termination};
 use crate::envs::acrobot::{AVAIL_TORQUE, DT, G, I1, I2, L1, LC1, LC2, M1, M2, MAX_VEL_1, MAX_VEL_2};
