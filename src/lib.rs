@@ -73,6 +73,7 @@ pub mod ppo;
 pub mod progress;
 pub mod reach;
 pub mod render;
+pub mod report;
 pub mod results;
 pub mod scene;
 pub mod seeds;

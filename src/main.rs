@@ -41,6 +41,8 @@ enum Command {
     Distill(cli::distill::Args),
     /// The Markdown renderings of the results files (benches/results/*.json): rewrite or check them.
     Results(cli::results::Args),
+    /// Write a finished pipeline run's report.html again: one self-contained page of the run.
+    Report(cli::report::Args),
     Baseline(cli::baseline::Args),
     Table2(cli::table::Table2Args),
     /// The paper's Table 7: Layer-M sizes at a fixed MAGNet size on Ant, Hopper and HalfCheetah
@@ -84,6 +86,7 @@ fn main() {
         Command::Render(a) => cli::render::run(a),
         Command::Distill(a) => cli::distill::run(a),
         Command::Results(a) => cli::results::run(a),
+        Command::Report(a) => cli::report::run(a),
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");

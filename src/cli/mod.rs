@@ -16,6 +16,7 @@ pub mod profile;
 pub mod progress;
 pub mod reach;
 pub mod render;
+pub mod report;
 pub mod results;
 pub mod table;
 pub mod train;

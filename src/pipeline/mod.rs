@@ -1,6 +1,7 @@
 //! The end-to-end run: an ordered list of stages over one run context. Train the original and
 //! the modified policy, collect the dataset, distil MAGNets, evaluate all three, verify, export
-//! and render; then write `summary.json` and `summary.md` into the run directory.
+//! and render; then write `summary.json` and `summary.md` into the run directory, and the run's
+//! page, `report.html` (`stages::report`).
 //!
 //! Every step calls the stage functions the command line calls (`crate::stages`); what is here
 //! is the run directory's layout and the order.
@@ -222,6 +223,9 @@ pub fn run(opts: &PipelineOptions, progress: &dyn Progress) -> Result<Summary, S
         .map_err(io(&json_path))?;
     let md_path = opts.dir.join("summary.md");
     write_atomic(&md_path, summary_markdown(&summary).as_bytes()).map_err(io(&md_path))?;
+    // the page of the whole run, from what the steps and the summary wrote
+    let report = stages::report::run(&stages::report::ReportOptions { dir: opts.dir }, progress)?;
+    progress.note(&format!("report: {} ({} images inlined)", report.path.display(), report.images));
     Ok(summary)
 }
 

@@ -85,9 +85,13 @@ pub fn render(block: &Block, results: &ResultsFile, page: &str) -> Result<String
     let body = render_table(table, &block.selection)
         .map_err(|k| format!("{}#{} has no column {k:?}", block.file, block.table))?;
     let depth = std::path::Path::new(page).parent().map_or(0, |p| p.components().count());
-    let link = format!("{}{}", "../".repeat(depth), block.file);
+    let rendering = block.file.strip_suffix(".json").map_or(block.file.clone(), |stem| format!("{stem}.md"));
+    let link = format!("{}{rendering}", "../".repeat(depth));
     let p = &results.provenance;
-    Ok(format!("{body}\n<sub>From [`{}`]({link}) · commit {} · {}</sub>\n", block.file, p.commit, p.date))
+    Ok(format!(
+        "{body}\n<sub>From `{}` ([provenance and all its tables]({link})) · commit {} · {}</sub>\n",
+        block.file, p.commit, p.date
+    ))
 }
 
 /// `doc` with each block's content replaced by `content(block)`.

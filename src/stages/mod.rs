@@ -14,6 +14,7 @@ pub mod profile;
 pub mod property;
 pub mod reach;
 pub mod render;
+pub mod report;
 pub mod train;
 pub mod verify;
 
