@@ -20,9 +20,9 @@ def _git(*args):
 
 
 def tree_commit():
-    """HEAD, marked where tracked files differ from it (results files aside: they are what
-    these scripts write)."""
-    dirty = _git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!benches/results")
+    """HEAD, marked where tracked files differ from it (the results files, README.md and docs/
+    aside: they are what these scripts write and render, and change no number)."""
+    dirty = _git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!benches/results", ":!README.md", ":!docs")
     return _git("rev-parse", "--short", "HEAD") + (" (with uncommitted changes)" if dirty else "")
 
 
