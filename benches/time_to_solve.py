@@ -10,7 +10,10 @@ side by side on this machine; the median over the seeds and its ratio.
     python3 benches/time_to_solve.py --envs cartpole lunarlander --seeds 0 1 2 3 4
     python3 benches/time_to_solve.py --envs cartpole --seeds 10 11 12 --ours-only --config my.toml
 
-Writes OUT/time_to_solve.json and OUT/time_to_solve.md. A run that never reaches the threshold
+    python3 benches/time_to_solve.py --results        # all four envs, seeds 0-4: benches/results/time_to_solve.json
+
+Writes OUT/time_to_solve.json and OUT/time_to_solve.md (with --results, the results file and its
+rendering instead of OUT's Markdown). A run that never reaches the threshold
 within its step budget counts as its whole training time and is marked "never"; the median then
 says so too.
 """
@@ -80,6 +83,7 @@ def main():
     p.add_argument("--ours-only", action="store_true", help="skip SB3 (e.g. while tuning our defaults)")
     p.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "magnets"))
     p.add_argument("--out", default=os.path.join(ROOT, "runs", "time_to_solve"))
+    p.add_argument("--results", action="store_true", help="write benches/results/time_to_solve.json and its rendering")
     a = p.parse_args()
     os.makedirs(a.out, exist_ok=True)
     rows, lines = [], ["| env | seed | magnets | SB3 (rl-zoo) |", "|---|---|---|---|"]
@@ -108,6 +112,52 @@ def main():
             json.dump(rows, f, indent=1)
     with open(os.path.join(a.out, "time_to_solve.md"), "w") as f:
         f.write("\n".join(lines) + "\n")
+    if a.results:
+        write(rows, a)
+
+
+def version(module):
+    try:
+        return __import__(module).__version__
+    except Exception:
+        return "?"
+
+
+def write(rows, a):
+    from provenance import column, provenance, this_command, write_results
+
+    def side(r):
+        return [None, None, None] if r is None else [r[0], r[1], r[2]]
+
+    seeds = [[r["env"], r["seed"], *side(r["magnets"]), *side(r["sb3"])] for r in rows]
+    medians = []
+    for alias in a.envs:
+        mine = [r for r in rows if r["env"] == alias]
+        m = statistics.median(r["magnets"][0] for r in mine)
+        un = sum(not r["magnets"][2] for r in mine)
+        if a.ours_only:
+            medians.append([alias, m, un, None, None, None])
+        else:
+            s = statistics.median(r["sb3"][0] for r in mine)
+            medians.append([alias, m, un, s, sum(not r["sb3"][2] for r in mine), s / m])
+    c = column
+    tables = [
+        {"id": "medians", "caption": "Medians over the seeds", "columns": [
+            c("env", "env"), c("magnets_s", "magnets s", 2), c("magnets_unsolved", "unsolved"),
+            c("sb3_s", "SB3 (rl-zoo) s", 2), c("sb3_unsolved", "unsolved"), c("ratio", "ratio", 1)], "rows": medians},
+        {"id": "seeds", "caption": "Per seed", "columns": [
+            c("env", "env"), c("seed", "seed"), c("magnets_s", "magnets s", 2), c("magnets_steps", "steps"),
+            c("magnets_solved", "solved"), c("sb3_s", "SB3 s", 2), c("sb3_steps", "steps"), c("sb3_solved", "solved")],
+         "rows": seeds},
+    ]
+    peers = {"stable-baselines3": version("stable_baselines3"), "torch": version("torch"),
+             "gymnasium": version("gymnasium")}
+    text = ("Wall seconds from the start of training until the deterministic policy first reaches the env's "
+            "threshold over 100 evaluation episodes (evaluation time left out on both sides); a run that never "
+            "does counts its whole training. Ratio: SB3's median over ours. Both sides ran one after the other "
+            f"on the same machine, {a.threads} threads each.")
+    write_results("time_to_solve", "Time to solve: magnets against Stable-Baselines3 with rl-zoo's settings",
+                  provenance(this_command(), peers=peers), tables, text=text, binary=a.binary)
 
 
 if __name__ == "__main__":
