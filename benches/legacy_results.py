@@ -29,6 +29,12 @@ LEGACY_COMMIT = "16c30a4"
 NUMBER = re.compile(r"^-?\d+(\.\d+)?$")
 
 
+def show(path):
+    """The lines of `path` as LEGACY_COMMIT holds it."""
+    return subprocess.run(["git", "-C", ROOT, "show", f"{LEGACY_COMMIT}:{path}"], capture_output=True, text=True,
+                          check=True).stdout.splitlines()
+
+
 def slug(name, taken):
     base = re.sub(r"[^a-z0-9]+", "_", name.lower()).strip("_") or "col"
     key, n = base, 2
@@ -71,8 +77,7 @@ def split_row(line):
 
 
 def convert(name):
-    md = subprocess.run(["git", "-C", ROOT, "show", f"{LEGACY_COMMIT}:benches/results/{name}.md"], capture_output=True,
-                        text=True, check=True).stdout.splitlines()
+    md = show(f"benches/results/{name}.md")
     title = md[0].lstrip("# ").strip()
     m = re.match(r"`([^`]+)`\s*(.*)", title)
     command, rest = (m.group(1), m.group(2)) if m else (title, "")
@@ -143,7 +148,8 @@ README = {
         [("speed", None, "| task | safety-gymnasium (MuJoCo) |", 0)]),
     "gym_bridge": (
         "The Gymnasium bridge: steps/s in and out of process against Python's own env.step",
-        "cargo bench --features gym --bench gym_bridge; python3 benches/gym_direct.py [--env Hopper-v5]", [("throughput", None, "| | InvertedPendulum-v5 | Hopper-v5 |", 0)]),
+        "cargo bench --features gym --bench gym_bridge; python3 benches/gym_direct.py [--env Hopper-v5]",
+        [("throughput", None, "| | InvertedPendulum-v5 | Hopper-v5 |", 0)]),
     "vnncomp_generated": (
         "300 generated VNN-LIB instances: magnets against Marabou 2.0 and the big-M MILP",
         "python3 benches/vnncomp/run_benchmark.py runs/vnncomp-generated [--tool marabou]; "
@@ -159,15 +165,12 @@ README = {
         "magnets table2 --seeds 0,1,2,3 --runs runs/table2",
         [("table2", None, "| | CartPole-v1 | MountainCarContinuous-v0 |", 0)]),
     "table8": (
-        "The paper's Table 8, seed 0", "magnets table8 --seeds 0 --config benches/table-verify-budget.toml", [("table8", None, "| env | Layer-M | MAGNet | seeds |", 0)]),
+        "The paper's Table 8, seed 0", "magnets table8 --seeds 0 --config benches/table-verify-budget.toml",
+        [("table8", None, "| env | Layer-M | MAGNet | seeds |", 0)]),
     "table7": (
         "The paper's Table 7, seed 0 (MuJoCo 4.1 through Gymnasium 1.4)",
         "magnets table7 --seeds 0 --config benches/table-verify-budget.toml",
         [("table7", None, "| env | Layer-M | MAGNet | seeds |", 1)]),
-    "envpool": (
-        "Steps/s from Python: magnets.make_vec against EnvPool 1.2.5",
-        "python3 benches/python/envpool_throughput.py",
-        [("throughput", None, "| env | envs | magnets.make_vec steps/s", 0)]),
     "thresholds_summary": (
         "The defaults on seeds they were not tuned on: the summary of thresholds_seeds30-49",
         "python3 benches/ppo_thresholds.py --seeds ...",
@@ -203,8 +206,7 @@ def written(rows):
 
 def convert_readme(name):
     title, command, specs = README[name]
-    lines = subprocess.run(["git", "-C", ROOT, "show", f"{LEGACY_COMMIT}:README.md"], capture_output=True, text=True,
-                           check=True).stdout.splitlines()
+    lines = show("README.md")
     found = [readme_table(lines, piece, k) for _, _, piece, k in specs]
     tables = [table(rows, caption, None, tid) for rows, (tid, caption, _, _) in zip(found, specs)]
     last = written([r for rows in found for r in rows[2:]])
