@@ -12,13 +12,15 @@ changing a value, and marked as dated: their commit and machine were not recorde
 
 Each cell is a number where it is one (the column's decimals as printed), text otherwise.
 
-    python3 benches/legacy_results.py thresholds thresholds_seeds30-49 time_to_solve
+    python3 benches/legacy_results.py thresholds thresholds_seeds30-49
     python3 benches/legacy_results.py --readme          # every table of README below
 
 The commit and machine of these runs were not recorded, and the files say so. The scripts that
 wrote them (`benches/ppo_thresholds.py`, `benches/time_to_solve.py`) write their own tables
 (under their `--out`), which the next run of them turns into a results file by hand here.
 """
+import json
+import os
 import re
 import subprocess
 import sys
@@ -76,7 +78,15 @@ def split_row(line):
     return [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
 
 
+def refuse_measured(name):
+    """Stop before a conversion would overwrite a results file its own command wrote since."""
+    path = os.path.join(ROOT, "benches", "results", name + ".json")
+    if os.path.exists(path) and not json.load(open(path))["provenance"]["commit"].startswith("unrecorded"):
+        sys.exit(f"{path} was measured since (its commit is recorded): not converted over it")
+
+
 def convert(name):
+    refuse_measured(name)
     md = show(f"benches/results/{name}.md")
     title = md[0].lstrip("# ").strip()
     m = re.match(r"`([^`]+)`\s*(.*)", title)
@@ -205,6 +215,7 @@ def written(rows):
 
 
 def convert_readme(name):
+    refuse_measured(name)
     title, command, specs = README[name]
     lines = show("README.md")
     found = [readme_table(lines, piece, k) for _, _, piece, k in specs]
