@@ -2,7 +2,10 @@
 """Check the answers of run_benchmark.py against the MILP reference and each other, check every
 `sat` counterexample in onnxruntime, and print the table (benches/results/vnncomp_generated.json holds its last one).
 
-Usage:  python3 benches/vnncomp/compare.py DIR [--tools magnets,marabou]
+Usage:  python3 benches/vnncomp/compare.py DIR [--tools magnets,marabou] [--results NAME]
+
+With --results, also benches/results/NAME.json (and its rendering): the table, the instance
+counts, the tools' versions.
 
 Reads DIR/reference.csv (make_instances.py), DIR/results_<tool>.csv and DIR/results_<tool>/*.txt.
 A counterexample checks out when its inputs lie in the property's box (as float32 values) and
@@ -114,6 +117,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("dir")
     ap.add_argument("--tools", default="magnets,marabou")
+    ap.add_argument("--results", help="write benches/results/RESULTS.json and its rendering")
     args = ap.parse_args()
     root = args.dir
     ref = {(r["onnx"], r["vnnlib"]): r for r in csv.DictReader(open(os.path.join(root, "reference.csv")))}
@@ -166,7 +170,41 @@ def main():
     print(f"| big-M MILP (scipy/HiGHS) | | | | | | | | {milp_total:.2f} | |")
     if len(rows) == 2 and rows[0][5] > 0:
         print(f"\n{rows[1][0]} / {rows[0][0]} total time: {rows[1][5] / rows[0][5]:.1f}x")
+    if args.results:
+        write(args.results, root, ref, rows, milp_total, bad)
     sys.exit(1 if bad else 0)
+
+
+def write(name, root, ref, rows, milp_total, bad):
+    sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    from provenance import column, provenance, this_command, write_results
+
+    def version(module):
+        try:
+            from importlib.metadata import version as v
+            return v(module)
+        except Exception:
+            return "?"
+
+    c = column
+    table = [[t, ans["sat"], ans["unsat"], ans["timeout"] + ans["unknown"] + ans["error"], wrong, ok, ok + nok, total,
+              proc] for t, ans, wrong, ok, nok, total, proc in rows]
+    table.append(["big-M MILP (scipy/HiGHS)", None, None, None, None, None, None, milp_total, None])
+    columns = [c("tool", "tool"), c("sat", "sat"), c("unsat", "unsat"), c("unanswered", "timeout / unknown / error"),
+               c("wrong", "wrong"), c("cex_hold", "counterexamples that hold in onnxruntime"), c("cex", "of"),
+               c("total_s", "total s", 2), c("process_s", "total s as processes", 2)]
+    n_sat = sum(r["milp"] == "sat" for r in ref.values())
+    text = (f"{len(ref)} instances ({n_sat} sat, {len(ref) - n_sat} unsat by the big-M MILP, the reference). Total s: "
+            "each tool's own time from reading the network to the answer (Marabou's Python start-up left out); as "
+            "processes: our run_instance.sh per instance, as VNN-COMP runs tools. Disagreements and wrong answers "
+            f"found: {bad}.")
+    peers = {"maraboupy": version("maraboupy"), "onnxruntime": version("onnxruntime"), "scipy": version("scipy"),
+             "torch": version("torch")}
+    notes = [f"instances: `python3 benches/vnncomp/make_instances.py --out {os.path.relpath(root)} --count {len(ref)}`",
+             f"runs: `python3 benches/vnncomp/run_benchmark.py {os.path.relpath(root)} [--tool marabou]`"]
+    write_results(name, f"{len(ref)} generated VNN-LIB instances: magnets against Marabou and the big-M MILP",
+                  provenance(this_command(), peers=peers), [{"id": "tools", "columns": columns, "rows": table}],
+                  notes, text)
 
 
 if __name__ == "__main__":
