@@ -81,9 +81,13 @@ fn ret(r: &Value) -> String {
 impl Builder<'_> {
     fn summary(&mut self, s: &Value) {
         self.page.heading("Summary", "summary");
+        let layer_m = s["layer_m"].as_u64().unwrap_or(0);
+        let dead = s["dead_neurons"].as_array().map_or(0, Vec::len) as u64;
+        let k = &s["magnet_size"];
         self.page.paragraph(&format!(
-            "Layer-M {}, MAGNets {} x ({}); returns over {} report episodes.",
-            s["layer_m"], s["layer_m"], s["magnet_size"], s["return_magnets"]["episodes"]
+            "Layer-M {layer_m}, {} MAGNets of {k}x{k} (one per live Layer-M neuron); returns over {} report episodes.",
+            layer_m.saturating_sub(dead),
+            s["return_magnets"]["episodes"]
         ));
         let rounded = &s["export"]["return_magnets_rounded"];
         let mut rows = vec![
