@@ -160,11 +160,6 @@ README = {
         "The Gymnasium bridge: steps/s in and out of process against Python's own env.step",
         "cargo bench --features gym --bench gym_bridge; python3 benches/gym_direct.py [--env Hopper-v5]",
         [("throughput", None, "| | InvertedPendulum-v5 | Hopper-v5 |", 0)]),
-    "vnncomp_generated": (
-        "300 generated VNN-LIB instances: magnets against Marabou 2.0 and the big-M MILP",
-        "python3 benches/vnncomp/run_benchmark.py runs/vnncomp-generated [--tool marabou]; "
-        "python3 benches/vnncomp/compare.py runs/vnncomp-generated",
-        [("tools", None, "| tool | sat | unsat |", 0)]),
     "reach": (
         "Closed-loop reach from Gymnasium's reset box, and ARCH-COMP's single pendulum",
         "magnets reach <env> --policy runs/<env>-s0/<policy>.json",
