@@ -174,3 +174,55 @@ fn argmax_sets_contain_every_sampled_argmax_and_sit_inside_the_overlap_set() {
     assert!(checked >= 30, "only {checked} multi-output cases");
     eprintln!("{checked} boxes: the exact argmax set is smaller than the overlap set in {tighter}");
 }
+
+/// Input splitting on one constraint `y_j <= t`, with `t` just below and just above the MILP's
+/// minimum of `y_j`: proved where no input reaches `t`, a witness (inside the box, below `t`)
+/// where one does; and two constraints, one of which alone rules the box out, proved.
+#[test]
+fn input_splitting_decides_thresholds_either_side_of_the_milp_minimum() {
+    use magnets::verify::bounds::NetF64;
+    use magnets::verify::input_split::{decide_conjunction, Search};
+    use magnets::verify::vnnlib::Constraint;
+    use std::sync::atomic::AtomicBool;
+    let stop = AtomicBool::new(false);
+    let (mut proved, mut found) = (0, 0);
+    for (k, (net, bx, want)) in cases().iter().enumerate() {
+        let f = NetF64::from_net(net);
+        let n_out = want.len();
+        for (j, (wmin, wmax)) in want.iter().enumerate() {
+            // a gap of 1e-3 relative: the MILP's optimum is exact to its own 1e-9 or so
+            let gap = 1e-3 * (1.0 + wmin.abs().max(wmax.abs()));
+            let below = |t: f64| {
+                let mut coef = vec![0.0; n_out];
+                coef[j] = 1.0;
+                Constraint { coef, constant: -t }
+            };
+            let above = |t: f64| {
+                let mut coef = vec![0.0; n_out];
+                coef[j] = -1.0;
+                Constraint { coef, constant: t }
+            };
+            let run =
+                |cons: &[Constraint]| decide_conjunction(&f, cons, bx, 200_000, None, &stop, |x| Some(x.to_vec())).0;
+            match run(&[below(wmin - gap)]) {
+                Search::Proved => proved += 1,
+                other => panic!("case {k} output {j}: y <= min - gap should be proved, got {other:?}"),
+            }
+            match run(&[below(wmin + gap)]) {
+                Search::Witness(x) => {
+                    assert!(x.iter().zip(bx).all(|(v, (l, h))| v >= l && v <= h), "case {k}: witness outside the box");
+                    assert!(eval_f64(net, &x)[j] <= wmin + gap, "case {k} output {j}: not a witness");
+                    found += 1;
+                }
+                other => panic!("case {k} output {j}: y <= min + gap should have a witness, got {other:?}"),
+            }
+            // y_j >= max + gap alone is impossible, whatever the other constraint
+            match run(&[below(wmin + gap), above(wmax + gap)]) {
+                Search::Proved => proved += 1,
+                other => panic!("case {k} output {j}: y >= max + gap should be proved, got {other:?}"),
+            }
+        }
+    }
+    eprintln!("input splitting: {proved} proved, {found} witnesses, as the MILP's ranges say");
+    assert!(found >= 200);
+}

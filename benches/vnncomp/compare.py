@@ -23,6 +23,9 @@ import sys
 import numpy as np
 import onnxruntime as ort
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from run_benchmark import result_name  # noqa: E402
+
 
 def read_text(path):
     data = open(path, "rb").read()
@@ -140,7 +143,7 @@ def main():
                 wrong += 1
                 print(f"WRONG {t}: {key[1]}: {word}, the MILP says {want} (s* = {ref[key]['margin']})")
             if word == "sat":
-                f = os.path.join(root, f"results_{t}", os.path.basename(key[1]).replace(".gz", "") + ".txt")
+                f = os.path.join(root, f"results_{t}", result_name(key[0], key[1]))
                 ok, why = check_counterexample(root, key[0], key[1], f, t == "magnets")
                 if ok:
                     cex_ok += 1

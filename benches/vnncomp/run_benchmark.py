@@ -27,8 +27,11 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def result_name(vnnlib):
-    return os.path.basename(vnnlib).replace(".gz", "") + ".txt"
+def result_name(onnx, vnnlib):
+    """The result file of one instance: the network's and the property's names (a suite such as
+    ACAS Xu asks the same property of many networks)."""
+    stem = lambda p: os.path.basename(p).replace(".gz", "")
+    return f"{stem(onnx)}__{stem(vnnlib)}.txt"
 
 
 def run_magnets(root, onnx, vnnlib, timeout, out_file):
@@ -118,7 +121,7 @@ def main():
     out = args.out or os.path.join(root, f"results_{args.tool}.csv")
     results, counts, total, total_wall = [], {}, 0.0, 0.0
     for k, (onnx, vnnlib, timeout) in enumerate(rows):
-        out_file = os.path.join(res_dir, result_name(vnnlib))
+        out_file = os.path.join(res_dir, result_name(onnx, vnnlib))
         if args.tool == "magnets":
             word, wall, sec, why = run_magnets(root, onnx, vnnlib, float(timeout), out_file)
         else:

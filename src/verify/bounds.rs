@@ -228,7 +228,7 @@ pub fn objective_upper_within(net: &NetF64, bx: &InputBox, outer: Option<&PreBou
 /// units of ReLU layers tightened by backward passes (their relaxations use them; a linear
 /// layer's interval bounds stay sound for the linear programs, and the objective is bounded by
 /// `objective_upper`); `outer`: bounds known over a box that contains `bx`.
-fn pre_bounds_within(net: &NetF64, bx: &InputBox, outer: Option<&PreBounds>) -> PreBounds {
+pub(crate) fn pre_bounds_within(net: &NetF64, bx: &InputBox, outer: Option<&PreBounds>) -> PreBounds {
     let mut pre = PreBounds { lo: Vec::new(), hi: Vec::new() };
     // interval arithmetic, layer by layer
     let (mut alo, mut ahi): (Vec<f64>, Vec<f64>) = (bx.iter().map(|b| b.0).collect(), bx.iter().map(|b| b.1).collect());

@@ -7,6 +7,7 @@ pub mod bounds;
 pub mod exact;
 pub mod grid;
 pub mod input_box;
+pub mod input_split;
 pub mod property;
 pub mod relu_bab;
 pub mod search_compare;

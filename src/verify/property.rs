@@ -16,6 +16,7 @@
 //! outputs — and in f64 on the network's exact weights too.
 
 use super::exact::{decide_nonnegative, Decision, ExactOptions};
+use super::input_split::{decide_conjunction, Search};
 use super::vnnlib::{Constraint, Disjunct, Property};
 use super::InputBox;
 use crate::nn::{LayerF64, NetF64, ReluNet};
@@ -83,10 +84,14 @@ pub struct Network<'a> {
     pub f32: &'a ReluNet,
 }
 
+/// Disjuncts of at most this many inputs are decided by input splitting alone
+/// (`input_split.rs`).
+const INPUT_SPLIT_MAX_DIMS: usize = 8;
+
 /// Samples and gradient restarts of the falsification step, per disjunct.
-const SAMPLES: usize = 256;
-const RESTARTS: usize = 8;
-const ASCENT_STEPS: usize = 40;
+const SAMPLES: usize = 4096;
+const RESTARTS: usize = 64;
+const ASCENT_STEPS: usize = 100;
 
 /// Decide `prop` on `net` by `deadline`.
 pub fn decide(net: &Network, prop: &Property, opts: &ExactOptions, deadline: Option<Instant>, seed: u64) -> Decided {
@@ -146,6 +151,22 @@ fn decide_disjunct(
     deadline: Option<Instant>,
     found: &AtomicBool,
 ) -> Outcome {
+    if d.bx.len() <= INPUT_SPLIT_MAX_DIMS {
+        let g = objective(net.exact, &d.constraints);
+        let (search, _) = decide_conjunction(net.exact, &d.constraints, &d.bx, opts.max_boxes, deadline, found, |x| {
+            confirm(net, d, &g, x)
+        });
+        return match search {
+            Search::Witness(a) => {
+                found.store(true, Ordering::Relaxed);
+                Outcome::Witness(a)
+            }
+            Search::Proved => Outcome::Proved(false),
+            Search::Open { timed_out: true } => Outcome::TimedOut,
+            Search::Open { timed_out: false } => Outcome::Open,
+            Search::Cancelled => Outcome::Cancelled,
+        };
+    }
     if d.constraints.len() > 1 {
         for c in &d.constraints {
             let single = objective(net.exact, std::slice::from_ref(c));
