@@ -100,7 +100,9 @@ def check_counterexample(root, onnx_rel, vnnlib_rel, result_file, exact_f32):
         return False, "inputs are not float32 values"
     sess = ort.InferenceSession(read_text(os.path.join(root, onnx_rel)))
     inp = sess.get_inputs()[0]
-    y = sess.run(None, {inp.name: x.reshape([1, n_x])})[0].reshape(-1).astype(np.float64)
+    # the model's own input shape where it is fixed (ACAS Xu's is 1 x 1 x 1 x 5), else a batch of one
+    shape = inp.shape if all(isinstance(d, int) for d in inp.shape) and np.prod(inp.shape) == n_x else [1, n_x]
+    y = sess.run(None, {inp.name: x.reshape(shape)})[0].reshape(-1).astype(np.float64)
     env = {f"X_{i}": float(x[i]) for i in range(n_x)}
     env.update({f"Y_{j}": float(v) for j, v in enumerate(y)})
     # strict for our tool (it promises float32 inputs inside the box); other tools' float64

@@ -2,6 +2,7 @@
 """Run a folder of VNN-COMP-style instances end to end, as the competition does.
 
 Usage:  python3 benches/vnncomp/run_benchmark.py DIR [--tool magnets|marabou] [--out RESULTS.csv]
+            [--marabou-workers N]
 
 DIR holds instances.csv (onnx,vnnlib,timeout rows, paths relative to DIR). For each row the tool
 runs once with the row's timeout:
@@ -52,10 +53,11 @@ MARABOU_SNIPPET = r"""
 import sys, time, warnings
 warnings.filterwarnings("ignore")
 from maraboupy import Marabou
-onnx, vnnlib, timeout, out = sys.argv[1], sys.argv[2], int(float(sys.argv[3])), sys.argv[4]
+onnx, vnnlib, timeout, out, workers = sys.argv[1], sys.argv[2], int(float(sys.argv[3])), sys.argv[4], int(sys.argv[5])
 t = time.perf_counter()
 net = Marabou.read_onnx(onnx)
-opts = Marabou.createOptions(verbosity=0, timeoutInSeconds=timeout)
+# more than one worker: split-and-conquer mode, the only one that uses them
+opts = Marabou.createOptions(verbosity=0, timeoutInSeconds=timeout, numWorkers=workers, snc=workers > 1)
 res, vals, stats = net.solve(verbose=False, options=opts, propertyFilename=vnnlib)
 sec = time.perf_counter() - t
 word = {"sat": "sat", "unsat": "unsat", "TIMEOUT": "timeout"}.get(res, "unknown")
@@ -85,12 +87,12 @@ def plain_copy(root, rel):
     return plain
 
 
-def run_marabou(root, onnx, vnnlib, timeout, out_file, marabou_onnx):
+def run_marabou(root, onnx, vnnlib, timeout, out_file, marabou_onnx, workers):
     net = plain_copy(root, marabou_onnx.get((onnx, vnnlib), onnx))
     prop = plain_copy(root, vnnlib)
     t = time.perf_counter()
     try:
-        p = subprocess.run([sys.executable, "-c", MARABOU_SNIPPET, net, prop, str(timeout), out_file],
+        p = subprocess.run([sys.executable, "-c", MARABOU_SNIPPET, net, prop, str(timeout), out_file, str(workers)],
                            capture_output=True, text=True, timeout=timeout + 60)
     except subprocess.TimeoutExpired:
         with open(out_file, "w") as f:
@@ -108,6 +110,8 @@ def main():
     ap.add_argument("dir")
     ap.add_argument("--tool", default="magnets", choices=["magnets", "marabou"])
     ap.add_argument("--out")
+    ap.add_argument("--marabou-workers", type=int, default=1,
+                    help="Marabou's workers (above 1: its split-and-conquer mode with that many)")
     args = ap.parse_args()
     root = args.dir
     rows = [r for r in csv.reader(open(os.path.join(root, "instances.csv"))) if r]
@@ -125,7 +129,7 @@ def main():
         if args.tool == "magnets":
             word, wall, sec, why = run_magnets(root, onnx, vnnlib, float(timeout), out_file)
         else:
-            word, wall, sec, why = run_marabou(root, onnx, vnnlib, float(timeout), out_file, marabou_onnx)
+            word, wall, sec, why = run_marabou(root, onnx, vnnlib, float(timeout), out_file, marabou_onnx, args.marabou_workers)
         results.append((onnx, vnnlib, word, f"{sec:.4f}", f"{wall:.4f}"))
         counts[word] = counts.get(word, 0) + 1
         total += sec if sec == sec else 0.0

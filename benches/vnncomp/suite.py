@@ -1,0 +1,178 @@
+#!/usr/bin/env python3
+"""A published VNN-COMP benchmark end to end: our tool and the peers run here, one process per
+instance with the competition's timeouts, every answer checked against the answers the year's
+tools published and every counterexample run in onnxruntime; the table beside the published one.
+
+Usage:  python3 benches/vnncomp/suite.py BENCHMARK --suite-dir DIR [--tools magnets,marabou]
+            [--work runs/vnncomp/BENCHMARK] [--reuse] [--results NAME] [--marabou-workers 2]
+
+BENCHMARK and DIR, the benchmark's folder of the competition's public repository:
+  acasxu   github.com/stanleybak/vnncomp2021, benchmarks/acasxu (186 instances, 116 s each)
+The published answers are benches/vnncomp/published/BENCHMARK_YEAR.csv (published.py writes it from
+the results repository). Each tool runs through run_benchmark.py (--reuse: its results CSV in WORK
+is read instead, where one exists). With --results, benches/results/NAME.json and its rendering.
+Exit status 1 when any answer contradicts the published one or any counterexample fails.
+"""
+import argparse
+import csv
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+from compare import check_counterexample  # noqa: E402
+from run_benchmark import result_name  # noqa: E402
+
+# benchmark: (year, instances file in the suite's folder, published tools, what the suite is)
+SUITES = {
+    "acasxu": ("2021", "acasxu_instances.csv", ["nnenum", "a-b-CROWN", "Marabou"],
+               "ACAS Xu (VNN-COMP 2021): 45 networks of 5 inputs, 6 x 50 ReLUs and 5 outputs, properties 1-10"),
+}
+
+
+def read_instances(suite_dir, name):
+    rows = [r for r in csv.reader(open(os.path.join(suite_dir, name))) if r]
+    return [(os.path.basename(r[0]), os.path.basename(r[1]), float(r[2]), r[0], r[1]) for r in rows]
+
+
+def setup_work(work, suite_dir, instances):
+    """WORK/instances.csv with absolute paths into the suite's folder."""
+    os.makedirs(work, exist_ok=True)
+    with open(os.path.join(work, "instances.csv"), "w", newline="") as f:
+        w = csv.writer(f)
+        for onnx, vnnlib, timeout, onnx_rel, vnnlib_rel in instances:
+            w.writerow([os.path.abspath(os.path.join(suite_dir, onnx_rel)),
+                        os.path.abspath(os.path.join(suite_dir, vnnlib_rel)), f"{timeout:g}"])
+
+
+def run_tool(work, tool, reuse, marabou_workers):
+    out = os.path.join(work, f"results_{tool}.csv")
+    if not (reuse and os.path.exists(out)):
+        subprocess.run([sys.executable, os.path.join(HERE, "run_benchmark.py"), work, "--tool", tool,
+                        "--marabou-workers", str(marabou_workers)], check=True)
+    return {(os.path.basename(r["onnx"]), os.path.basename(r["vnnlib"])): r for r in csv.DictReader(open(out))}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("benchmark", choices=sorted(SUITES))
+    ap.add_argument("--suite-dir", required=True)
+    ap.add_argument("--tools", default="magnets,marabou")
+    ap.add_argument("--work")
+    ap.add_argument("--reuse", action="store_true")
+    ap.add_argument("--results")
+    ap.add_argument("--marabou-workers", type=int, default=2,
+                    help="Marabou's workers (default 2, this machine's cores: its split-and-conquer mode)")
+    args = ap.parse_args()
+    year, instances_csv, published_tools, what = SUITES[args.benchmark]
+    work = args.work or os.path.join("runs", "vnncomp", args.benchmark)
+    instances = read_instances(args.suite_dir, instances_csv)
+    setup_work(work, args.suite_dir, instances)
+    published = {(r["onnx"], r["vnnlib"]): r for r in
+                 csv.DictReader(open(os.path.join(HERE, "published", f"{args.benchmark}_{year}.csv")))}
+    missing = [k for k in ((i[0], i[1]) for i in instances) if k not in published]
+    if missing:
+        sys.exit(f"suite.py: {len(missing)} instances have no published answer, e.g. {missing[0]}")
+    timeout_total = sum(i[2] for i in instances)
+    rows, per_prop, bad = [], {}, 0
+    for tool in args.tools.split(","):
+        res = run_tool(work, tool, args.reuse, args.marabou_workers)
+        n = {"sat": 0, "unsat": 0}
+        wrong = cex_ok = cex_bad = 0
+        own = proc = 0.0
+        for onnx, vnnlib, timeout, _, _ in instances:
+            r = res.get((onnx, vnnlib))
+            word = r["result"] if r else "missing"
+            sec = float(r["seconds"]) if r and r["seconds"] != "nan" else timeout
+            own += sec
+            proc += float(r["process_seconds"]) if r and r.get("process_seconds") else sec
+            p = per_prop.setdefault(vnnlib, {}).setdefault(tool, [0, 0, 0.0])
+            p[0] += 1
+            p[2] += sec
+            want = published[(onnx, vnnlib)]["expected"]
+            if word in n:
+                n[word] += 1
+                p[1] += 1
+                if want in ("sat", "unsat") and word != want:
+                    wrong += 1
+                    print(f"WRONG {tool}: {onnx} {vnnlib}: {word}, the published tools say {want}")
+            if word == "sat":
+                f = os.path.join(work, f"results_{tool}", result_name(onnx, vnnlib))
+                ok, why = check_counterexample(work, r["onnx"], r["vnnlib"], f, tool == "magnets")
+                cex_ok += ok
+                cex_bad += not ok
+                if not ok:
+                    print(f"BAD COUNTEREXAMPLE {tool}: {onnx} {vnnlib}: {why}")
+        bad += wrong + cex_bad
+        rows.append([f"{tool} (here)", n["sat"] + n["unsat"], n["sat"], n["unsat"], len(instances) - n["sat"] - n["unsat"],
+                     wrong, cex_ok, cex_ok + cex_bad, own, proc])
+    for t in published_tools:
+        words = [published[(i[0], i[1])][f"{t}_result"] for i in instances]
+        secs = [published[(i[0], i[1])][f"{t}_seconds"] for i in instances]
+        solved = [w in ("sat", "unsat") for w in words]
+        wrong = sum(w in ("sat", "unsat") and w != published[(i[0], i[1])]["expected"] for w, i in zip(words, instances))
+        total = sum(float(s) if ok and s else i[2] for s, ok, i in zip(secs, solved, instances))
+        rows.append([f"{t} ({year}, published)", sum(solved), words.count("sat"), words.count("unsat"),
+                     len(instances) - sum(solved), wrong, None, None, total, None])
+    print(f"\n{what}: {len(instances)} instances, {timeout_total:.0f} s of timeouts in all\n")
+    print("| tool | solved | sat | unsat | unsolved | wrong | counterexamples holding | total s | as processes |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        cex = "" if r[6] is None else f"{r[6]} of {r[7]}"
+        pr = "" if r[9] is None else f"{r[9]:.1f}"
+        print(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]} | {r[5]} | {cex} | {r[8]:.1f} | {pr} |")
+    here = [r for r in rows if r[0].endswith("(here)")]
+    if len(here) >= 2:
+        for r in here[1:]:
+            print(f"{r[0]} / {here[0][0]} total time: {r[8] / here[0][8]:.1f}x")
+    if args.results:
+        write(args.results, args, what, year, instances, rows, per_prop, bad, work)
+    sys.exit(1 if bad else 0)
+
+
+def write(name, args, what, year, instances, rows, per_prop, bad, work):
+    sys.path.insert(0, os.path.dirname(HERE))
+    from provenance import column, provenance, this_command, write_results
+
+    def version(module):
+        try:
+            from importlib.metadata import version as v
+            return v(module)
+        except Exception:
+            return "?"
+
+    c = column
+    columns = [c("tool", "tool"), c("solved", "solved"), c("sat", "sat"), c("unsat", "unsat"),
+               c("unsolved", "unsolved"), c("wrong", "wrong"), c("cex_hold", "counterexamples holding in onnxruntime"),
+               c("cex", "of"), c("total_s", "total s", 1), c("process_s", "total s as processes", 1)]
+    tools = [t for t in args.tools.split(",")]
+    prop_rows = []
+    for vnnlib in sorted(per_prop, key=lambda v: (len(v), v)):
+        cells = [vnnlib, per_prop[vnnlib][tools[0]][0]]
+        for t in tools:
+            cnt, solved, sec = per_prop[vnnlib].get(t, [0, 0, 0.0])
+            cells += [solved, sec]
+        prop_rows.append(cells)
+    prop_cols = [c("property", "property"), c("instances", "instances")]
+    for t in tools:
+        prop_cols += [c(f"{t}_solved", f"{t}: solved"), c(f"{t}_s", f"{t}: s", 1)]
+    text = (f"{what}. Every instance one process with the competition's timeout, on this machine, the tools one "
+            "after another. Total s: each tool's own time from reading the files to the answer (Marabou's Python "
+            "start-up left out, in its favour), an unsolved instance counted at its timeout; as processes: the whole "
+            "process per instance. The published rows are the competition's own runs "
+            f"(VNN-COMP {year}, on its machines, start-up included), for scale. Wrong: against the answer every "
+            f"published tool that answered agrees on. Disagreements and failed counterexamples found: {bad}.")
+    peers = {"maraboupy": f"{version('maraboupy')} ({args.marabou_workers} workers)", "onnxruntime": version("onnxruntime")}
+    notes = [f"suite: the benchmark's folder of the competition's repository, `--suite-dir {args.suite_dir}`",
+             f"published answers: `benches/vnncomp/published/{args.benchmark}_{year}.csv` "
+             "(`benches/vnncomp/published.py`, from the competition's results repository)"]
+    write_results(name, f"VNN-COMP's {args.benchmark}: magnets beside the peers run here and the published tools",
+                  provenance(this_command(), peers=peers),
+                  [{"id": "tools", "columns": columns, "rows": rows},
+                   {"id": "properties", "caption": "per property, the tools run here", "columns": prop_cols,
+                    "rows": prop_rows}], notes, text)
+
+
+if __name__ == "__main__":
+    main()
