@@ -80,6 +80,7 @@ fn vnnlib(c: &mut Criterion) {
                         property: &root.join(prop),
                         deadline: std::time::Instant::now() + std::time::Duration::from_secs(60),
                         max_boxes: 10_000_000,
+                        split_rule: Default::default(),
                         out: None,
                     };
                     magnets::stages::property::run(&opts).unwrap().decided.answer.word().len()

@@ -28,6 +28,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         property: &property,
         deadline: Instant::now() + Duration::from_secs(60),
         max_boxes: 200_000,
+        split_rule: Default::default(),
         out: None,
     };
     let out = run(&opts)?;

@@ -178,16 +178,17 @@ fn small_net() -> ReluNet {
 
 #[test]
 fn onnx_reader_never_panics() {
-    fuzz("onnx", fixture_files("tests/fixtures/vnncomp/onnx", ".onnx"), |b| {
-        match magnets::nn::onnx::import(b, "fuzz") {
-            Ok(n) => {
-                let x = vec![0.5f32; n.net.in_dim()];
-                let _ = n.net.eval(&x);
-                let _ = n.exact.eval_all(&vec![0.5; n.net.in_dim()]);
-                true
-            }
-            Err(_) => false,
+    let mut seeds = fixture_files("tests/fixtures/vnncomp/onnx", ".onnx");
+    // BatchNormalization and Dropout (and a training graph the reader refuses)
+    seeds.extend(fixture_files("tests/fixtures/onnx_ops", ".onnx"));
+    fuzz("onnx", seeds, |b| match magnets::nn::onnx::import(b, "fuzz") {
+        Ok(n) => {
+            let x = vec![0.5f32; n.net.in_dim()];
+            let _ = n.net.eval(&x);
+            let _ = n.exact.eval_all(&vec![0.5; n.net.in_dim()]);
+            true
         }
+        Err(_) => false,
     });
 }
 

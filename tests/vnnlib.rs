@@ -139,6 +139,44 @@ fn onnx_reader_matches_onnxruntime_on_every_export_style() {
     assert_eq!(styles.len(), 8, "every export style is in the fixture: {styles:?}");
 }
 
+/// BatchNormalization (on a hidden layer and on the input) and Dropout fold into the affine
+/// maps: the networks read compute what onnxruntime computes; a training-mode graph is refused.
+#[test]
+fn batch_normalization_and_dropout_fold_as_onnxruntime_computes() {
+    // made by tests/fixtures/onnx_ops/make_folded_ops.py
+    let dir = fixtures().parent().unwrap().join("onnx_ops");
+    let scratch_dir = scratch("folded_ops");
+    for name in ["bn_hidden", "bn_input"] {
+        let path = dir.join(format!("{name}.onnx"));
+        let net = match magnets::policy::read_net_file(&path).unwrap() {
+            magnets::policy::NetFile::Net { net, .. } => net,
+            _ => panic!("{name}: read as a policy"),
+        };
+        assert_eq!(net.in_dim(), 4, "{name}");
+        let points: Vec<Vec<f32>> =
+            (0..16).map(|k| (0..4).map(|i| ((k * 5 + i * 3) % 13) as f32 / 4.0 - 1.5).collect()).collect();
+        let pts = scratch_dir.join(format!("{name}.json"));
+        std::fs::write(&pts, serde_json::to_string(&points).unwrap()).unwrap();
+        let out = Command::new("python3").arg(helper("onnx_eval.py")).arg(&path).arg(&pts).output().unwrap();
+        if out.status.code() == Some(3) {
+            assert!(std::env::var_os("MAGNETS_REQUIRE_ONNXRUNTIME").is_none(), "onnxruntime is required but missing");
+            eprintln!("onnxruntime missing: skipped");
+            return;
+        }
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        for (x, line) in points.iter().zip(String::from_utf8_lossy(&out.stdout).lines()) {
+            let want: Vec<f32> = line.split(' ').map(|v| v.parse().unwrap()).collect();
+            let got = net.eval(x);
+            assert_eq!(got.len(), want.len(), "{name}");
+            for (g, w) in got.iter().zip(&want) {
+                assert!((g - w).abs() <= 1e-5 * (1.0 + w.abs()), "{name} at {x:?}: ours {got:?}, onnxruntime {want:?}");
+            }
+        }
+    }
+    let err = magnets::policy::read_net_file(&dir.join("bn_training.onnx")).err().expect("a training graph is refused");
+    assert!(err.to_string().contains("training_mode"), "{err}");
+}
+
 /// Our exporter's model of a small network, with `edit` applied, as bytes.
 fn edited_model(edit: impl Fn(&mut magnets::nn::onnx::proto::ModelProto)) -> Vec<u8> {
     let net = magnets::nn::ReluNet::new(vec![

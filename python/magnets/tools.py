@@ -21,7 +21,8 @@ def verify(net_path: str | os.PathLike, lo: Sequence[float], hi: Sequence[float]
 def verify_vnnlib(onnx: str | os.PathLike, vnnlib: str | os.PathLike, timeout: float | None = None,
                   max_boxes: int = 10_000_000) -> dict[str, Any]:
     """Decide a VNN-LIB property on a network as VNN-COMP does: a dict with ``answer``
-    (``sat``, ``unsat``, ``timeout`` or ``unknown``), ``how``, ``seconds``, ``disjuncts``, and
+    (``sat``, ``unsat``, ``timeout`` or ``unknown``), ``how``, ``seconds``, ``disjuncts``, ``boxes``
+    (the boxes input splitting bounded), and
     for ``sat`` the counterexample ``x`` and the network's outputs ``y`` there."""
     return _native.verify_vnnlib(os.fspath(onnx), os.fspath(vnnlib), timeout, max_boxes)
 

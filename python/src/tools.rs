@@ -70,13 +70,21 @@ pub fn verify_vnnlib<'py>(
     max_boxes: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let deadline = magnets::stages::property::deadline(Instant::now(), timeout, "timeout").map_err(stage_err)?;
-    let opts = PropertyOptions { net: &net_path, property: &vnnlib_path, deadline, max_boxes, out: None };
+    let opts = PropertyOptions {
+        net: &net_path,
+        property: &vnnlib_path,
+        deadline,
+        max_boxes,
+        split_rule: Default::default(),
+        out: None,
+    };
     let done = py.detach(|| magnets::stages::property::run(&opts)).map_err(stage_err)?;
     let d = PyDict::new(py);
     d.set_item("answer", done.decided.answer.word())?;
     d.set_item("how", done.decided.how)?;
     d.set_item("seconds", done.seconds)?;
     d.set_item("disjuncts", done.disjuncts)?;
+    d.set_item("boxes", done.decided.boxes)?;
     if let magnets::verify::property::Answer::Sat { x, y } = &done.decided.answer {
         d.set_item("x", x.clone())?;
         d.set_item("y", y.clone())?;

@@ -13,6 +13,7 @@ use magnets::policy::{read_net_file, PolicyFile};
 use magnets::stages::property::PropertyOptions;
 use magnets::stages::verify::{self, GridOptions, MethodChoice};
 use magnets::verify::grid::{GridReport, Shard};
+use magnets::verify::input_split::SplitRule;
 use magnets::verify::parse_box;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -63,6 +64,11 @@ struct VnnlibArgs {
     /// Boxes the branch and bound may bound per objective before answering `unknown`.
     #[arg(long, default_value_t = magnets::stages::property::DEFAULT_MAX_BOXES)]
     max_boxes: usize,
+    /// How input splitting (disjuncts of at most 8 inputs) splits a box: look-ahead (bound both
+    /// halves on every input, keep the best) or smear (the input the linear bound varies most
+    /// along).
+    #[arg(long, default_value = "look-ahead")]
+    split_rule: SplitRule,
 }
 
 /// How ranges are computed.
@@ -176,6 +182,9 @@ struct ShortForm {
     /// Seconds for the whole property run (with --vnnlib).
     #[arg(long, allow_hyphen_values = true)]
     timeout: Option<f64>,
+    /// How input splitting splits a box (with --vnnlib): look-ahead or smear (as `verify vnnlib`).
+    #[arg(long, default_value = "look-ahead")]
+    split_rule: SplitRule,
     #[command(flatten)]
     method: MethodArgs,
 }
@@ -198,7 +207,14 @@ pub fn run(args: Args) -> Result<()> {
                 }
                 (None, Some(net)) if s.vnnlib.is_some() => {
                     let max_boxes = s.method.max_boxes.unwrap_or(magnets::stages::property::DEFAULT_MAX_BOXES);
-                    let v = VnnlibArgs { net, vnnlib: s.vnnlib.expect("checked"), timeout: s.timeout, out: s.out, max_boxes };
+                    let v = VnnlibArgs {
+                        net,
+                        vnnlib: s.vnnlib.expect("checked"),
+                        timeout: s.timeout,
+                        out: s.out,
+                        max_boxes,
+                        split_rule: s.split_rule,
+                    };
                     property(v, started)
                 }
                 (None, Some(net)) => {
@@ -273,14 +289,24 @@ fn one_box(a: BoxArgs) -> Result<()> {
 
 fn property(a: VnnlibArgs, started: Instant) -> Result<()> {
     let deadline = magnets::stages::property::deadline(started, a.timeout, "--timeout")?;
-    let opts =
-        PropertyOptions { net: &a.net, property: &a.vnnlib, deadline, max_boxes: a.max_boxes, out: a.out.as_deref() };
+    let opts = PropertyOptions {
+        net: &a.net,
+        property: &a.vnnlib,
+        deadline,
+        max_boxes: a.max_boxes,
+        split_rule: a.split_rule,
+        out: a.out.as_deref(),
+    };
     let done = magnets::stages::property::run(&opts)?;
     if a.out.is_none() {
         print!("{}", done.text);
     }
+    let boxes = match done.decided.boxes {
+        0 => String::new(),
+        b => format!("; {b} boxes bounded"),
+    };
     eprintln!(
-        "{}: {} in {:.3} s ({}; {} disjunct{})",
+        "{}: {} in {:.3} s ({}; {} disjunct{}{boxes})",
         a.vnnlib.display(),
         done.decided.answer.word(),
         started.elapsed().as_secs_f64(),

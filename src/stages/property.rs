@@ -7,6 +7,7 @@ use crate::atomic_file::write_atomic;
 use crate::nn::{NetF64, ReluNet};
 use crate::policy::read_net_file;
 use crate::verify::exact::ExactOptions;
+use crate::verify::input_split::SplitRule;
 use crate::verify::property::{decide, Answer, Decided, Network};
 use crate::verify::vnnlib;
 use std::path::Path;
@@ -37,6 +38,8 @@ pub struct PropertyOptions<'a> {
     pub deadline: Instant,
     /// Boxes the branch and bound may bound per objective.
     pub max_boxes: usize,
+    /// How input splitting splits a box (disjuncts of few inputs).
+    pub split_rule: SplitRule,
     /// The result file (written atomically); `None`: the caller prints the text.
     pub out: Option<&'a Path>,
 }
@@ -82,9 +85,9 @@ pub fn run(opts: &PropertyOptions) -> Result<PropertyOutput, StageError> {
             net.out_dim()
         )));
     }
-    let eopts = ExactOptions { max_boxes: opts.max_boxes, ..Default::default() };
+    let eopts = ExactOptions { max_boxes: opts.max_boxes, split_rule: opts.split_rule, ..Default::default() };
     let decided = if Instant::now() >= opts.deadline {
-        Decided { answer: Answer::Timeout, how: "deadline while reading the files" }
+        Decided { answer: Answer::Timeout, how: "deadline while reading the files", boxes: 0 }
     } else {
         decide(&Network { exact: &exact, f32: &net }, &prop, &eopts, Some(opts.deadline), 0)
     };

@@ -5,6 +5,7 @@
 //! where at most `MAX_UNSTABLE` ReLUs are unstable.
 
 use super::bounds::{objective_upper_within, NetF64, ObjectiveBound, PreBounds};
+use super::input_split::SplitRule;
 use super::relu_bab::maximize_relu_bab;
 use super::{Bounded, InputBox, Range};
 use crate::nn::ReluNet;
@@ -31,11 +32,20 @@ pub struct ExactOptions {
     /// Close boxes with at most `MAX_UNSTABLE` unstable ReLUs by ReLU branch and bound (LPs);
     /// off: input splitting only.
     pub relu_split: bool,
+    /// How the input splitting of a property's low-dimensional disjuncts splits a box
+    /// (`property.rs`, `input_split.rs`).
+    pub split_rule: SplitRule,
 }
 
 impl Default for ExactOptions {
     fn default() -> Self {
-        ExactOptions { abs_tol: 1e-6, rel_tol: 1e-6, max_boxes: 200_000, relu_split: true }
+        ExactOptions {
+            abs_tol: 1e-6,
+            rel_tol: 1e-6,
+            max_boxes: 200_000,
+            relu_split: true,
+            split_rule: SplitRule::LookAhead,
+        }
     }
 }
 

@@ -31,6 +31,29 @@ use std::time::Instant;
 /// order stays close to best-first.
 const BATCH: usize = 32;
 
+/// How a box is split.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SplitRule {
+    /// Bound both halves on every input and keep the best split (`split`).
+    #[default]
+    LookAhead,
+    /// Halve the input along which the most nearly proved constraint's linear bound varies
+    /// most (`|coefficient| × width`, ReluVal's "smear"), without bounding the others.
+    Smear,
+}
+
+impl std::str::FromStr for SplitRule {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "look-ahead" => Ok(SplitRule::LookAhead),
+            "smear" => Ok(SplitRule::Smear),
+            other => Err(format!("split rule '{other}': look-ahead or smear")),
+        }
+    }
+}
+
 /// How a search ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Search<W> {
@@ -137,8 +160,9 @@ impl Node {
         (0..n)
             .filter(|&d| rel(d) * MAX_SPLIT_IMBALANCE >= widest)
             .max_by(|&a, &b| {
-                let (sa, sb) = (self.coef[r * n + a].abs() * width(a), self.coef[r * n + b].abs() * width(b));
-                sa.total_cmp(&sb).then(rel(a).total_cmp(&rel(b)))
+                // no constraint (any point is a witness): the relatively widest input
+                let smear = |d: usize| if self.lb.is_empty() { 0.0 } else { self.coef[r * n + d].abs() * width(d) };
+                smear(a).total_cmp(&smear(b)).then(rel(a).total_cmp(&rel(b)))
             })
             .expect("a non-empty box")
     }
@@ -226,11 +250,11 @@ fn examine<W>(
 /// parent, the one `split_dim` names is kept. Returns the boxes bounded and the halves kept
 /// (`None`: the box is a point and cannot be split).
 ///
-/// Measured on ACAS Xu (`benches/vnncomp/acasxu.py`): splitting where the linear bound varies
-/// most, without looking ahead, bounds 754,169 boxes for property 1 on network 2_3 (94 s) and
-/// does not close property 2 on network 3_3 in 60 s; looking ahead bounds 631 and 142,563.
+/// `SplitRule::Smear` tries the one input `split_dim` names instead; the two are measured side
+/// by side on ACAS Xu by `benches/vnncomp/split_rules.py` (`benches/results/split_rules.json`).
 fn split<W>(
     spec: &NetF64,
+    rule: SplitRule,
     root_width: &[f64],
     node: &Node,
     confirm: &(impl Fn(&[f64]) -> Option<W> + Sync),
@@ -240,7 +264,9 @@ fn split<W>(
     let widest = (0..n).map(rel).fold(0.0, f64::max);
     let mut bounded = 0;
     let mut tried: Vec<(usize, f64, Vec<Half<W>>)> = Vec::with_capacity(n);
-    for d in (0..n).filter(|&d| rel(d) > 0.0 && rel(d) * MAX_SPLIT_IMBALANCE >= widest) {
+    let smear = (rule == SplitRule::Smear && widest > 0.0).then(|| node.split_dim(root_width));
+    let inputs = (0..n).filter(|&d| rel(d) > 0.0 && rel(d) * MAX_SPLIT_IMBALANCE >= widest);
+    for d in inputs.filter(|d| smear.is_none_or(|s| s == *d)) {
         let (lo, hi) = node.bx[d];
         let mid = 0.5 * (lo + hi);
         let mut score = 0.0;
@@ -335,10 +361,12 @@ impl Frontier {
 /// Decide whether some point of `bx` satisfies every constraint of `cons` on `net`, by
 /// `max_boxes` boxes and `deadline`. A point where all hold in f64 is handed to `confirm`
 /// (the float32 check); the first it accepts is the witness.
+#[allow(clippy::too_many_arguments)]
 pub fn decide_conjunction<W: Send>(
     net: &NetF64,
     cons: &[Constraint],
     bx: &InputBox,
+    rule: SplitRule,
     max_boxes: usize,
     deadline: Option<Instant>,
     stop: &AtomicBool,
@@ -372,7 +400,7 @@ pub fn decide_conjunction<W: Send>(
             }
         }
         let results: Vec<(usize, Option<Vec<Half<W>>>)> =
-            batch.par_iter().map(|node| split(&spec, &root_width, node, &confirm)).collect();
+            batch.par_iter().map(|node| split(&spec, rule, &root_width, node, &confirm)).collect();
         for (bounded, halves) in results {
             effort.splits += 1;
             effort.bounded += bounded;

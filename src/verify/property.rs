@@ -76,6 +76,8 @@ pub struct Decided {
     pub answer: Answer,
     /// Which step answered: `falsification`, `constraint bounds`, `branch and bound`, or why not.
     pub how: &'static str,
+    /// Boxes the input splitting bounded, over the disjuncts it decided.
+    pub boxes: usize,
 }
 
 /// The network to decide on: its exact f64 layers (bounds) and its f32 IR (witness checks).
@@ -95,8 +97,9 @@ const ASCENT_STEPS: usize = 100;
 
 /// Decide `prop` on `net` by `deadline`.
 pub fn decide(net: &Network, prop: &Property, opts: &ExactOptions, deadline: Option<Instant>, seed: u64) -> Decided {
+    let boxes = 0;
     if prop.disjuncts.is_empty() {
-        return Decided { answer: Answer::Unsat, how: "no disjunct can hold" };
+        return Decided { answer: Answer::Unsat, how: "no disjunct can hold", boxes };
     }
     // each disjunct's objective is built where it is used (a property may have thousands of
     // disjuncts, and each objective holds a copy of the network)
@@ -104,22 +107,24 @@ pub fn decide(net: &Network, prop: &Property, opts: &ExactOptions, deadline: Opt
     for (k, d) in prop.disjuncts.iter().enumerate() {
         let g = objective(net.exact, &d.constraints);
         if let Some(w) = falsify(net, d, &g, seed.wrapping_add(k as u64)) {
-            return Decided { answer: w, how: "falsification" };
+            return Decided { answer: w, how: "falsification", boxes };
         }
         if deadline.is_some_and(|t| Instant::now() >= t) {
-            return Decided { answer: Answer::Timeout, how: "deadline during falsification" };
+            return Decided { answer: Answer::Timeout, how: "deadline during falsification", boxes };
         }
     }
     // 2. and 3., disjuncts in parallel; the first confirmed witness stops the others
     let found = AtomicBool::new(false);
     let stop = || found.load(Ordering::Relaxed);
-    let outcomes: Vec<Outcome> = prop
+    let decided: Vec<(Outcome, usize)> = prop
         .disjuncts
         .par_iter()
-        .map(|d| if stop() { Outcome::Cancelled } else { decide_disjunct(net, d, opts, deadline, &found) })
+        .map(|d| if stop() { (Outcome::Cancelled, 0) } else { decide_disjunct(net, d, opts, deadline, &found) })
         .collect();
+    let boxes = decided.iter().map(|d| d.1).sum();
+    let outcomes: Vec<Outcome> = decided.into_iter().map(|d| d.0).collect();
     if let Some(Outcome::Witness(a)) = outcomes.iter().find(|o| matches!(o, Outcome::Witness(_))) {
-        return Decided { answer: a.clone(), how: "branch and bound" };
+        return Decided { answer: a.clone(), how: "branch and bound", boxes };
     }
     if outcomes.iter().all(|o| matches!(o, Outcome::Proved(_))) {
         let how = if outcomes.iter().all(|o| matches!(o, Outcome::Proved(true))) {
@@ -127,12 +132,12 @@ pub fn decide(net: &Network, prop: &Property, opts: &ExactOptions, deadline: Opt
         } else {
             "branch and bound"
         };
-        return Decided { answer: Answer::Unsat, how };
+        return Decided { answer: Answer::Unsat, how, boxes };
     }
     if outcomes.iter().any(|o| matches!(o, Outcome::TimedOut)) {
-        return Decided { answer: Answer::Timeout, how: "deadline during branch and bound" };
+        return Decided { answer: Answer::Timeout, how: "deadline during branch and bound", boxes };
     }
-    Decided { answer: Answer::Unknown, how: "box budget spent, or a witness not confirmed in float32" }
+    Decided { answer: Answer::Unknown, how: "box budget spent, or a witness not confirmed in float32", boxes }
 }
 
 enum Outcome {
@@ -150,13 +155,20 @@ fn decide_disjunct(
     opts: &ExactOptions,
     deadline: Option<Instant>,
     found: &AtomicBool,
-) -> Outcome {
+) -> (Outcome, usize) {
     if d.bx.len() <= INPUT_SPLIT_MAX_DIMS {
         let g = objective(net.exact, &d.constraints);
-        let (search, _) = decide_conjunction(net.exact, &d.constraints, &d.bx, opts.max_boxes, deadline, found, |x| {
-            confirm(net, d, &g, x)
-        });
-        return match search {
+        let (search, effort) = decide_conjunction(
+            net.exact,
+            &d.constraints,
+            &d.bx,
+            opts.split_rule,
+            opts.max_boxes,
+            deadline,
+            found,
+            |x| confirm(net, d, &g, x),
+        );
+        let outcome = match search {
             Search::Witness(a) => {
                 found.store(true, Ordering::Relaxed);
                 Outcome::Witness(a)
@@ -166,20 +178,21 @@ fn decide_disjunct(
             Search::Open { timed_out: false } => Outcome::Open,
             Search::Cancelled => Outcome::Cancelled,
         };
+        return (outcome, effort.bounded);
     }
     if d.constraints.len() > 1 {
         for c in &d.constraints {
             let single = objective(net.exact, std::slice::from_ref(c));
             if let Decision::Below { .. } = decide_nonnegative(single, &d.bx, opts, deadline) {
-                return Outcome::Proved(true);
+                return (Outcome::Proved(true), 0);
             }
             if found.load(Ordering::Relaxed) {
-                return Outcome::Cancelled;
+                return (Outcome::Cancelled, 0);
             }
         }
     }
     let g = objective(net.exact, &d.constraints);
-    match decide_nonnegative(g.clone(), &d.bx, opts, deadline) {
+    let outcome = match decide_nonnegative(g.clone(), &d.bx, opts, deadline) {
         Decision::Below { .. } => Outcome::Proved(d.constraints.len() <= 1),
         Decision::Reached { x, .. } => match confirm(net, d, &g, &x) {
             Some(a) => {
@@ -190,7 +203,8 @@ fn decide_disjunct(
         },
         Decision::Open { timed_out: true, .. } => Outcome::TimedOut,
         Decision::Open { .. } => Outcome::Open,
-    }
+    };
+    (outcome, 0)
 }
 
 /// `g(x) = min_k -(a_k · y + c_k)` as a network: the constraints folded into the last layer,

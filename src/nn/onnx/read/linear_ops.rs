@@ -1,5 +1,5 @@
-//! The ops that compose into the pending affine map (Gemm, MatMul, Add, Sub, Mul, Div) and
-//! Relu, which closes it into a layer.
+//! The ops that compose into the pending affine map (Gemm, MatMul, Add, Sub, Mul, Div,
+//! BatchNormalization at inference, Dropout) and Relu, which closes it into a layer.
 
 use super::super::proto::*;
 use super::values::*;
@@ -160,6 +160,60 @@ impl Folder {
                 Ok(Value::Var(out))
             }
         }
+    }
+}
+
+impl Folder {
+    /// `BatchNormalization` at inference: `scale (x - mean) / sqrt(var + epsilon) + B` per
+    /// channel (axis 1), an affine map folded into the pending one.
+    pub(super) fn batch_norm(&self, n: &NodeProto) -> Result<Value, String> {
+        if attr_i(n, "training_mode", 0) != 0 {
+            return Err("training_mode = 1 (batch statistics) is not an inference network".into());
+        }
+        if n.output.iter().skip(1).any(|o| !o.is_empty()) {
+            return Err("it outputs running statistics (a training graph)".into());
+        }
+        let Value::Var(x) = self.get(n, 0)?.clone() else {
+            return Err("input X must depend on the network's input".into());
+        };
+        let eps = attr_f(n, "epsilon", 1e-5);
+        if x.shape.len() < 2 {
+            return Err(format!("X {:?} has no channel axis (axis 1)", x.shape));
+        }
+        let c = x.shape[1];
+        let mut params = Vec::with_capacity(4);
+        for (k, what) in [(1, "scale"), (2, "B"), (3, "input_mean"), (4, "input_var")] {
+            let t = self.konst(n, k).map_err(|_| format!("input {what} must be a constant"))?;
+            if t.data.len() != c {
+                return Err(format!("input {what} has {} values for {c} channels", t.data.len()));
+            }
+            params.push(t.data.clone());
+        }
+        let (scale, shift, mean, var) = (&params[0], &params[1], &params[2], &params[3]);
+        if let Some(v) = var.iter().find(|v| !(**v + eps > 0.0)) {
+            return Err(format!("a variance {v} with epsilon {eps} is not positive"));
+        }
+        // element e of [1, C, ...] is in channel (e / inner) % C
+        let inner: usize = x.shape[2..].iter().product();
+        let channel = |e: usize| (e / inner.max(1)) % c;
+        let gain: Vec<f64> = (0..x.n()).map(|e| scale[channel(e)] / (var[channel(e)] + eps).sqrt()).collect();
+        let offset: Vec<f64> = (0..x.n()).map(|e| shift[channel(e)] - gain[e] * mean[channel(e)]).collect();
+        let scaled = x.rows_with(&gain, |w, g| w * g, |b, g| b * g);
+        Ok(Value::Var(scaled.rows_with(&offset, |w, _| w, |b, o| b + o)))
+    }
+
+    /// `Dropout` at inference: the identity (a mask output, or a training mode that is not a
+    /// constant false, is refused).
+    pub(super) fn dropout(&self, n: &NodeProto) -> Result<Value, String> {
+        if n.output.iter().skip(1).any(|o| !o.is_empty()) {
+            return Err("its mask output is used (a training graph)".into());
+        }
+        if let Some(t) = self.opt_const(n, 2).map_err(|_| "input training_mode must be a constant".to_string())? {
+            if t.data.iter().any(|v| *v != 0.0) {
+                return Err("training_mode is true (dropout is applied)".into());
+            }
+        }
+        self.get(n, 0).cloned()
     }
 }
 

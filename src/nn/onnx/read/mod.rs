@@ -4,8 +4,9 @@
 //! The graph is evaluated symbolically, node by node: every value is either a constant tensor
 //! or an affine function `W a + b` of the current *base* (the graph input, then the output of
 //! the last ReLU layer). Linear ops (`Gemm`, `MatMul`, `Add`/`Sub`/`Mul`/`Div`/`Neg` by
-//! constants or between affine values of one base, `Flatten`, `Reshape`, `Squeeze`,
-//! `Unsqueeze`, `Identity`, `Cast` to float) compose into the pending affine map; `Relu` closes
+//! constants or between affine values of one base, `BatchNormalization` at inference,
+//! `Dropout`, `Flatten`, `Reshape`, `Squeeze`, `Unsqueeze`, `Identity`, `Cast` to float)
+//! compose into the pending affine map; `Relu` closes
 //! it into a layer. Shape arithmetic on constants (`Constant`, `Shape`, `Gather`, `Concat`,
 //! `Cast`, `Transpose`) is computed, so `x.view(x.size(0), -1)` reads too. Everything folds in
 //! f64: input normalization (`(x - mean) / std`) lands in the first layer without a rounding to
@@ -182,6 +183,8 @@ impl Folder {
                 Value::Var(v) => self.relu(v).map(Value::Var),
             },
             "Gemm" => self.gemm(n),
+            "BatchNormalization" => self.batch_norm(n),
+            "Dropout" => self.dropout(n),
             "MatMul" => self.matmul(n),
             "Add" | "Sub" | "Mul" | "Div" => self.arith(n, op),
             "Neg" => match self.get(n, 0)?.clone() {
@@ -194,7 +197,7 @@ impl Folder {
             "Flatten" | "Reshape" | "Squeeze" | "Unsqueeze" | "Transpose" => self.reshape_op(n, op),
             "Shape" | "Gather" | "Concat" | "Cast" => self.shape_arith(n, op),
             other => Err(format!(
-                "op {other} is not read (a feed-forward ReLU network is Gemm, MatMul, Add, Sub, Mul, Div, Relu, Flatten, Reshape, Squeeze, Unsqueeze, Identity and Constant nodes)"
+                "op {other} is not read (a feed-forward ReLU network is Gemm, MatMul, Add, Sub, Mul, Div, Relu, BatchNormalization, Dropout, Flatten, Reshape, Squeeze, Unsqueeze, Identity and Constant nodes)"
             )),
         }
     }
