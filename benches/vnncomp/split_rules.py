@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Input splitting's two split rules side by side on ACAS Xu's harder instances: look-ahead (the
-default: bound both halves on every input, keep the best split) against smear (halve the input
-the linear bound varies most along), each instance one `magnets verify` process.
+"""Input splitting's split rules side by side on ACAS Xu's harder instances: look-ahead (bound
+both halves on every input, keep the best split), smear (halve the input the linear bound varies
+most along) and adaptive (the default: look ahead while it picks other inputs than smear would),
+each instance one `magnets verify` process.
 
 Usage:  python3 benches/vnncomp/split_rules.py --suite-dir DIR [--timeout 60] [--results split_rules]
 
@@ -21,7 +22,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 INSTANCES = [("1_4", 1), ("2_3", 1), ("3_1", 1), ("3_7", 1), ("5_7", 1), ("1_2", 2), ("3_3", 2), ("4_2", 2),
              ("1_1", 3), ("1_1", 5), ("1_1", 6), ("1_9", 7), ("2_9", 8), ("3_3", 9), ("4_5", 10)]
-RULES = ["look-ahead", "smear"]
+RULES = ["adaptive", "look-ahead", "smear"]
 
 
 def run(binary, onnx, vnnlib, rule, timeout):
@@ -71,7 +72,7 @@ def main():
                 "splitting bounded (look-ahead bounds both halves on every input it tries; a half its parent's "
                 "linear bounds close is not bounded). "
                 + "; ".join(f"{r}: {total[r]:.1f} s in all" for r in RULES) + ".")
-        write_results(args.results, "Input splitting: look-ahead against smear on ACAS Xu",
+        write_results(args.results, "Input splitting's split rules on ACAS Xu: adaptive, look-ahead, smear",
                       provenance(this_command()), [{"id": "rules", "columns": cols, "rows": rows}],
                       [f"suite: `--suite-dir {args.suite_dir}` (benchmarks/acasxu of stanleybak/vnncomp2021)"], text)
 

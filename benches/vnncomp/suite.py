@@ -4,7 +4,7 @@ instance with the competition's timeouts, every answer checked against the answe
 tools published and every counterexample run in onnxruntime; the table beside the published one.
 
 Usage:  python3 benches/vnncomp/suite.py BENCHMARK --suite-dir DIR [--tools magnets,marabou]
-            [--work runs/vnncomp/BENCHMARK] [--reuse] [--results NAME] [--marabou-workers 2]
+            [--work runs/vnncomp/BENCHMARK] [--reuse] [--results NAME] [--marabou-workers 1] [--note TEXT]
 
 BENCHMARK and DIR, the benchmark's folder of the competition's public repository:
   acasxu   github.com/stanleybak/vnncomp2021, benchmarks/acasxu (186 instances, 116 s each)
@@ -21,6 +21,7 @@ import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.dirname(HERE))
 from compare import check_counterexample  # noqa: E402
 from run_benchmark import result_name  # noqa: E402
 
@@ -49,6 +50,11 @@ def setup_work(work, suite_dir, instances):
 def run_tool(work, tool, reuse, marabou_workers):
     out = os.path.join(work, f"results_{tool}.csv")
     if not (reuse and os.path.exists(out)):
+        if tool == "magnets":
+            from provenance import note_binary
+            binary = os.environ.get("MAGNETS_BIN") or os.path.join(os.path.dirname(os.path.dirname(HERE)), "target",
+                                                                   "release", "magnets")
+            note_binary(binary, os.path.join(work, "results_magnets"))
         subprocess.run([sys.executable, os.path.join(HERE, "run_benchmark.py"), work, "--tool", tool,
                         "--marabou-workers", str(marabou_workers)], check=True)
     return {(os.path.basename(r["onnx"]), os.path.basename(r["vnnlib"])): r for r in csv.DictReader(open(out))}
@@ -62,8 +68,10 @@ def main():
     ap.add_argument("--work")
     ap.add_argument("--reuse", action="store_true")
     ap.add_argument("--results")
-    ap.add_argument("--marabou-workers", type=int, default=2,
-                    help="Marabou's workers (default 2, this machine's cores: its split-and-conquer mode)")
+    ap.add_argument("--marabou-workers", type=int, default=1,
+                    help="Marabou's workers (default 1, its default; above 1 its split-and-conquer mode)")
+    ap.add_argument("--note", action="append", default=[],
+                    help="a line for the results file's notes (how the runs were made, where it matters)")
     args = ap.parse_args()
     year, instances_csv, published_tools, what = SUITES[args.benchmark]
     work = args.work or os.path.join("runs", "vnncomp", args.benchmark)
@@ -166,9 +174,9 @@ def write(name, args, what, year, instances, rows, per_prop, bad, work):
     peers = {"maraboupy": f"{version('maraboupy')} ({args.marabou_workers} workers)", "onnxruntime": version("onnxruntime")}
     notes = [f"suite: the benchmark's folder of the competition's repository, `--suite-dir {args.suite_dir}`",
              f"published answers: `benches/vnncomp/published/{args.benchmark}_{year}.csv` "
-             "(`benches/vnncomp/published.py`, from the competition's results repository)"]
+             "(`benches/vnncomp/published.py`, from the competition's results repository)"] + args.note
     write_results(name, f"VNN-COMP's {args.benchmark}: magnets beside the peers run here and the published tools",
-                  provenance(this_command(), peers=peers),
+                  provenance(this_command(), runs=[os.path.join(work, "results_magnets")], peers=peers),
                   [{"id": "tools", "columns": columns, "rows": rows},
                    {"id": "properties", "caption": "per property, the tools run here", "columns": prop_cols,
                     "rows": prop_rows}], notes, text)

@@ -65,9 +65,9 @@ struct VnnlibArgs {
     #[arg(long, default_value_t = magnets::stages::property::DEFAULT_MAX_BOXES)]
     max_boxes: usize,
     /// How input splitting (disjuncts of at most 8 inputs) splits a box: look-ahead (bound both
-    /// halves on every input, keep the best) or smear (the input the linear bound varies most
-    /// along).
-    #[arg(long, default_value = "look-ahead")]
+    /// halves on every input, keep the best), smear (the input the linear bound varies most
+    /// along) or adaptive (look ahead while it picks other inputs than smear would).
+    #[arg(long, default_value = "adaptive")]
     split_rule: SplitRule,
 }
 
@@ -182,8 +182,9 @@ struct ShortForm {
     /// Seconds for the whole property run (with --vnnlib).
     #[arg(long, allow_hyphen_values = true)]
     timeout: Option<f64>,
-    /// How input splitting splits a box (with --vnnlib): look-ahead or smear (as `verify vnnlib`).
-    #[arg(long, default_value = "look-ahead")]
+    /// How input splitting splits a box (with --vnnlib): adaptive, look-ahead or smear (as
+    /// `verify vnnlib`).
+    #[arg(long, default_value = "adaptive")]
     split_rule: SplitRule,
     #[command(flatten)]
     method: MethodArgs,

@@ -35,21 +35,62 @@ const BATCH: usize = 32;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SplitRule {
-    /// Bound both halves on every input and keep the best split (`split`).
+    /// Look ahead while it finds better splits than smear would, smear while smear's split
+    /// does about as well (in most of the last few hundred look-aheads), looking ahead every
+    /// `PROBE_EVERY`-th batch to notice when that changes.
     #[default]
+    Adaptive,
+    /// Bound both halves on every input and keep the best split (`split`).
     LookAhead,
     /// Halve the input along which the most nearly proved constraint's linear bound varies
     /// most (`|coefficient| × width`, ReluVal's "smear"), without bounding the others.
     Smear,
 }
 
+/// The adaptive rule's memory: look-aheads weigh `1 - 1/AGREEMENT_WINDOW` less each time
+/// another is made.
+const AGREEMENT_WINDOW: f64 = 256.0;
+/// Smear takes over while at least this share of recent look-aheads agreed with it.
+const AGREEMENT_TO_SMEAR: f64 = 0.75;
+/// A look-ahead agrees with smear when smear's split gains this share of what the kept split
+/// gains over the parent (the sum of the halves' largest lower bounds).
+const SMEAR_GAIN_SHARE: f64 = 0.9;
+/// While smear rules, every this-many-th batch looks ahead still.
+const PROBE_EVERY: usize = 8;
+
+/// The adaptive rule's tally of how often looking ahead agreed with smear.
+#[derive(Default)]
+struct Agreement {
+    agreed: f64,
+    weight: f64,
+}
+
+impl Agreement {
+    fn record(&mut self, agreed: bool) {
+        let keep = 1.0 - 1.0 / AGREEMENT_WINDOW;
+        self.agreed = self.agreed * keep + if agreed { 1.0 } else { 0.0 };
+        self.weight = self.weight * keep + 1.0;
+    }
+
+    /// The rule of batch number `batch`.
+    fn rule(&self, batch: usize) -> SplitRule {
+        let smear_agrees = self.weight >= 16.0 && self.agreed >= AGREEMENT_TO_SMEAR * self.weight;
+        if smear_agrees && batch % PROBE_EVERY != 0 {
+            SplitRule::Smear
+        } else {
+            SplitRule::LookAhead
+        }
+    }
+}
+
 impl std::str::FromStr for SplitRule {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
+            "adaptive" => Ok(SplitRule::Adaptive),
             "look-ahead" => Ok(SplitRule::LookAhead),
             "smear" => Ok(SplitRule::Smear),
-            other => Err(format!("split rule '{other}': look-ahead or smear")),
+            other => Err(format!("split rule '{other}': adaptive, look-ahead or smear")),
         }
     }
 }
@@ -247,10 +288,11 @@ fn examine<W>(
 /// relatively widest, both halves are bounded (a half its parent's linear bounds already close
 /// costs nothing), and the split kept is the one whose halves' largest lower bounds are best in
 /// sum (a closed half counts 0, the most a half can count). Where no split improves on the
-/// parent, the one `split_dim` names is kept. Returns the boxes bounded and the halves kept
-/// (`None`: the box is a point and cannot be split).
+/// parent, the one `split_dim` names is kept. Returns the boxes bounded, the halves kept
+/// (`None`: the box is a point and cannot be split) and, looking ahead among several inputs,
+/// whether smear's split (the one `split_dim` names) would have done about as well.
 ///
-/// `SplitRule::Smear` tries the one input `split_dim` names instead; the two are measured side
+/// `SplitRule::Smear` tries the one input `split_dim` names instead; the rules are measured side
 /// by side on ACAS Xu by `benches/vnncomp/split_rules.py` (`benches/results/split_rules.json`).
 fn split<W>(
     spec: &NetF64,
@@ -258,7 +300,7 @@ fn split<W>(
     root_width: &[f64],
     node: &Node,
     confirm: &(impl Fn(&[f64]) -> Option<W> + Sync),
-) -> (usize, Option<Vec<Half<W>>>) {
+) -> (usize, Option<Vec<Half<W>>>, Option<bool>) {
     let n = node.bx.len();
     let rel = |d: usize| if root_width[d] > 0.0 { (node.bx[d].1 - node.bx[d].0) / root_width[d] } else { 0.0 };
     let widest = (0..n).map(rel).fold(0.0, f64::max);
@@ -281,7 +323,7 @@ fn split<W>(
             bx[d] = half;
             let h = examine(spec, bx, Some(&node.pre), confirm);
             match &h {
-                Half::Witness(_) => return (bounded, Some(vec![h])),
+                Half::Witness(_) => return (bounded, Some(vec![h]), None),
                 Half::Open(child) => score += child.key().min(0.0),
                 Half::Closed => {}
             }
@@ -291,18 +333,25 @@ fn split<W>(
     }
     if tried.is_empty() {
         // a point (every input of width 0) left open: a witness there did not hold in float32
-        return (bounded, None);
+        return (bounded, None, None);
     }
     let parent = 2.0 * node.key();
     let best = tried.iter().enumerate().max_by(|a, b| a.1 .1.total_cmp(&b.1 .1)).map(|(i, t)| (i, t.1));
+    let named = || {
+        let d = node.split_dim(root_width);
+        tried.iter().position(|t| t.0 == d).expect("split_dim picks among the inputs tried")
+    };
     let keep = match best {
         Some((i, score)) if score > parent + 1e-9 * (1.0 + parent.abs()) => i,
-        _ => {
-            let d = node.split_dim(root_width);
-            tried.iter().position(|t| t.0 == d).expect("split_dim picks among the inputs tried")
-        }
+        _ => named(),
     };
-    (bounded, Some(tried.swap_remove(keep).2))
+    // smear would have done as well: its split gains at least SMEAR_GAIN_SHARE of the kept one's
+    let agreed = (tried.len() > 1).then(|| {
+        let smear = tried[named()].1 - parent;
+        let kept = tried[keep].1 - parent;
+        smear >= SMEAR_GAIN_SHARE * kept
+    });
+    (bounded, Some(tried.swap_remove(keep).2), agreed)
 }
 
 /// The open boxes, taken in two orders by turns: the loosest first (the smallest largest lower
@@ -382,6 +431,8 @@ pub fn decide_conjunction<W: Send>(
     }
     let root_width: Vec<f64> = bx.iter().map(|(l, h)| h - l).collect();
     let mut batch = Vec::with_capacity(BATCH);
+    let mut agreement = Agreement::default();
+    let mut batches = 0;
     while frontier.open > 0 {
         if stop.load(Ordering::Relaxed) {
             return (Search::Cancelled, effort);
@@ -399,11 +450,16 @@ pub fn decide_conjunction<W: Send>(
                 None => break,
             }
         }
-        let results: Vec<(usize, Option<Vec<Half<W>>>)> =
-            batch.par_iter().map(|node| split(&spec, rule, &root_width, node, &confirm)).collect();
-        for (bounded, halves) in results {
+        let this = if rule == SplitRule::Adaptive { agreement.rule(batches) } else { rule };
+        batches += 1;
+        let results: Vec<(usize, Option<Vec<Half<W>>>, Option<bool>)> =
+            batch.par_iter().map(|node| split(&spec, this, &root_width, node, &confirm)).collect();
+        for (bounded, halves, agreed) in results {
             effort.splits += 1;
             effort.bounded += bounded;
+            if let Some(a) = agreed {
+                agreement.record(a);
+            }
             let Some(halves) = halves else {
                 return (Search::Open { timed_out: false }, effort);
             };
