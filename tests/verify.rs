@@ -177,11 +177,12 @@ fn argmax_sets_contain_every_sampled_argmax_and_sit_inside_the_overlap_set() {
 
 /// Input splitting on one constraint `y_j <= t`, with `t` just below and just above the MILP's
 /// minimum of `y_j`: proved where no input reaches `t`, a witness (inside the box, below `t`)
-/// where one does; and two constraints, one of which alone rules the box out, proved.
+/// where one does; and two constraints, one of which alone rules the box out, proved. The
+/// three split rules take the cases in turn.
 #[test]
 fn input_splitting_decides_thresholds_either_side_of_the_milp_minimum() {
     use magnets::verify::bounds::NetF64;
-    use magnets::verify::input_split::{decide_conjunction, Search};
+    use magnets::verify::input_split::{decide_conjunction, Search, SplitRule};
     use magnets::verify::vnnlib::Constraint;
     use std::sync::atomic::AtomicBool;
     let stop = AtomicBool::new(false);
@@ -202,8 +203,11 @@ fn input_splitting_decides_thresholds_either_side_of_the_milp_minimum() {
                 coef[j] = -1.0;
                 Constraint { coef, constant: t }
             };
-            let run =
-                |cons: &[Constraint]| decide_conjunction(&f, cons, bx, 200_000, None, &stop, |x| Some(x.to_vec())).0;
+            // every rule, in turn over the cases
+            let rule = [SplitRule::Adaptive, SplitRule::LookAhead, SplitRule::Smear][(k + j) % 3];
+            let run = |cons: &[Constraint]| {
+                decide_conjunction(&f, cons, bx, rule, 200_000, None, &stop, |x| Some(x.to_vec())).0
+            };
             match run(&[below(wmin - gap)]) {
                 Search::Proved => proved += 1,
                 other => panic!("case {k} output {j}: y <= min - gap should be proved, got {other:?}"),

@@ -2,7 +2,7 @@
 """Run a folder of VNN-COMP-style instances end to end, as the competition does.
 
 Usage:  python3 benches/vnncomp/run_benchmark.py DIR [--tool magnets|marabou] [--out RESULTS.csv]
-            [--marabou-workers N]
+            [--marabou-workers N] [--from-log LOG]
 
 DIR holds instances.csv (onnx,vnnlib,timeout rows, paths relative to DIR). For each row the tool
 runs once with the row's timeout:
@@ -110,6 +110,9 @@ def main():
     ap.add_argument("dir")
     ap.add_argument("--tool", default="magnets", choices=["magnets", "marabou"])
     ap.add_argument("--out")
+    ap.add_argument("--from-log", metavar="LOG",
+                    help="write RESULTS.csv from the printed log of an interrupted run (its finished instances, "
+                         "in instances.csv's order) instead of running anything")
     ap.add_argument("--marabou-workers", type=int, default=1,
                     help="Marabou's workers (above 1: its split-and-conquer mode with that many)")
     args = ap.parse_args()
@@ -124,6 +127,16 @@ def main():
     os.makedirs(res_dir, exist_ok=True)
     out = args.out or os.path.join(root, f"results_{args.tool}.csv")
     results, counts, total, total_wall = [], {}, 0.0, 0.0
+    if args.from_log:
+        line = re.compile(r"^\[(\d+)/(\d+)\] (\S+): (\w+) ([0-9.na]+) s \(([0-9.]+) s process\)")
+        for m in filter(None, map(line.match, open(args.from_log))):
+            k, n = int(m.group(1)), int(m.group(2))
+            onnx, vnnlib, _ = rows[k - 1]
+            if n != len(rows) or m.group(3) != os.path.basename(vnnlib):
+                sys.exit(f"run_benchmark.py: {args.from_log} line [{k}/{n}] is not instance {k} of {len(rows)}")
+            results.append((onnx, vnnlib, m.group(4), m.group(5), m.group(6)))
+        rows = []
+        print(f"{len(results)} finished instances read from {args.from_log}")
     for k, (onnx, vnnlib, timeout) in enumerate(rows):
         out_file = os.path.join(res_dir, result_name(onnx, vnnlib))
         if args.tool == "magnets":
@@ -141,8 +154,13 @@ def main():
         w.writerow(["onnx", "vnnlib", "result", "seconds", "process_seconds"])
         w.writerows(results)
     os.replace(out + ".tmp", out)
+    counts = {}
+    for r in results:
+        counts[r[2]] = counts.get(r[2], 0) + 1
+    total = sum(float(r[3]) for r in results if r[3] != "nan")
+    total_wall = sum(float(r[4]) for r in results)
     summary = ", ".join(f"{n} {w}" for w, n in sorted(counts.items()))
-    print(f"{args.tool}: {len(rows)} instances: {summary}; total {total:.2f} s ({total_wall:.2f} s as processes); {out}")
+    print(f"{args.tool}: {len(results)} instances: {summary}; total {total:.2f} s ({total_wall:.2f} s as processes); {out}")
 
 
 if __name__ == "__main__":

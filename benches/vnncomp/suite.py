@@ -60,6 +60,41 @@ def run_tool(work, tool, reuse, marabou_workers):
     return {(os.path.basename(r["onnx"]), os.path.basename(r["vnnlib"])): r for r in csv.DictReader(open(out))}
 
 
+def tally(tool, res, instances, published, work, per_prop):
+    """The table row of `tool` over `instances` (answers, wrong ones, counterexamples, seconds),
+    and its wrong answers and failed counterexamples; adds to `per_prop` when given."""
+    n = {"sat": 0, "unsat": 0}
+    wrong = cex_ok = cex_bad = 0
+    own = proc = 0.0
+    for onnx, vnnlib, timeout, _, _ in instances:
+        r = res[(onnx, vnnlib)]
+        word = r["result"]
+        sec = float(r["seconds"]) if r["seconds"] != "nan" else timeout
+        own += sec
+        proc += float(r["process_seconds"]) if r.get("process_seconds") else sec
+        p = per_prop.setdefault(vnnlib, {}).setdefault(tool, [0, 0, 0.0]) if per_prop is not None else [0, 0, 0.0]
+        p[0] += 1
+        p[2] += sec
+        want = published[(onnx, vnnlib)]["expected"]
+        if word in n:
+            n[word] += 1
+            p[1] += 1
+            if want in ("sat", "unsat") and word != want:
+                wrong += 1
+                print(f"WRONG {tool}: {onnx} {vnnlib}: {word}, the published tools say {want}")
+        if word == "sat":
+            f = os.path.join(work, f"results_{tool}", result_name(onnx, vnnlib))
+            ok, why = check_counterexample(work, r["onnx"], r["vnnlib"], f, tool == "magnets")
+            cex_ok += ok
+            cex_bad += not ok
+            if not ok:
+                print(f"BAD COUNTEREXAMPLE {tool}: {onnx} {vnnlib}: {why}")
+    label = f"{tool} (here)" if per_prop is not None else f"{tool} (here), its first {len(instances)} instances"
+    row = [label, len(instances), n["sat"] + n["unsat"], n["sat"], n["unsat"], len(instances) - n["sat"] - n["unsat"],
+           wrong, cex_ok, cex_ok + cex_bad, own, proc]
+    return row, wrong, cex_bad
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("benchmark", choices=sorted(SUITES))
@@ -84,56 +119,42 @@ def main():
         sys.exit(f"suite.py: {len(missing)} instances have no published answer, e.g. {missing[0]}")
     timeout_total = sum(i[2] for i in instances)
     rows, per_prop, bad = [], {}, 0
-    for tool in args.tools.split(","):
-        res = run_tool(work, tool, args.reuse, args.marabou_workers)
-        n = {"sat": 0, "unsat": 0}
-        wrong = cex_ok = cex_bad = 0
-        own = proc = 0.0
-        for onnx, vnnlib, timeout, _, _ in instances:
-            r = res.get((onnx, vnnlib))
-            word = r["result"] if r else "missing"
-            sec = float(r["seconds"]) if r and r["seconds"] != "nan" else timeout
-            own += sec
-            proc += float(r["process_seconds"]) if r and r.get("process_seconds") else sec
-            p = per_prop.setdefault(vnnlib, {}).setdefault(tool, [0, 0, 0.0])
-            p[0] += 1
-            p[2] += sec
-            want = published[(onnx, vnnlib)]["expected"]
-            if word in n:
-                n[word] += 1
-                p[1] += 1
-                if want in ("sat", "unsat") and word != want:
-                    wrong += 1
-                    print(f"WRONG {tool}: {onnx} {vnnlib}: {word}, the published tools say {want}")
-            if word == "sat":
-                f = os.path.join(work, f"results_{tool}", result_name(onnx, vnnlib))
-                ok, why = check_counterexample(work, r["onnx"], r["vnnlib"], f, tool == "magnets")
-                cex_ok += ok
-                cex_bad += not ok
-                if not ok:
-                    print(f"BAD COUNTEREXAMPLE {tool}: {onnx} {vnnlib}: {why}")
-        bad += wrong + cex_bad
-        rows.append([f"{tool} (here)", n["sat"] + n["unsat"], n["sat"], n["unsat"], len(instances) - n["sat"] - n["unsat"],
-                     wrong, cex_ok, cex_ok + cex_bad, own, proc])
+    results = {tool: run_tool(work, tool, args.reuse, args.marabou_workers) for tool in args.tools.split(",")}
+    # a tool whose run was cut short (run_benchmark.py --from-log) covers its first instances only:
+    # every tool is also tallied on those
+    covered = [i for i in instances if all((i[0], i[1]) in res for res in results.values())]
+    for tool, res in results.items():
+        mine = [i for i in instances if (i[0], i[1]) in res]
+        row, wrong, cex_bad = tally(tool, res, mine, published, work, per_prop if len(mine) == len(instances) else None)
+        rows.append(row)
+        if tool == "magnets":
+            bad += wrong + cex_bad
+    if len(covered) < len(instances):
+        for tool, res in results.items():
+            if len(res) == len(covered):
+                continue  # its own row is that row
+            row, _, _ = tally(tool, res, covered, published, work, None)
+            row[0] = f"{tool} (here), the {len(covered)} instances every tool finished"
+            rows.append(row)
     for t in published_tools:
         words = [published[(i[0], i[1])][f"{t}_result"] for i in instances]
         secs = [published[(i[0], i[1])][f"{t}_seconds"] for i in instances]
         solved = [w in ("sat", "unsat") for w in words]
         wrong = sum(w in ("sat", "unsat") and w != published[(i[0], i[1])]["expected"] for w, i in zip(words, instances))
         total = sum(float(s) if ok and s else i[2] for s, ok, i in zip(secs, solved, instances))
-        rows.append([f"{t} ({year}, published)", sum(solved), words.count("sat"), words.count("unsat"),
+        rows.append([f"{t} ({year}, published)", len(instances), sum(solved), words.count("sat"), words.count("unsat"),
                      len(instances) - sum(solved), wrong, None, None, total, None])
     print(f"\n{what}: {len(instances)} instances, {timeout_total:.0f} s of timeouts in all\n")
-    print("| tool | solved | sat | unsat | unsolved | wrong | counterexamples holding | total s | as processes |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| tool | instances | solved | sat | unsat | unsolved | wrong | counterexamples holding | total s | as processes |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        cex = "" if r[6] is None else f"{r[6]} of {r[7]}"
-        pr = "" if r[9] is None else f"{r[9]:.1f}"
-        print(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]} | {r[5]} | {cex} | {r[8]:.1f} | {pr} |")
-    here = [r for r in rows if r[0].endswith("(here)")]
-    if len(here) >= 2:
-        for r in here[1:]:
-            print(f"{r[0]} / {here[0][0]} total time: {r[8] / here[0][8]:.1f}x")
+        cex = "" if r[7] is None else f"{r[7]} of {r[8]}"
+        pr = "" if r[10] is None else f"{r[10]:.1f}"
+        print(f"| {r[0]} | {r[1]} | {r[2]} | {r[3]} | {r[4]} | {r[5]} | {r[6]} | {cex} | {r[9]:.1f} | {pr} |")
+    for r in rows:
+        if "(here)" in r[0] and not r[0].startswith("magnets"):
+            ours = next(o for o in rows if o[0].startswith("magnets") and o[1] == r[1] and "(here)" in o[0])
+            print(f"{r[0]} / {ours[0]} total time: {r[9] / ours[9]:.1f}x")
     if args.results:
         write(args.results, args, what, year, instances, rows, per_prop, bad, work)
     sys.exit(1 if bad else 0)
@@ -151,10 +172,11 @@ def write(name, args, what, year, instances, rows, per_prop, bad, work):
             return "?"
 
     c = column
-    columns = [c("tool", "tool"), c("solved", "solved"), c("sat", "sat"), c("unsat", "unsat"),
+    columns = [c("tool", "tool"), c("instances", "instances"), c("solved", "solved"), c("sat", "sat"), c("unsat", "unsat"),
                c("unsolved", "unsolved"), c("wrong", "wrong"), c("cex_hold", "counterexamples holding in onnxruntime"),
                c("cex", "of"), c("total_s", "total s", 1), c("process_s", "total s as processes", 1)]
-    tools = [t for t in args.tools.split(",")]
+    # the tools that finished every instance
+    tools = [t for t in args.tools.split(",") if any(t in v for v in per_prop.values())]
     prop_rows = []
     for vnnlib in sorted(per_prop, key=lambda v: (len(v), v)):
         cells = [vnnlib, per_prop[vnnlib][tools[0]][0]]
@@ -178,7 +200,7 @@ def write(name, args, what, year, instances, rows, per_prop, bad, work):
     write_results(name, f"VNN-COMP's {args.benchmark}: magnets beside the peers run here and the published tools",
                   provenance(this_command(), runs=[os.path.join(work, "results_magnets")], peers=peers),
                   [{"id": "tools", "columns": columns, "rows": rows},
-                   {"id": "properties", "caption": "per property, the tools run here", "columns": prop_cols,
+                   {"id": "properties", "caption": "per property, the tools run here that finished every instance", "columns": prop_cols,
                     "rows": prop_rows}], notes, text)
 
 
