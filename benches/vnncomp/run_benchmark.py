@@ -2,7 +2,7 @@
 """Run a folder of VNN-COMP-style instances end to end, as the competition does.
 
 Usage:  python3 benches/vnncomp/run_benchmark.py DIR [--tool magnets|marabou] [--out RESULTS.csv]
-            [--marabou-workers N] [--from-log LOG]
+            [--marabou-workers N] [--from-log LOG] [--resume] [--every K]
 
 DIR holds instances.csv (onnx,vnnlib,timeout rows, paths relative to DIR). For each row the tool
 runs once with the row's timeout:
@@ -113,6 +113,10 @@ def main():
     ap.add_argument("--from-log", metavar="LOG",
                     help="write RESULTS.csv from the printed log of an interrupted run (its finished instances, "
                          "in instances.csv's order) instead of running anything")
+    ap.add_argument("--resume", action="store_true",
+                    help="keep the instances RESULTS.csv already holds and run the rest")
+    ap.add_argument("--every", type=int, default=1, metavar="K",
+                    help="run every K-th instance of instances.csv only (the first, then every K-th after it)")
     ap.add_argument("--marabou-workers", type=int, default=1,
                     help="Marabou's workers (above 1: its split-and-conquer mode with that many)")
     args = ap.parse_args()
@@ -137,6 +141,19 @@ def main():
             results.append((onnx, vnnlib, m.group(4), m.group(5), m.group(6)))
         rows = []
         print(f"{len(results)} finished instances read from {args.from_log}")
+    if args.resume and not args.from_log and os.path.exists(out):
+        results = [tuple(r) for r in list(csv.reader(open(out)))[1:] if r]
+        print(f"{len(results)} finished instances kept from {out}")
+    done = {(r[0], r[1]) for r in results}
+    rows = [r for r in rows[::args.every] if (r[0], r[1]) not in done]
+
+    def write_csv():
+        with open(out + ".tmp", "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["onnx", "vnnlib", "result", "seconds", "process_seconds"])
+            w.writerows(results)
+        os.replace(out + ".tmp", out)
+
     for k, (onnx, vnnlib, timeout) in enumerate(rows):
         out_file = os.path.join(res_dir, result_name(onnx, vnnlib))
         if args.tool == "magnets":
@@ -149,11 +166,8 @@ def main():
         total_wall += wall
         print(f"[{k + 1}/{len(rows)}] {os.path.basename(vnnlib)}: {word} {sec:.3f} s ({wall:.3f} s process) {why}",
               flush=True)
-    with open(out + ".tmp", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["onnx", "vnnlib", "result", "seconds", "process_seconds"])
-        w.writerows(results)
-    os.replace(out + ".tmp", out)
+        write_csv()  # after every instance: a run cut short keeps what it finished (--resume)
+    write_csv()
     counts = {}
     for r in results:
         counts[r[2]] = counts.get(r[2], 0) + 1

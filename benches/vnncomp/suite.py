@@ -187,8 +187,8 @@ def write(name, args, what, year, instances, rows, per_prop, bad, work):
     prop_cols = [c("property", "property"), c("instances", "instances")]
     for t in tools:
         prop_cols += [c(f"{t}_solved", f"{t}: solved"), c(f"{t}_s", f"{t}: s", 1)]
-    text = (f"{what}. Every instance one process with the competition's timeout, on this machine, the tools one "
-            "after another. Total s: each tool's own time from reading the files to the answer (Marabou's Python "
+    text = (f"{what}. Every instance one process with the competition's timeout, on this machine (how the tools "
+            "shared its cores: the notes). Total s: each tool's own time from reading the files to the answer (Marabou's Python "
             "start-up left out, in its favour), an unsolved instance counted at its timeout; as processes: the whole "
             "process per instance. The published rows are the competition's own runs "
             f"(VNN-COMP {year}, on its machines, start-up included), for scale. Wrong: against the answer every "
