@@ -179,8 +179,9 @@ fn small_net() -> ReluNet {
 #[test]
 fn onnx_reader_never_panics() {
     let mut seeds = fixture_files("tests/fixtures/vnncomp/onnx", ".onnx");
-    // BatchNormalization and Dropout (and a training graph the reader refuses)
-    seeds.extend(fixture_files("tests/fixtures/onnx_ops", ".onnx"));
+    // BatchNormalization and Dropout (every seed reads: not the training graph, which is refused)
+    seeds.extend(fixture_files("tests/fixtures/onnx_ops", "_hidden.onnx"));
+    seeds.extend(fixture_files("tests/fixtures/onnx_ops", "_input.onnx"));
     fuzz("onnx", seeds, |b| match magnets::nn::onnx::import(b, "fuzz") {
         Ok(n) => {
             let x = vec![0.5f32; n.net.in_dim()];

@@ -60,7 +60,7 @@ def main():
     print(", ".join(f"{r}: {total[r]:.1f} s in all" for r in RULES))
     if args.results:
         sys.path.insert(0, os.path.join(ROOT, "benches"))
-        from provenance import column as c, provenance, this_command, write_results
+        from provenance import binary_version, column as c, provenance, this_command, write_results
         cols = [c("network", "network"), c("property", "property")]
         for r in RULES:
             k = r.replace("-", "_")
@@ -72,8 +72,10 @@ def main():
                 "splitting bounded (look-ahead bounds both halves on every input it tries; a half its parent's "
                 "linear bounds close is not bounded). "
                 + "; ".join(f"{r}: {total[r]:.1f} s in all" for r in RULES) + ".")
-        write_results(args.results, "Input splitting's split rules on ACAS Xu: adaptive, look-ahead, smear",
-                      provenance(this_command()), [{"id": "rules", "columns": cols, "rows": rows}],
+        prov = provenance(this_command())
+        prov["runs_made_by"] = [binary_version(args.binary)]
+        write_results(args.results, "Input splitting's split rules on ACAS Xu: adaptive, look-ahead, smear", prov,
+                      [{"id": "rules", "columns": cols, "rows": rows}],
                       [f"suite: `--suite-dir {args.suite_dir}` (benchmarks/acasxu of stanleybak/vnncomp2021)"], text)
 
 

@@ -86,9 +86,13 @@ pub struct Network<'a> {
     pub f32: &'a ReluNet,
 }
 
-/// Disjuncts of at most this many inputs are decided by input splitting alone
-/// (`input_split.rs`).
+/// Disjuncts of at most this many inputs are decided by input splitting (`input_split.rs`)
+/// first, for at most `INPUT_SPLIT_MAX_BOXES` boxes: ACAS Xu's hardest instance needs 413,375
+/// (`benches/results/split_rules.md`); a small network whose threshold sits just below its
+/// minimum can need millions (case 210 of `tests/fixtures/verify_milp.json`: 17,682,418), where
+/// the exact engine (ReLU branch and bound on linear programs) closes it.
 const INPUT_SPLIT_MAX_DIMS: usize = 8;
+const INPUT_SPLIT_MAX_BOXES: usize = 2_000_000;
 
 /// Samples and gradient restarts of the falsification step, per disjunct.
 const SAMPLES: usize = 4096;
@@ -156,38 +160,40 @@ fn decide_disjunct(
     deadline: Option<Instant>,
     found: &AtomicBool,
 ) -> (Outcome, usize) {
+    let mut split_boxes = 0;
     if d.bx.len() <= INPUT_SPLIT_MAX_DIMS {
         let g = objective(net.exact, &d.constraints);
-        let (search, effort) = decide_conjunction(
-            net.exact,
-            &d.constraints,
-            &d.bx,
-            opts.split_rule,
-            opts.max_boxes,
-            deadline,
-            found,
-            |x| confirm(net, d, &g, x),
-        );
+        let budget = opts.max_boxes.min(INPUT_SPLIT_MAX_BOXES);
+        let (search, effort) =
+            decide_conjunction(net.exact, &d.constraints, &d.bx, opts.split_rule, budget, deadline, found, |x| {
+                confirm(net, d, &g, x)
+            });
+        split_boxes = effort.bounded;
         let outcome = match search {
             Search::Witness(a) => {
                 found.store(true, Ordering::Relaxed);
-                Outcome::Witness(a)
+                Some(Outcome::Witness(a))
             }
-            Search::Proved => Outcome::Proved(false),
-            Search::Open { timed_out: true } => Outcome::TimedOut,
-            Search::Open { timed_out: false } => Outcome::Open,
-            Search::Cancelled => Outcome::Cancelled,
+            Search::Proved => Some(Outcome::Proved(false)),
+            Search::Open { timed_out: true } => Some(Outcome::TimedOut),
+            // input splitting alone stalls near a tight threshold: the engine with ReLU branch
+            // and bound on linear programs takes over
+            Search::Open { timed_out: false } if opts.max_boxes > budget => None,
+            Search::Open { timed_out: false } => Some(Outcome::Open),
+            Search::Cancelled => Some(Outcome::Cancelled),
         };
-        return (outcome, effort.bounded);
+        if let Some(outcome) = outcome {
+            return (outcome, split_boxes);
+        }
     }
     if d.constraints.len() > 1 {
         for c in &d.constraints {
             let single = objective(net.exact, std::slice::from_ref(c));
             if let Decision::Below { .. } = decide_nonnegative(single, &d.bx, opts, deadline) {
-                return (Outcome::Proved(true), 0);
+                return (Outcome::Proved(true), split_boxes);
             }
             if found.load(Ordering::Relaxed) {
-                return (Outcome::Cancelled, 0);
+                return (Outcome::Cancelled, split_boxes);
             }
         }
     }
@@ -204,7 +210,7 @@ fn decide_disjunct(
         Decision::Open { timed_out: true, .. } => Outcome::TimedOut,
         Decision::Open { .. } => Outcome::Open,
     };
-    (outcome, 0)
+    (outcome, split_boxes)
 }
 
 /// `g(x) = min_k -(a_k · y + c_k)` as a network: the constraints folded into the last layer,

@@ -162,8 +162,13 @@ pub(super) fn tensor(t: &TensorProto) -> Result<Tensor, String> {
             raw(4)?.iter().map(|c| i32::from_le_bytes((*c).try_into().unwrap()) as f64).collect()
         }
         INT32 => t.int32_data.iter().map(|v| *v as f64).collect(),
+        // a flag (Dropout's training_mode): one byte each in raw data, else in int32_data
+        BOOL if !t.raw_data.is_empty() => raw(1)?.iter().map(|c| if c[0] != 0 { 1.0 } else { 0.0 }).collect(),
+        BOOL => t.int32_data.iter().map(|v| if *v != 0 { 1.0 } else { 0.0 }).collect(),
         other => {
-            return Err(format!("tensor '{name}' has data type {other} (float, double, int32 and int64 are read)"))
+            return Err(format!(
+                "tensor '{name}' has data type {other} (float, double, int32, int64 and bool are read)"
+            ))
         }
     };
     if data.len() != n {
