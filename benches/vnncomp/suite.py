@@ -89,7 +89,7 @@ def tally(tool, res, instances, published, work, per_prop):
             cex_bad += not ok
             if not ok:
                 print(f"BAD COUNTEREXAMPLE {tool}: {onnx} {vnnlib}: {why}")
-    label = f"{tool} (here)" if per_prop is not None else f"{tool} (here), its first {len(instances)} instances"
+    label = f"{tool} (here)" if per_prop is not None else f"{tool} (here), the {len(instances)} instances it ran"
     row = [label, len(instances), n["sat"] + n["unsat"], n["sat"], n["unsat"], len(instances) - n["sat"] - n["unsat"],
            wrong, cex_ok, cex_ok + cex_bad, own, proc]
     return row, wrong, cex_bad
