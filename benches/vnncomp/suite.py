@@ -192,7 +192,7 @@ def write(name, args, what, year, instances, rows, per_prop, bad, work):
             "start-up left out, in its favour), an unsolved instance counted at its timeout; as processes: the whole "
             "process per instance. The published rows are the competition's own runs "
             f"(VNN-COMP {year}, on its machines, start-up included), for scale. Wrong: against the answer every "
-            f"published tool that answered agrees on. Disagreements and failed counterexamples found: {bad}.")
+            f"published tool that answered agrees on. Our wrong answers and failed counterexamples: {bad}.")
     peers = {"maraboupy": f"{version('maraboupy')} ({args.marabou_workers} workers)", "onnxruntime": version("onnxruntime")}
     notes = [f"suite: the benchmark's folder of the competition's repository, `--suite-dir {args.suite_dir}`",
              f"published answers: `benches/vnncomp/published/{args.benchmark}_{year}.csv` "
