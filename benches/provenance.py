@@ -73,6 +73,15 @@ def provenance(command, runs=(), peers=None):
     return p
 
 
+def package_version(module):
+    """An installed Python package's version ("?" where it is not installed)."""
+    try:
+        from importlib.metadata import version
+        return version(module)
+    except Exception:
+        return "?"
+
+
 def this_command():
     """The command line this script was started with, as the results file names it."""
     script = os.path.relpath(os.path.abspath(sys.argv[0]), ROOT)

@@ -95,6 +95,36 @@ fn instances_agree_with_the_milp_and_marabou_and_counterexamples_run_in_onnxrunt
     eprintln!("{} instances: {sat} sat ({checked} counterexamples checked in onnxruntime), {unsat} unsat; {with_marabou} also answered by Marabou", reference.len());
 }
 
+/// Whether `net` (read from `path`) computes at `points` what onnxruntime computes from the file,
+/// within 1e-5 relative (a mismatch fails the test); `false`: onnxruntime is missing (a failure
+/// where MAGNETS_REQUIRE_ONNXRUNTIME is set), skip.
+fn computes_what_onnxruntime_computes(
+    name: &str,
+    path: &Path,
+    net: &magnets::nn::ReluNet,
+    points: &[Vec<f32>],
+    scratch_dir: &Path,
+) -> bool {
+    let pts = scratch_dir.join(format!("{name}.json"));
+    std::fs::write(&pts, serde_json::to_string(points).unwrap()).unwrap();
+    let out = Command::new("python3").arg(helper("onnx_eval.py")).arg(path).arg(&pts).output().unwrap();
+    if out.status.code() == Some(3) {
+        assert!(std::env::var_os("MAGNETS_REQUIRE_ONNXRUNTIME").is_none(), "onnxruntime is required but missing");
+        eprintln!("onnxruntime missing: skipped");
+        return false;
+    }
+    assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+    for (x, line) in points.iter().zip(String::from_utf8_lossy(&out.stdout).lines()) {
+        let want: Vec<f32> = line.split(' ').map(|v| v.parse().unwrap()).collect();
+        let got = net.eval(x);
+        assert_eq!(got.len(), want.len(), "{name}");
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() <= 1e-5 * (1.0 + w.abs()), "{name} at {x:?}: ours {got:?}, onnxruntime {want:?}");
+        }
+    }
+    true
+}
+
 #[test]
 fn onnx_reader_matches_onnxruntime_on_every_export_style() {
     let root = fixtures().join("onnx");
@@ -112,22 +142,8 @@ fn onnx_reader_matches_onnxruntime_on_every_export_style() {
         };
         let points: Vec<Vec<f32>> =
             (0..8).map(|k| (0..net.in_dim()).map(|i| ((k * 7 + i * 3) % 11) as f32 / 5.0 - 1.0).collect()).collect();
-        let pts = dir.join(format!("{name}.json"));
-        std::fs::write(&pts, serde_json::to_string(&points).unwrap()).unwrap();
-        let out = Command::new("python3").arg(helper("onnx_eval.py")).arg(&path).arg(&pts).output().unwrap();
-        if out.status.code() == Some(3) {
-            assert!(std::env::var_os("MAGNETS_REQUIRE_ONNXRUNTIME").is_none(), "onnxruntime is required but missing");
-            eprintln!("onnxruntime missing: skipped");
+        if !computes_what_onnxruntime_computes(&name, &path, &net, &points, &dir) {
             return;
-        }
-        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
-        for (x, line) in points.iter().zip(String::from_utf8_lossy(&out.stdout).lines()) {
-            let want: Vec<f32> = line.split(' ').map(|v| v.parse().unwrap()).collect();
-            let got = net.eval(x);
-            assert_eq!(got.len(), want.len(), "{name}");
-            for (g, w) in got.iter().zip(&want) {
-                assert!((g - w).abs() <= 1e-5 * (1.0 + w.abs()), "{name} at {x:?}: ours {got:?}, onnxruntime {want:?}");
-            }
         }
         // make_instances.py's six torch styles (`_s<k>`), and tf2onnx's two (`tf2onnx_<style>_`)
         let style = match name.strip_prefix("tf2onnx_") {
@@ -155,22 +171,8 @@ fn batch_normalization_and_dropout_fold_as_onnxruntime_computes() {
         assert_eq!(net.in_dim(), 4, "{name}");
         let points: Vec<Vec<f32>> =
             (0..16).map(|k| (0..4).map(|i| ((k * 5 + i * 3) % 13) as f32 / 4.0 - 1.5).collect()).collect();
-        let pts = scratch_dir.join(format!("{name}.json"));
-        std::fs::write(&pts, serde_json::to_string(&points).unwrap()).unwrap();
-        let out = Command::new("python3").arg(helper("onnx_eval.py")).arg(&path).arg(&pts).output().unwrap();
-        if out.status.code() == Some(3) {
-            assert!(std::env::var_os("MAGNETS_REQUIRE_ONNXRUNTIME").is_none(), "onnxruntime is required but missing");
-            eprintln!("onnxruntime missing: skipped");
+        if !computes_what_onnxruntime_computes(name, &path, &net, &points, &scratch_dir) {
             return;
-        }
-        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
-        for (x, line) in points.iter().zip(String::from_utf8_lossy(&out.stdout).lines()) {
-            let want: Vec<f32> = line.split(' ').map(|v| v.parse().unwrap()).collect();
-            let got = net.eval(x);
-            assert_eq!(got.len(), want.len(), "{name}");
-            for (g, w) in got.iter().zip(&want) {
-                assert!((g - w).abs() <= 1e-5 * (1.0 + w.abs()), "{name} at {x:?}: ours {got:?}, onnxruntime {want:?}");
-            }
         }
     }
     let err = magnets::policy::read_net_file(&dir.join("bn_training.onnx")).err().expect("a training graph is refused");

@@ -182,14 +182,7 @@ def main():
 
 def write(name, root, ref, rows, milp_total, bad):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    from provenance import column, provenance, this_command, write_results
-
-    def version(module):
-        try:
-            from importlib.metadata import version as v
-            return v(module)
-        except Exception:
-            return "?"
+    from provenance import column, package_version as version, provenance, this_command, write_results
 
     c = column
     table = [[t, ans["sat"], ans["unsat"], ans["timeout"] + ans["unknown"] + ans["error"], wrong, ok, ok + nok, total,

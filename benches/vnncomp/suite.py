@@ -162,14 +162,7 @@ def main():
 
 def write(name, args, what, year, instances, rows, per_prop, bad, work):
     sys.path.insert(0, os.path.dirname(HERE))
-    from provenance import column, provenance, this_command, write_results
-
-    def version(module):
-        try:
-            from importlib.metadata import version as v
-            return v(module)
-        except Exception:
-            return "?"
+    from provenance import column, package_version as version, provenance, this_command, write_results
 
     c = column
     columns = [c("tool", "tool"), c("instances", "instances"), c("solved", "solved"), c("sat", "sat"), c("unsat", "unsat"),
