@@ -2,7 +2,7 @@
 """Check the answers of run_benchmark.py against the MILP reference and each other, check every
 `sat` counterexample in onnxruntime, and print the table (benches/results/vnncomp_generated.json holds its last one).
 
-Usage:  python3 benches/vnncomp/compare.py DIR [--tools magnets,marabou] [--results NAME]
+Usage:  python3 benches/vnncomp/compare.py DIR [--tools magnets,marabou] [--results NAME] [--note TEXT]
 
 With --results, also benches/results/NAME.json (and its rendering): the table, the instance
 counts, the tools' versions.
@@ -123,6 +123,8 @@ def main():
     ap.add_argument("dir")
     ap.add_argument("--tools", default="magnets,marabou")
     ap.add_argument("--results", help="write benches/results/RESULTS.json and its rendering")
+    ap.add_argument("--note", action="append", default=[],
+                    help="a line for the results file's notes (which runs are reused, where it matters)")
     args = ap.parse_args()
     root = args.dir
     ref = {(r["onnx"], r["vnnlib"]): r for r in csv.DictReader(open(os.path.join(root, "reference.csv")))}
@@ -176,11 +178,11 @@ def main():
     if len(rows) == 2 and rows[0][5] > 0:
         print(f"\n{rows[1][0]} / {rows[0][0]} total time: {rows[1][5] / rows[0][5]:.1f}x")
     if args.results:
-        write(args.results, root, ref, rows, milp_total, bad)
+        write(args.results, root, ref, rows, milp_total, bad, args.note)
     sys.exit(1 if bad else 0)
 
 
-def write(name, root, ref, rows, milp_total, bad):
+def write(name, root, ref, rows, milp_total, bad, extra_notes=()):
     sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     from provenance import column, package_version as version, provenance, this_command, write_results
 
@@ -200,6 +202,7 @@ def write(name, root, ref, rows, milp_total, bad):
              "torch": version("torch")}
     notes = [f"instances: `python3 benches/vnncomp/make_instances.py --out {os.path.relpath(root)} --count {len(ref)}`",
              f"runs: `python3 benches/vnncomp/run_benchmark.py {os.path.relpath(root)} [--tool marabou]`"]
+    notes += list(extra_notes)
     write_results(name, f"{len(ref)} generated VNN-LIB instances: magnets against Marabou and the big-M MILP",
                   provenance(this_command(), peers=peers), [{"id": "tools", "columns": columns, "rows": table}],
                   notes, text)
