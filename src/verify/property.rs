@@ -94,9 +94,15 @@ pub struct Network<'a> {
 const INPUT_SPLIT_MAX_DIMS: usize = 8;
 const INPUT_SPLIT_MAX_BOXES: usize = 2_000_000;
 
-/// Samples and gradient restarts of the falsification step, per disjunct.
+/// Samples and gradient restarts of the falsification step, per disjunct, on a network of at
+/// most `FALSIFY_WEIGHTS` weights (ACAS Xu's 13,000 get all of them); a larger network gets
+/// proportionally fewer, down to `MIN_SAMPLES` and `MIN_RESTARTS` (the 256x256 networks of the
+/// generated set spent most of their time here otherwise).
 const SAMPLES: usize = 4096;
 const RESTARTS: usize = 64;
+const FALSIFY_WEIGHTS: usize = 15_000;
+const MIN_SAMPLES: usize = 256;
+const MIN_RESTARTS: usize = 8;
 const ASCENT_STEPS: usize = 100;
 
 /// Decide `prop` on `net` by `deadline`.
@@ -315,9 +321,12 @@ fn falsify(net: &Network, d: &Disjunct, g: &NetF64, seed: u64) -> Option<Answer>
     let bx = &d.bx;
     let sample =
         |rng: &mut seeds::Rng| -> Vec<f64> { bx.iter().map(|(l, h)| l + (h - l) * rng.random::<f64>()).collect() };
-    let mut pool: Vec<(f64, Vec<f64>)> = Vec::with_capacity(SAMPLES + 1);
+    let weights: usize = net.exact.layers.iter().map(|l| l.n_in * l.n_out).sum::<usize>().max(1);
+    let samples = (SAMPLES * FALSIFY_WEIGHTS / weights).clamp(MIN_SAMPLES, SAMPLES);
+    let restarts = (RESTARTS * FALSIFY_WEIGHTS / weights).clamp(MIN_RESTARTS, RESTARTS);
+    let mut pool: Vec<(f64, Vec<f64>)> = Vec::with_capacity(samples + 1);
     pool.push((0.0, bx.iter().map(|(l, h)| 0.5 * (l + h)).collect()));
-    for _ in 0..SAMPLES {
+    for _ in 0..samples {
         pool.push((0.0, sample(&mut rng)));
     }
     for p in pool.iter_mut() {
@@ -329,7 +338,7 @@ fn falsify(net: &Network, d: &Disjunct, g: &NetF64, seed: u64) -> Option<Answer>
         }
     }
     pool.sort_by(|a, b| b.0.total_cmp(&a.0));
-    for (_, start) in pool.into_iter().take(RESTARTS) {
+    for (_, start) in pool.into_iter().take(restarts) {
         let mut x = start;
         let mut step = 0.25;
         for _ in 0..ASCENT_STEPS {
