@@ -94,9 +94,9 @@ pub struct Network<'a> {
 const INPUT_SPLIT_MAX_DIMS: usize = 8;
 const INPUT_SPLIT_MAX_BOXES: usize = 2_000_000;
 
-/// Samples and gradient restarts of the falsification step, per disjunct, on a network of at
-/// most `FALSIFY_WEIGHTS` weights (ACAS Xu's 13,000 get all of them); a larger network gets
-/// proportionally fewer, down to `MIN_SAMPLES` and `MIN_RESTARTS` (the 256x256 networks of the
+/// Samples, gradient restarts and their steps of the falsification step, per disjunct, on a
+/// network of at most `FALSIFY_WEIGHTS` weights (ACAS Xu's 13,000 get all of them); a larger
+/// network gets proportionally fewer, down to the `MIN_` values (the 256x256 networks of the
 /// generated set spent most of their time here otherwise).
 const SAMPLES: usize = 4096;
 const RESTARTS: usize = 64;
@@ -104,6 +104,7 @@ const FALSIFY_WEIGHTS: usize = 15_000;
 const MIN_SAMPLES: usize = 256;
 const MIN_RESTARTS: usize = 8;
 const ASCENT_STEPS: usize = 100;
+const MIN_ASCENT_STEPS: usize = 40;
 
 /// Decide `prop` on `net` by `deadline`.
 pub fn decide(net: &Network, prop: &Property, opts: &ExactOptions, deadline: Option<Instant>, seed: u64) -> Decided {
@@ -324,6 +325,7 @@ fn falsify(net: &Network, d: &Disjunct, g: &NetF64, seed: u64) -> Option<Answer>
     let weights: usize = net.exact.layers.iter().map(|l| l.n_in * l.n_out).sum::<usize>().max(1);
     let samples = (SAMPLES * FALSIFY_WEIGHTS / weights).clamp(MIN_SAMPLES, SAMPLES);
     let restarts = (RESTARTS * FALSIFY_WEIGHTS / weights).clamp(MIN_RESTARTS, RESTARTS);
+    let ascent_steps = (ASCENT_STEPS * FALSIFY_WEIGHTS / weights).clamp(MIN_ASCENT_STEPS, ASCENT_STEPS);
     let mut pool: Vec<(f64, Vec<f64>)> = Vec::with_capacity(samples + 1);
     pool.push((0.0, bx.iter().map(|(l, h)| 0.5 * (l + h)).collect()));
     for _ in 0..samples {
@@ -341,7 +343,7 @@ fn falsify(net: &Network, d: &Disjunct, g: &NetF64, seed: u64) -> Option<Answer>
     for (_, start) in pool.into_iter().take(restarts) {
         let mut x = start;
         let mut step = 0.25;
-        for _ in 0..ASCENT_STEPS {
+        for _ in 0..ascent_steps {
             let (v, grad) = g.value_and_grad(&x);
             if v >= 0.0 {
                 if let Some(a) = confirm(net, d, g, &x) {
