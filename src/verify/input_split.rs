@@ -8,13 +8,15 @@
 //! its own is tighter than bounding their minimum (`property::objective`'s network), which
 //! relaxes the minimum's ReLUs besides.
 //!
-//! An open box is split in half on the input along which the lower bound of its most nearly
-//! proved constraint varies most (`|coefficient| × width`); each half is first checked against
-//! its parent's linear bounds (a half they already close costs nothing), then bounded, and its
-//! centre and each bound's minimizing corner are tried as witnesses. The boxes are split in
-//! batches across the threads, the most promising first (the smallest largest lower bound: the
-//! boxes nearest to holding a witness), and the results are taken in the batch's order, so the
-//! answer and the boxes counted do not depend on how many threads ran.
+//! An open box is split in half by a `SplitRule`: on the input along which the lower bound of
+//! its most nearly proved constraint varies most (smear), by bounding both halves on every
+//! input and keeping the best split (look-ahead), or by the adaptive rule between them. A half
+//! its parent's linear bounds already close costs nothing; each bounded half's centre, its
+//! bounds' minimizing corners and a few random points are tried as witnesses. The boxes are
+//! taken by turns loosest first and nearest to a witness first (`Frontier`), split in batches
+//! across the threads, and the results are taken in the batch's order, so the answer and the
+//! boxes counted do not depend on how many threads ran (a search that another disjunct's
+//! witness stops, `stop`, ends wherever it is).
 
 use super::bounds::{backward_upper, pre_bounds_within, NetF64, PreBounds};
 use super::vnnlib::Constraint;
@@ -75,7 +77,7 @@ impl Agreement {
     /// The rule of batch number `batch`.
     fn rule(&self, batch: usize) -> SplitRule {
         let smear_agrees = self.weight >= 16.0 && self.agreed >= AGREEMENT_TO_SMEAR * self.weight;
-        if smear_agrees && batch % PROBE_EVERY != 0 {
+        if smear_agrees && !batch.is_multiple_of(PROBE_EVERY) {
             SplitRule::Smear
         } else {
             SplitRule::LookAhead
@@ -250,6 +252,10 @@ fn candidates(node: &Node) -> impl Iterator<Item = Vec<f64>> + '_ {
     std::iter::once(centre).chain(corners).chain(random)
 }
 
+/// A split's outcome: the boxes bounded, the halves kept (`None`: a point, not split), and
+/// whether smear would have done about as well (`split`).
+type Split<W> = (usize, Option<Vec<Half<W>>>, Option<bool>);
+
 /// What became of one half.
 enum Half<W> {
     Closed,
@@ -300,7 +306,7 @@ fn split<W>(
     root_width: &[f64],
     node: &Node,
     confirm: &(impl Fn(&[f64]) -> Option<W> + Sync),
-) -> (usize, Option<Vec<Half<W>>>, Option<bool>) {
+) -> Split<W> {
     let n = node.bx.len();
     let rel = |d: usize| if root_width[d] > 0.0 { (node.bx[d].1 - node.bx[d].0) / root_width[d] } else { 0.0 };
     let widest = (0..n).map(rel).fold(0.0, f64::max);
@@ -452,7 +458,7 @@ pub fn decide_conjunction<W: Send>(
         }
         let this = if rule == SplitRule::Adaptive { agreement.rule(batches) } else { rule };
         batches += 1;
-        let results: Vec<(usize, Option<Vec<Half<W>>>, Option<bool>)> =
+        let results: Vec<Split<W>> =
             batch.par_iter().map(|node| split(&spec, this, &root_width, node, &confirm)).collect();
         for (bounded, halves, agreed) in results {
             effort.splits += 1;

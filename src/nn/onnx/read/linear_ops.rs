@@ -190,7 +190,7 @@ impl Folder {
             params.push(t.data.clone());
         }
         let (scale, shift, mean, var) = (&params[0], &params[1], &params[2], &params[3]);
-        if let Some(v) = var.iter().find(|v| !(**v + eps > 0.0)) {
+        if let Some(v) = var.iter().find(|v| (**v + eps).is_nan() || **v + eps <= 0.0) {
             return Err(format!("a variance {v} with epsilon {eps} is not positive"));
         }
         // element e of [1, C, ...] is in channel (e / inner) % C
