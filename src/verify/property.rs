@@ -167,9 +167,10 @@ fn decide_disjunct(
     deadline: Option<Instant>,
     found: &AtomicBool,
 ) -> (Outcome, usize) {
+    // the objective: the witnesses' check (both engines) and the exact engine's search
+    let g = objective(net.exact, &d.constraints);
     let mut split_boxes = 0;
     if d.bx.len() <= INPUT_SPLIT_MAX_DIMS {
-        let g = objective(net.exact, &d.constraints);
         let budget = opts.max_boxes.min(INPUT_SPLIT_MAX_BOXES);
         let (search, effort) =
             decide_conjunction(net.exact, &d.constraints, &d.bx, opts.split_rule, budget, deadline, found, |x| {
@@ -204,7 +205,6 @@ fn decide_disjunct(
             }
         }
     }
-    let g = objective(net.exact, &d.constraints);
     let outcome = match decide_nonnegative(g.clone(), &d.bx, opts, deadline) {
         Decision::Below { .. } => Outcome::Proved(d.constraints.len() <= 1),
         Decision::Reached { x, .. } => match confirm(net, d, &g, &x) {
